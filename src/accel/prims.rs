@@ -1,0 +1,165 @@
+//! The static primitives of a scene in flat arrays (triangles first, then spheres) and
+//! the closest-hit / any-hit queries over them, through the kd-tree or by brute force.
+
+use super::kdtree::{KdStats, KdTree, PrimBounds};
+use crate::geometry::triangle::clip_triangle_bounds;
+use crate::geometry::{Aabb, RayPrecomp, SphereGeom, TriVerts};
+
+/// Minimal record of a hit: traversal returns this; shading details are built later.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Hit {
+    pub t: f32,
+    pub prim: u32,
+    /// Barycentrics of vertices 0, 1, 2 (triangles only).
+    pub b: [f32; 3],
+}
+
+#[derive(Clone, Debug, Default)]
+pub struct PrimSet {
+    pub tris: Vec<TriVerts>,
+    pub spheres: Vec<SphereGeom>,
+}
+
+impl PrimBounds for PrimSet {
+    fn prim_count(&self) -> usize {
+        self.tris.len() + self.spheres.len()
+    }
+
+    fn prim_bounds(&self, i: usize) -> Aabb {
+        if i < self.tris.len() {
+            let t = &self.tris[i];
+            if t.is_degenerate() {
+                return Aabb::EMPTY;
+            }
+            t.bounds()
+        } else {
+            self.spheres[i - self.tris.len()].bounds()
+        }
+    }
+
+    fn clipped_bounds(&self, i: usize, b: &Aabb) -> Aabb {
+        if i < self.tris.len() {
+            clip_triangle_bounds(&self.tris[i], b)
+        } else {
+            self.spheres[i - self.tris.len()].bounds().intersection(b)
+        }
+    }
+}
+
+impl PrimSet {
+    pub fn len(&self) -> usize {
+        self.prim_count()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.prim_count() == 0
+    }
+
+    /// Tests one primitive; a hit at exactly `best.t` replaces `best` only for a lower prim
+    /// index, so every traversal order picks the same winner.
+    #[inline]
+    fn test_closest(&self, prim: u32, r: &RayPrecomp, tmin: f32, best: &mut Hit) {
+        let limit = crate::geometry::robust::next_float_up(best.t);
+        let p = prim as usize;
+        let cand = if p < self.tris.len() {
+            self.tris[p].intersect(r, tmin, limit).map(|h| (h.t, h.b))
+        } else {
+            self.spheres[p - self.tris.len()]
+                .intersect(r.ray.o, r.ray.d, tmin, limit)
+                .map(|t| (t, [0.0; 3]))
+        };
+        if let Some((t, b)) = cand {
+            if t < best.t || (t == best.t && prim < best.prim) {
+                *best = Hit { t, prim, b };
+            }
+        }
+    }
+
+    #[inline]
+    fn blocks(&self, prim: u32, r: &RayPrecomp, tmin: f32, tmax: f32) -> bool {
+        let p = prim as usize;
+        if p < self.tris.len() {
+            self.tris[p].intersect(r, tmin, tmax).is_some()
+        } else {
+            self.spheres[p - self.tris.len()]
+                .intersect(r.ray.o, r.ray.d, tmin, tmax)
+                .is_some()
+        }
+    }
+}
+
+/// How the static primitives are searched.
+#[derive(Clone, Debug)]
+pub enum Accel {
+    KdTree(KdTree),
+    /// Every primitive is tested (the reference the kd-tree must match).
+    BruteForce,
+}
+
+/// Primitives with their search structure.
+#[derive(Clone, Debug)]
+pub struct StaticGeometry {
+    pub prims: PrimSet,
+    pub accel: Accel,
+}
+
+const NO_HIT: Hit = Hit {
+    t: f32::INFINITY,
+    prim: u32::MAX,
+    b: [0.0; 3],
+};
+
+impl StaticGeometry {
+    pub fn new(prims: PrimSet, use_kdtree: bool) -> Self {
+        let accel = if use_kdtree {
+            Accel::KdTree(KdTree::build(&prims))
+        } else {
+            Accel::BruteForce
+        };
+        StaticGeometry { prims, accel }
+    }
+
+    pub fn kd_stats(&self) -> KdStats {
+        match &self.accel {
+            Accel::KdTree(t) => t.stats(),
+            Accel::BruteForce => KdStats::default(),
+        }
+    }
+
+    /// Closest hit with t in `[tmin, tmax)`.
+    #[inline]
+    pub fn closest(&self, r: &RayPrecomp, tmin: f32, tmax: f32) -> Option<Hit> {
+        let mut best = Hit { t: tmax, ..NO_HIT };
+        match &self.accel {
+            Accel::KdTree(tree) => {
+                tree.closest(r, tmin, tmax, |p| {
+                    self.prims.test_closest(p, r, tmin, &mut best);
+                    best.t
+                });
+            }
+            Accel::BruteForce => {
+                for p in 0..self.prims.len() as u32 {
+                    self.prims.test_closest(p, r, tmin, &mut best);
+                }
+            }
+        }
+        (best.prim != u32::MAX && best.t < tmax).then_some(best)
+    }
+
+    /// True when anything is hit with t in `[tmin, tmax)`.
+    #[inline]
+    pub fn occluded(&self, r: &RayPrecomp, tmin: f32, tmax: f32) -> bool {
+        match &self.accel {
+            Accel::KdTree(tree) => tree.any(r, tmin, tmax, |p| {
+                if self.prims.blocks(p, r, tmin, tmax) {
+                    tmin
+                } else {
+                    f32::INFINITY
+                }
+            }),
+            Accel::BruteForce => {
+                (0..self.prims.len() as u32).any(|p| self.prims.blocks(p, r, tmin, tmax))
+            }
+        }
+    }
+}

@@ -1,0 +1,77 @@
+//! Rays and the per-ray precomputation shared by the slab test and the watertight
+//! triangle test (built once per ray, never per primitive).
+
+use glam::Vec3;
+
+/// A ray `o + t·d`; `d` need not be normalised. `time` is the scene time it sees.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Ray {
+    pub o: Vec3,
+    pub d: Vec3,
+    pub time: f32,
+}
+
+impl Ray {
+    pub fn new(o: Vec3, d: Vec3, time: f32) -> Self {
+        Ray { o, d, time }
+    }
+
+    #[inline]
+    pub fn at(&self, t: f32) -> Vec3 {
+        self.o + self.d * t
+    }
+}
+
+/// What the slab test and the watertight test need of a ray, computed once.
+#[derive(Clone, Copy, Debug)]
+pub struct RayPrecomp {
+    pub ray: Ray,
+    /// 1/d per axis (±inf for zero components, keeping the sign of ±0).
+    pub inv_d: Vec3,
+    /// Signs taken from `inv_d` (Williams et al. 2005), so −0 behaves as negative.
+    pub neg: [bool; 3],
+    /// Watertight test: axis of largest |d| and the two others, winding preserved.
+    pub kx: usize,
+    pub ky: usize,
+    pub kz: usize,
+    pub sx: f32,
+    pub sy: f32,
+    pub sz: f32,
+}
+
+impl RayPrecomp {
+    pub fn new(ray: Ray) -> Self {
+        let d = ray.d;
+        let inv_d = Vec3::new(1.0 / d.x, 1.0 / d.y, 1.0 / d.z);
+        let neg = [inv_d.x < 0.0, inv_d.y < 0.0, inv_d.z < 0.0];
+        let ad = d.abs();
+        let kz = if ad.x > ad.y {
+            if ad.x > ad.z {
+                0
+            } else {
+                2
+            }
+        } else if ad.y > ad.z {
+            1
+        } else {
+            2
+        };
+        let mut kx = (kz + 1) % 3;
+        let mut ky = (kx + 1) % 3;
+        if d[kz] < 0.0 {
+            std::mem::swap(&mut kx, &mut ky);
+        }
+        let dz = d[kz];
+        RayPrecomp {
+            ray,
+            inv_d,
+            neg,
+            kx,
+            ky,
+            kz,
+            sx: -d[kx] / dz,
+            sy: -d[ky] / dz,
+            sz: 1.0 / dz,
+        }
+    }
+}

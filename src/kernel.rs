@@ -1,0 +1,170 @@
+//! `turboray trace`: the bare intersection kernel on a batch of rays, for comparison with
+//! other kernels on identical work (records of 8 little-endian f32: ox oy oz tmin dx dy dz
+//! tmax; hits are (f32 t, u32 prim)).
+
+use crate::accel::{PrimSet, StaticGeometry};
+use crate::geometry::{Ray, RayPrecomp, TriVerts};
+use crate::scene::Mesh;
+use glam::Vec3;
+use rayon::prelude::*;
+use std::path::Path;
+use std::time::Instant;
+
+pub const RAY_RECORD_BYTES: usize = 32;
+pub const HIT_RECORD_BYTES: usize = 8;
+
+/// One ray of a batch with its interval.
+#[derive(Clone, Copy, Debug)]
+pub struct BatchRay {
+    pub ray: Ray,
+    pub tmin: f32,
+    pub tmax: f32,
+}
+
+/// Decodes a ray batch; the length must be a whole number of records.
+pub fn decode_rays(bytes: &[u8]) -> Result<Vec<BatchRay>, String> {
+    if bytes.len() % RAY_RECORD_BYTES != 0 {
+        return Err(format!(
+            "ray file size {} is not a multiple of {RAY_RECORD_BYTES} bytes",
+            bytes.len()
+        ));
+    }
+    Ok(bytes
+        .chunks_exact(RAY_RECORD_BYTES)
+        .map(|c| {
+            let f =
+                |k: usize| f32::from_le_bytes([c[4 * k], c[4 * k + 1], c[4 * k + 2], c[4 * k + 3]]);
+            BatchRay {
+                ray: Ray::new(
+                    Vec3::new(f(0), f(1), f(2)),
+                    Vec3::new(f(4), f(5), f(6)),
+                    0.0,
+                ),
+                tmin: f(3),
+                tmax: f(7),
+            }
+        })
+        .collect())
+}
+
+/// Triangles of a mesh in face order (face i is triangle i).
+pub fn mesh_triangles(mesh: &Mesh) -> Vec<TriVerts> {
+    mesh.faces
+        .iter()
+        .map(|f| TriVerts(f.map(|i| mesh.positions[i as usize])))
+        .collect()
+}
+
+/// Result of a kernel run.
+#[derive(Clone, Debug)]
+pub struct TraceReport {
+    pub tris: usize,
+    pub rays: usize,
+    pub build_s: f64,
+    pub trace_s: f64,
+    pub threads: usize,
+    pub hits: Vec<u8>,
+}
+
+impl TraceReport {
+    pub fn mrays_per_s(&self) -> f64 {
+        if self.trace_s > 0.0 {
+            self.rays as f64 / self.trace_s / 1e6
+        } else {
+            0.0
+        }
+    }
+
+    pub fn json(&self) -> String {
+        serde_json::json!({
+            "tris": self.tris,
+            "rays": self.rays,
+            "build_s": self.build_s,
+            "trace_s": self.trace_s,
+            "mrays_per_s": self.mrays_per_s(),
+            "threads": self.threads,
+        })
+        .to_string()
+    }
+}
+
+/// Builds the kd-tree over `tris` and traces every ray (closest hit or occlusion).
+pub fn run(
+    tris: Vec<TriVerts>,
+    rays: &[BatchRay],
+    occlusion: bool,
+    threads: usize,
+) -> Result<TraceReport, String> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| e.to_string())?;
+    let threads = pool.current_num_threads();
+    let ntris = tris.len();
+    let t0 = Instant::now();
+    let geom = pool.install(|| {
+        StaticGeometry::new(
+            PrimSet {
+                tris,
+                spheres: Vec::new(),
+            },
+            true,
+        )
+    });
+    let build_s = t0.elapsed().as_secs_f64();
+    let mut hits = vec![0u8; rays.len() * HIT_RECORD_BYTES];
+    let t1 = Instant::now();
+    const CHUNK: usize = 1024;
+    pool.install(|| {
+        hits.par_chunks_mut(CHUNK * HIT_RECORD_BYTES)
+            .zip(rays.par_chunks(CHUNK))
+            .for_each(|(out, batch)| {
+                for (o, r) in out.chunks_exact_mut(HIT_RECORD_BYTES).zip(batch) {
+                    let (t, prim) = trace_one(&geom, r, occlusion);
+                    o[..4].copy_from_slice(&t.to_le_bytes());
+                    o[4..].copy_from_slice(&prim.to_le_bytes());
+                }
+            })
+    });
+    let trace_s = t1.elapsed().as_secs_f64();
+    Ok(TraceReport {
+        tris: ntris,
+        rays: rays.len(),
+        build_s,
+        trace_s,
+        threads,
+        hits,
+    })
+}
+
+#[inline]
+fn trace_one(geom: &StaticGeometry, r: &BatchRay, occlusion: bool) -> (f32, u32) {
+    let valid = r.ray.d.is_finite()
+        && r.ray.o.is_finite()
+        && !(r.tmin > r.tmax)
+        && !r.tmin.is_nan()
+        && !r.tmax.is_nan();
+    if !valid {
+        return (f32::INFINITY, u32::MAX);
+    }
+    let rp = RayPrecomp::new(r.ray);
+    // The file's interval is closed [tmin, tmax]; queries are half-open, so lift tmax one ulp.
+    let tmax = crate::geometry::robust::next_float_up(r.tmax);
+    if occlusion {
+        if geom.occluded(&rp, r.tmin, tmax) {
+            (0.0, u32::MAX)
+        } else {
+            (f32::INFINITY, u32::MAX)
+        }
+    } else {
+        match geom.closest(&rp, r.tmin, tmax) {
+            Some(h) => (h.t, h.prim),
+            None => (f32::INFINITY, u32::MAX),
+        }
+    }
+}
+
+/// Loads an OBJ mesh for the kernel.
+pub fn load_mesh(path: &Path) -> Result<Mesh, String> {
+    Mesh::load_obj(path).map_err(|e| format!("{}: {e}", path.display()))
+}

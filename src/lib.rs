@@ -1,0 +1,14 @@
+//! turboray: a distributed (stochastic) ray tracer for RAY scene files.
+//!
+//! Data flows one way: RAY text → [`scene::SceneDesc`] (plain data) → render-time
+//! structures (kd-tree, lights) → integrator → film → PNG/EXR or the studio's preview.
+
+pub mod accel;
+pub mod film;
+pub mod format;
+pub mod geometry;
+pub mod kernel;
+pub mod render;
+pub mod report;
+pub mod sampling;
+pub mod scene;

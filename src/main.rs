@@ -1,0 +1,232 @@
+//! The `turboray` command line: render, trace, bench, studio.
+
+use clap::{Parser, Subcommand};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Instant;
+use turboray::render::{self, RenderJob, RenderOverrides, RenderScene};
+
+#[derive(Parser)]
+#[command(
+    name = "turboray",
+    version,
+    about = "A distributed ray tracer for RAY scene files"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Render a RAY file to PNG (8-bit) or EXR (linear float).
+    Render {
+        scene: PathBuf,
+        /// Output image (.png or .exr).
+        #[arg(short, long)]
+        output: PathBuf,
+        /// Render threads (0 = one per core); overrides the file's `threads`.
+        #[arg(long)]
+        threads: Option<u32>,
+        /// Seed of every random choice; overrides the file's `seed`.
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Write render statistics as JSON.
+        #[arg(long)]
+        stats: Option<PathBuf>,
+        /// No progress bar and no summary line.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Trace a batch of rays against an OBJ mesh with the bare kernel.
+    Trace {
+        mesh: PathBuf,
+        rays: PathBuf,
+        output: PathBuf,
+        /// Any-hit queries instead of closest hit.
+        #[arg(long)]
+        occlusion: bool,
+        #[arg(long, default_value_t = 1)]
+        threads: usize,
+    },
+}
+
+/// Failure with its exit code: 2 for bad input, 1 for anything else.
+struct Failure {
+    code: u8,
+    message: String,
+}
+
+fn bad_input(message: impl Into<String>) -> Failure {
+    Failure {
+        code: 2,
+        message: message.into(),
+    }
+}
+
+fn other(message: impl Into<String>) -> Failure {
+    Failure {
+        code: 1,
+        message: message.into(),
+    }
+}
+
+/// `turboray SCENE.ray OUT.png` is the thesis's own form of `render`.
+fn rewrite_thesis_form(args: Vec<String>) -> Vec<String> {
+    let known = ["render", "trace", "bench", "studio", "help"];
+    if args.len() == 3 && !args[1].starts_with('-') && !known.contains(&args[1].as_str()) {
+        return vec![
+            args[0].clone(),
+            "render".into(),
+            args[1].clone(),
+            "-o".into(),
+            args[2].clone(),
+        ];
+    }
+    args
+}
+
+fn run_render(
+    scene_path: &Path,
+    output: &Path,
+    threads: Option<u32>,
+    seed: Option<u64>,
+    stats: Option<&Path>,
+    quiet: bool,
+) -> Result<(), Failure> {
+    // Refuse an unwritable format before any work is done.
+    let ext = output
+        .extension()
+        .map(|e| e.to_string_lossy().to_ascii_lowercase());
+    if !matches!(ext.as_deref(), Some("png") | Some("exr")) {
+        return Err(bad_input(format!(
+            "{}: unsupported output format (use .png or .exr)",
+            output.display()
+        )));
+    }
+    let mut desc = turboray::format::load(scene_path).map_err(|e| bad_input(e.to_string()))?;
+    if let Some(s) = seed {
+        desc.render.seed = s;
+    }
+    if let Some(t) = threads {
+        desc.render.threads = t;
+    }
+    let scene = RenderScene::build(&desc, &RenderOverrides::default());
+    let bar = (!quiet && std::io::IsTerminal::is_terminal(&std::io::stderr())).then(|| {
+        let b = indicatif::ProgressBar::new(1);
+        b.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{bar:40} {pos}/{len} tiles  {elapsed} (eta {eta})",
+            )
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        b
+    });
+    let progress = |done: usize, all: usize| {
+        if let Some(b) = &bar {
+            b.set_length(all as u64);
+            b.set_position(done as u64);
+        }
+    };
+    let job = RenderJob {
+        threads: desc.render.threads as usize,
+        progress: Some(&progress),
+        ..RenderJob::default()
+    };
+    let start = Instant::now();
+    let out = render::render(&scene, &job).map_err(other)?;
+    if let Some(b) = &bar {
+        b.finish_and_clear();
+    }
+    turboray::film::output::save(&out.film, output).map_err(other)?;
+    if let Some(path) = stats {
+        let json = turboray::report::stats_json(&scene, &out);
+        let text = serde_json::to_string_pretty(&json).map_err(|e| other(e.to_string()))?;
+        turboray::film::output::write_atomic(path, text.as_bytes())
+            .map_err(|e| other(format!("cannot write {}: {e}", path.display())))?;
+    }
+    if !quiet {
+        let rays = out.counters.total();
+        let secs = out.render_s.max(1e-9);
+        eprintln!(
+            "{}: {}x{} in {:.3} s (build {:.3} s, render {:.3} s), {} rays, {:.2} Mrays/s, {} thread(s)",
+            output.display(),
+            scene.camera.width,
+            scene.camera.height,
+            start.elapsed().as_secs_f64() + scene.build_s,
+            scene.build_s,
+            out.render_s,
+            rays,
+            rays as f64 / secs / 1e6,
+            out.threads
+        );
+    }
+    Ok(())
+}
+
+fn run_trace(
+    mesh: &Path,
+    rays: &Path,
+    output: &Path,
+    occlusion: bool,
+    threads: usize,
+) -> Result<(), Failure> {
+    let m = turboray::kernel::load_mesh(mesh).map_err(bad_input)?;
+    let bytes = std::fs::read(rays)
+        .map_err(|e| bad_input(format!("{}: cannot read: {e}", rays.display())))?;
+    let batch = turboray::kernel::decode_rays(&bytes)
+        .map_err(|e| bad_input(format!("{}: {e}", rays.display())))?;
+    let report = turboray::kernel::run(
+        turboray::kernel::mesh_triangles(&m),
+        &batch,
+        occlusion,
+        threads,
+    )
+    .map_err(other)?;
+    turboray::film::output::write_atomic(output, &report.hits)
+        .map_err(|e| other(format!("cannot write {}: {e}", output.display())))?;
+    println!("{}", report.json());
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    let args = rewrite_thesis_form(std::env::args().collect());
+    let cli = match Cli::try_parse_from(args) {
+        Ok(c) => c,
+        Err(e) => {
+            let code = if e.use_stderr() { 2 } else { 0 };
+            let _ = e.print();
+            return ExitCode::from(code);
+        }
+    };
+    let result = std::panic::catch_unwind(|| match &cli.command {
+        Command::Render {
+            scene,
+            output,
+            threads,
+            seed,
+            stats,
+            quiet,
+        } => run_render(scene, output, *threads, *seed, stats.as_deref(), *quiet),
+        Command::Trace {
+            mesh,
+            rays,
+            output,
+            occlusion,
+            threads,
+        } => run_trace(mesh, rays, output, *occlusion, *threads),
+    });
+    match result {
+        Ok(Ok(())) => ExitCode::SUCCESS,
+        Ok(Err(f)) => {
+            eprintln!("error: {}", f.message);
+            ExitCode::from(f.code)
+        }
+        Err(_) => {
+            eprintln!(
+                "error: internal error (a bug): please report it with the input that caused it"
+            );
+            ExitCode::from(1)
+        }
+    }
+}

@@ -1,0 +1,412 @@
+//! The thesis's shading (format page "Shading"): ambient, Phong diffuse and specular from
+//! every light sample, reflection and refraction rays to `depth`, glossy reflection and
+//! translucency by perturbing the ideal direction, area lights seen with `highlight`.
+
+use super::counters::Counters;
+use super::prediction::ProbeSet;
+use super::world::{HitKind, Interaction, RenderScene};
+use crate::geometry::robust::offset_ray_origin;
+use crate::geometry::Ray;
+use crate::sampling::warp::orthonormal_basis;
+use crate::sampling::{hash2, unit, Pattern};
+use crate::scene::{Color, Lobe, MaterialDesc, SamplerKind, TextureDesc};
+use glam::Vec3;
+
+const TAG_LIGHT: u64 = 0x4c49_4748;
+const TAG_REFLECT: u64 = 0x5245_464c;
+const TAG_REFRACT: u64 = 0x5245_4652;
+/// Redraws of a perturbed direction that left on the wrong side, before the ideal is used.
+const MAX_REDRAWS: u32 = 8;
+
+/// One worker's integrator: the scene, the sampler and its counters.
+pub struct Tracer<'a> {
+    pub scene: &'a RenderScene,
+    pub sampler: SamplerKind,
+    /// Fraction of each area light's samples cast as probes, when prediction is on.
+    pub prediction: Option<f32>,
+    pub counters: Counters,
+    probes: ProbeSet,
+}
+
+/// Mirror of `d` about `n`.
+#[inline]
+pub fn reflect(d: Vec3, n: Vec3) -> Vec3 {
+    d - n * (2.0 * d.dot(n))
+}
+
+/// Snell refraction of unit `d` through a surface with unit normal `n` facing against `d`,
+/// `eta` = n_incident / n_transmitted; None under total internal reflection (≥ critical).
+#[inline]
+pub fn refract(d: Vec3, n: Vec3, eta: f32) -> Option<Vec3> {
+    let cos_i = (-d.dot(n)).clamp(0.0, 1.0);
+    let sin2_i = (1.0 - cos_i * cos_i).max(0.0);
+    let sin2_t = eta * eta * sin2_i;
+    if sin2_t >= 1.0 {
+        return None;
+    }
+    let cos_t = (1.0 - sin2_t).max(0.0).sqrt();
+    Some((d * eta + n * (eta * cos_i - cos_t)).normalize())
+}
+
+/// Texture factor at (u, v): bilinear texel lookup with wrap, or the checker.
+pub fn texture_at(tex: &Option<TextureDesc>, uv: [f32; 2]) -> Color {
+    match tex {
+        None => Color::ONE,
+        Some(TextureDesc::Checker { scale, colors }) => {
+            let k = (uv[0] * scale).floor() as i64 + (uv[1] * scale).floor() as i64;
+            colors[k.rem_euclid(2) as usize]
+        }
+        Some(TextureDesc::Image { image, .. }) => {
+            let (w, h) = (image.width as i64, image.height as i64);
+            if w == 0 || h == 0 {
+                return Color::ONE;
+            }
+            let fu = uv[0] - uv[0].floor();
+            let fv = 1.0 - (uv[1] - uv[1].floor());
+            let x = fu * w as f32 - 0.5;
+            let y = fv * h as f32 - 0.5;
+            let (x0, y0) = (x.floor(), y.floor());
+            let (tx, ty) = (x - x0, y - y0);
+            let at =
+                |i: i64, j: i64| image.texels[(j.rem_euclid(h) * w + i.rem_euclid(w)) as usize];
+            let (i, j) = (x0 as i64, y0 as i64);
+            let top = at(i, j).lerp(at(i + 1, j), tx);
+            let bottom = at(i, j + 1).lerp(at(i + 1, j + 1), tx);
+            top.lerp(bottom, ty)
+        }
+    }
+}
+
+/// Perturbs unit direction `p` to normalize(p + dispersion·(x·Lx + y·Ly)) (thesis 3.1.2).
+#[inline]
+pub fn perturb(p: Vec3, dispersion: f32, u: [f32; 2]) -> Vec3 {
+    let (lx, ly) = orthonormal_basis(p);
+    (p + (lx * (u[0] - 0.5) + ly * (u[1] - 0.5)) * dispersion).normalize()
+}
+
+impl<'a> Tracer<'a> {
+    pub fn new(scene: &'a RenderScene) -> Self {
+        Tracer {
+            scene,
+            sampler: scene.settings.sampler,
+            prediction: scene.settings.soft_shadows.as_ref().map(|s| s.prediction),
+            counters: Counters::default(),
+            probes: ProbeSet::default(),
+        }
+    }
+
+    /// Colour seen along `ray` (already counted by the caller). `highlight` scales light
+    /// sources seen directly (1 for camera rays); `key` identifies the path for sampling.
+    pub fn trace(&mut self, ray: &Ray, depth: u32, highlight: f32, key: u64) -> Color {
+        let scene = self.scene;
+        let Some(hit) = scene.intersect(ray, true) else {
+            return scene.settings.background;
+        };
+        if let HitKind::Light(i) = hit.kind {
+            return scene.lights[i as usize].color * highlight;
+        }
+        let it = scene.interaction(&hit, ray);
+        self.shade(ray, &it, depth, key)
+    }
+
+    fn shade(&mut self, ray: &Ray, it: &Interaction, depth: u32, key: u64) -> Color {
+        let scene = self.scene;
+        let m: &MaterialDesc = &scene.materials[it.material as usize];
+        let d = ray.d.normalize();
+        // Both normals turned to face the incoming ray (two-sided shading).
+        let front = d.dot(it.ng) < 0.0;
+        let (ng, ns) = if front {
+            (it.ng, it.ns)
+        } else {
+            (-it.ng, -it.ns)
+        };
+        let tex = texture_at(&m.texture, it.uv);
+        let mut c = m.ambient * tex;
+        if m.diffuse != Vec3::ZERO || m.specular != Vec3::ZERO {
+            let (diffuse, specular) = self.direct(it, ng, ns, -d, m.exponent, ray.time, key);
+            c += m.diffuse * tex * diffuse + m.specular * specular;
+        }
+        if depth >= scene.settings.depth {
+            return c;
+        }
+        if m.reflection.color != Vec3::ZERO {
+            let ideal = {
+                let r = reflect(d, ns);
+                if r.dot(ng) > 0.0 {
+                    r
+                } else {
+                    reflect(d, ng)
+                }
+            };
+            let avg = self.lobe(
+                it,
+                ng,
+                ideal,
+                true,
+                &m.reflection,
+                true,
+                depth,
+                hash2(key, TAG_REFLECT),
+                ray.time,
+            );
+            c += m.reflection.color * avg;
+        }
+        if m.refraction.color != Vec3::ZERO {
+            let eta = if front { 1.0 / m.index } else { m.index };
+            let refracted = refract(d, ns, eta)
+                .filter(|t| t.dot(ng) < 0.0)
+                .or_else(|| refract(d, ng, eta));
+            let (dir, through) = match refracted {
+                Some(t) => (t, true),
+                // Total internal reflection: the refracted ray becomes the mirror ray.
+                None => {
+                    let r = reflect(d, ns);
+                    (if r.dot(ng) > 0.0 { r } else { reflect(d, ng) }, false)
+                }
+            };
+            // Translucency perturbs only the ray that enters an object.
+            let distribute = front;
+            let avg = self.lobe(
+                it,
+                ng,
+                dir,
+                !through,
+                &m.refraction,
+                distribute,
+                depth,
+                hash2(key, TAG_REFRACT),
+                ray.time,
+            );
+            c += m.refraction.color * avg;
+        }
+        c
+    }
+
+    /// Average colour of the rays of one reflection/refraction lobe around `ideal`;
+    /// `same_side`: the rays must leave on the viewer's side of `ng` (else the far side).
+    #[allow(clippy::too_many_arguments)]
+    fn lobe(
+        &mut self,
+        it: &Interaction,
+        ng: Vec3,
+        ideal: Vec3,
+        same_side: bool,
+        lobe: &Lobe,
+        may_distribute: bool,
+        depth: u32,
+        key: u64,
+        time: f32,
+    ) -> Color {
+        let reflected = same_side;
+        let ok = |w: Vec3| {
+            if same_side {
+                w.dot(ng) > 0.0
+            } else {
+                w.dot(ng) < 0.0
+            }
+        };
+        let distributed = may_distribute && lobe.is_distributed();
+        let n = if !distributed {
+            1
+        } else if depth < self.scene.settings.branching {
+            lobe.samples
+        } else {
+            1
+        };
+        let pattern = Pattern::new(self.sampler, key, n);
+        let mut sum = Color::ZERO;
+        for j in 0..n {
+            let dir = if distributed {
+                let mut w = perturb(ideal, lobe.dispersion, pattern.get2(j, 0));
+                let mut tries = 1;
+                while !ok(w) && tries < MAX_REDRAWS {
+                    let h = hash2(hash2(key, j as u64), tries as u64);
+                    w = perturb(ideal, lobe.dispersion, [unit(h), unit(hash2(h, 1))]);
+                    tries += 1;
+                }
+                if ok(w) {
+                    w
+                } else {
+                    ideal
+                }
+            } else {
+                ideal
+            };
+            let o = offset_ray_origin(it.p, it.err, ng, dir);
+            let ray = Ray::new(o, dir, time);
+            if reflected {
+                self.counters.reflected += 1;
+            } else {
+                self.counters.refracted += 1;
+            }
+            sum += self.trace(&ray, depth + 1, lobe.highlight, hash2(key, j as u64));
+        }
+        sum / n as f32
+    }
+
+    /// Diffuse and specular light sums over every light sample point (each of the S
+    /// samples of a light carries 1/S of its colour), with shadow prediction if on.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(never)]
+    fn direct(
+        &mut self,
+        it: &Interaction,
+        ng: Vec3,
+        ns: Vec3,
+        v: Vec3,
+        exponent: f32,
+        time: f32,
+        key: u64,
+    ) -> (Color, Color) {
+        let scene = self.scene;
+        let mut diffuse = Color::ZERO;
+        let mut specular = Color::ZERO;
+        for (li, light) in scene.lights.iter().enumerate() {
+            let shape = light.at(time);
+            let area = light.is_area() && scene.soft_shadows;
+            let s = if area { light.samples } else { 1 };
+            let pattern = Pattern::new(self.sampler, hash2(key, TAG_LIGHT + li as u64), s);
+            let w = light.color / s as f32;
+            // Sample k: its unit direction and N·L, if it can light the point at all.
+            let sample = |k: u32| -> Option<(Vec3, Vec3, f32)> {
+                let lp = if area {
+                    shape.sample_point(it.p, pattern.get2(k, 0))
+                } else {
+                    shape.centre()
+                };
+                let to = lp - it.p;
+                let l = to.normalize();
+                let ndl = ns.dot(l);
+                (ndl > 0.0 && ng.dot(l) > 0.0 && l.is_finite()).then_some((lp, l, ndl))
+            };
+            let blocked = |lp: Vec3, l: Vec3, c: &mut Counters| -> bool {
+                c.shadow += 1;
+                let o = offset_ray_origin(it.p, it.err, ng, l);
+                scene.occluded(&Ray::new(o, lp - o, time), 1.0)
+            };
+            let mut add = |l: Vec3, ndl: f32| {
+                diffuse += w * ndl;
+                let r = ns * (2.0 * ndl) - l;
+                specular += w * r.dot(v).max(0.0).powf(exponent);
+            };
+            let prediction = self.prediction.filter(|_| area && s > 1);
+            let Some(fraction) = prediction else {
+                for k in 0..s {
+                    if let Some((lp, l, ndl)) = sample(k) {
+                        if !blocked(lp, l, &mut self.counters) {
+                            add(l, ndl);
+                        }
+                    }
+                }
+                continue;
+            };
+            // Shadow prediction (thesis 3.5): probes spread over the light decide first.
+            let probes = ((fraction * s as f32).round() as u32).clamp(1, s);
+            let mut set = std::mem::take(&mut self.probes);
+            set.reset(s);
+            let (mut lit, mut cast) = (0u32, 0u32);
+            for p in 0..probes {
+                let k = pattern.spread_index(p, probes);
+                if let Some((lp, l, _)) = sample(k) {
+                    self.counters.probe += 1;
+                    cast += 1;
+                    let visible = !blocked(lp, l, &mut self.counters);
+                    lit += visible as u32;
+                    set.mark(k, visible);
+                } else {
+                    set.mark(k, false);
+                }
+            }
+            let all_lit = cast > 0 && lit == cast;
+            let all_shadowed = cast > 0 && lit == 0;
+            if all_lit {
+                self.counters.lit += 1;
+            } else if all_shadowed {
+                self.counters.shadowed += 1;
+            } else {
+                self.counters.penumbra += 1;
+            }
+            // Accumulate in sample order so that prediction="1" equals no prediction bit for bit.
+            for k in 0..s {
+                let Some((lp, l, ndl)) = sample(k) else {
+                    continue;
+                };
+                let visible = if set.is_probe(k) {
+                    set.visible(k)
+                } else if all_lit || all_shadowed {
+                    self.counters.saved += 1;
+                    all_lit
+                } else {
+                    !blocked(lp, l, &mut self.counters)
+                };
+                if visible {
+                    add(l, ndl);
+                }
+            }
+            self.probes = set;
+        }
+        (diffuse, specular)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn refraction_at_normal_incidence_goes_straight_through() {
+        let n = Vec3::new(0.3, -0.4, 0.866).normalize();
+        let t = refract(-n, n, 1.0 / 1.5).unwrap();
+        assert!((t + n).length() < 1e-6);
+    }
+
+    #[test]
+    fn critical_angle_is_total_internal_reflection() {
+        // Leaving glass (eta 1.5) at the critical angle asin(1/1.5) = 41.8103°.
+        let th = (1.0f32 / 1.5).asin();
+        let d = Vec3::new(th.sin(), 0.0, -th.cos());
+        assert!(refract(d, Vec3::Z, 1.5).is_none());
+        let th = 41.0f32.to_radians();
+        let d = Vec3::new(th.sin(), 0.0, -th.cos());
+        assert!(refract(d, Vec3::Z, 1.5).is_some());
+    }
+
+    #[test]
+    fn snell_law_holds() {
+        let th = 30.0f32.to_radians();
+        let d = Vec3::new(th.sin(), 0.0, -th.cos());
+        let t = refract(d, Vec3::Z, 1.0 / 1.5).unwrap();
+        let sin_t = t.x / t.length();
+        assert!((sin_t - th.sin() / 1.5).abs() < 1e-6);
+        // Through a slab (enter, then leave) the ray comes out parallel to its entry.
+        let out = refract(t, Vec3::Z, 1.5).unwrap();
+        assert!((out - d).length() < 1e-6);
+    }
+
+    #[test]
+    fn reflection_mirrors() {
+        let r = reflect(Vec3::new(1.0, -1.0, 0.0), Vec3::Y);
+        assert_eq!(r, Vec3::new(1.0, 1.0, 0.0));
+    }
+
+    #[test]
+    fn perturbation_offsets_within_the_square() {
+        let p = Vec3::new(0.0, 0.0, 1.0);
+        let w = perturb(p, 0.2, [1.0, 0.0]);
+        // normalize(p + 0.2·(0.5·Lx − 0.5·Ly)): the tangent part has length 0.2·√0.5.
+        let tan = (w / w.z - p).length();
+        assert!((tan - 0.2 * 0.5f32.sqrt()).abs() < 1e-5);
+        assert_eq!(perturb(p, 0.0, [0.9, 0.1]), p);
+    }
+
+    #[test]
+    fn checker_alternates() {
+        let t = Some(TextureDesc::Checker {
+            scale: 2.0,
+            colors: [Vec3::ZERO, Vec3::ONE],
+        });
+        assert_eq!(texture_at(&t, [0.1, 0.1]), Vec3::ZERO);
+        assert_eq!(texture_at(&t, [0.6, 0.1]), Vec3::ONE);
+        assert_eq!(texture_at(&t, [0.6, 0.6]), Vec3::ZERO);
+    }
+}

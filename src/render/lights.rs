@@ -1,0 +1,150 @@
+//! Light sources: point, sphere (sampled on the disc facing the shaded point) and
+//! rectangle (thesis 3.1.1), possibly moving; area lights are also visible shapes.
+
+use crate::geometry::{Ray, RayPrecomp, SphereGeom, TriVerts};
+use crate::sampling::warp::{concentric_disc, orthonormal_basis};
+use crate::scene::transform::MotionPath;
+use crate::scene::Color;
+use glam::Vec3;
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum LightShape {
+    Point(Vec3),
+    Sphere {
+        center: Vec3,
+        radius: f32,
+    },
+    /// The parallelogram A + α·ab + β·ad, α, β ∈ [0, 1).
+    Rect {
+        a: Vec3,
+        ab: Vec3,
+        ad: Vec3,
+    },
+}
+
+#[derive(Clone, Debug)]
+pub struct Light {
+    pub shape: LightShape,
+    pub color: Color,
+    pub samples: u32,
+    /// Rigid motion applied to `shape` (only when the shutter is open over moving things).
+    pub path: Option<MotionPath>,
+}
+
+impl Light {
+    pub fn is_area(&self) -> bool {
+        !matches!(self.shape, LightShape::Point(_))
+    }
+
+    /// The light's shape at scene time `t`.
+    #[inline]
+    pub fn at(&self, t: f32) -> LightShape {
+        let Some(path) = &self.path else {
+            return self.shape;
+        };
+        let m = path.at(t);
+        let pt = |p: Vec3| m.rotation * p + m.translation;
+        match self.shape {
+            LightShape::Point(p) => LightShape::Point(pt(p)),
+            LightShape::Sphere { center, radius } => LightShape::Sphere {
+                center: pt(center),
+                radius,
+            },
+            LightShape::Rect { a, ab, ad } => LightShape::Rect {
+                a: pt(a),
+                ab: m.rotation * ab,
+                ad: m.rotation * ad,
+            },
+        }
+    }
+}
+
+impl LightShape {
+    pub fn centre(&self) -> Vec3 {
+        match *self {
+            LightShape::Point(p) => p,
+            LightShape::Sphere { center, .. } => center,
+            LightShape::Rect { a, ab, ad } => a + (ab + ad) * 0.5,
+        }
+    }
+
+    /// A point on the light for unit-square sample `u`, as seen from `from`.
+    #[inline]
+    pub fn sample_point(&self, from: Vec3, u: [f32; 2]) -> Vec3 {
+        match *self {
+            LightShape::Point(p) => p,
+            LightShape::Sphere { center, radius } => {
+                // The disc through the centre facing the shaded point (thesis 3.1.1).
+                let to = center - from;
+                let len = to.length();
+                let axis = if len > 0.0 { to / len } else { Vec3::Z };
+                let (lx, ly) = orthonormal_basis(axis);
+                let [x, y] = concentric_disc(u);
+                center + (lx * x + ly * y) * radius
+            }
+            LightShape::Rect { a, ab, ad } => a + ab * u[0] + ad * u[1],
+        }
+    }
+
+    /// Distance along `ray` to the visible shape, if hit before `tmax`.
+    #[inline]
+    pub fn intersect(&self, ray: &Ray, tmax: f32) -> Option<f32> {
+        match *self {
+            LightShape::Point(_) => None,
+            LightShape::Sphere { center, radius } => {
+                SphereGeom { center, radius }.intersect(ray.o, ray.d, 0.0, tmax)
+            }
+            LightShape::Rect { a, ab, ad } => {
+                let rp = RayPrecomp::new(*ray);
+                let c = a + ab + ad;
+                let t1 = TriVerts([a, a + ab, c])
+                    .intersect(&rp, 0.0, tmax)
+                    .map(|h| h.t);
+                let tmax2 = t1.unwrap_or(tmax);
+                let t2 = TriVerts([a, c, a + ad])
+                    .intersect(&rp, 0.0, tmax2)
+                    .map(|h| h.t);
+                t2.or(t1)
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sphere_light_samples_lie_on_the_facing_disc() {
+        let s = LightShape::Sphere {
+            center: Vec3::new(0.0, 10.0, 0.0),
+            radius: 2.0,
+        };
+        let from = Vec3::new(3.0, 0.0, 1.0);
+        let axis = (Vec3::new(0.0, 10.0, 0.0) - from).normalize();
+        for i in 0..50 {
+            let u = [(i as f32 * 0.618) % 1.0, (i as f32 * 0.37) % 1.0];
+            let p = s.sample_point(from, u);
+            let off = p - Vec3::new(0.0, 10.0, 0.0);
+            assert!(off.dot(axis).abs() < 1e-5);
+            assert!(off.length() <= 2.0 + 1e-5);
+        }
+    }
+
+    #[test]
+    fn rectangle_light_is_hit_on_both_halves() {
+        let r = LightShape::Rect {
+            a: Vec3::new(-1.0, 5.0, -1.0),
+            ab: Vec3::new(2.0, 0.0, 0.0),
+            ad: Vec3::new(0.0, 0.0, 2.0),
+        };
+        for (x, z) in [(-0.5, -0.9), (0.9, 0.5), (0.0, 0.0)] {
+            let ray = Ray::new(Vec3::new(x, 0.0, z), Vec3::Y, 0.0);
+            let t = r.intersect(&ray, f32::INFINITY).unwrap();
+            assert!((t - 5.0).abs() < 1e-5);
+        }
+        let ray = Ray::new(Vec3::new(1.5, 0.0, 0.0), Vec3::Y, 0.0);
+        assert!(r.intersect(&ray, f32::INFINITY).is_none());
+        assert_eq!(r.centre(), Vec3::new(0.0, 5.0, 0.0));
+    }
+}

@@ -1,0 +1,48 @@
+//! The `--stats` JSON of a render (format of the engine issue).
+
+use crate::render::{RenderOutput, RenderScene};
+use serde_json::json;
+
+pub fn stats_json(scene: &RenderScene, out: &RenderOutput) -> serde_json::Value {
+    let c = &out.counters;
+    let kd = scene.surfaces.geom.kd_stats();
+    let (w, h) = (scene.camera.width as u64, scene.camera.height as u64);
+    json!({
+        "width": w,
+        "height": h,
+        "threads": out.threads,
+        "seed": scene.settings.seed,
+        "build_s": scene.build_s,
+        "render_s": out.render_s,
+        "rays": {
+            "primary": c.primary,
+            "shadow": c.shadow,
+            "probe": c.probe,
+            "reflected": c.reflected,
+            "refracted": c.refracted,
+            "mask": c.mask,
+            "total": c.total(),
+        },
+        "shadow_prediction": {
+            "probe_rays": c.probe,
+            "saved_rays": c.saved,
+            "lit": c.lit,
+            "shadowed": c.shadowed,
+            "penumbra": c.penumbra,
+        },
+        "motion_mask": {
+            "dynamic_pixels": out.dynamic_pixels,
+            "coverage": out.dynamic_pixels as f64 / (w * h) as f64,
+        },
+        "kdtree": {
+            "nodes": kd.nodes,
+            "leaves": kd.leaves,
+            "max_depth": kd.max_depth,
+            "prims": kd.prims,
+            "refs": kd.refs,
+            "bytes": kd.bytes,
+        },
+        "invalid_samples": c.invalid,
+        "dropped_triangles": scene.dropped_triangles,
+    })
+}

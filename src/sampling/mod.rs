@@ -1,0 +1,217 @@
+//! Samplers and sample warps. Every number comes from (pattern key, index, dimension):
+//! a pattern is the set of `n` points one effect uses at one place (a pixel's lens samples,
+//! a shading point's light samples), keyed by a hash of seed, pixel, sample and path, so
+//! images never depend on thread count or tile order.
+
+pub mod warp;
+
+use crate::scene::SamplerKind;
+
+/// A 64-bit mixer (splitmix64 finaliser).
+#[inline]
+pub fn mix64(mut z: u64) -> u64 {
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// Hash of a key and one more word.
+#[inline]
+pub fn hash2(a: u64, b: u64) -> u64 {
+    mix64(a ^ mix64(b.wrapping_add(0x9E37_79B9_7F4A_7C15)))
+}
+
+/// Uniform in [0, 1) from a hash (24 bits, exactly representable in f32).
+#[inline]
+pub fn unit(h: u64) -> f32 {
+    (h >> 40) as f32 * (1.0 / (1u64 << 24) as f32)
+}
+
+/// A pseudorandom permutation of 0..n (cycle-walking a bijective hash on the next power
+/// of two; Kensler 2013), so strata can be shuffled without storing them.
+#[inline]
+pub fn permute(i: u32, n: u32, seed: u64) -> u32 {
+    if n <= 1 {
+        return 0;
+    }
+    let mut mask = n - 1;
+    mask |= mask >> 1;
+    mask |= mask >> 2;
+    mask |= mask >> 4;
+    mask |= mask >> 8;
+    mask |= mask >> 16;
+    let s = seed as u32;
+    let mut x = i;
+    loop {
+        x ^= s;
+        x = x.wrapping_mul(0xe170_893d);
+        x ^= s >> 16;
+        x ^= (x & mask) >> 4;
+        x ^= s >> 8;
+        x = x.wrapping_mul(0x0929_eb3f);
+        x ^= s >> 23;
+        x ^= (x & mask) >> 1;
+        x = x.wrapping_mul(1 | s >> 27);
+        x = x.wrapping_mul(0x6935_fa69);
+        x ^= (x & mask) >> 11;
+        x = x.wrapping_mul(0x74dc_b303);
+        x ^= (x & mask) >> 2;
+        x = x.wrapping_mul(0x9e50_1cc3);
+        x ^= (x & mask) >> 2;
+        x = x.wrapping_mul(0xc860_a3df);
+        x &= mask;
+        x ^= x >> 5;
+        if x < n {
+            return x;
+        }
+    }
+}
+
+/// The `n` points of one effect at one place.
+#[derive(Clone, Copy, Debug)]
+pub struct Pattern {
+    pub kind: SamplerKind,
+    pub key: u64,
+    pub n: u32,
+}
+
+impl Pattern {
+    pub fn new(kind: SamplerKind, key: u64, n: u32) -> Self {
+        Pattern {
+            kind,
+            key,
+            n: n.max(1),
+        }
+    }
+
+    #[inline]
+    fn random(&self, i: u32, dim: u32) -> f32 {
+        unit(hash2(hash2(self.key, i as u64), dim as u64))
+    }
+
+    /// Coordinate `dim` of point `i`, in [0, 1). With `stratified`, each dimension is
+    /// stratified on its own with the strata shuffled per dimension (Cook 1986).
+    #[inline]
+    pub fn get1(&self, i: u32, dim: u32) -> f32 {
+        match self.kind {
+            SamplerKind::Random => self.random(i, dim),
+            SamplerKind::Stratified => {
+                let stratum = permute(i, self.n, hash2(self.key, 0x5157 + dim as u64));
+                ((stratum as f32 + self.random(i, dim)) / self.n as f32).min(ONE_MINUS_EPS)
+            }
+            SamplerKind::Sobol => {
+                if i < 1 << 16 && dim < 256 {
+                    sobol_burley::sample(i, dim, self.key as u32 ^ (self.key >> 32) as u32)
+                } else {
+                    self.random(i, dim)
+                }
+            }
+        }
+    }
+
+    /// Dimensions `dim`, `dim+1` of point `i` as one 2-D point. `stratified` uses a jittered
+    /// √n×√n grid when n is a square (cells in row-major order, so evenly spaced indices
+    /// are spread over the square) and Latin-hypercube strata otherwise.
+    #[inline]
+    pub fn get2(&self, i: u32, dim: u32) -> [f32; 2] {
+        match self.kind {
+            SamplerKind::Stratified => {
+                let m = (self.n as f64).sqrt() as u32;
+                if m * m == self.n && m > 1 {
+                    let (cx, cy) = (i % m, i / m);
+                    let inv = 1.0 / m as f32;
+                    [
+                        ((cx as f32 + self.random(i, dim)) * inv).min(ONE_MINUS_EPS),
+                        ((cy as f32 + self.random(i, dim + 1)) * inv).min(ONE_MINUS_EPS),
+                    ]
+                } else {
+                    [self.get1(i, dim), self.get1(i, dim + 1)]
+                }
+            }
+            _ => [self.get1(i, dim), self.get1(i, dim + 1)],
+        }
+    }
+
+    /// `p` indices out of `n` spread over the pattern: the first `p` of a Sobol sequence,
+    /// otherwise evenly spaced indices (spread over the rows and columns of the grid).
+    pub fn spread_index(&self, k: u32, p: u32) -> u32 {
+        match self.kind {
+            SamplerKind::Sobol => k,
+            _ => ((k as u64 * self.n as u64 + self.n as u64 / 2) / p.max(1) as u64) as u32,
+        }
+    }
+}
+
+/// Largest f32 below 1.
+pub const ONE_MINUS_EPS: f32 = 1.0 - f32::EPSILON / 2.0;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn permute_is_a_permutation() {
+        for n in [1u32, 2, 3, 7, 16, 17, 100, 1000] {
+            let mut seen = vec![false; n as usize];
+            for i in 0..n {
+                let p = permute(i, n, 12345);
+                assert!(p < n);
+                assert!(!seen[p as usize], "n={n}");
+                seen[p as usize] = true;
+            }
+        }
+    }
+
+    #[test]
+    fn stratified_1d_has_one_point_per_stratum() {
+        for n in [5u32, 16, 33] {
+            let p = Pattern::new(SamplerKind::Stratified, 99, n);
+            let mut seen = vec![0; n as usize];
+            for i in 0..n {
+                let u = p.get1(i, 3);
+                assert!((0.0..1.0).contains(&u));
+                seen[(u * n as f32) as usize] += 1;
+            }
+            assert!(seen.iter().all(|&c| c == 1), "{seen:?}");
+        }
+    }
+
+    #[test]
+    fn stratified_2d_square_fills_every_cell() {
+        let p = Pattern::new(SamplerKind::Stratified, 5, 49);
+        let mut seen = [0; 49];
+        for i in 0..49 {
+            let [x, y] = p.get2(i, 0);
+            seen[(y * 7.0) as usize * 7 + (x * 7.0) as usize] += 1;
+        }
+        assert!(seen.iter().all(|&c| c == 1));
+    }
+
+    #[test]
+    fn sobol_is_in_unit_interval_and_deterministic() {
+        let p = Pattern::new(SamplerKind::Sobol, 77, 64);
+        for i in 0..64 {
+            let a = p.get2(i, 0);
+            assert_eq!(a, p.get2(i, 0));
+            assert!(a.iter().all(|v| (0.0..1.0).contains(v)));
+        }
+    }
+
+    #[test]
+    fn spread_indices_are_distinct() {
+        for kind in [
+            SamplerKind::Random,
+            SamplerKind::Stratified,
+            SamplerKind::Sobol,
+        ] {
+            for (n, p) in [(48u32, 24u32), (48, 6), (9, 9), (32, 1), (5, 4)] {
+                let pat = Pattern::new(kind, 1, n);
+                let mut idx: Vec<u32> = (0..p).map(|k| pat.spread_index(k, p)).collect();
+                idx.sort();
+                idx.dedup();
+                assert_eq!(idx.len(), p as usize);
+                assert!(idx.iter().all(|&i| i < n));
+            }
+        }
+    }
+}

@@ -1,0 +1,154 @@
+//! Maps from the unit square to what the effects sample: lens disc, light disc and
+//! rectangle, glossy lobe offsets and the trapezoid shutter (thesis 3.1).
+
+use glam::Vec3;
+
+/// Uniform point on the unit disc (Shirley–Chiu concentric map: keeps strata compact).
+#[inline]
+pub fn concentric_disc(u: [f32; 2]) -> [f32; 2] {
+    let a = 2.0 * u[0] - 1.0;
+    let b = 2.0 * u[1] - 1.0;
+    if a == 0.0 && b == 0.0 {
+        return [0.0, 0.0];
+    }
+    let (r, phi) = if a.abs() > b.abs() {
+        (a, std::f32::consts::FRAC_PI_4 * (b / a))
+    } else {
+        (
+            b,
+            std::f32::consts::FRAC_PI_2 - std::f32::consts::FRAC_PI_4 * (a / b),
+        )
+    };
+    [r * phi.cos(), r * phi.sin()]
+}
+
+/// Two unit vectors perpendicular to unit `n` and to each other (Duff et al. 2017).
+#[inline]
+pub fn orthonormal_basis(n: Vec3) -> (Vec3, Vec3) {
+    let sign = 1.0f32.copysign(n.z);
+    let a = -1.0 / (sign + n.z);
+    let b = n.x * n.y * a;
+    (
+        Vec3::new(1.0 + sign * n.x * n.x * a, sign * b, -sign * n.x),
+        Vec3::new(b, sign + n.y * n.y * a, -n.y),
+    )
+}
+
+/// The trapezoid shutter of thesis 3.1.3 over `[open, close]`: the weight ramps up over
+/// the first `ramp` fraction, stays 1, and ramps down over the last `ramp` fraction.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ShutterCurve {
+    pub open: f32,
+    pub close: f32,
+    pub ramp: f32,
+}
+
+impl ShutterCurve {
+    /// Unnormalised weight at time `t`.
+    pub fn weight(&self, t: f32) -> f32 {
+        let len = self.close - self.open;
+        let x = (t - self.open) / len;
+        if !(0.0..=1.0).contains(&x) {
+            return 0.0;
+        }
+        let r = self.ramp;
+        if r <= 0.0 {
+            1.0
+        } else if x < r {
+            x / r
+        } else if x > 1.0 - r {
+            (1.0 - x) / r
+        } else {
+            1.0
+        }
+    }
+
+    /// Time with density ∝ weight, by inverting the trapezoid's CDF (the thesis draws the
+    /// same density by rejection; the inverse keeps the sampler's stratification).
+    pub fn sample(&self, u: f32) -> f32 {
+        let r = self.ramp as f64;
+        let u = u as f64;
+        let x = if r <= 0.0 {
+            u
+        } else {
+            let a = u * (1.0 - r);
+            if a < 0.5 * r {
+                (2.0 * r * a).sqrt()
+            } else if a < 1.0 - 1.5 * r {
+                a + 0.5 * r
+            } else {
+                1.0 - (2.0 * r * ((1.0 - r) - a).max(0.0)).sqrt()
+            }
+        };
+        let t = self.open as f64 + (self.close - self.open) as f64 * x;
+        (t as f32).clamp(self.open, self.close)
+    }
+
+    /// Fraction of the total shutter weight that falls in `[a, b]` (for tests and the mask).
+    pub fn weight_between(&self, a: f32, b: f32) -> f64 {
+        // Integrate the piecewise-linear weight exactly with enough midpoint steps per piece.
+        let n = 20000;
+        let (lo, hi) = (a.max(self.open) as f64, b.min(self.close) as f64);
+        if hi <= lo {
+            return 0.0;
+        }
+        let total = (self.close - self.open) as f64 * (1.0 - self.ramp as f64);
+        let h = (hi - lo) / n as f64;
+        let s: f64 = (0..n)
+            .map(|k| self.weight((lo + (k as f64 + 0.5) * h) as f32) as f64)
+            .sum();
+        s * h / total
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn concentric_disc_stays_in_the_disc_and_maps_the_centre() {
+        assert_eq!(concentric_disc([0.5, 0.5]), [0.0, 0.0]);
+        for i in 0..=20 {
+            for j in 0..=20 {
+                let p = concentric_disc([i as f32 / 20.0, j as f32 / 20.0]);
+                assert!(p[0] * p[0] + p[1] * p[1] <= 1.0 + 1e-6);
+            }
+        }
+    }
+
+    #[test]
+    fn basis_is_orthonormal() {
+        for n in [
+            Vec3::X,
+            Vec3::Y,
+            Vec3::Z,
+            -Vec3::Z,
+            Vec3::new(1.0, 2.0, -3.0).normalize(),
+        ] {
+            let (a, b) = orthonormal_basis(n);
+            assert!(a.dot(n).abs() < 1e-6 && b.dot(n).abs() < 1e-6 && a.dot(b).abs() < 1e-6);
+            assert!((a.length() - 1.0).abs() < 1e-6 && (b.length() - 1.0).abs() < 1e-6);
+        }
+    }
+
+    #[test]
+    fn shutter_sample_is_monotone_and_inside() {
+        let s = ShutterCurve {
+            open: 0.2,
+            close: 1.4,
+            ramp: 0.25,
+        };
+        let mut prev = s.open;
+        for i in 0..1000 {
+            let t = s.sample(i as f32 / 1000.0);
+            assert!(t >= prev && t <= s.close);
+            prev = t;
+        }
+        let b = ShutterCurve {
+            open: 0.0,
+            close: 1.0,
+            ramp: 0.0,
+        };
+        assert!((b.sample(0.3) - 0.3).abs() < 1e-6);
+    }
+}

@@ -1,0 +1,324 @@
+//! The scene description: a RAY file as plain data (what the parser returns, what the
+//! studio overrides, what tests build by hand). No render-time structures here.
+
+pub mod mesh;
+pub mod transform;
+
+use glam::Vec3;
+use std::path::PathBuf;
+use std::sync::Arc;
+
+pub use mesh::Mesh;
+pub use transform::Transform;
+
+/// Where an element stands in its file (1-based line and column), for later messages.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Loc {
+    pub line: usize,
+    pub col: usize,
+}
+
+/// Linear RGB.
+pub type Color = Vec3;
+
+/// A reflection or refraction component of a material.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Lobe {
+    pub color: Color,
+    pub samples: u32,
+    pub dispersion: f32,
+    pub highlight: f32,
+}
+
+impl Default for Lobe {
+    fn default() -> Self {
+        Lobe {
+            color: Color::ZERO,
+            samples: 1,
+            dispersion: 0.0,
+            highlight: 1.0,
+        }
+    }
+}
+
+impl Lobe {
+    /// Distributed (glossy or translucent) when it casts several perturbed rays.
+    pub fn is_distributed(&self) -> bool {
+        self.samples > 1 && self.dispersion > 0.0
+    }
+}
+
+/// An 8-bit image decoded to linear floats (no transfer curve, as the format says).
+#[derive(Clone, Debug, PartialEq)]
+pub struct TextureImage {
+    pub width: u32,
+    pub height: u32,
+    pub texels: Vec<Color>,
+}
+
+/// What multiplies Ambient and Diffuse.
+#[derive(Clone, Debug, PartialEq)]
+pub enum TextureDesc {
+    Image {
+        file: PathBuf,
+        image: Arc<TextureImage>,
+    },
+    Checker {
+        scale: f32,
+        colors: [Color; 2],
+    },
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct MaterialDesc {
+    pub name: String,
+    pub ambient: Color,
+    pub diffuse: Color,
+    pub specular: Color,
+    pub exponent: f32,
+    pub reflection: Lobe,
+    pub refraction: Lobe,
+    pub index: f32,
+    pub texture: Option<TextureDesc>,
+    pub loc: Loc,
+}
+
+impl MaterialDesc {
+    pub fn new(name: &str) -> Self {
+        MaterialDesc {
+            name: name.to_string(),
+            ambient: Color::ZERO,
+            diffuse: Color::ZERO,
+            specular: Color::ZERO,
+            exponent: 32.0,
+            reflection: Lobe::default(),
+            refraction: Lobe::default(),
+            index: 1.0,
+            texture: None,
+            loc: Loc::default(),
+        }
+    }
+}
+
+/// A triangle vertex as written: position, optional normal and (u, v).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct VertexDesc {
+    pub p: Vec3,
+    pub n: Option<Vec3>,
+    pub uv: Option<[f32; 2]>,
+}
+
+/// One key of a `<Motion>`: rigid transforms applied after the static ones.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MotionKey {
+    pub time: f32,
+    pub transforms: Vec<Transform>,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum ShapeKind {
+    Sphere { radius: f32 },
+    Triangle { vertices: [VertexDesc; 3] },
+    Model { file: PathBuf, mesh: Arc<Mesh> },
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct ShapeDesc {
+    pub kind: ShapeKind,
+    /// Index into `SceneDesc::materials`.
+    pub material: usize,
+    pub transforms: Vec<Transform>,
+    /// Two or more keys at increasing times; `None` for a static shape.
+    pub motion: Option<Vec<MotionKey>>,
+    pub loc: Loc,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum LightKind {
+    Point,
+    Sphere {
+        radius: f32,
+        samples: u32,
+    },
+    /// Vertices A, B, C, D as written (C = B + D − A).
+    Rectangle {
+        vertices: [Vec3; 4],
+        samples: u32,
+    },
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct LightDesc {
+    pub kind: LightKind,
+    pub color: Color,
+    pub transforms: Vec<Transform>,
+    pub motion: Option<Vec<MotionKey>>,
+    pub loc: Loc,
+}
+
+impl LightDesc {
+    /// Shadow samples the format asks of this light (1 for a point light).
+    pub fn samples(&self) -> u32 {
+        match self.kind {
+            LightKind::Point => 1,
+            LightKind::Sphere { samples, .. } | LightKind::Rectangle { samples, .. } => samples,
+        }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct CameraDesc {
+    pub position: Vec3,
+    pub look_at: Vec3,
+    pub up: Vec3,
+    /// Horizontal field of view, degrees.
+    pub fov: f32,
+    /// Lens focal length in scene units; `None` means 1.8 / tan(fov/2).
+    pub focal: Option<f32>,
+    pub loc: Loc,
+}
+
+impl Default for CameraDesc {
+    fn default() -> Self {
+        CameraDesc {
+            position: Vec3::ZERO,
+            look_at: Vec3::Z,
+            up: Vec3::Y,
+            fov: 60.0,
+            focal: None,
+            loc: Loc::default(),
+        }
+    }
+}
+
+impl CameraDesc {
+    pub fn focal_length(&self) -> f32 {
+        self.focal
+            .unwrap_or_else(|| 1.8 / (self.fov.to_radians() * 0.5).tan())
+    }
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct DepthOfFieldDesc {
+    pub distance: f32,
+    pub samples: u32,
+    pub fnumber: f32,
+    pub loc: Loc,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct MotionBlurDesc {
+    pub samples: u32,
+    pub open: f32,
+    pub close: f32,
+    pub ramp: f32,
+    pub fast: bool,
+    pub loc: Loc,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct SoftShadowsDesc {
+    pub prediction: f32,
+    pub loc: Loc,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SamplerKind {
+    Random,
+    Stratified,
+    Sobol,
+}
+
+impl SamplerKind {
+    pub const NAMES: [&'static str; 3] = ["random", "stratified", "sobol"];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            SamplerKind::Random => "random",
+            SamplerKind::Stratified => "stratified",
+            SamplerKind::Sobol => "sobol",
+        }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct RenderSettings {
+    pub width: u32,
+    pub height: u32,
+    pub aa: bool,
+    pub raytrace5d: bool,
+    pub samples: u32,
+    pub threads: u32,
+    pub depth: u32,
+    pub branching: u32,
+    pub kdtree: bool,
+    pub sampler: SamplerKind,
+    pub seed: u64,
+    pub camera: CameraDesc,
+    pub background: Color,
+    pub depth_of_field: Option<DepthOfFieldDesc>,
+    pub motion_blur: Option<MotionBlurDesc>,
+    pub soft_shadows: Option<SoftShadowsDesc>,
+    pub loc: Loc,
+}
+
+impl RenderSettings {
+    pub fn new(width: u32, height: u32) -> Self {
+        RenderSettings {
+            width,
+            height,
+            aa: false,
+            raytrace5d: false,
+            samples: 16,
+            threads: 0,
+            depth: 5,
+            branching: 1,
+            kdtree: true,
+            sampler: SamplerKind::Stratified,
+            seed: 0,
+            camera: CameraDesc::default(),
+            background: Color::ZERO,
+            depth_of_field: None,
+            motion_blur: None,
+            soft_shadows: None,
+            loc: Loc::default(),
+        }
+    }
+}
+
+/// A whole RAY file as data.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SceneDesc {
+    /// The RAY file this came from (relative paths inside it resolve against its folder).
+    pub source: PathBuf,
+    pub materials: Vec<MaterialDesc>,
+    pub shapes: Vec<ShapeDesc>,
+    pub lights: Vec<LightDesc>,
+    pub render: RenderSettings,
+}
+
+impl SceneDesc {
+    /// Every file the scene reads besides itself (models, textures), for the studio's watcher.
+    pub fn referenced_files(&self) -> Vec<PathBuf> {
+        let mut out = Vec::new();
+        for s in &self.shapes {
+            if let ShapeKind::Model { file, .. } = &s.kind {
+                out.push(file.clone());
+            }
+        }
+        for m in &self.materials {
+            if let Some(TextureDesc::Image { file, .. }) = &m.texture {
+                out.push(file.clone());
+            }
+        }
+        out.sort();
+        out.dedup();
+        out
+    }
+
+    /// True when some shape or light has a `<Motion>`.
+    pub fn has_dynamic_objects(&self) -> bool {
+        self.shapes.iter().any(|s| s.motion.is_some())
+            || self.lights.iter().any(|l| l.motion.is_some())
+    }
+}
