@@ -23,7 +23,7 @@ pub struct BatchRay {
 
 /// Decodes a ray batch; the length must be a whole number of records.
 pub fn decode_rays(bytes: &[u8]) -> Result<Vec<BatchRay>, String> {
-    if bytes.len() % RAY_RECORD_BYTES != 0 {
+    if !bytes.len().is_multiple_of(RAY_RECORD_BYTES) {
         return Err(format!(
             "ray file size {} is not a multiple of {RAY_RECORD_BYTES} bytes",
             bytes.len()

@@ -3,6 +3,9 @@
 //! Data flows one way: RAY text → [`scene::SceneDesc`] (plain data) → render-time
 //! structures (kd-tree, lights) → integrator → film → PNG/EXR or the studio's preview.
 
+// `!(x > y)` is how this code says "not greater, or NaN": the negation is deliberate.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 pub mod accel;
 pub mod film;
 pub mod format;

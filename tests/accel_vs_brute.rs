@@ -1,32 +1,13 @@
-//! The kd-tree must return exactly what testing every primitive returns: same prim, same t.
+//! The kd-tree must return exactly what testing every primitive returns: same prim, same t
+//! (closest hit) and the same answer for any-hit queries.
 
+mod common;
+use common::Rng;
 use glam::Vec3;
 use turboray::accel::{PrimSet, StaticGeometry};
 use turboray::geometry::{Ray, RayPrecomp, SphereGeom, TriVerts};
 
-/// Small deterministic generator for test data (splitmix64).
-struct Rng(u64);
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E3779B97F4A7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58476D1CE4E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D049BB133111EB);
-        z ^ (z >> 31)
-    }
-    fn f(&mut self) -> f32 {
-        (self.next() >> 40) as f32 / (1u64 << 24) as f32
-    }
-    fn v(&mut self, lo: f32, hi: f32) -> Vec3 {
-        Vec3::new(
-            lo + (hi - lo) * self.f(),
-            lo + (hi - lo) * self.f(),
-            lo + (hi - lo) * self.f(),
-        )
-    }
-}
-
-fn compare(prims: PrimSet, rays: &[Ray]) {
+fn compare(prims: PrimSet, rays: &[Ray], min_hits: usize) {
     let kd = StaticGeometry::new(prims.clone(), true);
     let brute = StaticGeometry::new(prims, false);
     let mut hits = 0;
@@ -40,7 +21,7 @@ fn compare(prims: PrimSet, rays: &[Ray]) {
             "ray {i}: {r:?}"
         );
         hits += b.is_some() as usize;
-        for tmax in [0.5f32, 2.0, 10.0] {
+        for tmax in [0.25f32, 1.0, 4.0] {
             assert_eq!(
                 kd.occluded(&rp, 0.0, tmax),
                 brute.occluded(&rp, 0.0, tmax),
@@ -49,8 +30,8 @@ fn compare(prims: PrimSet, rays: &[Ray]) {
         }
     }
     assert!(
-        hits > rays.len() / 20,
-        "too few hits ({hits}) for a meaningful comparison"
+        hits >= min_hits,
+        "only {hits} hits: the comparison would be too weak"
     );
 }
 
@@ -82,54 +63,117 @@ fn random_triangles_and_spheres() {
         });
     }
     let rays = random_rays(&mut rng, 4000, -15.0, 15.0);
-    compare(prims, &rays);
+    compare(prims, &rays, 1000);
 }
 
 #[test]
-fn debug_small() {
-    for n in [2usize, 3, 5, 10, 30, 100] {
-        let mut rng = Rng(7);
-        let mut prims = PrimSet::default();
-        for _ in 0..n {
-            let c = rng.v(-10.0, 10.0);
-            let s = 0.2 + 2.0 * rng.f();
-            prims
-                .tris
-                .push(TriVerts([c, c + rng.v(-s, s), c + rng.v(-s, s)]));
-        }
-        let kd = StaticGeometry::new(prims.clone(), true);
-        let brute = StaticGeometry::new(prims, false);
-        let rays = random_rays(&mut rng, 20000, -15.0, 15.0);
-        for r in &rays {
-            let rp = RayPrecomp::new(*r);
-            let a = kd.closest(&rp, 0.0, f32::INFINITY);
-            let b = brute.closest(&rp, 0.0, f32::INFINITY);
-            if a.map(|h| h.prim) != b.map(|h| h.prim) {
-                let dump = match &kd.accel {
-                    turboray::accel::Accel::KdTree(t) => t.debug_dump(),
-                    _ => String::new(),
-                };
-                panic!(
-                    "n={n} {:?} kd={a:?} brute={b:?} stats={:?}\n{dump}\n{:?}",
-                    r,
-                    kd.kd_stats(),
-                    brute.prims.tris
-                );
-            }
+fn axis_parallel_and_signed_zero_directions() {
+    let mut rng = Rng(11);
+    let mut prims = PrimSet::default();
+    // A grid of axis-aligned quads (flat boxes, shared edges on split planes).
+    for i in 0..20 {
+        for j in 0..20 {
+            let (x, z) = (i as f32, j as f32);
+            let y = ((i * 7 + j * 3) % 5) as f32;
+            prims.tris.push(TriVerts([
+                Vec3::new(x, y, z),
+                Vec3::new(x + 1.0, y, z),
+                Vec3::new(x + 1.0, y, z + 1.0),
+            ]));
+            prims.tris.push(TriVerts([
+                Vec3::new(x, y, z),
+                Vec3::new(x + 1.0, y, z + 1.0),
+                Vec3::new(x, y, z + 1.0),
+            ]));
         }
     }
+    let mut rays = Vec::new();
+    for _ in 0..3000 {
+        let o = Vec3::new(rng.f() * 22.0 - 1.0, 8.0, rng.f() * 22.0 - 1.0);
+        // Snap some origins to integer coordinates: exactly on split planes and edges.
+        let o = if rng.f() < 0.5 { o.round() } else { o };
+        let d = match rng.next() % 4 {
+            0 => Vec3::new(0.0, -1.0, 0.0),
+            1 => Vec3::new(-0.0, -1.0, 0.0),
+            2 => Vec3::new(0.0, -1.0, -0.0),
+            _ => Vec3::new(rng.f() - 0.5, -1.0, 0.0),
+        };
+        rays.push(Ray::new(o, d, 0.0));
+    }
+    // Rays lying in a split plane (y constant).
+    for k in 0..500 {
+        let y = (k % 5) as f32;
+        rays.push(Ray::new(
+            Vec3::new(-1.0, y, rng.f() * 20.0),
+            Vec3::new(1.0, 0.0, 0.0),
+            0.0,
+        ));
+    }
+    compare(prims, &rays, 2000);
 }
 
 #[test]
-#[ignore]
-fn print_bunny_stats() {
-    let mesh =
-        turboray::kernel::load_mesh(std::path::Path::new("/work/shared/models/bunny.obj")).unwrap();
-    let prims = PrimSet {
-        tris: turboray::kernel::mesh_triangles(&mesh),
+fn real_mesh_bunny() {
+    let mesh = turboray::kernel::load_mesh(std::path::Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/data/bunny.obj"
+    )))
+    .unwrap();
+    let tris = turboray::kernel::mesh_triangles(&mesh);
+    assert_eq!(tris.len(), 69451);
+    let mut rng = Rng(3);
+    let lo = Vec3::new(-0.095, 0.03, -0.062);
+    let hi = Vec3::new(0.062, 0.188, 0.059);
+    let mut rays = Vec::new();
+    // Rays from outside towards random points in the bounding box.
+    for _ in 0..1000 {
+        let o = (lo + hi) * 0.5 + (rng.v(-1.0, 1.0)).normalize() * 0.3;
+        let t = lo + (hi - lo) * rng.v(0.0, 1.0);
+        rays.push(Ray::new(o, t - o, 0.0));
+    }
+    // Rays from vertices of the mesh (on the surface) in random directions.
+    for _ in 0..600 {
+        let p = mesh.positions[(rng.next() % mesh.positions.len() as u64) as usize];
+        rays.push(Ray::new(p, rng.v(-1.0, 1.0), 0.0));
+    }
+    compare(
+        PrimSet {
+            tris,
+            spheres: Vec::new(),
+        },
+        &rays,
+        700,
+    );
+}
+
+#[test]
+fn straddling_primitive_found_early_is_not_returned_before_a_closer_one() {
+    // numerics.md §5(d): A crosses the ray beyond the first leaf's exit; B is closer.
+    let a = TriVerts([
+        Vec3::new(-0.5, -1.0, -1.0),
+        Vec3::new(1.5, -1.0, 1.0),
+        Vec3::new(1.5, 1.0, 0.0),
+    ]);
+    let mut prims = PrimSet {
+        tris: vec![a],
         spheres: vec![],
     };
-    let t = std::time::Instant::now();
+    for k in 0..40 {
+        // Clutter so the tree has several leaves along x.
+        let x = -0.4 + k as f32 * 0.05;
+        prims.tris.push(TriVerts([
+            Vec3::new(x, 2.0, 0.0),
+            Vec3::new(x + 0.01, 2.0, 0.0),
+            Vec3::new(x, 2.1, 0.0),
+        ]));
+    }
+    prims.tris.push(TriVerts([
+        Vec3::new(0.5, -0.1, -0.1),
+        Vec3::new(0.5, 0.1, -0.1),
+        Vec3::new(0.5, 0.0, 0.1),
+    ]));
+    let b_index = prims.tris.len() as u32 - 1;
     let kd = StaticGeometry::new(prims, true);
-    println!("{:?} {:?}", kd.kd_stats(), t.elapsed());
+    let r = RayPrecomp::new(Ray::new(Vec3::new(-2.0, 0.0, 0.0), Vec3::X, 0.0));
+    assert_eq!(kd.closest(&r, 0.0, f32::INFINITY).unwrap().prim, b_index);
 }

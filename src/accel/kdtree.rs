@@ -425,9 +425,6 @@ impl KdTree {
         let o = r.ray.o;
         let d = r.ray.d;
         loop {
-            if best < t0 {
-                break;
-            }
             let node = self.nodes[idx as usize];
             let axis = (node.flags & 3) as usize;
             if axis != 3 {
@@ -470,16 +467,23 @@ impl KdTree {
                     }
                 }
             }
-            if sp == 0 {
-                break;
+            // Next cell: skip those that start beyond the closest hit. Entries are not
+            // sorted by t0 (a ray in a split plane pushes a cell over the same interval),
+            // so a far entry is skipped, never taken as the end of the search.
+            loop {
+                if sp == 0 {
+                    return best;
+                }
+                sp -= 1;
+                let (n, a, b) = stack[sp];
+                if a <= best {
+                    idx = n;
+                    t0 = a;
+                    t1 = b;
+                    break;
+                }
             }
-            sp -= 1;
-            let (n, a, b) = stack[sp];
-            idx = n;
-            t0 = a;
-            t1 = b;
         }
-        best
     }
 
     /// Closest hit: `test(prim, tmax)` returns the prim's t if it is hit before `tmax`, and
@@ -499,25 +503,5 @@ impl KdTree {
     #[inline]
     pub fn any<F: FnMut(u32) -> f32>(&self, r: &RayPrecomp, tmin: f32, tmax: f32, test: F) -> bool {
         self.traverse(r, tmin, tmax, test, true) < tmax
-    }
-}
-
-impl KdTree {
-    #[doc(hidden)]
-    pub fn debug_dump(&self) -> String {
-        let mut s = format!("bounds {:?}\n", self.bounds);
-        for (i, n) in self.nodes.iter().enumerate() {
-            if n.flags & 3 == 3 {
-                s += &format!("{i}: leaf count {} data {}\n", n.flags >> 2, n.data);
-            } else {
-                s += &format!(
-                    "{i}: axis {} split {} above {}\n",
-                    n.flags & 3,
-                    f32::from_bits(n.data),
-                    n.flags >> 2
-                );
-            }
-        }
-        s
     }
 }

@@ -42,7 +42,8 @@ pub struct RayPrecomp {
 impl RayPrecomp {
     pub fn new(ray: Ray) -> Self {
         let d = ray.d;
-        let inv_d = Vec3::new(1.0 / d.x, 1.0 / d.y, 1.0 / d.z);
+        // One SIMD division for the three reciprocals.
+        let inv_d = Vec3::from(glam::Vec3A::ONE / glam::Vec3A::from(d));
         let neg = [inv_d.x < 0.0, inv_d.y < 0.0, inv_d.z < 0.0];
         let ad = d.abs();
         let kz = if ad.x > ad.y {

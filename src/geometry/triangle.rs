@@ -129,8 +129,8 @@ pub fn clip_triangle_bounds(tri: &TriVerts, b: &Aabb) -> Aabb {
     let mut poly = [DVec3::ZERO; 9];
     let mut tmp = [DVec3::ZERO; 9];
     let mut n = 3;
-    for k in 0..3 {
-        poly[k] = tri.0[k].as_dvec3();
+    for (p, v) in poly.iter_mut().zip(tri.0) {
+        *p = v.as_dvec3();
     }
     for axis in 0..3 {
         for side in 0..2 {

@@ -3,7 +3,7 @@
 //! translucency by perturbing the ideal direction, area lights seen with `highlight`.
 
 use super::counters::Counters;
-use super::prediction::ProbeSet;
+use super::prediction::SampleCache;
 use super::world::{HitKind, Interaction, RenderScene};
 use crate::geometry::robust::offset_ray_origin;
 use crate::geometry::Ray;
@@ -25,7 +25,7 @@ pub struct Tracer<'a> {
     /// Fraction of each area light's samples cast as probes, when prediction is on.
     pub prediction: Option<f32>,
     pub counters: Counters,
-    probes: ProbeSet,
+    samples: SampleCache,
 }
 
 /// Mirror of `d` about `n`.
@@ -91,7 +91,7 @@ impl<'a> Tracer<'a> {
             sampler: scene.settings.sampler,
             prediction: scene.settings.soft_shadows.as_ref().map(|s| s.prediction),
             counters: Counters::default(),
-            probes: ProbeSet::default(),
+            samples: SampleCache::default(),
         }
     }
 
@@ -267,22 +267,23 @@ impl<'a> Tracer<'a> {
             let s = if area { light.samples } else { 1 };
             let pattern = Pattern::new(self.sampler, hash2(key, TAG_LIGHT + li as u64), s);
             let w = light.color / s as f32;
+            let ls = shape.sampler(it.p);
             // Sample k: its unit direction and N·L, if it can light the point at all.
             let sample = |k: u32| -> Option<(Vec3, Vec3, f32)> {
                 let lp = if area {
-                    shape.sample_point(it.p, pattern.get2(k, 0))
+                    ls.point(pattern.get2(k, 0))
                 } else {
                     shape.centre()
                 };
-                let to = lp - it.p;
-                let l = to.normalize();
+                let l = (lp - it.p).normalize();
                 let ndl = ns.dot(l);
                 (ndl > 0.0 && ng.dot(l) > 0.0 && l.is_finite()).then_some((lp, l, ndl))
             };
-            let blocked = |lp: Vec3, l: Vec3, c: &mut Counters| -> bool {
+            // Every sample that is cast lies on the ng side, so one offset origin serves all.
+            let origin = offset_ray_origin(it.p, it.err, ng, ng);
+            let blocked = |lp: Vec3, c: &mut Counters| -> bool {
                 c.shadow += 1;
-                let o = offset_ray_origin(it.p, it.err, ng, l);
-                scene.occluded(&Ray::new(o, lp - o, time), 1.0)
+                scene.occluded(&Ray::new(origin, lp - origin, time), 1.0)
             };
             let mut add = |l: Vec3, ndl: f32| {
                 diffuse += w * ndl;
@@ -293,7 +294,7 @@ impl<'a> Tracer<'a> {
             let Some(fraction) = prediction else {
                 for k in 0..s {
                     if let Some((lp, l, ndl)) = sample(k) {
-                        if !blocked(lp, l, &mut self.counters) {
+                        if !blocked(lp, &mut self.counters) {
                             add(l, ndl);
                         }
                     }
@@ -301,20 +302,23 @@ impl<'a> Tracer<'a> {
                 continue;
             };
             // Shadow prediction (thesis 3.5): probes spread over the light decide first.
+            let mut cache = std::mem::take(&mut self.samples);
+            cache.reset(s);
+            for (k, e) in cache.samples.iter_mut().enumerate() {
+                if let Some((lp, l, ndl)) = sample(k as u32) {
+                    (e.point, e.dir, e.ndl, e.valid) = (lp, l, ndl, true);
+                }
+            }
             let probes = ((fraction * s as f32).round() as u32).clamp(1, s);
-            let mut set = std::mem::take(&mut self.probes);
-            set.reset(s);
             let (mut lit, mut cast) = (0u32, 0u32);
             for p in 0..probes {
-                let k = pattern.spread_index(p, probes);
-                if let Some((lp, l, _)) = sample(k) {
+                let e = &mut cache.samples[pattern.spread_index(p, probes) as usize];
+                e.probe = true;
+                if e.valid {
                     self.counters.probe += 1;
                     cast += 1;
-                    let visible = !blocked(lp, l, &mut self.counters);
-                    lit += visible as u32;
-                    set.mark(k, visible);
-                } else {
-                    set.mark(k, false);
+                    e.visible = !blocked(e.point, &mut self.counters);
+                    lit += e.visible as u32;
                 }
             }
             let all_lit = cast > 0 && lit == cast;
@@ -327,23 +331,20 @@ impl<'a> Tracer<'a> {
                 self.counters.penumbra += 1;
             }
             // Accumulate in sample order so that prediction="1" equals no prediction bit for bit.
-            for k in 0..s {
-                let Some((lp, l, ndl)) = sample(k) else {
-                    continue;
-                };
-                let visible = if set.is_probe(k) {
-                    set.visible(k)
+            for e in cache.samples.iter().filter(|e| e.valid) {
+                let visible = if e.probe {
+                    e.visible
                 } else if all_lit || all_shadowed {
                     self.counters.saved += 1;
                     all_lit
                 } else {
-                    !blocked(lp, l, &mut self.counters)
+                    !blocked(e.point, &mut self.counters)
                 };
                 if visible {
-                    add(l, ndl);
+                    add(e.dir, e.ndl);
                 }
             }
-            self.probes = set;
+            self.samples = cache;
         }
         (diffuse, specular)
     }

@@ -59,6 +59,27 @@ impl Light {
     }
 }
 
+/// Sample points of one light as seen from one shading point.
+#[derive(Clone, Copy, Debug)]
+pub struct LightSampler {
+    origin: Vec3,
+    u: Vec3,
+    v: Vec3,
+    disc: bool,
+}
+
+impl LightSampler {
+    #[inline]
+    pub fn point(&self, u: [f32; 2]) -> Vec3 {
+        if self.disc {
+            let [x, y] = concentric_disc(u);
+            self.origin + self.u * x + self.v * y
+        } else {
+            self.origin + self.u * u[0] + self.v * u[1]
+        }
+    }
+}
+
 impl LightShape {
     pub fn centre(&self) -> Vec3 {
         match *self {
@@ -68,22 +89,41 @@ impl LightShape {
         }
     }
 
-    /// A point on the light for unit-square sample `u`, as seen from `from`.
+    /// The light as sampled from `from`: a point and two spanning vectors. A sphere light
+    /// is sampled on the disc through its centre facing the shaded point (thesis 3.1.1).
     #[inline]
-    pub fn sample_point(&self, from: Vec3, u: [f32; 2]) -> Vec3 {
+    pub fn sampler(&self, from: Vec3) -> LightSampler {
         match *self {
-            LightShape::Point(p) => p,
+            LightShape::Point(p) => LightSampler {
+                origin: p,
+                u: Vec3::ZERO,
+                v: Vec3::ZERO,
+                disc: false,
+            },
             LightShape::Sphere { center, radius } => {
-                // The disc through the centre facing the shaded point (thesis 3.1.1).
                 let to = center - from;
                 let len = to.length();
                 let axis = if len > 0.0 { to / len } else { Vec3::Z };
                 let (lx, ly) = orthonormal_basis(axis);
-                let [x, y] = concentric_disc(u);
-                center + (lx * x + ly * y) * radius
+                LightSampler {
+                    origin: center,
+                    u: lx * radius,
+                    v: ly * radius,
+                    disc: true,
+                }
             }
-            LightShape::Rect { a, ab, ad } => a + ab * u[0] + ad * u[1],
+            LightShape::Rect { a, ab, ad } => LightSampler {
+                origin: a,
+                u: ab,
+                v: ad,
+                disc: false,
+            },
         }
+    }
+
+    /// A point on the light for unit-square sample `u`, as seen from `from`.
+    pub fn sample_point(&self, from: Vec3, u: [f32; 2]) -> Vec3 {
+        self.sampler(from).point(u)
     }
 
     /// Distance along `ray` to the visible shape, if hit before `tmax`.

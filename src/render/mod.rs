@@ -28,6 +28,7 @@ const TAG_TIME: u64 = 0x7173;
 const TAG_5D: u64 = 0x5D;
 
 /// How one render is run (not what it renders).
+#[derive(Default)]
 pub struct RenderJob<'a> {
     pub threads: usize,
     /// Progressive pass number: each pass draws fresh samples (pass 0 is the CLI's image).
@@ -36,17 +37,6 @@ pub struct RenderJob<'a> {
     pub progress: Option<&'a (dyn Fn(usize, usize) + Sync)>,
     /// Checked before every tile; true stops the render (the result is then partial).
     pub cancel: Option<&'a (dyn Fn() -> bool + Sync)>,
-}
-
-impl Default for RenderJob<'_> {
-    fn default() -> Self {
-        RenderJob {
-            threads: 0,
-            pass: 0,
-            progress: None,
-            cancel: None,
-        }
-    }
 }
 
 pub struct RenderOutput {

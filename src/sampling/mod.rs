@@ -86,7 +86,9 @@ impl Pattern {
 
     #[inline]
     fn random(&self, i: u32, dim: u32) -> f32 {
-        unit(hash2(hash2(self.key, i as u64), dim as u64))
+        unit(mix64(
+            self.key ^ ((i as u64) << 16 | dim as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15),
+        ))
     }
 
     /// Coordinate `dim` of point `i`, in [0, 1). With `stratified`, each dimension is
@@ -110,19 +112,20 @@ impl Pattern {
     }
 
     /// Dimensions `dim`, `dim+1` of point `i` as one 2-D point. `stratified` uses a jittered
-    /// √n×√n grid when n is a square (cells in row-major order, so evenly spaced indices
-    /// are spread over the square) and Latin-hypercube strata otherwise.
+    /// grid of a×b cells with a·b = n and a, b as close as n allows (cells in row-major
+    /// order, so evenly spaced indices are spread over the square), and Latin-hypercube
+    /// strata when n has no such factorisation (aspect above 4, e.g. primes).
     #[inline]
     pub fn get2(&self, i: u32, dim: u32) -> [f32; 2] {
         match self.kind {
             SamplerKind::Stratified => {
-                let m = (self.n as f64).sqrt() as u32;
-                if m * m == self.n && m > 1 {
-                    let (cx, cy) = (i % m, i / m);
-                    let inv = 1.0 / m as f32;
+                let a = grid_columns(self.n);
+                if a > 1 {
+                    let b = self.n / a;
+                    let (cx, cy) = (i % a, i / a);
                     [
-                        ((cx as f32 + self.random(i, dim)) * inv).min(ONE_MINUS_EPS),
-                        ((cy as f32 + self.random(i, dim + 1)) * inv).min(ONE_MINUS_EPS),
+                        ((cx as f32 + self.random(i, dim)) / a as f32).min(ONE_MINUS_EPS),
+                        ((cy as f32 + self.random(i, dim + 1)) / b as f32).min(ONE_MINUS_EPS),
                     ]
                 } else {
                     [self.get1(i, dim), self.get1(i, dim + 1)]
@@ -140,6 +143,19 @@ impl Pattern {
             _ => ((k as u64 * self.n as u64 + self.n as u64 / 2) / p.max(1) as u64) as u32,
         }
     }
+}
+
+/// Columns of the most nearly square a×b = n grid with b/a ≤ 4, or 1 if there is none.
+#[inline]
+pub fn grid_columns(n: u32) -> u32 {
+    let mut a = (n as f64).sqrt() as u32;
+    while a > 1 {
+        if n.is_multiple_of(a) {
+            return if n / a <= 4 * a { a } else { 1 };
+        }
+        a -= 1;
+    }
+    1
 }
 
 /// Largest f32 below 1.
@@ -183,6 +199,21 @@ mod tests {
         for i in 0..49 {
             let [x, y] = p.get2(i, 0);
             seen[(y * 7.0) as usize * 7 + (x * 7.0) as usize] += 1;
+        }
+        assert!(seen.iter().all(|&c| c == 1));
+    }
+
+    #[test]
+    fn rectangular_grids_fill_every_cell() {
+        assert_eq!(grid_columns(48), 6);
+        assert_eq!(grid_columns(32), 4);
+        assert_eq!(grid_columns(7), 1);
+        assert_eq!(grid_columns(2), 1);
+        let p = Pattern::new(SamplerKind::Stratified, 5, 48);
+        let mut seen = [0; 48];
+        for i in 0..48 {
+            let [x, y] = p.get2(i, 0);
+            seen[(y * 8.0) as usize * 6 + (x * 6.0) as usize] += 1;
         }
         assert!(seen.iter().all(|&c| c == 1));
     }

@@ -1,0 +1,200 @@
+//! Renders whose pixel values or ray counts are known exactly.
+
+mod common;
+use common::*;
+use glam::Vec3;
+
+#[test]
+fn analytic_pixel_is_ambient_plus_diffuse_times_n_dot_l() {
+    let text = r#"<TurboRAY>
+  <Materials><Material name="d">
+    <Ambient r="0.1" g="0.05" b="0.02"/> <Diffuse r="0.5" g="0.6" b="0.7"/>
+  </Material></Materials>
+  <Scene>
+    <Sphere radius="2" material="d"> <Translate x="0" y="0" z="10"/> </Sphere>
+    <PointLight> <Color r="1" g="1" b="1"/> <Translate x="3" y="4" z="0"/> </PointLight>
+  </Scene>
+  <Render width="9" height="9"/>
+</TurboRAY>"#;
+    let out = render_text(text, 1);
+    // The centre pixel's ray is exactly the view axis: it hits (0, 0, 8) with N = (0, 0, -1).
+    let n_dot_l = 8.0 / 89f32.sqrt();
+    let expect = Vec3::new(0.1, 0.05, 0.02) + Vec3::new(0.5, 0.6, 0.7) * n_dot_l;
+    let got = out.film.get(4, 4);
+    assert!(
+        (got - expect).abs().max_element() < 1e-6,
+        "{got} vs {expect}"
+    );
+    // A corner misses: background black.
+    assert_eq!(out.film.get(0, 0), Vec3::ZERO);
+    assert_eq!(out.counters.primary, 81);
+}
+
+#[test]
+fn camera_frame_shows_plus_x_on_the_left_from_minus_z() {
+    // Camera at −z looking at +z: a sphere at +x appears in the left half.
+    let text = r#"<TurboRAY>
+  <Materials><Material name="a"><Ambient r="1" g="1" b="1"/></Material></Materials>
+  <Scene> <Sphere radius="1" material="a"> <Translate x="3" y="0" z="0"/> </Sphere> </Scene>
+  <Render width="64" height="32"><Camera><Position x="0" y="0" z="-10"/><LookAt x="0" y="0" z="0"/></Camera></Render>
+</TurboRAY>"#;
+    let out = render_text(text, 1);
+    let left: f32 = (0..32).map(|x| out.film.get(x, 16).x).sum();
+    let right: f32 = (32..64).map(|x| out.film.get(x, 16).x).sum();
+    assert!(left > 0.0 && right == 0.0, "left {left} right {right}");
+}
+
+fn effects_scene() -> String {
+    r#"<TurboRAY>
+  <Materials>
+    <Material name="floor"><Ambient r="0.1" g="0.1" b="0.1"/><Diffuse r="0.6" g="0.6" b="0.6"/>
+      <Checker scale="8"><Color r="1" g="1" b="1"/><Color r="0.3" g="0.3" b="0.3"/></Checker></Material>
+    <Material name="gloss"><Diffuse r="0.2" g="0.1" b="0.1"/><Specular r="0.5" g="0.5" b="0.5"/>
+      <Reflection r="0.5" g="0.5" b="0.5" samples="4" dispersion="0.2" highlight="3"/></Material>
+    <Material name="glass"><Refraction r="0.9" g="0.9" b="0.9" index="1.5" samples="3" dispersion="0.1"/></Material>
+  </Materials>
+  <Scene>
+    <Triangle material="floor"><Vertex x="-50" y="0" z="-50"/><Vertex x="-50" y="0" z="50"/><Vertex x="50" y="0" z="50"/></Triangle>
+    <Triangle material="floor"><Vertex x="-50" y="0" z="-50"/><Vertex x="50" y="0" z="50"/><Vertex x="50" y="0" z="-50"/></Triangle>
+    <Sphere radius="2" material="gloss"><Translate x="-3" y="2" z="0"/></Sphere>
+    <Sphere radius="1.5" material="glass">
+      <Motion><Key time="0"><Translate x="2" y="1.5" z="-2"/></Key><Key time="1"><Translate x="4" y="1.5" z="0"/><RotateY angle="30"/></Key></Motion>
+    </Sphere>
+    <SphereLight radius="2" samples="6"><Color r="0.8" g="0.8" b="0.8"/><Translate x="-10" y="20" z="-10"/></SphereLight>
+    <RectangleLight samples="4"><Vertex x="5" y="15" z="-5"/><Vertex x="8" y="15" z="-5"/><Vertex x="8" y="15" z="-2"/><Vertex x="5" y="15" z="-2"/>
+      <Color r="0.5" g="0.5" b="0.5"/></RectangleLight>
+  </Scene>
+  <Render width="48" height="36" aa="1" depth="3" SAMPLER>
+    <Camera fov="50"><Position x="0" y="6" z="-16"/><LookAt x="0" y="1" z="0"/></Camera>
+    <DepthOfField distance="16" samples="2" fnumber="2"/>
+    <MotionBlur samples="3" ramp="0.2" fast="1"/>
+    <SoftShadows prediction="0.5"/>
+  </Render>
+</TurboRAY>"#
+        .to_string()
+}
+
+#[test]
+fn images_are_bit_identical_for_one_and_two_threads() {
+    for sampler in ["random", "stratified", "sobol"] {
+        for five_d in ["0", "1"] {
+            let text = effects_scene().replace(
+                "SAMPLER",
+                &format!(r#"sampler="{sampler}" raytrace5d="{five_d}" samples="8""#),
+            );
+            let a = render_text(&text, 1);
+            let b = render_text(&text, 2);
+            assert_eq!(a.film, b.film, "{sampler} 5d={five_d}");
+            assert_eq!(a.counters, b.counters, "{sampler} 5d={five_d}");
+            assert!(a.counters.reflected > 0 && a.counters.refracted > 0 && a.counters.probe > 0);
+        }
+    }
+}
+
+#[test]
+fn seed_changes_the_noise_and_only_the_noise() {
+    let text = effects_scene().replace("SAMPLER", "");
+    let a = render_text(&text, 2);
+    let b = render_text(&text.replace("depth=\"3\"", "depth=\"3\" seed=\"7\""), 2);
+    assert_ne!(a.film, b.film);
+    let mean = |f: &turboray::film::Film| {
+        f.pixels.iter().map(|p| p.mean.x as f64).sum::<f64>() / f.pixels.len() as f64
+    };
+    assert!((mean(&a.film) - mean(&b.film)).abs() < 0.01);
+}
+
+/// Every pixel sees a floor lit by one rectangle light of S samples, all above the floor.
+fn floor_scene(s: u32, extra: &str) -> String {
+    format!(
+        r#"<TurboRAY>
+  <Materials><Material name="f"><Diffuse r="0.5" g="0.5" b="0.5"/></Material></Materials>
+  <Scene>
+    <Triangle material="f"><Vertex x="-1000" y="0" z="-1000"/><Vertex x="-1000" y="0" z="1000"/><Vertex x="1000" y="0" z="1000"/></Triangle>
+    <Triangle material="f"><Vertex x="-1000" y="0" z="-1000"/><Vertex x="1000" y="0" z="1000"/><Vertex x="1000" y="0" z="-1000"/></Triangle>
+    <Sphere radius="1" material="f"><Translate x="0" y="2" z="0"/></Sphere>
+    <RectangleLight samples="{s}"><Vertex x="-2" y="10" z="-2"/><Vertex x="2" y="10" z="-2"/><Vertex x="2" y="10" z="2"/><Vertex x="-2" y="10" z="2"/>
+      <Color r="1" g="1" b="1"/></RectangleLight>
+  </Scene>
+  <Render width="20" height="16" {extra}>
+    <Camera fov="70"><Position x="0" y="9" z="-1"/><LookAt x="0" y="0" z="0"/></Camera>
+  </Render>
+</TurboRAY>"#
+    )
+}
+
+#[test]
+fn exact_shadow_ray_counts() {
+    // The sphere hides part of the floor but is itself lit from above by every sample
+    // only on its upper half; count rays on a floor-only view instead.
+    let text = floor_scene(9, "").replace(
+        r#"<Sphere radius="1" material="f"><Translate x="0" y="2" z="0"/></Sphere>"#,
+        "",
+    );
+    let out = render_text(&text, 2);
+    assert_eq!(out.counters.primary, 20 * 16);
+    assert_eq!(out.counters.shadow, 20 * 16 * 9);
+    let aa = render_text(&text.replace("height=\"16\"", "height=\"16\" aa=\"1\""), 2);
+    assert_eq!(aa.counters.primary, 20 * 16 * 16);
+    assert_eq!(aa.counters.shadow, 20 * 16 * 16 * 9);
+    let five = render_text(
+        &text.replace(
+            "height=\"16\"",
+            "height=\"16\" raytrace5d=\"1\" samples=\"5\"",
+        ),
+        2,
+    );
+    assert_eq!(five.counters.primary, 20 * 16 * 5);
+    assert_eq!(five.counters.shadow, 20 * 16 * 5 * 9);
+}
+
+#[test]
+fn prediction_of_one_equals_no_prediction_exactly() {
+    let base = floor_scene(16, "");
+    let with = base.replace("</Camera>", "</Camera><SoftShadows prediction=\"1\"/>");
+    let a = render_text(&base, 2);
+    let b = render_text(&with, 2);
+    assert_eq!(a.film, b.film);
+    assert_eq!(a.counters.shadow, b.counters.shadow);
+    assert_eq!(b.counters.probe, b.counters.shadow);
+    assert_eq!(b.counters.saved, 0);
+    assert_eq!(
+        b.counters.lit + b.counters.shadowed + b.counters.penumbra,
+        20 * 16
+    );
+}
+
+#[test]
+fn prediction_saves_rays_on_fully_lit_points() {
+    let base = floor_scene(16, "");
+    let half = base.replace("</Camera>", "</Camera><SoftShadows prediction=\"0.25\"/>");
+    let a = render_text(&base, 2);
+    let b = render_text(&half, 2);
+    let c = b.counters;
+    assert!(c.lit > 0 && c.penumbra > 0, "{c:?}");
+    // Every decision casts at most 4 probes (fewer where samples face away, on the sphere);
+    // what prediction saved plus what it cast is exactly what no prediction casts.
+    let decisions = c.lit + c.shadowed + c.penumbra;
+    assert_eq!(decisions, 20 * 16);
+    assert!(
+        c.probe <= 4 * decisions && c.probe >= 4 * decisions - 40,
+        "{c:?}"
+    );
+    assert!(c.saved > 0);
+    assert_eq!(c.shadow + c.saved, a.counters.shadow);
+}
+
+#[test]
+fn kdtree_off_gives_the_same_image() {
+    let text = effects_scene().replace("SAMPLER", "");
+    let a = render_text(&text, 2);
+    let b = render_text(&text.replace("depth=\"3\"", "depth=\"3\" kdtree=\"0\""), 2);
+    assert_eq!(a.film, b.film);
+}
+
+#[test]
+fn no_nan_reaches_the_film() {
+    let text = effects_scene().replace("SAMPLER", "");
+    let out = render_text(&text, 2);
+    assert_eq!(out.counters.invalid, 0);
+    assert!(out.film.pixels.iter().all(|p| p.mean.is_finite()));
+}
