@@ -406,7 +406,7 @@ impl KdTree {
 
     /// Visits leaves front to back along `[tmin, tmax)`. `leaf` tests a leaf's primitives
     /// and returns the current closest t (∞ if none); `stop_at_first` ends at any hit.
-    #[inline]
+    #[inline(always)]
     fn traverse<F: FnMut(u32) -> f32>(
         &self,
         r: &RayPrecomp,

@@ -64,29 +64,22 @@ impl Aabb {
         self.min.cmple(o.min).all() && self.max.cmpge(o.max).all()
     }
 
-    /// Clips `[tmin, tmax]` to the box. NaN slabs (origin on a plane, direction 0) leave the
-    /// interval unchanged; `t_far` is inflated by 1+2γ(3) so no hit on the boundary is lost.
+    /// Clips `[tmin, tmax]` to the box. An axis whose slab distances come out NaN (origin
+    /// on a slab plane, direction 0 on that axis) constrains nothing: the ray lies in a
+    /// face of the closed box. `t_far` is inflated by 1+2γ(3) so no boundary hit is lost
+    /// (Ize 2013). Three axes at once in SIMD lanes.
     #[inline]
     pub fn intersect(&self, r: &RayPrecomp, tmin: f32, tmax: f32) -> Option<(f32, f32)> {
-        let mut t0 = tmin;
-        let mut t1 = tmax;
-        let o = r.ray.o;
-        let scale = 1.0 + 2.0 * gamma(3);
-        for i in 0..3 {
-            let (lo, hi) = if r.neg[i] {
-                (self.max[i], self.min[i])
-            } else {
-                (self.min[i], self.max[i])
-            };
-            let tn = (lo - o[i]) * r.inv_d[i];
-            let tf = (hi - o[i]) * r.inv_d[i] * scale;
-            t0 = max_keep(t0, tn);
-            t1 = min_keep(t1, tf);
-            if t0 > t1 {
-                return None;
-            }
-        }
-        Some((t0, t1))
+        use glam::Vec3A;
+        let ta = (Vec3A::from(self.min) - r.o_a) * r.inv_a;
+        let tb = (Vec3A::from(self.max) - r.o_a) * r.inv_a;
+        let nan = ta.cmpne(ta) | tb.cmpne(tb);
+        let near = Vec3A::select(nan, Vec3A::splat(f32::NEG_INFINITY), ta.min(tb));
+        let far = Vec3A::select(nan, Vec3A::splat(f32::INFINITY), ta.max(tb));
+        let far = far * (1.0 + 2.0 * gamma(3));
+        let t0 = max_keep(tmin, near.max_element());
+        let t1 = min_keep(tmax, far.min_element());
+        (t0 <= t1).then_some((t0, t1))
     }
 }
 

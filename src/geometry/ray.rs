@@ -28,6 +28,9 @@ pub struct RayPrecomp {
     pub ray: Ray,
     /// 1/d per axis (±inf for zero components, keeping the sign of ±0).
     pub inv_d: Vec3,
+    /// Origin and 1/d in SIMD form for the slab test.
+    pub o_a: glam::Vec3A,
+    pub inv_a: glam::Vec3A,
     /// Signs taken from `inv_d` (Williams et al. 2005), so −0 behaves as negative.
     pub neg: [bool; 3],
     /// Watertight test: axis of largest |d| and the two others, winding preserved.
@@ -40,10 +43,12 @@ pub struct RayPrecomp {
 }
 
 impl RayPrecomp {
+    #[inline(always)]
     pub fn new(ray: Ray) -> Self {
         let d = ray.d;
         // One SIMD division for the three reciprocals.
-        let inv_d = Vec3::from(glam::Vec3A::ONE / glam::Vec3A::from(d));
+        let inv_a = glam::Vec3A::ONE / glam::Vec3A::from(d);
+        let inv_d = Vec3::from(inv_a);
         let neg = [inv_d.x < 0.0, inv_d.y < 0.0, inv_d.z < 0.0];
         let ad = d.abs();
         let kz = if ad.x > ad.y {
@@ -66,6 +71,8 @@ impl RayPrecomp {
         RayPrecomp {
             ray,
             inv_d,
+            o_a: glam::Vec3A::from(ray.o),
+            inv_a,
             neg,
             kx,
             ky,

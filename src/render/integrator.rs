@@ -123,7 +123,9 @@ impl<'a> Tracer<'a> {
         let tex = texture_at(&m.texture, it.uv);
         let mut c = m.ambient * tex;
         if m.diffuse != Vec3::ZERO || m.specular != Vec3::ZERO {
-            let (diffuse, specular) = self.direct(it, ng, ns, -d, m.exponent, ray.time, key);
+            let want_specular = m.specular != Vec3::ZERO;
+            let (diffuse, specular) =
+                self.direct(it, ng, ns, -d, m.exponent, want_specular, ray.time, key);
             c += m.diffuse * tex * diffuse + m.specular * specular;
         }
         if depth >= scene.settings.depth {
@@ -255,6 +257,7 @@ impl<'a> Tracer<'a> {
         ns: Vec3,
         v: Vec3,
         exponent: f32,
+        want_specular: bool,
         time: f32,
         key: u64,
     ) -> (Color, Color) {
@@ -287,8 +290,10 @@ impl<'a> Tracer<'a> {
             };
             let mut add = |l: Vec3, ndl: f32| {
                 diffuse += w * ndl;
-                let r = ns * (2.0 * ndl) - l;
-                specular += w * r.dot(v).max(0.0).powf(exponent);
+                if want_specular {
+                    let r = ns * (2.0 * ndl) - l;
+                    specular += w * r.dot(v).max(0.0).powf(exponent);
+                }
             };
             let prediction = self.prediction.filter(|_| area && s > 1);
             let Some(fraction) = prediction else {

@@ -73,15 +73,15 @@ pub struct Pattern {
     pub kind: SamplerKind,
     pub key: u64,
     pub n: u32,
+    /// Columns of the 2-D stratification grid (1: Latin hypercube instead).
+    cols: u32,
 }
 
 impl Pattern {
     pub fn new(kind: SamplerKind, key: u64, n: u32) -> Self {
-        Pattern {
-            kind,
-            key,
-            n: n.max(1),
-        }
+        let n = n.max(1);
+        let cols = if kind == SamplerKind::Stratified { grid_columns(n) } else { 1 };
+        Pattern { kind, key, n, cols }
     }
 
     #[inline]
@@ -119,7 +119,7 @@ impl Pattern {
     pub fn get2(&self, i: u32, dim: u32) -> [f32; 2] {
         match self.kind {
             SamplerKind::Stratified => {
-                let a = grid_columns(self.n);
+                let a = self.cols;
                 if a > 1 {
                     let b = self.n / a;
                     let (cx, cy) = (i % a, i / a);

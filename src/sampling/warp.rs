@@ -3,6 +3,16 @@
 
 use glam::Vec3;
 
+/// sin and cos of |x| ≤ π/4 by the Cephes single-precision polynomials (error ≈ 1e-7),
+/// several times cheaper than libm's range-reducing sincosf.
+#[inline]
+pub fn sincos_quarter(x: f32) -> (f32, f32) {
+    let z = x * x;
+    let s = x + x * z * (-1.666_665_5e-1 + z * (8.332_161e-3 + z * -1.951_529_6e-4));
+    let c = 1.0 - 0.5 * z + z * z * (4.166_664_6e-2 + z * (-1.388_731_6e-3 + z * 2.443_315_7e-5));
+    (s, c)
+}
+
 /// Uniform point on the unit disc (Shirley–Chiu concentric map: keeps strata compact).
 #[inline]
 pub fn concentric_disc(u: [f32; 2]) -> [f32; 2] {
@@ -11,15 +21,15 @@ pub fn concentric_disc(u: [f32; 2]) -> [f32; 2] {
     if a == 0.0 && b == 0.0 {
         return [0.0, 0.0];
     }
-    let (r, phi) = if a.abs() > b.abs() {
-        (a, std::f32::consts::FRAC_PI_4 * (b / a))
+    if a.abs() > b.abs() {
+        // φ = π/4 · b/a
+        let (s, c) = sincos_quarter(std::f32::consts::FRAC_PI_4 * (b / a));
+        [a * c, a * s]
     } else {
-        (
-            b,
-            std::f32::consts::FRAC_PI_2 - std::f32::consts::FRAC_PI_4 * (a / b),
-        )
-    };
-    [r * phi.cos(), r * phi.sin()]
+        // φ = π/2 − π/4 · a/b: cos φ = sin θ, sin φ = cos θ with θ = π/4 · a/b.
+        let (s, c) = sincos_quarter(std::f32::consts::FRAC_PI_4 * (a / b));
+        [b * s, b * c]
+    }
 }
 
 /// Two unit vectors perpendicular to unit `n` and to each other (Duff et al. 2017).
@@ -112,6 +122,35 @@ mod tests {
             for j in 0..=20 {
                 let p = concentric_disc([i as f32 / 20.0, j as f32 / 20.0]);
                 assert!(p[0] * p[0] + p[1] * p[1] <= 1.0 + 1e-6);
+            }
+        }
+    }
+
+    #[test]
+    fn quarter_sincos_matches_libm() {
+        for i in -1000..=1000 {
+            let x = std::f32::consts::FRAC_PI_4 * i as f32 / 1000.0;
+            let (s, c) = sincos_quarter(x);
+            assert!((s as f64 - (x as f64).sin()).abs() < 2e-7, "{x}");
+            assert!((c as f64 - (x as f64).cos()).abs() < 2e-7, "{x}");
+        }
+    }
+
+    #[test]
+    fn concentric_disc_follows_shirley_chiu() {
+        // r = max(|a|, |b|) and φ = π/4·b/a (or π/2 − π/4·a/b): the area-preserving map.
+        for i in 0..64 {
+            for j in 0..64 {
+                let u = [(i as f32 + 0.37) / 64.0, (j as f32 + 0.61) / 64.0];
+                let (a, b) = (2.0 * u[0] as f64 - 1.0, 2.0 * u[1] as f64 - 1.0);
+                let [x, y] = concentric_disc(u);
+                let (r, phi) = if a.abs() > b.abs() {
+                    (a, std::f64::consts::FRAC_PI_4 * b / a)
+                } else {
+                    (b, std::f64::consts::FRAC_PI_2 - std::f64::consts::FRAC_PI_4 * a / b)
+                };
+                assert!((x as f64 - r * phi.cos()).abs() < 1e-6);
+                assert!((y as f64 - r * phi.sin()).abs() < 1e-6);
             }
         }
     }
