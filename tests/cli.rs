@@ -14,7 +14,9 @@ fn tmp(name: &str) -> PathBuf {
 }
 
 fn scene(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes").join(name)
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenes")
+        .join(name)
 }
 
 #[test]
@@ -34,13 +36,17 @@ fn render_writes_png_and_stats() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let img = image::open(&out).unwrap().to_rgb8();
     assert_eq!(img.dimensions(), (640, 480));
-    let s: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
     for k in ["width", "height", "threads", "seed", "build_s", "render_s"] {
         assert!(s.get(k).is_some(), "{k}");
     }
     assert_eq!(s["rays"]["primary"], 640 * 480);
     let rays = &s["rays"];
-    let sum: u64 = ["primary", "shadow", "reflected", "refracted", "mask"].iter().map(|k| rays[k].as_u64().unwrap()).sum();
+    let sum: u64 = ["primary", "shadow", "reflected", "refracted", "mask"]
+        .iter()
+        .map(|k| rays[k].as_u64().unwrap())
+        .sum();
     assert_eq!(rays["total"].as_u64().unwrap(), sum);
     for k in ["probe_rays", "saved_rays", "lit", "shadowed", "penumbra"] {
         assert!(s["shadow_prediction"][k].is_u64());
@@ -64,9 +70,20 @@ fn render_writes_png_and_stats() {
 fn thesis_form_renders_like_render() {
     let a = tmp("a.png");
     let b = tmp("b.png");
-    let o = bin().arg(scene("mirror-spheres.ray")).arg(&a).output().unwrap();
+    let o = bin()
+        .arg(scene("mirror-spheres.ray"))
+        .arg(&a)
+        .output()
+        .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let o = bin().arg("render").arg(scene("mirror-spheres.ray")).arg("-o").arg(&b).arg("--quiet").output().unwrap();
+    let o = bin()
+        .arg("render")
+        .arg(scene("mirror-spheres.ray"))
+        .arg("-o")
+        .arg(&b)
+        .arg("--quiet")
+        .output()
+        .unwrap();
     assert!(o.status.success());
     assert!(o.stderr.is_empty(), "--quiet prints nothing");
     assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
@@ -75,7 +92,14 @@ fn thesis_form_renders_like_render() {
 #[test]
 fn exr_output_is_linear_float() {
     let out = tmp("g.exr");
-    let o = bin().arg("render").arg(scene("glass-sphere.ray")).arg("-o").arg(&out).arg("--quiet").output().unwrap();
+    let o = bin()
+        .arg("render")
+        .arg(scene("glass-sphere.ray"))
+        .arg("-o")
+        .arg(&out)
+        .arg("--quiet")
+        .output()
+        .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let img = image::open(&out).unwrap().to_rgb32f();
     assert_eq!(img.dimensions(), (640, 480));
@@ -86,23 +110,54 @@ fn bad_scene_exits_2_with_file_line_col() {
     let bad = tmp("bad.ray");
     std::fs::write(&bad, "<TurboRAY>\n  <Materials/>\n  <Scene>\n    <Sphere radius=\"-1\" material=\"x\"/>\n  </Scene>\n  <Render width=\"4\" height=\"4\"/>\n</TurboRAY>\n").unwrap();
     let out = tmp("never.png");
-    let o = bin().arg("render").arg(&bad).arg("-o").arg(&out).output().unwrap();
+    let o = bin()
+        .arg("render")
+        .arg(&bad)
+        .arg("-o")
+        .arg(&out)
+        .output()
+        .unwrap();
     assert_eq!(o.status.code(), Some(2));
     let err = String::from_utf8_lossy(&o.stderr);
     let first = err.lines().next().unwrap();
-    assert_eq!(first, format!("error: {}:4:13: `radius` of <Sphere> must be greater than 0, not -1", bad.display()));
+    assert_eq!(
+        first,
+        format!(
+            "error: {}:4:13: `radius` of <Sphere> must be greater than 0, not -1",
+            bad.display()
+        )
+    );
     assert!(!out.exists(), "no image for a refused scene");
 }
 
 #[test]
 fn unreadable_inputs_exit_2() {
     let out = tmp("x.png");
-    let o = bin().arg("render").arg("/nonexistent/scene.ray").arg("-o").arg(&out).output().unwrap();
+    let o = bin()
+        .arg("render")
+        .arg("/nonexistent/scene.ray")
+        .arg("-o")
+        .arg(&out)
+        .output()
+        .unwrap();
     assert_eq!(o.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&o.stderr).starts_with("error: /nonexistent/scene.ray: cannot read"));
-    let o = bin().arg("render").arg(std::env::temp_dir()).arg("-o").arg(&out).output().unwrap();
+    assert!(String::from_utf8_lossy(&o.stderr)
+        .starts_with("error: /nonexistent/scene.ray: cannot read"));
+    let o = bin()
+        .arg("render")
+        .arg(std::env::temp_dir())
+        .arg("-o")
+        .arg(&out)
+        .output()
+        .unwrap();
     assert_eq!(o.status.code(), Some(2));
-    let o = bin().arg("render").arg(scene("sharp-shadows.ray")).arg("-o").arg(tmp("x.bmp")).output().unwrap();
+    let o = bin()
+        .arg("render")
+        .arg(scene("sharp-shadows.ray"))
+        .arg("-o")
+        .arg(tmp("x.bmp"))
+        .output()
+        .unwrap();
     assert_eq!(o.status.code(), Some(2));
     let o = bin().arg("render").output().unwrap();
     assert_eq!(o.status.code(), Some(2), "usage error");
@@ -111,7 +166,11 @@ fn unreadable_inputs_exit_2() {
 #[test]
 fn trace_kernel_round_trip() {
     let mesh = tmp("quad.obj");
-    std::fs::write(&mesh, "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3\nf 1 3 4\n").unwrap();
+    std::fs::write(
+        &mesh,
+        "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3\nf 1 3 4\n",
+    )
+    .unwrap();
     let rays = tmp("q.rays");
     let mut bytes = Vec::new();
     // ox oy oz tmin dx dy dz tmax
@@ -128,7 +187,13 @@ fn trace_kernel_round_trip() {
     }
     std::fs::write(&rays, &bytes).unwrap();
     let hits = tmp("q.hits");
-    let o = bin().arg("trace").arg(&mesh).arg(&rays).arg(&hits).output().unwrap();
+    let o = bin()
+        .arg("trace")
+        .arg(&mesh)
+        .arg(&rays)
+        .arg(&hits)
+        .output()
+        .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let line = String::from_utf8_lossy(&o.stdout);
     let j: serde_json::Value = serde_json::from_str(line.trim()).unwrap();
@@ -147,13 +212,29 @@ fn trace_kernel_round_trip() {
     assert_eq!(rec(1), (1.0, 1));
     assert_eq!(rec(2), (f32::INFINITY, u32::MAX));
     assert_eq!(rec(3), (f32::INFINITY, u32::MAX));
-    let o = bin().arg("trace").arg(&mesh).arg(&rays).arg(&hits).arg("--occlusion").output().unwrap();
+    let o = bin()
+        .arg("trace")
+        .arg(&mesh)
+        .arg(&rays)
+        .arg(&hits)
+        .arg("--occlusion")
+        .output()
+        .unwrap();
     assert!(o.status.success());
     let h = std::fs::read(&hits).unwrap();
     let t = |i: usize| f32::from_le_bytes(h[8 * i..8 * i + 4].try_into().unwrap());
-    assert_eq!((t(0), t(1), t(2), t(3)), (0.0, 0.0, f32::INFINITY, f32::INFINITY));
+    assert_eq!(
+        (t(0), t(1), t(2), t(3)),
+        (0.0, 0.0, f32::INFINITY, f32::INFINITY)
+    );
     // A truncated ray file is bad input.
     std::fs::write(&rays, &bytes[..31]).unwrap();
-    let o = bin().arg("trace").arg(&mesh).arg(&rays).arg(&hits).output().unwrap();
+    let o = bin()
+        .arg("trace")
+        .arg(&mesh)
+        .arg(&rays)
+        .arg(&hits)
+        .output()
+        .unwrap();
     assert_eq!(o.status.code(), Some(2));
 }

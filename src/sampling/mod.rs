@@ -80,7 +80,11 @@ pub struct Pattern {
 impl Pattern {
     pub fn new(kind: SamplerKind, key: u64, n: u32) -> Self {
         let n = n.max(1);
-        let cols = if kind == SamplerKind::Stratified { grid_columns(n) } else { 1 };
+        let cols = if kind == SamplerKind::Stratified {
+            grid_columns(n)
+        } else {
+            1
+        };
         Pattern { kind, key, n, cols }
     }
 

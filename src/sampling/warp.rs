@@ -147,7 +147,10 @@ mod tests {
                 let (r, phi) = if a.abs() > b.abs() {
                     (a, std::f64::consts::FRAC_PI_4 * b / a)
                 } else {
-                    (b, std::f64::consts::FRAC_PI_2 - std::f64::consts::FRAC_PI_4 * a / b)
+                    (
+                        b,
+                        std::f64::consts::FRAC_PI_2 - std::f64::consts::FRAC_PI_4 * a / b,
+                    )
                 };
                 assert!((x as f64 - r * phi.cos()).abs() < 1e-6);
                 assert!((y as f64 - r * phi.sin()).abs() < 1e-6);

@@ -1,0 +1,348 @@
+//! Monte Carlo estimators against analytic values, with tolerances from their variance
+//! and fixed seeds.
+
+mod common;
+use common::*;
+use glam::Vec3;
+use turboray::render::integrator::perturb;
+use turboray::sampling::warp::ShutterCurve;
+use turboray::sampling::{unit, Pattern};
+use turboray::scene::SamplerKind;
+
+/// Quadrature over the unit disc in polar coordinates (midpoint rule, f64).
+fn disc_integral(f: impl Fn(f64, f64) -> f64, n: usize) -> f64 {
+    let mut s = 0.0;
+    for i in 0..n {
+        let r = (i as f64 + 0.5) / n as f64;
+        for j in 0..n {
+            let th = (j as f64 + 0.5) / n as f64 * std::f64::consts::TAU;
+            s += f(r * th.cos(), r * th.sin()) * r;
+        }
+    }
+    s * (1.0 / n as f64) * (std::f64::consts::TAU / n as f64) / std::f64::consts::PI
+}
+
+#[test]
+fn partly_hidden_sphere_light_matches_the_analytic_value() {
+    // P = origin on a floor (N = +y). Sphere light of radius R at height H: seen from P its
+    // sample disc is horizontal. An occluder at height h covers z < c, so the sample
+    // (x, H, z) is hidden iff z·h/H < c. Pixel value = Kd·C·E[vis·N·L].
+    let (r, hgt, h, c) = (2.0f64, 10.0f64, 5.0f64, 0.4f64);
+    let z0 = c * hgt / h;
+    let f = |x: f64, z: f64| hgt / (hgt * hgt + x * x + z * z).sqrt();
+    let g = |x: f64, z: f64| if z * r >= z0 { f(x * r, z * r) } else { 0.0 };
+    let mean = disc_integral(|x, z| g(x, z), 2000);
+    let mean_sq = disc_integral(|x, z| g(x, z).powi(2), 2000);
+    let var = mean_sq - mean * mean;
+    let samples = 65536u32;
+    let text = format!(
+        r#"<TurboRAY>
+  <Materials><Material name="d"><Diffuse r="1" g="1" b="1"/></Material></Materials>
+  <Scene>
+    <Triangle material="d"><Vertex x="-100" y="0" z="-100"/><Vertex x="-100" y="0" z="100"/><Vertex x="100" y="0" z="100"/></Triangle>
+    <Triangle material="d"><Vertex x="-100" y="0" z="-100"/><Vertex x="100" y="0" z="100"/><Vertex x="100" y="0" z="-100"/></Triangle>
+    <Triangle material="d"><Vertex x="-50" y="{h}" z="-50"/><Vertex x="50" y="{h}" z="-50"/><Vertex x="0" y="{h}" z="{c}"/></Triangle>
+    <Triangle material="d"><Vertex x="-50" y="{h}" z="-50"/><Vertex x="-50" y="{h}" z="{c}"/><Vertex x="0" y="{h}" z="{c}"/></Triangle>
+    <Triangle material="d"><Vertex x="50" y="{h}" z="-50"/><Vertex x="50" y="{h}" z="{c}"/><Vertex x="0" y="{h}" z="{c}"/></Triangle>
+    <SphereLight radius="{r}" samples="{samples}"><Color r="1" g="1" b="1"/><Translate x="0" y="{hgt}" z="0"/></SphereLight>
+  </Scene>
+  <Render width="3" height="3" depth="0" sampler="random" seed="5">
+    <Camera fov="10"><Position x="0" y="1" z="4"/><LookAt x="0" y="0" z="0"/></Camera>
+  </Render>
+</TurboRAY>"#
+    );
+    let out = render_text(&text, 1);
+    let got = out.film.get(1, 1).x as f64;
+    let sigma = (var / samples as f64).sqrt();
+    assert!(
+        (got - mean).abs() < 4.0 * sigma + 1e-5,
+        "estimate {got}, analytic {mean} ± {sigma}"
+    );
+    // The occluder really hides part of the light (not a trivial 0 or 1).
+    let unblocked = disc_integral(|x, z| f(x * r, z * r), 2000);
+    assert!(mean < 0.8 * unblocked && mean > 0.2 * unblocked);
+}
+
+/// Intensity-weighted second moment (about the centroid) of a film, in pixels².
+fn spread(film: &turboray::film::Film) -> (f64, f64, f64) {
+    let (mut s, mut sx, mut sy, mut sxx) = (0.0, 0.0, 0.0, 0.0);
+    for y in 0..film.height {
+        for x in 0..film.width {
+            let v = film.get(x, y).x as f64;
+            let (fx, fy) = (x as f64 + 0.5, y as f64 + 0.5);
+            s += v;
+            sx += v * fx;
+            sy += v * fy;
+            sxx += v * (fx * fx + fy * fy);
+        }
+    }
+    let (cx, cy) = (sx / s, sy / s);
+    (sxx / s - cx * cx - cy * cy, cx, cy)
+}
+
+#[test]
+fn depth_of_field_circle_of_confusion() {
+    // A tiny white sphere on the axis at distance Z; focus at F; lens radius R = focal/(2N).
+    // Its image is a disc of radius ρ = R·|1/F − 1/Z|·W/(2·tan(fov/2)) pixels, whose
+    // second moment about the centre is ρ²/2.
+    let (w, fov, focal, fnum, f_dist) = (81u32, 20.0f64, 4.0f64, 1.0f64, 20.0f64);
+    let lens_r = focal / (2.0 * fnum);
+    let sr = 0.15f64;
+    let scene = |z: f64| {
+        format!(
+            r#"<TurboRAY>
+  <Materials><Material name="w"><Ambient r="1" g="1" b="1"/></Material></Materials>
+  <Scene><Sphere radius="{sr}" material="w"><Translate x="0" y="0" z="{z}"/></Sphere></Scene>
+  <Render width="{w}" height="{w}" aa="1" sampler="sobol" depth="0">
+    <Camera fov="{fov}" focal="{focal}"/>
+    <DepthOfField distance="{f_dist}" samples="256" fnumber="{fnum}"/>
+  </Render>
+</TurboRAY>"#
+        )
+    };
+    let px = w as f64 / (2.0 * (fov.to_radians() / 2.0).tan());
+    for z in [f_dist, 14.0, 30.0] {
+        let film = render_text(&scene(z), 2).film;
+        let (m2, cx, cy) = spread(&film);
+        let rho = lens_r * (1.0 / f_dist - 1.0 / z).abs() * px;
+        // The sphere's own image and the pixel footprint add a small known spread.
+        let sphere_px = sr / z * px;
+        let expect = rho * rho / 2.0 + sphere_px * sphere_px / 2.0 + 1.0 / 6.0;
+        assert!(
+            (cx - w as f64 / 2.0).abs() < 0.05 && (cy - w as f64 / 2.0).abs() < 0.05,
+            "centroid {cx},{cy}"
+        );
+        if z == f_dist {
+            assert!(
+                (m2 / expect - 1.0).abs() < 0.1,
+                "in focus: second moment {m2}, expected {expect} px²"
+            );
+        } else {
+            assert!(rho > 4.0, "the test needs a visible blur, ρ = {rho}");
+            assert!(
+                (m2 / expect - 1.0).abs() < 0.05,
+                "z={z}: second moment {m2}, thin lens predicts {expect}"
+            );
+        }
+    }
+}
+
+#[test]
+fn moving_sphere_covers_a_pixel_for_its_shutter_weight() {
+    // The sphere moves along x from −L to +L over [0, 1]; the centre pixel's ray is covered
+    // while |x(t)| < r, i.e. for t in ((L − r)/2L, (L + r)/2L).
+    let (l, r, ramp) = (4.0f32, 1.0f32, 0.3f32);
+    let n = 4096u32;
+    let text = format!(
+        r#"<TurboRAY>
+  <Materials><Material name="w"><Ambient r="1" g="1" b="1"/></Material></Materials>
+  <Scene><Sphere radius="{r}" material="w"><Motion>
+    <Key time="0"><Translate x="{}" y="0" z="10"/></Key><Key time="1"><Translate x="{l}" y="0" z="10"/></Key>
+  </Motion></Sphere></Scene>
+  <Render width="3" height="3" depth="0" sampler="random" seed="9">
+    <MotionBlur samples="{n}" open="0" close="1" ramp="{ramp}"/>
+  </Render>
+</TurboRAY>"#,
+        -l
+    );
+    let got = render_text(&text, 1).film.get(1, 1).x as f64;
+    let curve = ShutterCurve {
+        open: 0.0,
+        close: 1.0,
+        ramp,
+    };
+    let p = curve.weight_between((l - r) / (2.0 * l), (l + r) / (2.0 * l));
+    let sigma = (p * (1.0 - p) / n as f64).sqrt();
+    assert!(
+        (got - p).abs() < 4.0 * sigma,
+        "covered {got}, trapezoid predicts {p} ± {sigma}"
+    );
+    // The ramp matters here: a box shutter would predict r/L.
+    assert!((p - (r / l) as f64).abs() > 4.0 * sigma);
+}
+
+#[test]
+fn shutter_samples_fit_the_trapezoid() {
+    let curve = ShutterCurve {
+        open: 0.5,
+        close: 2.5,
+        ramp: 0.25,
+    };
+    let n = 200_000u32;
+    let bins = 40usize;
+    let mut hist = vec![0u32; bins];
+    let pat = Pattern::new(SamplerKind::Random, 1234, n);
+    for i in 0..n {
+        let t = curve.sample(pat.get1(i, 0));
+        let b = (((t - 0.5) / 2.0) * bins as f32) as usize;
+        hist[b.min(bins - 1)] += 1;
+    }
+    let mut chi2 = 0.0;
+    for (k, &h) in hist.iter().enumerate() {
+        let a = 0.5 + 2.0 * k as f32 / bins as f32;
+        let b = 0.5 + 2.0 * (k + 1) as f32 / bins as f32;
+        let e = curve.weight_between(a, b) * n as f64;
+        chi2 += (h as f64 - e).powi(2) / e;
+    }
+    // χ² critical value for 39 degrees of freedom at p = 0.001.
+    assert!(chi2 < 72.05, "chi-square {chi2}");
+}
+
+#[test]
+fn glossy_lobe_has_the_dispersion_of_the_format() {
+    // P' = normalize(P + d·(x·Lx + y·Ly)), x, y uniform in [−½, ½]: the tangent offsets of
+    // P'/(P'·P) are d·x and d·y, with variance d²/12 each.
+    let p = Vec3::new(0.3, -0.5, 0.81).normalize();
+    let (lx, ly) = turboray::sampling::warp::orthonormal_basis(p);
+    let d = 0.5f32;
+    let n = 100_000;
+    let (mut sx, mut sxx, mut sy, mut syy) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+    for i in 0..n {
+        let h = turboray::sampling::hash2(77, i);
+        let w = perturb(p, d, [unit(h), unit(turboray::sampling::hash2(h, 1))]);
+        let q = w / w.dot(p) - p;
+        let (x, y) = (q.dot(lx) as f64, q.dot(ly) as f64);
+        assert!(x.abs() <= d as f64 / 2.0 + 1e-5 && y.abs() <= d as f64 / 2.0 + 1e-5);
+        sx += x;
+        sxx += x * x;
+        sy += y;
+        syy += y * y;
+    }
+    let var = (d * d) as f64 / 12.0;
+    // Standard error of a sample variance of a uniform: sqrt((μ4 − σ⁴)/n), μ4 = d⁴/80.
+    let se = (((d as f64).powi(4) / 80.0 - var * var) / n as f64).sqrt();
+    for (s, ss) in [(sx, sxx), (sy, syy)] {
+        let m = s / n as f64;
+        let v = ss / n as f64 - m * m;
+        assert!(m.abs() < 4.0 * (var / n as f64).sqrt());
+        assert!((v - var).abs() < 4.0 * se, "variance {v}, expected {var}");
+    }
+}
+
+fn camera_effects_scene(extra_render: &str, body: &str) -> String {
+    format!(
+        r#"<TurboRAY>
+  <Materials>
+    <Material name="f"><Ambient r="0.05" g="0.05" b="0.05"/><Diffuse r="0.7" g="0.7" b="0.7"/>
+      <Checker scale="6"><Color r="1" g="1" b="1"/><Color r="0.2" g="0.3" b="0.5"/></Checker></Material>
+    <Material name="b"><Ambient r="0.1" g="0.0" b="0.0"/><Diffuse r="0.8" g="0.2" b="0.1"/></Material>
+  </Materials>
+  <Scene>
+    <Triangle material="f"><Vertex x="-20" y="0" z="-20" u="0" v="0"/><Vertex x="-20" y="0" z="20" u="0" v="1"/><Vertex x="20" y="0" z="20" u="1" v="1"/></Triangle>
+    <Triangle material="f"><Vertex x="-20" y="0" z="-20" u="0" v="0"/><Vertex x="20" y="0" z="20" u="1" v="1"/><Vertex x="20" y="0" z="-20" u="1" v="0"/></Triangle>
+    <Sphere radius="1.2" material="b"><Motion><Key time="0"><Translate x="-2" y="1.2" z="1"/></Key><Key time="1"><Translate x="1.5" y="1.2" z="0"/></Key></Motion></Sphere>
+    <Sphere radius="0.8" material="b"><Translate x="2.5" y="0.8" z="3"/></Sphere>
+    <SphereLight radius="2" samples="4"><Color r="0.9" g="0.9" b="0.9"/><Translate x="-6" y="10" z="-6"/></SphereLight>
+  </Scene>
+  <Render width="24" height="18" depth="1" {extra_render}>
+    <Camera fov="45"><Position x="0" y="4" z="-9"/><LookAt x="0" y="1" z="1"/></Camera>
+    {body}
+  </Render>
+</TurboRAY>"#
+    )
+}
+
+/// Per-pixel mean luminance and the variance of that mean, from independent seeds.
+fn seeded_mean(render_attrs: &str, body: &str, seeds: u64) -> Vec<(f64, f64)> {
+    let films: Vec<_> = (0..seeds)
+        .map(|seed| {
+            render_text(
+                &camera_effects_scene(&format!(r#"{render_attrs} seed="{seed}""#), body),
+                2,
+            )
+            .film
+        })
+        .collect();
+    (0..films[0].pixels.len())
+        .map(|i| {
+            let v: Vec<f64> = films
+                .iter()
+                .map(|f| turboray::film::luminance(f.pixels[i].mean) as f64)
+                .collect();
+            let m = v.iter().sum::<f64>() / seeds as f64;
+            let var = v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (seeds as f64 - 1.0);
+            (m, var / seeds as f64)
+        })
+        .collect()
+}
+
+#[test]
+fn five_d_and_nested_converge_to_the_same_image() {
+    // Nested samples of one pixel are correlated (time samples share their AA and lens
+    // sample), so error bars come from independent seeds, not from one render's variance.
+    let body = r#"<DepthOfField distance="9" samples="4" fnumber="1.2"/><MotionBlur samples="4" ramp="0.2"/>"#;
+    let nested = seeded_mean(r#"aa="1" sampler="stratified""#, body, 16);
+    let five = seeded_mean(
+        r#"aa="1" raytrace5d="1" samples="1024" sampler="sobol""#,
+        body,
+        4,
+    );
+    let (mut z2, mut k) = (0.0, 0);
+    for ((a, va), (b, vb)) in nested.iter().zip(&five) {
+        if va + vb > 1e-12 {
+            z2 += (a - b).powi(2) / (va + vb);
+            k += 1;
+        } else {
+            assert!(
+                (a - b).abs() < 1e-4,
+                "constant pixels must agree: {a} vs {b}"
+            );
+        }
+    }
+    let mean_z2 = z2 / k as f64;
+    eprintln!("5D vs nested: mean z² = {mean_z2:.3} over {k} pixels");
+    // Unbiased: E[z²] ≈ 15/13 for a t statistic with 15 degrees of freedom. A bias of a
+    // few standard errors in many pixels would push it far above 1.6.
+    assert!(
+        k > 200 && mean_z2 < 1.6,
+        "mean z² = {mean_z2} over {k} pixels"
+    );
+}
+
+fn rmse(a: &turboray::film::Film, b: &turboray::film::Film) -> f64 {
+    let s: f64 = a
+        .pixels
+        .iter()
+        .zip(&b.pixels)
+        .map(|(p, q)| ((p.mean - q.mean).length_squared()) as f64)
+        .sum();
+    (s / a.pixels.len() as f64).sqrt()
+}
+
+#[test]
+fn stratified_and_sobol_beat_random_at_equal_samples() {
+    let body = r#"<DepthOfField distance="9" samples="16" fnumber="1.2"/><MotionBlur samples="16" ramp="0.2"/>"#;
+    let reference = render_text(
+        &camera_effects_scene(
+            r#"aa="1" raytrace5d="1" samples="4096" sampler="sobol" seed="99""#,
+            body,
+        ),
+        2,
+    )
+    .film;
+    let err = |sampler: &str| {
+        // Average over seeds so that one lucky seed cannot decide.
+        let mut e = 0.0;
+        for seed in 0..3 {
+            let f = render_text(
+                &camera_effects_scene(
+                    &format!(
+                        r#"aa="1" raytrace5d="1" samples="64" sampler="{sampler}" seed="{seed}""#
+                    ),
+                    body,
+                ),
+                2,
+            )
+            .film;
+            e += rmse(&f, &reference);
+        }
+        e / 3.0
+    };
+    let (random, stratified, sobol) = (err("random"), err("stratified"), err("sobol"));
+    eprintln!("RMSE at 64 spp: random {random:.5}, stratified {stratified:.5}, sobol {sobol:.5}");
+    assert!(
+        stratified < random * 0.9,
+        "stratified {stratified} vs random {random}"
+    );
+    assert!(sobol < random * 0.8, "sobol {sobol} vs random {random}");
+}
