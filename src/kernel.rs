@@ -63,6 +63,7 @@ pub struct TraceReport {
     pub build_s: f64,
     pub trace_s: f64,
     pub threads: usize,
+    pub kd: crate::accel::KdStats,
     pub hits: Vec<u8>,
 }
 
@@ -75,6 +76,11 @@ impl TraceReport {
         }
     }
 
+    /// kd-tree nodes and references plus the triangles' vertex data, per triangle.
+    pub fn bytes_per_triangle(&self) -> f64 {
+        (self.kd.bytes + self.tris * std::mem::size_of::<TriVerts>()) as f64 / self.tris.max(1) as f64
+    }
+
     pub fn json(&self) -> String {
         serde_json::json!({
             "tris": self.tris,
@@ -83,6 +89,9 @@ impl TraceReport {
             "trace_s": self.trace_s,
             "mrays_per_s": self.mrays_per_s(),
             "threads": self.threads,
+            "kd_nodes": self.kd.nodes,
+            "kd_refs": self.kd.refs,
+            "bytes_per_tri": self.bytes_per_triangle(),
         })
         .to_string()
     }
@@ -133,6 +142,7 @@ pub fn run(
         build_s,
         trace_s,
         threads,
+        kd: geom.kd_stats(),
         hits,
     })
 }

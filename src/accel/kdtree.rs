@@ -4,8 +4,11 @@
 
 use crate::geometry::{Aabb, RayPrecomp};
 
-/// Cost of one traversal step and of one primitive test (Wald–Havran 2006).
-pub const COST_TRAVERSAL: f32 = 15.0;
+/// Cost of one traversal step and of one primitive test. Wald–Havran (2006) use 15 : 20;
+/// on the bunny 45 : 20 gives the same trace speed (primary 7.2 vs 6.8 Mrays/s,
+/// incoherent 0.47 vs 0.49, one thread) with half the build time (0.40 vs 0.74 s) and
+/// 65 instead of 128 bytes per triangle.
+pub const COST_TRAVERSAL: f32 = 45.0;
 pub const COST_INTERSECT: f32 = 20.0;
 /// Cost factor of a split that leaves one side empty.
 pub const EMPTY_BONUS: f32 = 0.8;
@@ -100,6 +103,7 @@ const RIGHT: u8 = 2;
 struct Builder<'p, P: PrimBounds> {
     prims: &'p P,
     max_depth: usize,
+    kt: f32,
 }
 
 struct Split {
@@ -155,7 +159,7 @@ fn merge(a: Vec<Event>, b: Vec<Event>) -> Vec<Event> {
 
 impl<'p, P: PrimBounds> Builder<'p, P> {
     fn sah(&self, pl: f32, pr: f32, nl: usize, nr: usize) -> f32 {
-        let c = COST_TRAVERSAL + COST_INTERSECT * (pl * nl as f32 + pr * nr as f32);
+        let c = self.kt + COST_INTERSECT * (pl * nl as f32 + pr * nr as f32);
         if nl == 0 || nr == 0 {
             c * EMPTY_BONUS
         } else {
@@ -336,7 +340,11 @@ impl KdTree {
         } else {
             0
         };
-        let builder = Builder { prims, max_depth };
+        let builder = Builder {
+            prims,
+            max_depth,
+            kt: COST_TRAVERSAL,
+        };
         let mut flags = vec![BOTH; n_all];
         let root = if n > 0 {
             builder.build(bounds, ev, n, 0, &mut flags)
