@@ -78,7 +78,8 @@ impl TraceReport {
 
     /// kd-tree nodes and references plus the triangles' vertex data, per triangle.
     pub fn bytes_per_triangle(&self) -> f64 {
-        (self.kd.bytes + self.tris * std::mem::size_of::<TriVerts>()) as f64 / self.tris.max(1) as f64
+        (self.kd.bytes + self.tris * std::mem::size_of::<TriVerts>()) as f64
+            / self.tris.max(1) as f64
     }
 
     pub fn json(&self) -> String {

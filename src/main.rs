@@ -49,6 +49,28 @@ enum Command {
         #[arg(long, default_value_t = 1)]
         threads: usize,
     },
+    /// Benchmarks: `scenes` renders a folder of RAY files, `build` measures kd-tree builds.
+    Bench {
+        #[command(subcommand)]
+        what: BenchWhat,
+    },
+}
+
+#[derive(Subcommand)]
+enum BenchWhat {
+    /// Render every .ray file of a folder; prints a markdown table of times and rays.
+    Scenes {
+        #[arg(default_value = "scenes")]
+        dir: PathBuf,
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
+        /// Only scenes whose name contains this.
+        #[arg(long)]
+        only: Option<String>,
+    },
+    /// kd-tree build time and bytes per triangle on icospheres (5k to 1.3M triangles)
+    /// and on every .obj of MODELS.
+    Build { models: Option<PathBuf> },
 }
 
 /// Failure with its exit code: 2 for bad input, 1 for anything else.
@@ -215,6 +237,17 @@ fn main() -> ExitCode {
             occlusion,
             threads,
         } => run_trace(mesh, rays, output, *occlusion, *threads),
+        Command::Bench { what } => {
+            let table = match what {
+                BenchWhat::Scenes { dir, threads, only } => {
+                    turboray::bench::scenes(dir, *threads, only.as_deref()).map_err(bad_input)
+                }
+                BenchWhat::Build { models } => {
+                    turboray::bench::build(models.as_deref()).map_err(bad_input)
+                }
+            };
+            table.map(|t| print!("{t}"))
+        }
     });
     match result {
         Ok(Ok(())) => ExitCode::SUCCESS,
