@@ -16,3 +16,4 @@ pub mod render;
 pub mod report;
 pub mod sampling;
 pub mod scene;
+pub mod studio;

@@ -49,6 +49,19 @@ enum Command {
         #[arg(long, default_value_t = 1)]
         threads: usize,
     },
+    /// The terminal render studio: live preview of a RAY file, effect hotkeys, a render queue.
+    Studio {
+        scene: PathBuf,
+        /// Where queued renders are written (default: next to the scene).
+        #[arg(long)]
+        out_dir: Option<PathBuf>,
+        /// Colour output: auto (from COLORTERM), truecolor or 256.
+        #[arg(long, default_value = "auto")]
+        color: String,
+        /// Preview render threads (0 = one per core).
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
+    },
     /// Benchmarks: `scenes` renders a folder of RAY files, `build` measures kd-tree builds.
     Bench {
         #[command(subcommand)]
@@ -237,6 +250,30 @@ fn main() -> ExitCode {
             occlusion,
             threads,
         } => run_trace(mesh, rays, output, *occlusion, *threads),
+        Command::Studio {
+            scene,
+            out_dir,
+            color,
+            threads,
+        } => {
+            let color = match color.as_str() {
+                "auto" => None,
+                "truecolor" | "24bit" => Some(turboray::studio::preview::ColorMode::TrueColor),
+                "256" => Some(turboray::studio::preview::ColorMode::Ansi256),
+                other => {
+                    return Err(bad_input(format!(
+                        "--color {other}: use auto, truecolor or 256"
+                    )))
+                }
+            };
+            turboray::studio::run(turboray::studio::StudioOptions {
+                scene: scene.clone(),
+                out_dir: out_dir.clone(),
+                color,
+                threads: *threads,
+            })
+            .map_err(bad_input)
+        }
         Command::Bench { what } => {
             let table = match what {
                 BenchWhat::Scenes { dir, threads, only } => {

@@ -31,7 +31,7 @@ fn partly_hidden_sphere_light_matches_the_analytic_value() {
     let z0 = c * hgt / h;
     let f = |x: f64, z: f64| hgt / (hgt * hgt + x * x + z * z).sqrt();
     let g = |x: f64, z: f64| if z * r >= z0 { f(x * r, z * r) } else { 0.0 };
-    let mean = disc_integral(|x, z| g(x, z), 2000);
+    let mean = disc_integral(g, 2000);
     let mean_sq = disc_integral(|x, z| g(x, z).powi(2), 2000);
     let var = mean_sq - mean * mean;
     let samples = 65536u32;

@@ -64,7 +64,7 @@ fn plan(scene: &RenderScene, marked: bool) -> PixelPlan {
         _ => 1,
     };
     PixelPlan {
-        aa: if s.aa { 16 } else { 1 },
+        aa: if s.aa { scene.aa_samples } else { 1 },
         lens,
         times,
         five_d: s.raytrace5d.then_some(s.samples),
@@ -132,6 +132,10 @@ fn render_pixel(tr: &mut Tracer, x: u32, y: u32, marked: bool, base: u64) -> Pix
         let (fx, fy) = if p.aa == 16 {
             let j = jitter.get2(a, 0);
             (((a % 4) as f32 + j[0]) / 4.0, ((a / 4) as f32 + j[1]) / 4.0)
+        } else if scene.settings.aa {
+            // Fewer than 16 (a sample cap): uniform over the pixel, still unbiased.
+            let j = jitter.get2(a, 0);
+            (j[0], j[1])
         } else {
             (0.5, 0.5)
         };

@@ -254,6 +254,9 @@ pub struct RenderScene {
     pub static_time: f32,
     /// Area lights sampled over their area (false: a single ray to the centre).
     pub soft_shadows: bool,
+    /// Antialiasing samples per pixel when `aa` is on: the 4×4 grid, or fewer uniform
+    /// samples over the pixel under a sample cap (the studio's quick passes).
+    pub aa_samples: u32,
     pub dropped_triangles: usize,
     pub build_s: f64,
 }
@@ -459,6 +462,7 @@ impl RenderScene {
             shutter,
             static_time,
             soft_shadows: overrides.soft_shadows,
+            aa_samples: cap(16, c),
             dropped_triangles: dropped,
             build_s: t0.elapsed().as_secs_f64(),
         }

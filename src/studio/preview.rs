@@ -1,0 +1,160 @@
+//! The preview widget: two image rows per terminal cell with '▀' (foreground = upper
+//! pixel, background = lower), in truecolor or quantised to the xterm 256-colour cube.
+
+use crate::film::to_byte;
+use ratatui::buffer::Buffer;
+use ratatui::layout::Rect;
+use ratatui::style::Color;
+use ratatui::widgets::Widget;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ColorMode {
+    TrueColor,
+    Ansi256,
+}
+
+impl ColorMode {
+    /// COLORTERM=truecolor or 24bit means the terminal takes 24-bit colour.
+    pub fn detect() -> ColorMode {
+        match std::env::var("COLORTERM") {
+            Ok(v) if v.contains("truecolor") || v.contains("24bit") => ColorMode::TrueColor,
+            _ => ColorMode::Ansi256,
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            ColorMode::TrueColor => "truecolor",
+            ColorMode::Ansi256 => "256 colours",
+        }
+    }
+}
+
+/// An 8-bit RGB image to show.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct PreviewImage {
+    pub width: u32,
+    pub height: u32,
+    pub rgb: Vec<u8>,
+}
+
+impl PreviewImage {
+    pub fn from_film(f: &crate::film::Film) -> Self {
+        PreviewImage {
+            width: f.width,
+            height: f.height,
+            rgb: f.to_rgb8(),
+        }
+    }
+
+    fn at(&self, x: u32, y: u32) -> [u8; 3] {
+        let i = ((y * self.width + x) * 3) as usize;
+        [self.rgb[i], self.rgb[i + 1], self.rgb[i + 2]]
+    }
+}
+
+/// Nearest colour of the 6×6×6 cube and the 24 greys (xterm indices 16–255).
+pub fn ansi256(c: [u8; 3]) -> u8 {
+    let level = |v: u8| -> u8 {
+        if v < 48 {
+            0
+        } else if v < 115 {
+            1
+        } else {
+            (v - 35) / 40
+        }
+    };
+    let cube = [0u8, 95, 135, 175, 215, 255];
+    let (r, g, b) = (level(c[0]), level(c[1]), level(c[2]));
+    let cube_c = [cube[r as usize], cube[g as usize], cube[b as usize]];
+    let grey_i = ((c[0] as u32 + c[1] as u32 + c[2] as u32) / 3).saturating_sub(3) / 10;
+    let grey_i = grey_i.min(23) as u8;
+    let grey_v = 8 + 10 * grey_i;
+    let d = |a: [u8; 3], b: [u8; 3]| -> u32 {
+        a.iter()
+            .zip(b)
+            .map(|(&x, y)| (x as i32 - y as i32).pow(2) as u32)
+            .sum()
+    };
+    if d(c, [grey_v; 3]) < d(c, cube_c) {
+        232 + grey_i
+    } else {
+        16 + 36 * r + 6 * g + b
+    }
+}
+
+/// Size in pixels that fits `cols × 2·rows` with the image's aspect ratio.
+pub fn fit(width: u32, height: u32, cols: u16, rows: u16) -> (u32, u32) {
+    let (cw, ch) = (cols as f64, 2.0 * rows as f64);
+    if cw < 1.0 || ch < 1.0 {
+        return (1, 1);
+    }
+    let aspect = width as f64 / height as f64;
+    let (w, h) = if cw / ch > aspect {
+        (ch * aspect, ch)
+    } else {
+        (cw, cw / aspect)
+    };
+    ((w.floor() as u32).max(1), (h.floor() as u32).max(1))
+}
+
+pub struct Preview<'a> {
+    pub image: &'a PreviewImage,
+    pub mode: ColorMode,
+}
+
+impl Widget for Preview<'_> {
+    fn render(self, area: Rect, buf: &mut Buffer) {
+        let img = self.image;
+        if img.width == 0 || img.height == 0 {
+            return;
+        }
+        let color = |c: [u8; 3]| match self.mode {
+            ColorMode::TrueColor => Color::Rgb(c[0], c[1], c[2]),
+            ColorMode::Ansi256 => Color::Indexed(ansi256(c)),
+        };
+        // Centre the image in the area.
+        let cols = (img.width as u16).min(area.width);
+        let rows = (img.height.div_ceil(2) as u16).min(area.height);
+        let x0 = area.x + (area.width - cols) / 2;
+        let y0 = area.y + (area.height - rows) / 2;
+        for row in 0..rows {
+            for col in 0..cols {
+                let top = img.at(col as u32, 2 * row as u32);
+                let bottom = if 2 * row as u32 + 1 < img.height {
+                    img.at(col as u32, 2 * row as u32 + 1)
+                } else {
+                    [0, 0, 0]
+                };
+                if let Some(cell) = buf.cell_mut((x0 + col, y0 + row)) {
+                    cell.set_char('▀').set_fg(color(top)).set_bg(color(bottom));
+                }
+            }
+        }
+    }
+}
+
+/// Quantises a linear colour the way the film's 8-bit output does.
+pub fn rgb8(c: glam::Vec3) -> [u8; 3] {
+    [to_byte(c.x), to_byte(c.y), to_byte(c.z)]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fit_keeps_the_aspect_ratio() {
+        assert_eq!(fit(800, 600, 80, 30), (80, 60));
+        assert_eq!(fit(800, 600, 200, 30), (80, 60));
+        assert_eq!(fit(640, 480, 40, 100), (40, 30));
+    }
+
+    #[test]
+    fn ansi256_maps_primaries_and_greys() {
+        assert_eq!(ansi256([0, 0, 0]), 16);
+        assert_eq!(ansi256([255, 255, 255]), 231);
+        assert_eq!(ansi256([255, 0, 0]), 196);
+        assert!((232..=255).contains(&ansi256([128, 128, 128])));
+    }
+}

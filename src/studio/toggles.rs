@@ -1,0 +1,162 @@
+//! Effect switches of the studio. They change a copy of the scene description, never the
+//! file; an effect the file does not use cannot be switched on.
+
+use crate::render::RenderOverrides;
+use crate::scene::SceneDesc;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Effect {
+    Antialiasing,
+    SoftShadows,
+    Prediction,
+    Glossy,
+    Translucency,
+    DepthOfField,
+    MotionBlur,
+    MotionMask,
+    FiveD,
+    KdTree,
+}
+
+impl Effect {
+    pub const ALL: [Effect; 10] = [
+        Effect::Antialiasing,
+        Effect::SoftShadows,
+        Effect::Prediction,
+        Effect::Glossy,
+        Effect::Translucency,
+        Effect::DepthOfField,
+        Effect::MotionBlur,
+        Effect::MotionMask,
+        Effect::FiveD,
+        Effect::KdTree,
+    ];
+
+    pub fn key(self) -> char {
+        match self {
+            Effect::Antialiasing => 'a',
+            Effect::SoftShadows => 's',
+            Effect::Prediction => 'p',
+            Effect::Glossy => 'g',
+            Effect::Translucency => 't',
+            Effect::DepthOfField => 'd',
+            Effect::MotionBlur => 'm',
+            Effect::MotionMask => 'f',
+            Effect::FiveD => '5',
+            Effect::KdTree => 'k',
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Effect::Antialiasing => "antialiasing",
+            Effect::SoftShadows => "soft shadows",
+            Effect::Prediction => "prediction",
+            Effect::Glossy => "glossy",
+            Effect::Translucency => "translucency",
+            Effect::DepthOfField => "depth of field",
+            Effect::MotionBlur => "motion blur",
+            Effect::MotionMask => "motion mask",
+            Effect::FiveD => "5D",
+            Effect::KdTree => "kd-tree",
+        }
+    }
+
+    pub fn from_key(c: char) -> Option<Effect> {
+        Effect::ALL.into_iter().find(|e| e.key() == c)
+    }
+
+    fn index(self) -> usize {
+        Effect::ALL.iter().position(|&e| e == self).unwrap_or(0)
+    }
+}
+
+/// Which effects the user has switched off (all on by default: the file decides).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Toggles {
+    off: [bool; 10],
+}
+
+impl Toggles {
+    pub fn toggle(&mut self, e: Effect) {
+        self.off[e.index()] = !self.off[e.index()];
+    }
+
+    pub fn is_on(&self, e: Effect) -> bool {
+        !self.off[e.index()]
+    }
+
+    /// Does the scene use this effect at all (so that the switch means something)?
+    pub fn available(desc: &SceneDesc, e: Effect) -> bool {
+        let r = &desc.render;
+        match e {
+            Effect::Antialiasing => r.aa,
+            Effect::SoftShadows => desc.lights.iter().any(|l| l.samples() > 1),
+            Effect::Prediction => r.soft_shadows.is_some(),
+            Effect::Glossy => desc.materials.iter().any(|m| m.reflection.is_distributed()),
+            Effect::Translucency => desc.materials.iter().any(|m| m.refraction.is_distributed()),
+            Effect::DepthOfField => r.depth_of_field.is_some(),
+            Effect::MotionBlur => r.motion_blur.is_some(),
+            Effect::MotionMask => r.motion_blur.as_ref().is_some_and(|m| m.fast),
+            Effect::FiveD => true,
+            Effect::KdTree => r.kdtree,
+        }
+    }
+
+    /// The state shown for an effect: on, off, or not in this scene.
+    pub fn state(&self, desc: &SceneDesc, e: Effect) -> &'static str {
+        // 5D is a mode, not an effect: its switch flips the file's choice.
+        let five_d_on = desc.render.raytrace5d == self.is_on(Effect::FiveD);
+        match (Self::available(desc, e), e) {
+            (_, Effect::FiveD) if five_d_on => "on",
+            (_, Effect::FiveD) => "off",
+            (false, _) => "n/a",
+            (true, _) if self.is_on(e) => "on",
+            _ => "off",
+        }
+    }
+
+    /// The description as rendered with these switches, and the overrides it needs.
+    pub fn apply(&self, desc: &SceneDesc) -> (SceneDesc, RenderOverrides) {
+        let mut d = desc.clone();
+        let mut o = RenderOverrides::default();
+        let r = &mut d.render;
+        if !self.is_on(Effect::Antialiasing) {
+            r.aa = false;
+        }
+        if !self.is_on(Effect::SoftShadows) {
+            o.soft_shadows = false;
+        }
+        if !self.is_on(Effect::Prediction) {
+            r.soft_shadows = None;
+        }
+        if !self.is_on(Effect::DepthOfField) {
+            r.depth_of_field = None;
+        }
+        if !self.is_on(Effect::MotionMask) {
+            if let Some(m) = &mut r.motion_blur {
+                m.fast = false;
+            }
+        }
+        if !self.is_on(Effect::MotionBlur) {
+            r.motion_blur = None;
+        }
+        if !self.is_on(Effect::FiveD) {
+            r.raytrace5d = !r.raytrace5d;
+        }
+        if !self.is_on(Effect::KdTree) {
+            r.kdtree = false;
+        }
+        for m in &mut d.materials {
+            if !self.is_on(Effect::Glossy) {
+                m.reflection.samples = 1;
+                m.reflection.dispersion = 0.0;
+            }
+            if !self.is_on(Effect::Translucency) {
+                m.refraction.samples = 1;
+                m.refraction.dispersion = 0.0;
+            }
+        }
+        (d, o)
+    }
+}

@@ -1,0 +1,212 @@
+//! The studio end to end, as a person uses it: the real binary in tmux, driven with
+//! send-keys and read with capture-pane.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::{Duration, Instant};
+
+struct Session {
+    name: String,
+}
+
+impl Session {
+    fn tmux(&self, args: &[&str]) -> String {
+        let o = Command::new("tmux").args(args).output().expect("tmux runs");
+        String::from_utf8_lossy(&o.stdout).into_owned()
+    }
+    fn screen(&self) -> String {
+        self.tmux(&["capture-pane", "-p", "-t", &self.name])
+    }
+    fn screen_colors(&self) -> String {
+        self.tmux(&["capture-pane", "-p", "-e", "-t", &self.name])
+    }
+    fn keys(&self, k: &str) {
+        self.tmux(&["send-keys", "-t", &self.name, k]);
+    }
+    /// Polls the screen until `pred` holds (or fails after `secs`).
+    fn wait(&self, what: &str, secs: u64, pred: impl Fn(&str) -> bool) -> String {
+        let t = Instant::now();
+        loop {
+            let s = self.screen();
+            if pred(&s) {
+                return s;
+            }
+            if t.elapsed() > Duration::from_secs(secs) {
+                panic!("timed out waiting for {what}; screen:\n{s}");
+            }
+            std::thread::sleep(Duration::from_millis(100));
+        }
+    }
+    fn alive(&self) -> bool {
+        Command::new("tmux")
+            .args(["has-session", "-t", &self.name])
+            .status()
+            .is_ok_and(|s| s.success())
+    }
+}
+
+impl Drop for Session {
+    fn drop(&mut self) {
+        let _ = Command::new("tmux")
+            .args(["kill-session", "-t", &self.name])
+            .status();
+    }
+}
+
+fn scene(bg: &str) -> String {
+    std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/scenes/sharp-shadows.ray"
+    ))
+    .unwrap()
+    .replace(
+        r#"<Background r="0.05" g="0.05" b="0.08"/>"#,
+        &format!(r#"<Background {bg}/>"#),
+    )
+    .replace(r#"width="640" height="480""#, r#"width="320" height="240""#)
+}
+
+fn preview_colors(s: &Session) -> String {
+    // Only the preview pane's escapes: the lines carry the half-blocks.
+    s.screen_colors()
+        .lines()
+        .filter(|l| l.contains('▀'))
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+#[test]
+fn studio_in_tmux() {
+    if Command::new("tmux").arg("-V").output().is_err() {
+        panic!("tmux is needed for this test (.ci/run installs it)");
+    }
+    let dir: PathBuf = std::env::temp_dir().join(format!("turboray-tmux-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("s.ray");
+    std::fs::write(&file, scene(r#"r="0.9" g="0.1" b="0.1""#)).unwrap();
+    let bin = env!("CARGO_BIN_EXE_turboray");
+    let s = Session {
+        name: format!("turboray-{}", std::process::id()),
+    };
+    let cmd = format!(
+        "cd {} && COLORTERM=truecolor {} studio s.ray --threads 1",
+        dir.display(),
+        bin
+    );
+    let ok = Command::new("tmux")
+        .args([
+            "new-session",
+            "-d",
+            "-s",
+            &s.name,
+            "-x",
+            "100",
+            "-y",
+            "30",
+            &cmd,
+        ])
+        .status()
+        .unwrap();
+    assert!(ok.success());
+
+    // The first preview appears.
+    s.wait("first preview", 20, |t| {
+        t.contains('▀') && t.contains("watching")
+    });
+    let before = preview_colors(&s);
+
+    // An edit changes it.
+    std::fs::write(&file, scene(r#"r="0.1" g="0.1" b="0.9""#)).unwrap();
+    let t = Instant::now();
+    while preview_colors(&s) == before {
+        assert!(
+            t.elapsed() < Duration::from_secs(20),
+            "the edit did not change the preview"
+        );
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    let blue = preview_colors(&s);
+
+    // An invalid edit shows FILE:LINE:COL and keeps the last good preview.
+    std::fs::write(
+        &file,
+        scene(r#"r="0.1" g="0.1" b="0.9""#).replace(
+            r#"<Sphere radius="2.85" material="red">"#,
+            r#"<Sphere radius="2.85" material="rde">"#,
+        ),
+    )
+    .unwrap();
+    let screen = s.wait("the error line", 20, |t| {
+        t.contains("undefined material `rde`")
+    });
+    let err_line = screen
+        .lines()
+        .find(|l| l.contains("undefined material"))
+        .unwrap();
+    assert!(
+        err_line.contains("s.ray:") && err_line.contains(":38:27:"),
+        "{err_line}"
+    );
+    assert_eq!(
+        preview_colors(&s),
+        blue,
+        "the last good preview stays on screen"
+    );
+
+    // A save by rename (write a temporary file, rename it over the scene) is picked up.
+    let tmp = dir.join(".s.ray.swp");
+    std::fs::write(&tmp, scene(r#"r="0.1" g="0.8" b="0.1""#)).unwrap();
+    std::fs::rename(&tmp, &file).unwrap();
+    s.wait("recovery after the rename", 20, |t| {
+        t.contains("watching") && !t.contains("undefined material")
+    });
+    let t = Instant::now();
+    while preview_colors(&s) == blue {
+        assert!(
+            t.elapsed() < Duration::from_secs(20),
+            "the renamed file did not change the preview"
+        );
+        std::thread::sleep(Duration::from_millis(100));
+    }
+
+    // A hotkey changes the stats.
+    let primary = |t: &str| {
+        t.lines()
+            .find(|l| l.contains("5 5D"))
+            .map(|l| l.contains(" on "))
+            .unwrap_or(false)
+    };
+    assert!(!primary(&s.screen()));
+    s.keys("5");
+    s.wait("5D on", 10, primary);
+    s.keys("5");
+    s.wait("5D off", 10, |t| !primary(t));
+
+    // A queued render writes a PNG equal to the CLI's.
+    s.keys("Enter");
+    s.wait("the job to finish", 60, |t| t.contains("s-001.png done"));
+    let cli = dir.join("cli.png");
+    let o = Command::new(bin)
+        .arg("render")
+        .arg(&file)
+        .arg("-o")
+        .arg(&cli)
+        .arg("--quiet")
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    assert_eq!(
+        std::fs::read(dir.join("s-001.png")).unwrap(),
+        std::fs::read(&cli).unwrap()
+    );
+
+    // Quit restores the terminal and ends the program.
+    s.keys("q");
+    let t = Instant::now();
+    while s.alive() && s.screen().contains("watching") {
+        assert!(t.elapsed() < Duration::from_secs(10), "q did not quit");
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    let _ = Path::new(&dir);
+}
