@@ -84,6 +84,17 @@ enum BenchWhat {
     /// kd-tree build time and bytes per triangle on icospheres (5k to 1.3M triangles)
     /// and on every .obj of MODELS.
     Build { models: Option<PathBuf> },
+    /// Studio latency: save to first preview frame, and error against time while refining.
+    Studio {
+        #[arg(default_value = "scenes")]
+        dir: PathBuf,
+        #[arg(long, default_value_t = 160)]
+        width: u32,
+        #[arg(long, default_value_t = 96)]
+        height: u32,
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
+    },
 }
 
 /// Failure with its exit code: 2 for bad input, 1 for anything else.
@@ -282,6 +293,12 @@ fn main() -> ExitCode {
                 BenchWhat::Build { models } => {
                     turboray::bench::build(models.as_deref()).map_err(bad_input)
                 }
+                BenchWhat::Studio {
+                    dir,
+                    width,
+                    height,
+                    threads,
+                } => turboray::bench::studio(dir, *width, *height, *threads).map_err(bad_input),
             };
             table.map(|t| print!("{t}"))
         }

@@ -220,3 +220,41 @@ fn preview_falls_back_to_256_colours() {
     assert_eq!(buf[(0, 0)].fg, Color::Indexed(196));
     assert_eq!(buf[(0, 0)].bg, Color::Indexed(16));
 }
+
+#[test]
+fn capped_preview_keeps_glossy_and_translucent_lobes_distributed() {
+    // One sample per effect must still be drawn from the lobe, or the preview would show
+    // a sharp mirror where the file asks for a glossy one.
+    use turboray::render::{render, RenderJob, RenderScene};
+    for name in ["glossy.ray", "matte-glass.ray"] {
+        let desc = turboray::format::load(
+            &std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("scenes")
+                .join(name),
+        )
+        .unwrap();
+        let (d, o) = turboray::studio::worker::preview_desc(&desc, &Toggles::default(), 64, 48);
+        let scene = RenderScene::build(&d, &o);
+        let a = render(
+            &scene,
+            &RenderJob {
+                threads: 2,
+                pass: 0,
+                ..RenderJob::default()
+            },
+        )
+        .unwrap()
+        .film;
+        let b = render(
+            &scene,
+            &RenderJob {
+                threads: 2,
+                pass: 1,
+                ..RenderJob::default()
+            },
+        )
+        .unwrap()
+        .film;
+        assert_ne!(a, b, "{name}: passes must differ (the lobe is sampled)");
+    }
+}

@@ -160,3 +160,98 @@ pub fn build(models: Option<&Path>) -> Result<String, String> {
     }
     Ok(out)
 }
+
+/// Studio latency: for each scene, the time from a save to the first preview frame at
+/// `width`×`height` (watcher notification + parse + build + first one-sample pass), and
+/// the estimated error after each doubling of passes (refinement).
+pub fn studio(dir: &Path, width: u32, height: u32, threads: usize) -> Result<String, String> {
+    use crate::studio::toggles::Toggles;
+    use crate::studio::worker::preview_desc;
+    let mut files: Vec<_> = std::fs::read_dir(dir)
+        .map_err(|e| format!("{}: {e}", dir.display()))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|e| e == "ray"))
+        .collect();
+    files.sort();
+    // Watcher latency, measured on a scratch file in the same folder kind (a temp dir).
+    let tmp = std::env::temp_dir().join(format!("turboray-bench-{}", std::process::id()));
+    std::fs::create_dir_all(&tmp).map_err(|e| e.to_string())?;
+    let probe = tmp.join("probe.ray");
+    std::fs::write(&probe, b"x").map_err(|e| e.to_string())?;
+    let (tx, rx) = std::sync::mpsc::channel();
+    let mut w = crate::studio::watch::SceneWatcher::new(tx).map_err(|e| e.to_string())?;
+    w.set_files(std::slice::from_ref(&probe));
+    std::thread::sleep(std::time::Duration::from_millis(200));
+    while rx.try_recv().is_ok() {}
+    let mut watch_ms = Vec::new();
+    for k in 0..9 {
+        let t = Instant::now();
+        std::fs::write(&probe, format!("{k}")).map_err(|e| e.to_string())?;
+        if rx.recv_timeout(std::time::Duration::from_secs(2)).is_ok() {
+            watch_ms.push(t.elapsed().as_secs_f64() * 1e3);
+        }
+        std::thread::sleep(std::time::Duration::from_millis(60));
+        while rx.try_recv().is_ok() {}
+    }
+    watch_ms.sort_by(|a, b| a.total_cmp(b));
+    let watch_median = watch_ms
+        .get(watch_ms.len() / 2)
+        .copied()
+        .unwrap_or(f64::NAN);
+    let _ = std::fs::remove_dir_all(&tmp);
+    let mut out = format!(
+        "watcher: median {watch_median:.1} ms from write to notification ({} saves)\n\n| scene | parse+build ms | first pass ms | save → first frame ms (median of 5) | error after 1 / 4 / 16 / 64 passes (time s) |\n|---|---:|---:|---:|---|\n",
+        watch_ms.len()
+    );
+    for f in files {
+        let mut firsts = Vec::new();
+        let (mut pb, mut fp) = (0.0, 0.0);
+        for _ in 0..5 {
+            let t = Instant::now();
+            let desc = crate::format::load(&f).map_err(|e| e.to_string())?;
+            let (d, o) = preview_desc(&desc, &Toggles::default(), width, height);
+            let scene = RenderScene::build(&d, &o);
+            pb = t.elapsed().as_secs_f64() * 1e3;
+            let job = RenderJob {
+                threads,
+                ..RenderJob::default()
+            };
+            render::render(&scene, &job)?;
+            let total = t.elapsed().as_secs_f64() * 1e3;
+            fp = total - pb;
+            firsts.push(total + watch_median);
+        }
+        firsts.sort_by(|a, b| a.total_cmp(b));
+        let desc = crate::format::load(&f).map_err(|e| e.to_string())?;
+        let (d, o) = preview_desc(&desc, &Toggles::default(), width, height);
+        let scene = RenderScene::build(&d, &o);
+        let mut film: Option<crate::film::Film> = None;
+        let t = Instant::now();
+        let mut curve = Vec::new();
+        for pass in 0..64u32 {
+            let job = RenderJob {
+                threads,
+                pass,
+                ..RenderJob::default()
+            };
+            let r = render::render(&scene, &job)?;
+            match &mut film {
+                Some(fm) => fm.merge(&r.film),
+                None => film = Some(r.film),
+            }
+            if [1, 4, 16, 64].contains(&(pass + 1)) {
+                let e = film.as_ref().map_or(0.0, |f| f.estimated_error());
+                curve.push(format!("{e:.4} ({:.2})", t.elapsed().as_secs_f64()));
+            }
+        }
+        let row = format!(
+            "| {} | {pb:.1} | {fp:.1} | {:.1} | {} |\n",
+            f.file_name().unwrap_or_default().to_string_lossy(),
+            firsts[2],
+            curve.join(" / ")
+        );
+        eprint!("{row}");
+        out += &row;
+    }
+    Ok(out)
+}

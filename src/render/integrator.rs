@@ -140,13 +140,14 @@ impl<'a> Tracer<'a> {
                     reflect(d, ng)
                 }
             };
+            let glossy = scene.distributed[it.material as usize][0];
             let avg = self.lobe(
                 it,
                 ng,
                 ideal,
                 true,
                 &m.reflection,
-                true,
+                glossy,
                 depth,
                 hash2(key, TAG_REFLECT),
                 ray.time,
@@ -167,7 +168,7 @@ impl<'a> Tracer<'a> {
                 }
             };
             // Translucency perturbs only the ray that enters an object.
-            let distribute = front;
+            let distribute = front && scene.distributed[it.material as usize][1];
             let avg = self.lobe(
                 it,
                 ng,
@@ -207,7 +208,7 @@ impl<'a> Tracer<'a> {
                 w.dot(ng) < 0.0
             }
         };
-        let distributed = may_distribute && lobe.is_distributed();
+        let distributed = may_distribute && lobe.dispersion > 0.0;
         let n = if !distributed {
             1
         } else if depth < self.scene.settings.branching {

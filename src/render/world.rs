@@ -254,6 +254,9 @@ pub struct RenderScene {
     pub static_time: f32,
     /// Area lights sampled over their area (false: a single ray to the centre).
     pub soft_shadows: bool,
+    /// Per material: are reflection and refraction distributed? Decided before a sample cap,
+    /// so that a capped glossy lobe still draws its one ray from the lobe.
+    pub distributed: Vec<[bool; 2]>,
     /// Antialiasing samples per pixel when `aa` is on: the 4×4 grid, or fewer uniform
     /// samples over the pixel under a sample cap (the studio's quick passes).
     pub aa_samples: u32,
@@ -358,6 +361,11 @@ impl RenderScene {
         if let Some(m) = &mut settings.motion_blur {
             m.samples = cap(m.samples, c);
         }
+        let distributed = desc
+            .materials
+            .iter()
+            .map(|m| [m.reflection.is_distributed(), m.refraction.is_distributed()])
+            .collect();
         let mut materials = desc.materials.clone();
         for m in &mut materials {
             m.reflection.samples = cap(m.reflection.samples, c);
@@ -463,6 +471,7 @@ impl RenderScene {
             static_time,
             soft_shadows: overrides.soft_shadows,
             aa_samples: cap(16, c),
+            distributed,
             dropped_triangles: dropped,
             build_s: t0.elapsed().as_secs_f64(),
         }
