@@ -148,6 +148,7 @@ impl<'a> Tracer<'a> {
                 true,
                 &m.reflection,
                 glossy,
+                true,
                 depth,
                 hash2(key, TAG_REFLECT),
                 ray.time,
@@ -176,6 +177,7 @@ impl<'a> Tracer<'a> {
                 !through,
                 &m.refraction,
                 distribute,
+                false,
                 depth,
                 hash2(key, TAG_REFRACT),
                 ray.time,
@@ -196,11 +198,14 @@ impl<'a> Tracer<'a> {
         same_side: bool,
         lobe: &Lobe,
         may_distribute: bool,
+        reflection: bool,
         depth: u32,
         key: u64,
         time: f32,
     ) -> Color {
-        let reflected = same_side;
+        // Rays are counted by the component that casts them: a refraction ray turned into
+        // the mirror ray by total internal reflection is still a refraction ray.
+        let reflected = reflection;
         let ok = |w: Vec3| {
             if same_side {
                 w.dot(ng) > 0.0
