@@ -1,0 +1,195 @@
+//! Hostile input: whatever the bytes, the parser answers with an error naming file, line
+//! and column (or a file-level error), and never panics.
+
+use proptest::prelude::*;
+use std::path::{Path, PathBuf};
+use turboray::format::{load, parse_bytes, parse_str};
+
+fn scenes() -> Vec<(PathBuf, Vec<u8>)> {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
+    let mut v: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "ray"))
+        .map(|p| {
+            let b = std::fs::read(&p).unwrap();
+            (p, b)
+        })
+        .collect();
+    v.sort();
+    v
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("turboray-hostile-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d.join(name)
+}
+
+#[test]
+fn every_truncation_is_refused_with_a_position() {
+    for (path, bytes) in scenes() {
+        let step = (bytes.len() / 40).max(1);
+        for cut in (0..bytes.len() - 1).step_by(step) {
+            let r = parse_bytes(&path, bytes[..cut].to_vec());
+            let e = r.expect_err("a truncated scene must be refused");
+            assert!(e.line_col().is_some(), "{e}");
+        }
+    }
+}
+
+#[test]
+fn deep_nesting_and_entities_are_refused() {
+    let deep = "<a>".repeat(100_000);
+    let e = parse_str(Path::new("d.ray"), &deep).unwrap_err();
+    assert!(e.message().contains("deeper"), "{e}");
+    let laughs = r#"<?xml version="1.0"?><!DOCTYPE lolz [<!ENTITY lol "lol"><!ENTITY lol2 "&lol;&lol;&lol;">]><TurboRAY>&lol2;</TurboRAY>"#;
+    let e = parse_str(Path::new("l.ray"), laughs).unwrap_err();
+    assert!(e.message().contains("DOCTYPE"), "{e}");
+    let e = parse_str(Path::new("e.ray"), "<TurboRAY>&lol;</TurboRAY>").unwrap_err();
+    assert!(e.line_col().is_some());
+    let e = parse_str(Path::new("c.ray"), "<TurboRAY><![CDATA[x]]></TurboRAY>").unwrap_err();
+    assert!(e.message().contains("unexpected"));
+}
+
+#[test]
+fn huge_files_are_refused_before_reading() {
+    let p = tmp("huge.ray");
+    let f = std::fs::File::create(&p).unwrap();
+    f.set_len(turboray::format::MAX_FILE_BYTES + 1).unwrap();
+    let e = load(&p).unwrap_err();
+    assert!(e.message().contains("limit"), "{e}");
+    let _ = std::fs::remove_file(&p);
+}
+
+fn with_model(obj: &str) -> String {
+    let p = tmp("m.obj");
+    std::fs::write(&p, obj).unwrap();
+    format!(
+        r#"<TurboRAY><Materials><Material name="m"/></Materials><Scene><Model file="{}" material="m"/></Scene><Render width="4" height="4"/></TurboRAY>"#,
+        p.display()
+    )
+}
+
+#[test]
+fn broken_obj_files_are_refused() {
+    for (obj, needle) in [
+        ("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 99\n", "out of"),
+        ("v 0 0 0\nv 1 0 0\nv 0 1 0\nf -10 -11 -12\n", ""),
+        ("v 0 0 0\nv 1 0 0\nv nan 1 0\nf 1 2 3\n", ""),
+        ("v 0 0 0\nv 1 0\nf 1 2 3\n", ""),
+        ("f 1 2 3\n", ""),
+        ("v 1e999 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", ""),
+        ("\u{0}\u{1}\u{2}garbage", ""),
+    ] {
+        match parse_str(&tmp("s.ray"), &with_model(obj)) {
+            Err(e) => {
+                assert!(e.line_col().is_some(), "{e}");
+                assert!(e.message().contains("model"), "{e}");
+                assert!(e.message().contains(needle), "{e}");
+            }
+            // tobj may accept some of these as an empty or partial mesh: then it must be
+            // a finite, in-range mesh that renders.
+            Ok(d) => {
+                let (_, out) = {
+                    let scene = turboray::render::RenderScene::build(&d, &Default::default());
+                    let out = turboray::render::render(&scene, &Default::default()).unwrap();
+                    (scene, out)
+                };
+                assert!(
+                    out.film.pixels.iter().all(|p| p.mean.is_finite()),
+                    "{obj:?}"
+                );
+            }
+        }
+    }
+    // A good OBJ with relative (negative) indices loads.
+    let d = parse_str(
+        &tmp("s.ray"),
+        &with_model("v 0 0 0\nv 1 0 0\nv 0 1 0\nf -3 -2 -1\n"),
+    )
+    .unwrap();
+    assert_eq!(d.shapes.len(), 1);
+}
+
+#[test]
+fn cli_exits_2_on_hostile_files() {
+    let bin = env!("CARGO_BIN_EXE_turboray");
+    let cases: Vec<(&str, Vec<u8>)> = vec![
+        ("trunc.ray", b"<TurboRAY><Materials>".to_vec()),
+        ("utf8.ray", b"<TurboRAY>\xff\xfe</TurboRAY>".to_vec()),
+        (
+            "nan.ray",
+            br#"<TurboRAY><Materials/><Scene/><Render width="nan" height="4"/></TurboRAY>"#
+                .to_vec(),
+        ),
+        (
+            "big.ray",
+            br#"<TurboRAY><Materials/><Scene/><Render width="100000" height="100000"/></TurboRAY>"#
+                .to_vec(),
+        ),
+        ("empty.ray", Vec::new()),
+    ];
+    for (name, bytes) in cases {
+        let p = tmp(name);
+        std::fs::write(&p, &bytes).unwrap();
+        let o = std::process::Command::new(bin)
+            .arg("render")
+            .arg(&p)
+            .arg("-o")
+            .arg(tmp("x.png"))
+            .output()
+            .unwrap();
+        assert_eq!(
+            o.status.code(),
+            Some(2),
+            "{name}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            err.starts_with(&format!("error: {}:", p.display())),
+            "{name}: {err}"
+        );
+        assert_eq!(err.lines().count(), 1, "one line: {err}");
+    }
+}
+
+/// A byte-level mutation: (position fraction, operation, byte).
+fn mutate(mut bytes: Vec<u8>, edits: &[(f64, u8, u8)]) -> Vec<u8> {
+    for &(at, op, b) in edits {
+        if bytes.is_empty() {
+            bytes.push(b);
+            continue;
+        }
+        let i = ((at * bytes.len() as f64) as usize).min(bytes.len() - 1);
+        match op % 4 {
+            0 => {
+                bytes.remove(i);
+            }
+            1 => bytes.insert(i, b),
+            2 => bytes[i] = b,
+            _ => {
+                // Duplicate a slice: grows documents and repeats elements.
+                let end = (i + 40).min(bytes.len());
+                let dup: Vec<u8> = bytes[i..end].to_vec();
+                bytes.splice(i..i, dup);
+            }
+        }
+    }
+    bytes
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 400, ..ProptestConfig::default() })]
+    #[test]
+    fn mutated_scenes_never_panic(which in 0usize..64, edits in prop::collection::vec((0.0f64..1.0, any::<u8>(), prop::sample::select(b"<>/=\"' -.e0123456789abcxyzSR&;\xff\n".to_vec())), 1..12)) {
+        let all = scenes();
+        let (path, bytes) = &all[which % all.len()];
+        let m = mutate(bytes.clone(), &edits);
+        match parse_bytes(path, m) {
+            Ok(_) => {}
+            Err(e) => prop_assert!(e.line_col().is_some() || e.message().contains("model") || e.message().contains("texture")),
+        }
+    }
+}
