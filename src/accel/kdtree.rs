@@ -4,11 +4,12 @@
 
 use crate::geometry::{Aabb, RayPrecomp};
 
-/// Cost of one traversal step and of one primitive test. Wald–Havran (2006) use 15 : 20;
-/// on the bunny 45 : 20 gives the same trace speed (primary 7.2 vs 6.8 Mrays/s,
-/// incoherent 0.47 vs 0.49, one thread) with half the build time (0.40 vs 0.74 s) and
-/// 65 instead of 128 bytes per triangle.
-pub const COST_TRAVERSAL: f32 = 45.0;
+/// Cost of one traversal step and of one primitive test. Wald–Havran (2006) use 15 : 20.
+/// Measured here (one thread): on the bunny, 15, 30, 45 and 90 give the same trace speed
+/// (primary 6.8–7.3, incoherent 0.47–0.52 Mrays/s) but 128, 82, 65 and 51 bytes per
+/// triangle; on the small thesis scenes 15 renders ~10 % faster than 45 (soft-shadows.ray
+/// 4.2–4.6 s vs 5.2–5.7 s). 30 keeps the memory target (≤ 100 bytes per triangle).
+pub const COST_TRAVERSAL: f32 = 30.0;
 pub const COST_INTERSECT: f32 = 20.0;
 /// Cost factor of a split that leaves one side empty.
 pub const EMPTY_BONUS: f32 = 0.8;
