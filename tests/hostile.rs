@@ -53,6 +53,19 @@ fn deep_nesting_and_entities_are_refused() {
 }
 
 #[test]
+fn fuzzer_findings_stay_fixed() {
+    // A byte-order mark followed by form feeds: quick-xml reported a position inside the
+    // BOM and slicing there panicked (cargo fuzz, parse_ray).
+    let e = parse_bytes(Path::new("bom.ray"), vec![0xef, 0xbb, 0xbf, 0x0c, 0x0c]).unwrap_err();
+    assert!(e.line_col().is_some());
+    let mut with_bom = vec![0xef, 0xbb, 0xbf];
+    with_bom.extend_from_slice(
+        br#"<TurboRAY><Materials/><Scene/><Render width="2" height="2"/></TurboRAY>"#,
+    );
+    assert!(parse_bytes(Path::new("bom.ray"), with_bom).is_ok());
+}
+
+#[test]
 fn huge_files_are_refused_before_reading() {
     let p = tmp("huge.ray");
     let f = std::fs::File::create(&p).unwrap();

@@ -54,8 +54,14 @@ pub fn parse_tree(src: &SourceText) -> Result<Element<'_>, (usize, String)> {
             let pos = reader.error_position() as usize;
             (pos, format!("malformed XML: {e}"))
         })?;
-        // `before` may sit on whitespace that was trimmed; move to the markup itself.
-        let start = text[before.min(text.len())..]
+        // `before` may sit on whitespace that was trimmed; move to the markup itself. It
+        // may also fall inside a multi-byte character (quick-xml skips a byte-order mark
+        // byte by byte; found by fuzzing), so step to the next character boundary first.
+        let mut before = before.min(text.len());
+        while !text.is_char_boundary(before) {
+            before += 1;
+        }
+        let start = text[before..]
             .find(|c: char| !c.is_whitespace())
             .map_or(before, |k| before + k);
         match ev {

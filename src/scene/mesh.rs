@@ -20,6 +20,12 @@ impl Mesh {
         if meta.is_dir() {
             return Err("is a directory, not an OBJ file".into());
         }
+        let file = std::fs::File::open(path).map_err(|e| format!("cannot read: {e}"))?;
+        Mesh::parse_obj(&mut std::io::BufReader::new(file))
+    }
+
+    /// Parses OBJ text (materials are not read: the RAY file gives the material).
+    pub fn parse_obj(reader: &mut impl std::io::BufRead) -> Result<Mesh, String> {
         let opts = tobj::LoadOptions {
             triangulate: true,
             single_index: true,
@@ -27,8 +33,10 @@ impl Mesh {
             ignore_lines: true,
         };
         // tobj is third-party code on untrusted input: never let a panic in it escape.
-        let loaded = std::panic::catch_unwind(|| tobj::load_obj(path, &opts))
-            .map_err(|_| "malformed OBJ file".to_string())?;
+        let loaded = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            tobj::load_obj_buf(reader, &opts, |_| Err(tobj::LoadError::OpenFileFailed))
+        }))
+        .map_err(|_| "malformed OBJ file".to_string())?;
         let (models, _materials) = loaded.map_err(|e| format!("malformed OBJ file: {e}"))?;
         let mut mesh = Mesh::default();
         let mut normals = Vec::new();
