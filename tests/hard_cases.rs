@@ -410,3 +410,133 @@ fn extreme_sizes_are_refused_or_rendered_never_nan() {
         }
     }
 }
+
+#[test]
+fn rays_starting_exactly_on_split_planes_match_brute_force() {
+    let mut rng = Rng(31);
+    let mut tris = turboray::bench::icosphere(3);
+    for _ in 0..400 {
+        let c = rng.v(-2.0, 2.0);
+        tris.push(TriVerts([c, c + rng.v(-0.3, 0.3), c + rng.v(-0.3, 0.3)]));
+    }
+    let prims = PrimSet {
+        tris,
+        spheres: vec![],
+    };
+    let kd = StaticGeometry::new(prims.clone(), true);
+    let brute = StaticGeometry::new(prims, false);
+    let planes = match &kd.accel {
+        turboray::accel::Accel::KdTree(t) => t.split_planes(),
+        _ => unreachable!(),
+    };
+    assert!(planes.len() > 50);
+    for k in 0..6000 {
+        let (axis, pos) = planes[k % planes.len()];
+        let mut o = rng.v(-2.5, 2.5);
+        o[axis] = pos;
+        let mut d = rng.v(-1.0, 1.0);
+        // A third of the rays lie in the plane (zero component, either sign of zero).
+        match k % 3 {
+            0 => d[axis] = 0.0,
+            1 => d[axis] = -0.0,
+            _ => {}
+        }
+        let r = RayPrecomp::new(Ray::new(o, d, 0.0));
+        let a = kd.closest(&r, 0.0, f32::INFINITY).map(|h| (h.prim, h.t));
+        let b = brute.closest(&r, 0.0, f32::INFINITY).map(|h| (h.prim, h.t));
+        assert_eq!(a, b, "ray {k} from {o} dir {d} (plane {axis} at {pos})");
+    }
+}
+
+#[test]
+fn total_internal_reflection_inside_a_glass_cube() {
+    // Camera inside a glass cube looking at a face obliquely: many rays undergo TIR and
+    // must carry on as mirror rays (no black where the environment is bright).
+    let mut cube = String::new();
+    let c = |x: f32, y: f32, z: f32| Vec3::new(x, y, z) * 2.0;
+    let faces = [
+        [
+            c(-1.0, -1.0, -1.0),
+            c(1.0, -1.0, -1.0),
+            c(1.0, 1.0, -1.0),
+            c(-1.0, 1.0, -1.0),
+        ],
+        [
+            c(-1.0, -1.0, 1.0),
+            c(-1.0, 1.0, 1.0),
+            c(1.0, 1.0, 1.0),
+            c(1.0, -1.0, 1.0),
+        ],
+        [
+            c(-1.0, -1.0, -1.0),
+            c(-1.0, 1.0, -1.0),
+            c(-1.0, 1.0, 1.0),
+            c(-1.0, -1.0, 1.0),
+        ],
+        [
+            c(1.0, -1.0, -1.0),
+            c(1.0, -1.0, 1.0),
+            c(1.0, 1.0, 1.0),
+            c(1.0, 1.0, -1.0),
+        ],
+        [
+            c(-1.0, -1.0, -1.0),
+            c(-1.0, -1.0, 1.0),
+            c(1.0, -1.0, 1.0),
+            c(1.0, -1.0, -1.0),
+        ],
+        [
+            c(-1.0, 1.0, -1.0),
+            c(1.0, 1.0, -1.0),
+            c(1.0, 1.0, 1.0),
+            c(-1.0, 1.0, 1.0),
+        ],
+    ];
+    for q in faces {
+        // Outward winding (counter-clockwise seen from outside).
+        cube += &tri_xml(&TriVerts([q[0], q[2], q[1]]), "glass");
+        cube += &tri_xml(&TriVerts([q[0], q[3], q[2]]), "glass");
+    }
+    let text = glass_and_env(
+        &cube,
+        r#"<Render width="48" height="48" depth="40"><Camera fov="90"><Position x="0.3" y="0.2" z="-0.5"/><LookAt x="1.5" y="1" z="1"/></Camera></Render>"#,
+    );
+    let desc = parse(&text);
+    let (scene, out) = render_desc(&desc, 2);
+    assert_eq!(out.counters.invalid, 0);
+    // In a cube, reflections only flip signs of the direction's components, so a ray leaves
+    // exactly when its largest |component| exceeds cos θc = √(1 − 1/1.5²) ≈ 0.745 (the
+    // face it then reaches refracts it out); the others are trapped for ever and go black
+    // at the depth limit, as they would in glass.
+    let cos_c = (1.0f32 - 1.0 / 2.25).sqrt();
+    let (mut lit_ok, mut dark_ok) = (0, 0);
+    for y in 0..48 {
+        for x in 0..48 {
+            let d = scene
+                .camera
+                .direction(x as f32 + 0.5, y as f32 + 0.5)
+                .normalize();
+            let m = d.abs().max_element();
+            let v = out.film.get(x, y).max_element();
+            if m > cos_c + 0.01 {
+                assert!(
+                    v > 0.05,
+                    "pixel {x},{y} escapes (max |d| = {m}) but is black"
+                );
+                lit_ok += 1;
+            } else if m < cos_c - 0.01 {
+                assert!(
+                    v < 0.05,
+                    "pixel {x},{y} is trapped (max |d| = {m}) but shows {v}"
+                );
+                dark_ok += 1;
+            }
+        }
+    }
+    assert!(
+        lit_ok > 500 && dark_ok > 100,
+        "{lit_ok} escaping, {dark_ok} trapped pixels checked"
+    );
+    // TIR really happened: more refraction rays than the camera's rays.
+    assert!(out.counters.refracted > 2 * 48 * 48, "{:?}", out.counters);
+}

@@ -206,3 +206,43 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn a_file_changing_while_read_gives_a_scene_or_an_error() {
+    // The file is read in one go and parsed from memory: a writer racing the reader can
+    // make it see old, new or cut-off text, and each is a scene or a clean error.
+    let p = tmp("racing.ray");
+    let good =
+        std::fs::read(Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/sharp-shadows.ray"))
+            .unwrap();
+    std::fs::write(&p, &good).unwrap();
+    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let writer = {
+        let (p, good, stop) = (p.clone(), good.clone(), stop.clone());
+        std::thread::spawn(move || {
+            let mut k = 0usize;
+            while !stop.load(std::sync::atomic::Ordering::Relaxed) {
+                let cut = (k * 97) % good.len();
+                let _ = std::fs::write(&p, &good[..cut]);
+                let _ = std::fs::write(&p, &good);
+                k += 1;
+            }
+        })
+    };
+    let (mut ok, mut err) = (0, 0);
+    for _ in 0..300 {
+        match load(&p) {
+            Ok(_) => ok += 1,
+            Err(e) => {
+                assert!(
+                    e.line_col().is_some() || e.message().contains("cannot read"),
+                    "{e}"
+                );
+                err += 1;
+            }
+        }
+    }
+    stop.store(true, std::sync::atomic::Ordering::Relaxed);
+    writer.join().unwrap();
+    assert_eq!(ok + err, 300);
+}

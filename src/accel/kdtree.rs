@@ -399,6 +399,15 @@ impl KdTree {
         }
     }
 
+    /// (axis, position) of every split plane, for tests that aim rays exactly at them.
+    pub fn split_planes(&self) -> Vec<(usize, f32)> {
+        self.nodes
+            .iter()
+            .filter(|n| n.flags & 3 != 3)
+            .map(|n| ((n.flags & 3) as usize, f32::from_bits(n.data)))
+            .collect()
+    }
+
     pub fn stats(&self) -> KdStats {
         self.stats
     }
