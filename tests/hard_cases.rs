@@ -540,3 +540,29 @@ fn total_internal_reflection_inside_a_glass_cube() {
     // TIR really happened: more refraction rays than the camera's rays.
     assert!(out.counters.refracted > 2 * 48 * 48, "{:?}", out.counters);
 }
+
+#[test]
+fn hard_case_scene_files_render_cleanly() {
+    // The scenes under tests/scenes/: each renders with no invalid sample, and every pixel
+    // is lit (no acne on the far plane or the Earth-sized floor, no black seen from
+    // inside the glass sphere).
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/scenes");
+    for (name, rows) in [
+        ("far-plane-1e7.ray", 0..48),
+        ("huge-floor-sphere.ray", 24..48),
+        ("glass-sphere-inside.ray", 0..48),
+    ] {
+        let desc = turboray::format::load(&dir.join(name)).unwrap();
+        let (_, out) = render_desc(&desc, 2);
+        assert_eq!(out.counters.invalid, 0, "{name}");
+        for y in rows {
+            for x in 0..48 {
+                let v = out.film.get(x, y);
+                assert!(
+                    v.is_finite() && v.max_element() > 0.15,
+                    "{name}: pixel {x},{y} = {v}"
+                );
+            }
+        }
+    }
+}
