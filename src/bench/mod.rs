@@ -7,12 +7,21 @@ use glam::Vec3;
 use std::path::Path;
 use std::time::Instant;
 
-/// Renders every `.ray` file of `dir` (sorted) and returns a markdown table.
-pub fn scenes(dir: &Path, threads: usize, only: Option<&str>) -> Result<String, String> {
+/// The files of `dir` with extension `ext`, sorted.
+fn files_with_ext(dir: &Path, ext: &str) -> Result<Vec<std::path::PathBuf>, String> {
     let mut files: Vec<_> = std::fs::read_dir(dir)
         .map_err(|e| format!("{}: {e}", dir.display()))?
         .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().is_some_and(|e| e == "ray"))
+        .filter(|p| p.extension().is_some_and(|e| e == ext))
+        .collect();
+    files.sort();
+    Ok(files)
+}
+
+/// Renders every `.ray` file of `dir` (sorted) and returns a markdown table.
+pub fn scenes(dir: &Path, threads: usize, only: Option<&str>) -> Result<String, String> {
+    let files: Vec<_> = files_with_ext(dir, "ray")?
+        .into_iter()
         .filter(|p| {
             only.is_none_or(|o| {
                 p.file_stem()
@@ -20,7 +29,6 @@ pub fn scenes(dir: &Path, threads: usize, only: Option<&str>) -> Result<String, 
             })
         })
         .collect();
-    files.sort();
     let mut out = String::from(
         "| scene | size | build s | render s | primary | shadow | probe | reflected | refracted | mask | total | Mrays/s |\n|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
     );
@@ -121,13 +129,7 @@ pub fn build(models: Option<&Path>) -> Result<String, String> {
         .map(|l| (format!("icosphere-{l}"), icosphere(l)))
         .collect();
     if let Some(dir) = models {
-        let mut files: Vec<_> = std::fs::read_dir(dir)
-            .map_err(|e| format!("{}: {e}", dir.display()))?
-            .filter_map(|e| e.ok().map(|e| e.path()))
-            .filter(|p| p.extension().is_some_and(|e| e == "obj"))
-            .collect();
-        files.sort();
-        for f in files {
+        for f in files_with_ext(dir, "obj")? {
             let m = crate::kernel::load_mesh(&f)?;
             meshes.push((
                 f.file_name()
@@ -167,12 +169,7 @@ pub fn build(models: Option<&Path>) -> Result<String, String> {
 pub fn studio(dir: &Path, width: u32, height: u32, threads: usize) -> Result<String, String> {
     use crate::studio::toggles::Toggles;
     use crate::studio::worker::preview_desc;
-    let mut files: Vec<_> = std::fs::read_dir(dir)
-        .map_err(|e| format!("{}: {e}", dir.display()))?
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().is_some_and(|e| e == "ray"))
-        .collect();
-    files.sort();
+    let files = files_with_ext(dir, "ray")?;
     // Watcher latency, measured on a scratch file in the same folder kind (a temp dir).
     let tmp = std::env::temp_dir().join(format!("turboray-bench-{}", std::process::id()));
     std::fs::create_dir_all(&tmp).map_err(|e| e.to_string())?;

@@ -5,7 +5,7 @@
 pub mod error;
 pub mod xml;
 
-use crate::scene::transform::{Rigid, Transform};
+use crate::scene::transform::Transform;
 use crate::scene::*;
 pub use error::LoadError;
 use error::SourceText;
@@ -997,11 +997,4 @@ pub fn load_texture(path: &Path) -> Result<TextureImage, String> {
         height: h,
         texels,
     })
-}
-
-/// Rigid transform of each motion key (for the builder).
-pub fn key_rigids(keys: &[MotionKey]) -> Vec<Rigid> {
-    keys.iter()
-        .map(|k| Rigid::from_list(&k.transforms))
-        .collect()
 }

@@ -476,11 +476,6 @@ impl RenderScene {
             build_s: t0.elapsed().as_secs_f64(),
         }
     }
-
-    /// The desc's materials, shared (for tests).
-    pub fn material(&self, i: u32) -> &MaterialDesc {
-        &self.materials[i as usize]
-    }
 }
 
 /// Which thing a ray hit.

@@ -1,7 +1,6 @@
 //! The preview widget: two image rows per terminal cell with '▀' (foreground = upper
 //! pixel, background = lower), in truecolor or quantised to the xterm 256-colour cube.
 
-use crate::film::to_byte;
 use ratatui::buffer::Buffer;
 use ratatui::layout::Rect;
 use ratatui::style::Color;
@@ -132,11 +131,6 @@ impl Widget for Preview<'_> {
             }
         }
     }
-}
-
-/// Quantises a linear colour the way the film's 8-bit output does.
-pub fn rgb8(c: glam::Vec3) -> [u8; 3] {
-    [to_byte(c.x), to_byte(c.y), to_byte(c.z)]
 }
 
 #[cfg(test)]
