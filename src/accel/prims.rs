@@ -149,16 +149,24 @@ impl StaticGeometry {
     /// True when anything is hit with t in `[tmin, tmax)`.
     #[inline]
     pub fn occluded(&self, r: &RayPrecomp, tmin: f32, tmax: f32) -> bool {
+        self.occluded_skipping(r, tmin, tmax, u32::MAX)
+    }
+
+    /// `occluded`, not testing primitive `skip`: the planar triangle a ray leaves from
+    /// cannot block it (its origin is offset off the plane, to the side it travels to),
+    /// so the answer is the same and a test per leaf it spans is saved.
+    #[inline]
+    pub fn occluded_skipping(&self, r: &RayPrecomp, tmin: f32, tmax: f32, skip: u32) -> bool {
         match &self.accel {
             Accel::KdTree(tree) => tree.any(r, tmin, tmax, |p| {
-                if self.prims.blocks(p, r, tmin, tmax) {
+                if p != skip && self.prims.blocks(p, r, tmin, tmax) {
                     tmin
                 } else {
                     f32::INFINITY
                 }
             }),
             Accel::BruteForce => {
-                (0..self.prims.len() as u32).any(|p| self.prims.blocks(p, r, tmin, tmax))
+                (0..self.prims.len() as u32).any(|p| p != skip && self.prims.blocks(p, r, tmin, tmax))
             }
         }
     }

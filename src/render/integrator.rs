@@ -292,7 +292,7 @@ impl<'a> Tracer<'a> {
             let origin = offset_ray_origin(it.p, it.err, ng, ng);
             let blocked = |lp: Vec3, c: &mut Counters| -> bool {
                 c.shadow += 1;
-                scene.occluded(&Ray::new(origin, lp - origin, time), 1.0)
+                scene.occluded_from(&Ray::new(origin, lp - origin, time), 1.0, it.origin_triangle)
             };
             let mut add = |l: Vec3, ndl: f32| {
                 diffuse += w * ndl;

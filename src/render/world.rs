@@ -51,6 +51,9 @@ pub struct Interaction {
     pub ns: Vec3,
     pub uv: [f32; 2],
     pub material: u32,
+    /// The static triangle this point lies on (u32::MAX for anything else), which rays
+    /// leaving the point need not test.
+    pub origin_triangle: u32,
 }
 
 #[derive(Default)]
@@ -198,6 +201,7 @@ impl Surfaces {
                 ns,
                 uv,
                 material: a.material,
+                origin_triangle: hit.prim,
             }
         } else {
             let s = &self.geom.prims.spheres[p - ntri];
@@ -213,6 +217,7 @@ impl Surfaces {
                 ns: n,
                 uv: [u, v],
                 material: a.material,
+                origin_triangle: u32::MAX,
             }
         }
     }
@@ -541,8 +546,15 @@ impl RenderScene {
     /// True when a shape (never a light) blocks `ray` for t in (0, tmax).
     #[inline]
     pub fn occluded(&self, ray: &Ray, tmax: f32) -> bool {
+        self.occluded_from(ray, tmax, u32::MAX)
+    }
+
+    /// `occluded` for a ray leaving static triangle `origin_triangle` (see
+    /// [`StaticGeometry::occluded_skipping`]).
+    #[inline]
+    pub fn occluded_from(&self, ray: &Ray, tmax: f32, origin_triangle: u32) -> bool {
         let rp = RayPrecomp::new(*ray);
-        if self.surfaces.geom.occluded(&rp, 0.0, tmax) {
+        if self.surfaces.geom.occluded_skipping(&rp, 0.0, tmax, origin_triangle) {
             return true;
         }
         self.occluded_by_dynamic(ray, &rp, tmax)
@@ -579,6 +591,8 @@ impl RenderScene {
                     err,
                     ng: (m.rotation * it.ng).normalize(),
                     ns: (m.rotation * it.ns).normalize(),
+                    // Primitive indices of a moving object are its own, not the scene's.
+                    origin_triangle: u32::MAX,
                     ..it
                 }
             }
