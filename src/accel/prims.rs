@@ -165,9 +165,8 @@ impl StaticGeometry {
                     f32::INFINITY
                 }
             }),
-            Accel::BruteForce => {
-                (0..self.prims.len() as u32).any(|p| p != skip && self.prims.blocks(p, r, tmin, tmax))
-            }
+            Accel::BruteForce => (0..self.prims.len() as u32)
+                .any(|p| p != skip && self.prims.blocks(p, r, tmin, tmax)),
         }
     }
 }

@@ -48,6 +48,17 @@ pub fn refract(d: Vec3, n: Vec3, eta: f32) -> Option<Vec3> {
     Some((d * eta + n * (eta * cos_i - cos_t)).normalize())
 }
 
+/// x^e for the Phong lobe: repeated squaring when e is a whole number (the usual case,
+/// several times cheaper than powf), powf otherwise.
+#[inline]
+pub fn phong_power(x: f32, e: f32) -> f32 {
+    if e.fract() == 0.0 && (0.0..=4096.0).contains(&e) {
+        x.powi(e as i32)
+    } else {
+        x.powf(e)
+    }
+}
+
 /// Texture factor at (u, v): bilinear texel lookup with wrap, or the checker.
 pub fn texture_at(tex: &Option<TextureDesc>, uv: [f32; 2]) -> Color {
     match tex {
@@ -292,13 +303,17 @@ impl<'a> Tracer<'a> {
             let origin = offset_ray_origin(it.p, it.err, ng, ng);
             let blocked = |lp: Vec3, c: &mut Counters| -> bool {
                 c.shadow += 1;
-                scene.occluded_from(&Ray::new(origin, lp - origin, time), 1.0, it.origin_triangle)
+                scene.occluded_from(
+                    &Ray::new(origin, lp - origin, time),
+                    1.0,
+                    it.origin_triangle,
+                )
             };
             let mut add = |l: Vec3, ndl: f32| {
                 diffuse += w * ndl;
                 if want_specular {
                     let r = ns * (2.0 * ndl) - l;
-                    specular += w * r.dot(v).max(0.0).powf(exponent);
+                    specular += w * phong_power(r.dot(v).max(0.0), exponent);
                 }
             };
             let prediction = self.prediction.filter(|_| area && s > 1);
@@ -393,6 +408,21 @@ mod tests {
         // Through a slab (enter, then leave) the ray comes out parallel to its entry.
         let out = refract(t, Vec3::Z, 1.5).unwrap();
         assert!((out - d).length() < 1e-6);
+    }
+
+    #[test]
+    fn phong_power_matches_powf() {
+        for e in [0.0f32, 1.0, 2.0, 16.0, 32.0, 64.0, 128.0, 7.5] {
+            for i in 0..=100 {
+                let x = i as f32 / 100.0;
+                let (a, b) = (phong_power(x, e), x.powf(e));
+                assert!(
+                    (a - b).abs() <= 1e-5 * b.max(1e-30) + 1e-30,
+                    "{x}^{e}: {a} vs {b}"
+                );
+            }
+        }
+        assert_eq!(phong_power(0.0, 0.0), 1.0);
     }
 
     #[test]

@@ -554,7 +554,11 @@ impl RenderScene {
     #[inline]
     pub fn occluded_from(&self, ray: &Ray, tmax: f32, origin_triangle: u32) -> bool {
         let rp = RayPrecomp::new(*ray);
-        if self.surfaces.geom.occluded_skipping(&rp, 0.0, tmax, origin_triangle) {
+        if self
+            .surfaces
+            .geom
+            .occluded_skipping(&rp, 0.0, tmax, origin_triangle)
+        {
             return true;
         }
         self.occluded_by_dynamic(ray, &rp, tmax)
