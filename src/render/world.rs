@@ -603,13 +603,4 @@ impl RenderScene {
             HitKind::Light(_) => unreachable!("lights have no surface interaction"),
         }
     }
-
-    pub fn primitive_count(&self) -> usize {
-        self.surfaces.geom.prims.len()
-            + self
-                .dynamic
-                .iter()
-                .map(|d| d.surfaces.geom.prims.len())
-                .sum::<usize>()
-    }
 }
