@@ -1,7 +1,7 @@
 //! The studio end to end, as a person uses it: the real binary in tmux, driven with
 //! send-keys and read with capture-pane.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::Command;
 use std::time::{Duration, Instant};
 
@@ -171,17 +171,17 @@ fn studio_in_tmux() {
     }
 
     // A hotkey changes the stats.
-    let primary = |t: &str| {
+    let five_d_on = |t: &str| {
         t.lines()
             .find(|l| l.contains("5 5D"))
             .map(|l| l.contains(" on "))
             .unwrap_or(false)
     };
-    assert!(!primary(&s.screen()));
+    assert!(!five_d_on(&s.screen()));
     s.keys("5");
-    s.wait("5D on", 10, primary);
+    s.wait("5D on", 10, five_d_on);
     s.keys("5");
-    s.wait("5D off", 10, |t| !primary(t));
+    s.wait("5D off", 10, |t| !five_d_on(t));
 
     // A queued render writes a PNG equal to the CLI's.
     s.keys("Enter");
@@ -208,5 +208,4 @@ fn studio_in_tmux() {
         assert!(t.elapsed() < Duration::from_secs(10), "q did not quit");
         std::thread::sleep(Duration::from_millis(100));
     }
-    let _ = Path::new(&dir);
 }

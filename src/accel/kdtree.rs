@@ -104,7 +104,6 @@ const RIGHT: u8 = 2;
 struct Builder<'p, P: PrimBounds> {
     prims: &'p P,
     max_depth: usize,
-    kt: f32,
 }
 
 struct Split {
@@ -160,7 +159,7 @@ fn merge(a: Vec<Event>, b: Vec<Event>) -> Vec<Event> {
 
 impl<'p, P: PrimBounds> Builder<'p, P> {
     fn sah(&self, pl: f32, pr: f32, nl: usize, nr: usize) -> f32 {
-        let c = self.kt + COST_INTERSECT * (pl * nl as f32 + pr * nr as f32);
+        let c = COST_TRAVERSAL + COST_INTERSECT * (pl * nl as f32 + pr * nr as f32);
         if nl == 0 || nr == 0 {
             c * EMPTY_BONUS
         } else {
@@ -341,11 +340,7 @@ impl KdTree {
         } else {
             0
         };
-        let builder = Builder {
-            prims,
-            max_depth,
-            kt: COST_TRAVERSAL,
-        };
+        let builder = Builder { prims, max_depth };
         let mut flags = vec![BOTH; n_all];
         let root = if n > 0 {
             builder.build(bounds, ev, n, 0, &mut flags)

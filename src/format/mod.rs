@@ -161,13 +161,7 @@ impl<'s> Parser<'s> {
     fn num(&self, e: &Element, a: &Attr) -> R<f32> {
         let v = a.value.trim();
         match v.parse::<f32>() {
-            Ok(x)
-                if x.is_finite()
-                    && !v.to_ascii_lowercase().contains("inf")
-                    && !v.to_ascii_lowercase().contains("nan") =>
-            {
-                Ok(x)
-            }
+            Ok(x) if x.is_finite() => Ok(x),
             _ => Err(self.err(
                 a.pos,
                 format!(
