@@ -84,6 +84,16 @@ enum BenchWhat {
     /// kd-tree build time and bytes per triangle on icospheres (5k to 1.3M triangles)
     /// and on every .obj of MODELS.
     Build { models: Option<PathBuf> },
+    /// Noise against time: candidate RAY files beside a reference configuration of the
+    /// same scene (noise from two seeds on every STRIDE-th pixel; candidates timed whole).
+    Noise {
+        reference: PathBuf,
+        candidates: Vec<PathBuf>,
+        #[arg(long, default_value_t = 8)]
+        stride: u32,
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
+    },
     /// Studio latency: save to first preview frame, and error against time while refining.
     Studio {
         #[arg(default_value = "scenes")]
@@ -293,6 +303,13 @@ fn main() -> ExitCode {
                 BenchWhat::Build { models } => {
                     turboray::bench::build(models.as_deref()).map_err(bad_input)
                 }
+                BenchWhat::Noise {
+                    reference,
+                    candidates,
+                    stride,
+                    threads,
+                } => turboray::bench::noise(reference, candidates, *stride, *threads)
+                    .map_err(bad_input),
                 BenchWhat::Studio {
                     dir,
                     width,

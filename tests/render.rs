@@ -198,3 +198,31 @@ fn no_nan_reaches_the_film() {
     assert_eq!(out.counters.invalid, 0);
     assert!(out.film.pixels.iter().all(|p| p.mean.is_finite()));
 }
+
+#[test]
+fn a_pixel_stride_renders_exactly_those_pixels_of_the_full_image() {
+    let text = effects_scene().replace("SAMPLER", r#"sampler="sobol""#);
+    let desc = parse(&text);
+    let scene = turboray::render::RenderScene::build(&desc, &Default::default());
+    let job = |stride| turboray::render::RenderJob {
+        threads: 2,
+        pixel_stride: stride,
+        ..Default::default()
+    };
+    let full = turboray::render::render(&scene, &job(1)).unwrap();
+    let part = turboray::render::render(&scene, &job(5)).unwrap();
+    for y in 0..full.film.height {
+        for x in 0..full.film.width {
+            let (f, p) = (
+                full.film.pixels[(y * 48 + x) as usize],
+                part.film.pixels[(y * 48 + x) as usize],
+            );
+            if x % 5 == 0 && y % 5 == 0 {
+                assert_eq!(f, p, "pixel {x},{y}");
+            } else {
+                assert_eq!(p.count, 0, "pixel {x},{y} should be empty");
+            }
+        }
+    }
+    assert!(part.counters.primary * 20 < full.counters.primary);
+}

@@ -346,3 +346,93 @@ fn stratified_and_sobol_beat_random_at_equal_samples() {
     );
     assert!(sobol < random * 0.8, "sobol {sobol} vs random {random}");
 }
+
+#[test]
+fn sobol_spreads_a_pixels_shadow_samples_over_the_light_across_its_camera_samples() {
+    // The penumbra point of the test above, seen by 64 identical camera rays (no AA) with
+    // one shadow sample each. Independent samples give the binomial variance; with Sobol
+    // the 64 samples are one padded sequence over the light, so the variance across seeds
+    // must fall far below (a stratified 2-D estimate of an edge: about n^-1.5 against n^-1).
+    let (r, hgt, h, c) = (2.0f64, 10.0f64, 5.0f64, 0.4f64);
+    let z0 = c * hgt / h;
+    let f = |x: f64, z: f64| hgt / (hgt * hgt + x * x + z * z).sqrt();
+    let g = |x: f64, z: f64| if z * r >= z0 { f(x * r, z * r) } else { 0.0 };
+    let mean = disc_integral(g, 2000);
+    let scene = |sampler: &str, seed: u64| {
+        format!(
+            r#"<TurboRAY>
+  <Materials><Material name="d"><Diffuse r="1" g="1" b="1"/></Material></Materials>
+  <Scene>
+    <Triangle material="d"><Vertex x="-100" y="0" z="-100"/><Vertex x="-100" y="0" z="100"/><Vertex x="100" y="0" z="100"/></Triangle>
+    <Triangle material="d"><Vertex x="-100" y="0" z="-100"/><Vertex x="100" y="0" z="100"/><Vertex x="100" y="0" z="-100"/></Triangle>
+    <Triangle material="d"><Vertex x="-50" y="{h}" z="-50"/><Vertex x="50" y="{h}" z="-50"/><Vertex x="0" y="{h}" z="{c}"/></Triangle>
+    <Triangle material="d"><Vertex x="-50" y="{h}" z="-50"/><Vertex x="-50" y="{h}" z="{c}"/><Vertex x="0" y="{h}" z="{c}"/></Triangle>
+    <Triangle material="d"><Vertex x="50" y="{h}" z="-50"/><Vertex x="50" y="{h}" z="{c}"/><Vertex x="0" y="{h}" z="{c}"/></Triangle>
+    <SphereLight radius="{r}" samples="1"><Color r="1" g="1" b="1"/><Translate x="0" y="{hgt}" z="0"/></SphereLight>
+  </Scene>
+  <Render width="3" height="3" depth="0" raytrace5d="1" samples="64" sampler="{sampler}" seed="{seed}">
+    <Camera fov="10"><Position x="0" y="1" z="4"/><LookAt x="0" y="0" z="0"/></Camera>
+  </Render>
+</TurboRAY>"#
+        )
+    };
+    let seeds = 48u64;
+    let estimates = |sampler: &str| -> Vec<f64> {
+        (0..seeds)
+            .map(|s| render_text(&scene(sampler, s), 1).film.get(1, 1).x as f64)
+            .collect()
+    };
+    let moments = |v: &[f64]| {
+        let m = v.iter().sum::<f64>() / v.len() as f64;
+        let var = v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (v.len() - 1) as f64;
+        (m, var)
+    };
+    let (m_sobol, var_sobol) = moments(&estimates("sobol"));
+    let (m_random, var_random) = moments(&estimates("random"));
+    // Both unbiased: each mean within 4 standard errors of the analytic value.
+    for (m, var) in [(m_sobol, var_sobol), (m_random, var_random)] {
+        let se = (var / seeds as f64).sqrt();
+        assert!((m - mean).abs() < 4.0 * se + 1e-4, "{m} vs {mean} ± {se}");
+    }
+    // Equal variances would put this ratio of two 47-dof sample variances below 1/3 with
+    // probability < 1e-4; the padded sequence is expected near 1/8.
+    assert!(
+        var_sobol < var_random / 3.0,
+        "sobol variance {var_sobol:.3e}, random {var_random:.3e}"
+    );
+}
+
+#[test]
+fn the_noise_benchmark_sees_independent_noise_fall_as_one_over_root_n() {
+    // Random sampling: the variance of a pixel's mean is σ²/n, so 16 against 64 samples
+    // per pixel must measure a variance ratio of 4, within 4 standard errors of the ratio
+    // (propagated from the spread of the per-pixel squared differences).
+    let text = |n: u32| {
+        camera_effects_scene(
+            &format!(r#"aa="1" raytrace5d="1" samples="{n}" sampler="random""#),
+            r#"<DepthOfField distance="12" samples="1" fnumber="1.2"/>"#,
+        )
+        .replace(r#"width="24" height="18""#, r#"width="96" height="72""#)
+    };
+    let stats = |n: u32| {
+        let m = turboray::bench::measure_noise(&parse(&text(n)), 0, 1, 2).unwrap();
+        let terms: Vec<f64> =
+            m.a.iter()
+                .zip(&m.b)
+                .map(|(a, b)| (*a - *b).as_dvec3().length_squared() / 6.0)
+                .collect();
+        let k = terms.len() as f64;
+        let mean = terms.iter().sum::<f64>() / k;
+        let var = terms.iter().map(|t| (t - mean).powi(2)).sum::<f64>() / (k - 1.0);
+        assert!((mean.sqrt() - m.noise).abs() < 1e-12 * m.noise.max(1.0));
+        (mean, (var / k).sqrt())
+    };
+    let (v16, se16) = stats(16);
+    let (v64, se64) = stats(64);
+    let ratio = v16 / v64;
+    let se = ratio * ((se16 / v16).powi(2) + (se64 / v64).powi(2)).sqrt();
+    assert!(
+        (ratio - 4.0).abs() < 4.0 * se && se < 0.25,
+        "variance ratio {ratio:.3} ± {se:.3}"
+    );
+}

@@ -252,3 +252,140 @@ pub fn studio(dir: &Path, width: u32, height: u32, threads: usize) -> Result<Str
     }
     Ok(out)
 }
+
+/// Noise of one render configuration, measured on an even subset of pixels.
+#[derive(Clone, Debug)]
+pub struct NoiseMeasure {
+    /// Means of the measured pixels (x, y multiples of the stride) for two seeds.
+    pub a: Vec<Vec3>,
+    pub b: Vec<Vec3>,
+    /// RMS over those pixels and channels of the standard deviation of a pixel's value:
+    /// for two independent unbiased renders E[(a − b)²] = 2σ², so σ² = mean((a − b)²) / 2.
+    pub noise: f64,
+    /// Rays cast per measured pixel (both seeds averaged).
+    pub rays_per_pixel: f64,
+    /// Wall time of one subset render, and the subset's share of the frame's pixels.
+    pub subset_s: f64,
+    pub subset_fraction: f64,
+}
+
+/// Renders `desc` twice (seeds `seed + first_seed` and the next) on the pixels whose x and
+/// y are multiples of `stride`, and measures its noise.
+pub fn measure_noise(
+    desc: &crate::scene::SceneDesc,
+    first_seed: u64,
+    stride: u32,
+    threads: usize,
+) -> Result<NoiseMeasure, String> {
+    let stride = stride.max(1);
+    let mut runs = Vec::new();
+    for k in 0..2u64 {
+        let mut d = desc.clone();
+        d.render.seed = desc.render.seed.wrapping_add(first_seed + k);
+        let scene = RenderScene::build(&d, &RenderOverrides::default());
+        let job = RenderJob {
+            threads,
+            pixel_stride: stride,
+            ..RenderJob::default()
+        };
+        let r = render::render(&scene, &job)?;
+        let (w, h) = (r.film.width, r.film.height);
+        let px: Vec<Vec3> = (0..h)
+            .step_by(stride as usize)
+            .flat_map(|y| (0..w).step_by(stride as usize).map(move |x| (x, y)))
+            .map(|(x, y)| r.film.get(x, y))
+            .collect();
+        runs.push((px, r.counters.total(), r.render_s, (w * h) as f64));
+    }
+    let (b, rays_b, s_b, _) = runs.pop().expect("two runs");
+    let (a, rays_a, s_a, frame) = runs.pop().expect("two runs");
+    let n = a.len().max(1) as f64;
+    let sq: f64 = a
+        .iter()
+        .zip(&b)
+        .map(|(p, q)| (*p - *q).as_dvec3().length_squared())
+        .sum();
+    Ok(NoiseMeasure {
+        noise: (sq / (2.0 * 3.0 * n)).sqrt(),
+        rays_per_pixel: (rays_a + rays_b) as f64 / (2.0 * n),
+        subset_s: 0.5 * (s_a + s_b),
+        subset_fraction: n / frame,
+        a,
+        b,
+    })
+}
+
+/// Noise against time: every candidate beside the reference configuration of the same
+/// scene. Noise is measured on every `stride`-th pixel in x and y; each candidate is also
+/// rendered whole once to time it. The check column compares the mean squared difference
+/// between the two configurations' images with what their noise alone predicts: near 1
+/// when both converge to the same image, far above 1 when one is biased.
+pub fn noise(
+    reference: &Path,
+    candidates: &[std::path::PathBuf],
+    stride: u32,
+    threads: usize,
+) -> Result<String, String> {
+    let load = |p: &Path| crate::format::load(p).map_err(|e| e.to_string());
+    let rdesc = load(reference)?;
+    let r = measure_noise(&rdesc, 0, stride, threads)?;
+    let mut out = format!(
+        "Noise = RMS per-pixel standard deviation (linear RGB) over every {stride}th pixel in x and y, from two seeds.\n\n\
+         | configuration | rays/pixel | noise | noise / reference | frame time s | check |\n|---|---:|---:|---:|---:|---:|\n"
+    );
+    let name = |p: &Path| {
+        p.file_name()
+            .unwrap_or_default()
+            .to_string_lossy()
+            .into_owned()
+    };
+    let row = format!(
+        "| {} (reference) | {:.0} | {:.5} | 1 | {:.1} (est.) | — |\n",
+        name(reference),
+        r.rays_per_pixel,
+        r.noise,
+        r.subset_s / r.subset_fraction
+    );
+    eprint!("{row}");
+    out += &row;
+    for c in candidates {
+        let desc = load(c)?;
+        // Other seeds than the reference's, so no sample stream is shared between them.
+        let m = measure_noise(&desc, 2, stride, threads)?;
+        if m.a.len() != r.a.len() {
+            return Err(format!(
+                "{}: image size differs from the reference's",
+                c.display()
+            ));
+        }
+        let scene = RenderScene::build(&desc, &RenderOverrides::default());
+        let full = render::render(
+            &scene,
+            &RenderJob {
+                threads,
+                ..RenderJob::default()
+            },
+        )?;
+        let mut diff = 0.0;
+        let mut predicted = 0.0;
+        for i in 0..m.a.len() {
+            let mc = (m.a[i] + m.b[i]).as_dvec3() * 0.5;
+            let mr = (r.a[i] + r.b[i]).as_dvec3() * 0.5;
+            diff += (mc - mr).length_squared();
+            predicted += 0.25 * (m.a[i] - m.b[i]).as_dvec3().length_squared()
+                + 0.25 * (r.a[i] - r.b[i]).as_dvec3().length_squared();
+        }
+        let row = format!(
+            "| {} | {:.0} | {:.5} | {:.3} | {:.1} | {:.2} |\n",
+            name(c),
+            m.rays_per_pixel,
+            m.noise,
+            m.noise / r.noise,
+            full.render_s + scene.build_s,
+            diff / predicted.max(f64::MIN_POSITIVE)
+        );
+        eprint!("{row}");
+        out += &row;
+    }
+    Ok(out)
+}

@@ -25,6 +25,12 @@ pub struct Tracer<'a> {
     /// Fraction of each area light's samples cast as probes, when prediction is on.
     pub prediction: Option<f32>,
     pub counters: Counters,
+    /// The camera sample being traced: (pixel key, index of the sample in its pixel).
+    /// With the Sobol sampler, the shadow samples of the camera ray's hit are taken from
+    /// one sequence per pixel and light, at this sample's block of indices (padding,
+    /// Kollig & Keller 2002), so a pixel's shadow samples are stratified over the light
+    /// across all its camera samples rather than within each hit alone.
+    pub camera_sample: Option<(u64, u32)>,
     samples: SampleCache,
 }
 
@@ -102,6 +108,7 @@ impl<'a> Tracer<'a> {
             sampler: scene.settings.sampler,
             prediction: scene.settings.soft_shadows.as_ref().map(|s| s.prediction),
             counters: Counters::default(),
+            camera_sample: None,
             samples: SampleCache::default(),
         }
     }
@@ -135,8 +142,17 @@ impl<'a> Tracer<'a> {
         let mut c = m.ambient * tex;
         if m.diffuse != Vec3::ZERO || m.specular != Vec3::ZERO {
             let want_specular = m.specular != Vec3::ZERO;
-            let (diffuse, specular) =
-                self.direct(it, ng, ns, -d, m.exponent, want_specular, ray.time, key);
+            let (diffuse, specular) = self.direct(
+                it,
+                ng,
+                ns,
+                -d,
+                m.exponent,
+                want_specular,
+                ray.time,
+                key,
+                depth,
+            );
             c += m.diffuse * tex * diffuse + m.specular * specular;
         }
         if depth >= scene.settings.depth {
@@ -277,6 +293,7 @@ impl<'a> Tracer<'a> {
         want_specular: bool,
         time: f32,
         key: u64,
+        depth: u32,
     ) -> (Color, Color) {
         let scene = self.scene;
         let mut diffuse = Color::ZERO;
@@ -285,13 +302,29 @@ impl<'a> Tracer<'a> {
             let shape = light.at(time);
             let area = light.is_area() && scene.soft_shadows;
             let s = if area { light.samples } else { 1 };
-            let pattern = Pattern::new(self.sampler, hash2(key, TAG_LIGHT + li as u64), s);
+            let padded = match self.camera_sample {
+                Some((pixel, i)) if depth == 0 && area && self.sampler == SamplerKind::Sobol => i
+                    .checked_mul(s)
+                    .filter(|first| first.checked_add(s).is_some_and(|end| end <= 1 << 16))
+                    .map(|first| (pixel, first)),
+                _ => None,
+            };
+            let (pattern, first) = match padded {
+                Some((pixel, first)) => (
+                    Pattern::new(self.sampler, hash2(pixel, TAG_LIGHT + li as u64), s),
+                    first,
+                ),
+                None => (
+                    Pattern::new(self.sampler, hash2(key, TAG_LIGHT + li as u64), s),
+                    0,
+                ),
+            };
             let w = light.color / s as f32;
             let ls = shape.sampler(it.p);
             // Sample k: its unit direction and N·L, if it can light the point at all.
             let sample = |k: u32| -> Option<(Vec3, Vec3, f32)> {
                 let lp = if area {
-                    ls.point(pattern.get2(k, 0))
+                    ls.point(pattern.get2(first + k, 0))
                 } else {
                     shape.centre()
                 };

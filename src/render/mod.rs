@@ -37,6 +37,9 @@ pub struct RenderJob<'a> {
     pub progress: Option<&'a (dyn Fn(usize, usize) + Sync)>,
     /// Checked before every tile; true stops the render (the result is then partial).
     pub cancel: Option<&'a (dyn Fn() -> bool + Sync)>,
+    /// 0 or 1: every pixel. k > 1: only pixels whose x and y are multiples of k (an even
+    /// sample of the frame for noise measurements); the rest stay empty (count 0).
+    pub pixel_stride: u32,
 }
 
 pub struct RenderOutput {
@@ -85,7 +88,9 @@ fn render_pixel(tr: &mut Tracer, x: u32, y: u32, marked: bool, base: u64) -> Pix
     let mut shoot = |tr: &mut Tracer, fx: f32, fy: f32, lens: [f32; 2], t: f32, s: u64| {
         let ray = cam.ray(x as f32 + fx, y as f32 + fy, lens, t);
         tr.counters.primary += 1;
+        tr.camera_sample = Some((pk, s as u32));
         let c = tr.trace(&ray, 0, 1.0, hash2(pk, s));
+        tr.camera_sample = None;
         if c.is_finite() {
             acc.add(c);
         } else {
@@ -100,11 +105,15 @@ fn render_pixel(tr: &mut Tracer, x: u32, y: u32, marked: bool, base: u64) -> Pix
         for s in 0..n {
             let (pix, lens, t) = match kind {
                 // One jointly stratified 5-D Owen-scrambled Sobol point (performance.md §d).
-                SamplerKind::Sobol => (
-                    [pat.get1(s, 0), pat.get1(s, 1)],
-                    [pat.get1(s, 2), pat.get1(s, 3)],
-                    pat.get1(s, 4),
-                ),
+                SamplerKind::Sobol => {
+                    let q = pat.get4(s, 0);
+                    let t = if shutter.is_some() {
+                        pat.get1(s, 4)
+                    } else {
+                        0.0
+                    };
+                    ([q[0], q[1]], [q[2], q[3]], t)
+                }
                 // Stratified per effect, strata of lens and time shuffled against the pixel's.
                 _ => (
                     pat.get2(s, 0),
@@ -189,6 +198,8 @@ pub fn render(scene: &RenderScene, job: &RenderJob) -> Result<RenderOutput, Stri
     let totals = Mutex::new(Counters::default());
     let cancelled = std::sync::atomic::AtomicBool::new(false);
     let base = hash2(scene.settings.seed, job.pass as u64);
+    let stride = job.pixel_stride.max(1);
+    let in_stride = |x: u32, y: u32| x.is_multiple_of(stride) && y.is_multiple_of(stride);
     pool.scope(|s| {
         for _ in 0..threads {
             s.spawn(|_| {
@@ -209,6 +220,10 @@ pub fn render(scene: &RenderScene, job: &RenderJob) -> Result<RenderOutput, Stri
                     buf.clear();
                     for y in y0..y1 {
                         for x in x0..x1 {
+                            if !in_stride(x, y) {
+                                buf.push(Default::default());
+                                continue;
+                            }
                             let marked = mask.as_ref().is_none_or(|m| m.is_marked(x, y));
                             buf.push(render_pixel(&mut tr, x, y, marked, base).finish());
                         }

@@ -107,7 +107,7 @@ impl Pattern {
             }
             SamplerKind::Sobol => {
                 if i < 1 << 16 && dim < 256 {
-                    sobol_burley::sample(i, dim, self.key as u32 ^ (self.key >> 32) as u32)
+                    sobol_burley::sample(i, dim, self.sobol_seed())
                 } else {
                     self.random(i, dim)
                 }
@@ -135,8 +135,39 @@ impl Pattern {
                     [self.get1(i, dim), self.get1(i, dim + 1)]
                 }
             }
+            SamplerKind::Sobol if i < 1 << 16 && dim < 255 && dim.is_multiple_of(2) => {
+                // One SIMD evaluation of the four dimensions around the pair (same values
+                // as `get1`, about a quarter of the cost of two scalar ones).
+                let q = sobol_burley::sample_4d(i, dim / 4, self.sobol_seed());
+                let k = (dim % 4) as usize;
+                [q[k], q[k + 1]]
+            }
             _ => [self.get1(i, dim), self.get1(i, dim + 1)],
         }
+    }
+
+    /// Dimensions `4·set .. 4·set + 3` of point `i` (Sobol: one SIMD evaluation).
+    #[inline]
+    pub fn get4(&self, i: u32, set: u32) -> [f32; 4] {
+        match self.kind {
+            SamplerKind::Sobol if i < 1 << 16 && set < 64 => {
+                sobol_burley::sample_4d(i, set, self.sobol_seed())
+            }
+            _ => {
+                let d = 4 * set;
+                [
+                    self.get1(i, d),
+                    self.get1(i, d + 1),
+                    self.get1(i, d + 2),
+                    self.get1(i, d + 3),
+                ]
+            }
+        }
+    }
+
+    #[inline]
+    fn sobol_seed(&self) -> u32 {
+        self.key as u32 ^ (self.key >> 32) as u32
     }
 
     /// `p` indices out of `n` spread over the pattern: the first `p` of a Sobol sequence,
@@ -230,6 +261,24 @@ mod tests {
             assert_eq!(a, p.get2(i, 0));
             assert!(a.iter().all(|v| (0.0..1.0).contains(v)));
         }
+    }
+
+    #[test]
+    fn sobol_pairs_and_quads_equal_single_dimensions() {
+        let p = Pattern::new(SamplerKind::Sobol, 0xDEAD_BEEF_1234, 256);
+        for i in [0u32, 1, 7, 255, 65535] {
+            for d in (0..12).step_by(2) {
+                assert_eq!(p.get2(i, d), [p.get1(i, d), p.get1(i, d + 1)]);
+            }
+            for set in 0..3 {
+                let q = p.get4(i, set);
+                for (k, v) in q.iter().enumerate() {
+                    assert_eq!(*v, p.get1(i, 4 * set + k as u32));
+                }
+            }
+        }
+        // Beyond the sequence's 2^16 points both fall back to hashing, still in agreement.
+        assert_eq!(p.get2(1 << 16, 0), [p.get1(1 << 16, 0), p.get1(1 << 16, 1)]);
     }
 
     #[test]

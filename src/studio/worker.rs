@@ -114,6 +114,7 @@ pub fn preview_loop(
                     pass,
                     progress: None,
                     cancel: Some(&cancel),
+                    ..RenderJob::default()
                 };
                 let Ok(out) = render::render(&scene, &job) else {
                     break 'passes;
@@ -215,6 +216,7 @@ fn run_job(job: &JobRequest, events: &Sender<WorkerEvent>) -> JobState {
         pass: 0,
         progress: Some(&progress),
         cancel: Some(&cancel),
+        ..RenderJob::default()
     };
     match render::render(&scene, &rj) {
         Err(e) => JobState::Failed(e),
