@@ -67,7 +67,9 @@ impl RayPrecomp {
         if d[kz] < 0.0 {
             std::mem::swap(&mut kx, &mut ky);
         }
-        let dz = d[kz];
+        // The shear constants reuse the SIMD reciprocal instead of three more divisions
+        // (any per-ray constants keep the test watertight; only their rounding changes).
+        let sz = inv_d[kz];
         RayPrecomp {
             ray,
             inv_d,
@@ -77,9 +79,9 @@ impl RayPrecomp {
             kx,
             ky,
             kz,
-            sx: -d[kx] / dz,
-            sy: -d[ky] / dz,
-            sz: 1.0 / dz,
+            sx: -d[kx] * sz,
+            sy: -d[ky] * sz,
+            sz,
         }
     }
 }
