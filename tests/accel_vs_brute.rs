@@ -177,3 +177,77 @@ fn straddling_primitive_found_early_is_not_returned_before_a_closer_one() {
     let r = RayPrecomp::new(Ray::new(Vec3::new(-2.0, 0.0, 0.0), Vec3::X, 0.0));
     assert_eq!(kd.closest(&r, 0.0, f32::INFINITY).unwrap().prim, b_index);
 }
+
+#[test]
+fn occluder_lists_hold_every_primitive_that_blocks_a_segment_to_the_light() {
+    // Small scenes answer area-light shadow rays from per-point occluder lists: for any
+    // segment from the apex to a point of the light's ball, every primitive that blocks it
+    // must be listed, so the listed answer equals the tree's.
+    let mut rng = Rng(11);
+    let mut prims = PrimSet::default();
+    for _ in 0..40 {
+        let c = rng.v(-6.0, 6.0);
+        let s = 0.1 + 1.5 * rng.f();
+        prims
+            .tris
+            .push(TriVerts([c, c + rng.v(-s, s), c + rng.v(-s, s)]));
+    }
+    for _ in 0..20 {
+        prims.spheres.push(SphereGeom {
+            center: rng.v(-6.0, 6.0),
+            radius: 0.05 + rng.f(),
+        });
+    }
+    let n = prims.len() as u32;
+    let geom = StaticGeometry::new(prims, true);
+    let mut list = Vec::new();
+    let (mut listed, mut blocked, mut short_lists, mut segments) = (0, 0, 0, 0);
+    for trial in 0..400 {
+        let apex = rng.v(-7.0, 7.0);
+        let centre = rng.v(-12.0, 12.0);
+        let radius = 0.05 + 4.0 * rng.f();
+        let skip = if trial % 3 == 0 {
+            rng.next() as u32 % n
+        } else {
+            u32::MAX
+        };
+        if !geom.occluders_in_cone(apex, centre, radius, skip, &mut list) {
+            assert!((centre - apex).length() <= radius * 1.02);
+            continue;
+        }
+        listed += 1;
+        short_lists += (list.len() < n as usize / 2) as u32;
+        for _ in 0..48 {
+            // A point of the ball (rejection sampling of the unit ball).
+            let q = loop {
+                let u = rng.v(-1.0, 1.0);
+                if u.length_squared() <= 1.0 {
+                    break centre + u * radius;
+                }
+            };
+            let rp = RayPrecomp::new(Ray::new(apex, q - apex, 0.0));
+            for p in (0..n).filter(|&p| p != skip) {
+                if geom.occluded_by_any_of(&rp, 0.0, 1.0, &[p]) {
+                    blocked += 1;
+                    assert!(
+                        list.contains(&p),
+                        "trial {trial}: prim {p} blocks but is not listed"
+                    );
+                }
+            }
+            assert_eq!(
+                geom.occluded_skipping(&rp, 0.0, 1.0, skip),
+                geom.occluded_by_any_of(&rp, 0.0, 1.0, &list)
+            );
+            segments += 1;
+        }
+    }
+    assert!(
+        listed > 300 && short_lists > 200,
+        "{listed} listed, {short_lists} short"
+    );
+    assert!(
+        blocked > segments / 20,
+        "{blocked} blocking tests of {segments} segments"
+    );
+}

@@ -4,6 +4,7 @@
 use super::kdtree::{KdStats, KdTree, PrimBounds};
 use crate::geometry::triangle::clip_triangle_bounds;
 use crate::geometry::{Aabb, RayPrecomp, SphereGeom, TriVerts};
+use glam::Vec3;
 
 /// Minimal record of a hit: traversal returns this; shading details are built later.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -101,7 +102,16 @@ pub enum Accel {
 pub struct StaticGeometry {
     pub prims: PrimSet,
     pub accel: Accel,
+    /// Bounding spheres (centre, radius) of every primitive, kept for small scenes only
+    /// (see [`StaticGeometry::occluders_in_cone`]).
+    bounding_spheres: Vec<(Vec3, f32)>,
 }
+
+/// Scenes up to this many primitives answer the shadow rays of an area light from a list
+/// of the primitives that can block any of them (built once per shading point), instead
+/// of the kd-tree: with a handful of objects, setting up each traversal costs more than
+/// testing the few candidates (usually none).
+pub const MAX_PRIMS_FOR_OCCLUDER_LISTS: usize = 64;
 
 const NO_HIT: Hit = Hit {
     t: f32::INFINITY,
@@ -116,7 +126,95 @@ impl StaticGeometry {
         } else {
             Accel::BruteForce
         };
-        StaticGeometry { prims, accel }
+        let bounding_spheres = if use_kdtree && prims.len() <= MAX_PRIMS_FOR_OCCLUDER_LISTS {
+            (0..prims.len())
+                .map(|i| {
+                    let b = prims.prim_bounds(i);
+                    if b.is_empty() || !b.min.is_finite() || !b.max.is_finite() {
+                        // Never hit (the tree leaves it out too): a sphere no cone meets.
+                        (Vec3::ZERO, f32::NEG_INFINITY)
+                    } else {
+                        let c = (b.min + b.max) * 0.5;
+                        (c, (b.max - b.min).length() * 0.5)
+                    }
+                })
+                .collect()
+        } else {
+            Vec::new()
+        };
+        StaticGeometry {
+            prims,
+            accel,
+            bounding_spheres,
+        }
+    }
+
+    /// Collects into `out` every primitive (but `skip`) that can block a segment from
+    /// `apex` to any point of the ball (`centre`, `radius`): the ones whose bounding
+    /// spheres meet the ball's tangent cone from `apex`, truncated beyond the ball.
+    /// Returns false (and `out` is meaningless) when the scene is not small, or the apex
+    /// is at or inside the ball; then shadow rays go through the tree as usual. The test
+    /// is conservative (inflated by far more than its rounding error), so testing only
+    /// `out` gives exactly the tree's answer for every such segment.
+    pub fn occluders_in_cone(
+        &self,
+        apex: Vec3,
+        centre: Vec3,
+        radius: f32,
+        skip: u32,
+        out: &mut Vec<u32>,
+    ) -> bool {
+        out.clear();
+        if self.bounding_spheres.is_empty() && !self.prims.is_empty() {
+            return false;
+        }
+        let to = centre - apex;
+        let dist = to.length();
+        let radius = radius * (1.0 + 1e-4);
+        if !(dist > radius * 1.01) || !dist.is_finite() {
+            return false;
+        }
+        let axis = to / dist;
+        let sin = radius / dist;
+        let cos = (1.0 - sin * sin).max(0.0).sqrt();
+        let reach = dist + radius;
+        for (i, &(c, r)) in self.bounding_spheres.iter().enumerate() {
+            if i as u32 == skip || r == f32::NEG_INFINITY {
+                continue;
+            }
+            let v = c - apex;
+            let len2 = v.length_squared();
+            let slack = 1e-4 * (len2.sqrt() + r) + 1e-30;
+            let r = r + slack;
+            let t = v.dot(axis);
+            if t > reach + r {
+                continue;
+            }
+            if len2 > r * r {
+                // Distance of the centre from the cone's surface line (a lower bound of its
+                // true distance from the cone behind the apex as well).
+                let perp = (len2 - t * t).max(0.0).sqrt();
+                if perp * cos - t * sin > r {
+                    continue;
+                }
+            }
+            out.push(i as u32);
+        }
+        true
+    }
+
+    /// True when one of `candidates` blocks the ray for t in `[tmin, tmax)`.
+    #[inline]
+    pub fn occluded_by_any_of(
+        &self,
+        r: &RayPrecomp,
+        tmin: f32,
+        tmax: f32,
+        candidates: &[u32],
+    ) -> bool {
+        candidates
+            .iter()
+            .any(|&p| self.prims.blocks(p, r, tmin, tmax))
     }
 
     pub fn kd_stats(&self) -> KdStats {

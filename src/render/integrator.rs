@@ -32,6 +32,8 @@ pub struct Tracer<'a> {
     /// across all its camera samples rather than within each hit alone.
     pub camera_sample: Option<(u64, u32)>,
     samples: SampleCache,
+    /// Scratch list of the primitives that can block one light from one shading point.
+    occluders: Vec<u32>,
 }
 
 /// Mirror of `d` about `n`.
@@ -110,6 +112,7 @@ impl<'a> Tracer<'a> {
             counters: Counters::default(),
             camera_sample: None,
             samples: SampleCache::default(),
+            occluders: Vec::new(),
         }
     }
 
@@ -334,13 +337,29 @@ impl<'a> Tracer<'a> {
             };
             // Every sample that is cast lies on the ng side, so one offset origin serves all.
             let origin = offset_ray_origin(it.p, it.err, ng, ng);
+            // Many samples of a light in a small scene: test each against the few shapes
+            // that can block any of them (the same answers as the tree, see
+            // `StaticGeometry::occluders_in_cone`).
+            let mut occluders = std::mem::take(&mut self.occluders);
+            let listed = area && s > 1 && {
+                let (centre, radius) = shape.bounding_ball();
+                scene.surfaces.geom.occluders_in_cone(
+                    origin,
+                    centre,
+                    radius,
+                    it.origin_triangle,
+                    &mut occluders,
+                )
+            };
+            let occluders_ref = &occluders;
             let blocked = |lp: Vec3, c: &mut Counters| -> bool {
                 c.shadow += 1;
-                scene.occluded_from(
-                    &Ray::new(origin, lp - origin, time),
-                    1.0,
-                    it.origin_triangle,
-                )
+                let ray = Ray::new(origin, lp - origin, time);
+                if listed {
+                    scene.occluded_by_listed(&ray, 1.0, occluders_ref)
+                } else {
+                    scene.occluded_from(&ray, 1.0, it.origin_triangle)
+                }
             };
             let mut add = |l: Vec3, ndl: f32| {
                 diffuse += w * ndl;
@@ -358,6 +377,7 @@ impl<'a> Tracer<'a> {
                         }
                     }
                 }
+                self.occluders = occluders;
                 continue;
             };
             // Shadow prediction (thesis 3.5): probes spread over the light decide first.
@@ -404,6 +424,7 @@ impl<'a> Tracer<'a> {
                 }
             }
             self.samples = cache;
+            self.occluders = occluders;
         }
         (diffuse, specular)
     }

@@ -89,6 +89,18 @@ impl LightShape {
         }
     }
 
+    /// A ball holding every sample point of the light: (centre, radius).
+    pub fn bounding_ball(&self) -> (Vec3, f32) {
+        match *self {
+            LightShape::Point(p) => (p, 0.0),
+            LightShape::Sphere { center, radius } => (center, radius),
+            LightShape::Rect { a, ab, ad } => (
+                a + (ab + ad) * 0.5,
+                0.5 * (ab + ad).length().max((ab - ad).length()),
+            ),
+        }
+    }
+
     /// The light as sampled from `from`: a point and two spanning vectors. A sphere light
     /// is sampled on the disc through its centre facing the shaded point (thesis 3.1.1).
     #[inline]

@@ -564,6 +564,20 @@ impl RenderScene {
         self.occluded_by_dynamic(ray, &rp, tmax)
     }
 
+    /// `occluded` when the static shapes that can block `ray` are known to be among
+    /// `candidates` (moving objects are tested as usual).
+    #[inline]
+    pub fn occluded_by_listed(&self, ray: &Ray, tmax: f32, candidates: &[u32]) -> bool {
+        if candidates.is_empty() && self.dynamic.is_empty() {
+            return false;
+        }
+        let rp = RayPrecomp::new(*ray);
+        self.surfaces
+            .geom
+            .occluded_by_any_of(&rp, 0.0, tmax, candidates)
+            || self.occluded_by_dynamic(ray, &rp, tmax)
+    }
+
     /// True when a moving object blocks `ray` for t in (0, tmax).
     #[inline]
     pub fn occluded_by_dynamic(&self, ray: &Ray, rp: &RayPrecomp, tmax: f32) -> bool {
