@@ -337,11 +337,12 @@ impl<'a> Tracer<'a> {
             };
             // Every sample that is cast lies on the ng side, so one offset origin serves all.
             let origin = offset_ray_origin(it.p, it.err, ng, ng);
-            // Many samples of a light in a small scene: test each against the few shapes
-            // that can block any of them (the same answers as the tree, see
-            // `StaticGeometry::occluders_in_cone`).
+            // In a small scene, test each shadow ray against the few shapes that can block
+            // any ray to this light (the same answers as the tree, see
+            // `StaticGeometry::occluders_in_cone`); building the list costs less than one
+            // traversal, so it pays even for a single sample.
             let mut occluders = std::mem::take(&mut self.occluders);
-            let listed = area && s > 1 && {
+            let listed = {
                 let (centre, radius) = shape.bounding_ball();
                 scene.surfaces.geom.occluders_in_cone(
                     origin,
