@@ -81,9 +81,14 @@ enum BenchWhat {
         #[arg(long)]
         only: Option<String>,
     },
-    /// kd-tree build time and bytes per triangle on icospheres (5k to 1.3M triangles)
+    /// kd-tree build time and bytes per triangle on icospheres (20k to 1.3M triangles)
     /// and on every .obj of MODELS.
-    Build { models: Option<PathBuf> },
+    Build {
+        models: Option<PathBuf>,
+        /// Build threads (0 = one per core).
+        #[arg(long, default_value_t = 1)]
+        threads: usize,
+    },
     /// Noise against time: candidate RAY files beside a reference configuration of the
     /// same scene (noise from two seeds on every STRIDE-th pixel; candidates timed whole).
     Noise {
@@ -300,8 +305,8 @@ fn main() -> ExitCode {
                 BenchWhat::Scenes { dir, threads, only } => {
                     turboray::bench::scenes(dir, *threads, only.as_deref()).map_err(bad_input)
                 }
-                BenchWhat::Build { models } => {
-                    turboray::bench::build(models.as_deref()).map_err(bad_input)
+                BenchWhat::Build { models, threads } => {
+                    turboray::bench::build(models.as_deref(), *threads).map_err(bad_input)
                 }
                 BenchWhat::Noise {
                     reference,

@@ -251,3 +251,25 @@ fn occluder_lists_hold_every_primitive_that_blocks_a_segment_to_the_light() {
         "{blocked} blocking tests of {segments} segments"
     );
 }
+
+#[test]
+fn the_parallel_build_gives_the_same_tree_on_any_thread_count() {
+    let prims = PrimSet {
+        tris: turboray::bench::icosphere(5),
+        spheres: Vec::new(),
+    };
+    let build = |threads| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| turboray::accel::KdTree::build(&prims))
+    };
+    let one = build(1);
+    assert!(
+        one.stats().prims > 4096 * 4,
+        "too small to split in parallel"
+    );
+    assert_eq!(one, build(2));
+    assert_eq!(one, build(3));
+}

@@ -15,6 +15,11 @@ pub const COST_INTERSECT: f32 = 20.0;
 pub const EMPTY_BONUS: f32 = 0.8;
 /// Hard depth cap (traversal stack size).
 pub const MAX_DEPTH: usize = 48;
+/// The two subtrees of a node are built in parallel (rayon) down to this depth, when the
+/// node holds at least `PARALLEL_MIN_PRIMS` references. Each parallel branch needs its own
+/// per-primitive scratch array, so the depth is capped (at most 2^6 − 1 copies).
+const PARALLEL_DEPTH: usize = 6;
+const PARALLEL_MIN_PRIMS: usize = 4096;
 
 /// What the builder needs to know of the primitives.
 pub trait PrimBounds: Sync {
@@ -28,7 +33,7 @@ pub trait PrimBounds: Sync {
 
 /// 8 bytes: interior nodes hold the split and the far child's index with the axis in the
 /// low 2 bits; leaves hold a primitive (count 1) or an offset into `refs`, with 3 there.
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 #[repr(C)]
 struct Node {
     data: u32,
@@ -61,7 +66,7 @@ pub struct KdStats {
     pub bytes: usize,
 }
 
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct KdTree {
     nodes: Vec<Node>,
     refs: Vec<u32>,
@@ -303,8 +308,20 @@ impl<'p, P: PrimBounds> Builder<'p, P> {
         }
         let count = |ev: &[Vec<Event>; 3]| ev[0].iter().filter(|e| e.kind != Kind::End).count();
         let (nl, nr) = (count(&left), count(&right));
-        let l = self.build(lbox, left, nl, depth + 1, flags);
-        let r = self.build(rbox, right, nr, depth + 1, flags);
+        // The subtrees are pure functions of their inputs, so building them in parallel
+        // gives the same tree whatever the thread count.
+        let (l, r) = if depth < PARALLEL_DEPTH && nl + nr >= PARALLEL_MIN_PRIMS {
+            let mut flags_r = vec![BOTH; flags.len()];
+            rayon::join(
+                || self.build(lbox, left, nl, depth + 1, flags),
+                || self.build(rbox, right, nr, depth + 1, &mut flags_r),
+            )
+        } else {
+            (
+                self.build(lbox, left, nl, depth + 1, flags),
+                self.build(rbox, right, nr, depth + 1, flags),
+            )
+        };
         BuildNode::Interior {
             axis: k,
             split: p,

@@ -121,7 +121,11 @@ pub fn icosphere(level: u32) -> Vec<TriVerts> {
 
 /// kd-tree build time and memory per triangle, on icospheres of growing size and on
 /// every `.obj` of `models` (if given).
-pub fn build(models: Option<&Path>) -> Result<String, String> {
+pub fn build(models: Option<&Path>, threads: usize) -> Result<String, String> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| e.to_string())?;
     let mut out = String::from(
         "| mesh | triangles | build s | µs / triangle | nodes | refs / triangle | bytes / triangle (tree + vertices) |\n|---|---:|---:|---:|---:|---:|---:|\n",
     );
@@ -147,7 +151,7 @@ pub fn build(models: Option<&Path>) -> Result<String, String> {
             spheres: Vec::new(),
         };
         let t = Instant::now();
-        let tree = crate::accel::KdTree::build(&prims);
+        let tree = pool.install(|| crate::accel::KdTree::build(&prims));
         let s = t.elapsed().as_secs_f64();
         let k = tree.stats();
         let row = format!(
