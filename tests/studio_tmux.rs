@@ -53,17 +53,37 @@ impl Drop for Session {
     }
 }
 
-fn scene(bg: &str) -> String {
+/// The sharp-shadow scene with its floor (most of the picture) in `color`. (Its camera sees
+/// no background, so the floor is what an edit must change.)
+fn scene(color: &str) -> String {
     std::fs::read_to_string(concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/scenes/sharp-shadows.ray"
     ))
     .unwrap()
     .replace(
-        r#"<Background r="0.05" g="0.05" b="0.08"/>"#,
-        &format!(r#"<Background {bg}/>"#),
+        r#"<Diffuse r="0.10" g="0.45" b="0.15"/>"#,
+        &format!(r#"<Diffuse {color}/>"#),
     )
     .replace(r#"width="640" height="480""#, r#"width="320" height="240""#)
+}
+
+/// Sums of the red, green and blue components of every truecolor escape in the preview.
+fn channel_sums(colors: &str) -> [u64; 3] {
+    let mut sums = [0u64; 3];
+    for part in colors.split("8;2;").skip(1) {
+        let v: Vec<u64> = part
+            .split(|c: char| !c.is_ascii_digit())
+            .take(3)
+            .filter_map(|x| x.parse().ok())
+            .collect();
+        if v.len() == 3 {
+            for k in 0..3 {
+                sums[k] += v[k];
+            }
+        }
+    }
+    sums
 }
 
 fn preview_colors(s: &Session) -> String {
@@ -114,18 +134,27 @@ fn studio_in_tmux() {
     s.wait("first preview", 20, |t| {
         t.contains('▀') && t.contains("watching")
     });
-    let before = preview_colors(&s);
+    let red = channel_sums(&preview_colors(&s));
+    assert!(red[0] > 2 * red[2], "a red floor: {red:?}");
 
-    // An edit changes it.
+    // An edit changes it: the floor turns blue.
     std::fs::write(&file, scene(r#"r="0.1" g="0.1" b="0.9""#)).unwrap();
     let t = Instant::now();
-    while preview_colors(&s) == before {
+    loop {
+        let c = channel_sums(&preview_colors(&s));
+        if c[2] > 2 * c[0] {
+            break;
+        }
         assert!(
             t.elapsed() < Duration::from_secs(20),
-            "the edit did not change the preview"
+            "the edit did not change the preview: {c:?}"
         );
         std::thread::sleep(Duration::from_millis(100));
     }
+    // Let refinement finish before the image is compared below.
+    s.wait("the blue preview to converge", 20, |t| {
+        t.contains("error 0.0000")
+    });
     let blue = preview_colors(&s);
 
     // An invalid edit shows FILE:LINE:COL and keeps the last good preview.
@@ -162,10 +191,14 @@ fn studio_in_tmux() {
         t.contains("watching") && !t.contains("undefined material")
     });
     let t = Instant::now();
-    while preview_colors(&s) == blue {
+    loop {
+        let c = channel_sums(&preview_colors(&s));
+        if c[1] > 2 * c[0] && c[1] > 2 * c[2] {
+            break;
+        }
         assert!(
             t.elapsed() < Duration::from_secs(20),
-            "the renamed file did not change the preview"
+            "the renamed file did not change the preview: {c:?}"
         );
         std::thread::sleep(Duration::from_millis(100));
     }

@@ -80,6 +80,9 @@ pub struct App {
     pub help: bool,
     pub confirm_quit: bool,
     pub color: ColorMode,
+    /// False when file-system notifications could not be set up: changes are then found
+    /// by polling the files' sizes and modification times only.
+    pub notifications: bool,
     next_job: u64,
 }
 
@@ -98,6 +101,7 @@ impl App {
             help: false,
             confirm_quit: false,
             color,
+            notifications: true,
             next_job: 1,
         }
     }
@@ -248,7 +252,12 @@ impl App {
             )),
             (Some(e), _) => Line::from(Span::styled(e.clone(), Style::default().fg(Color::Red))),
             (None, _) => Line::from(format!(
-                "watching · {:.0} spp · error {:.4} · {} · ? help",
+                "{} · {:.0} spp · error {:.4} · {} · ? help",
+                if self.notifications {
+                    "watching"
+                } else {
+                    "polling"
+                },
                 self.stats.spp,
                 self.stats.error,
                 self.color.name()

@@ -98,6 +98,9 @@ pub fn run(opts: StudioOptions) -> Result<(), String> {
     if let Some(w) = &mut watcher {
         w.set_files(std::slice::from_ref(&scene_path));
     }
+    app.notifications = watcher.is_some();
+    // Polling backs the notifications up (every second), or replaces them (4 per second).
+    let poll_every = Duration::from_millis(if watcher.is_some() { 1000 } else { 250 });
     {
         let tx = tx.clone();
         std::thread::spawn(move || {
@@ -196,6 +199,8 @@ pub fn run(opts: StudioOptions) -> Result<(), String> {
     let mut dirty = true;
     let mut retry_at: Option<Instant> = None;
     let mut resize_at: Option<Instant> = None;
+    let mut poll_at = Instant::now() + poll_every;
+    let mut stamp = watch::stamp(&loader.files);
     let result = loop {
         if dirty {
             let _ = ratatui::crossterm::execute!(
@@ -235,6 +240,18 @@ pub fn run(opts: StudioOptions) -> Result<(), String> {
             resize_at = None;
             restart(&app, size);
         }
+        let ev = if now >= poll_at {
+            poll_at = now + poll_every;
+            let s = watch::stamp(&loader.files);
+            if s != stamp && ev.is_none() {
+                stamp = s;
+                Some(Ev::FileChanged)
+            } else {
+                ev
+            }
+        } else {
+            ev
+        };
         let Some(ev) = ev else { continue };
         match ev {
             Ev::Key(k) => {

@@ -96,3 +96,51 @@ pub fn fingerprint(files: &[PathBuf]) -> u64 {
     }
     h
 }
+
+/// A cheap stamp of the files' sizes and modification times, polled as a safety net:
+/// notifications can be lost (or never come, on network file systems such as NFS or sshfs),
+/// and a changed stamp sends the studio to compare contents.
+pub fn stamp(files: &[PathBuf]) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    let mut eat = |x: u64| {
+        h ^= x;
+        h = h.wrapping_mul(0x100_0000_01b3);
+    };
+    for f in files {
+        match std::fs::metadata(f) {
+            Ok(m) => {
+                eat(m.len());
+                let t = m
+                    .modified()
+                    .ok()
+                    .and_then(|t| t.duration_since(std::time::UNIX_EPOCH).ok())
+                    .map_or(0, |d| d.as_nanos() as u64);
+                eat(t);
+            }
+            Err(_) => eat(u64::MAX),
+        }
+    }
+    h
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_stamp_changes_with_size_and_presence() {
+        let dir = std::env::temp_dir().join(format!("turboray-stamp-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let f = dir.join("s.ray");
+        std::fs::write(&f, "a").unwrap();
+        let files = [f.clone()];
+        let a = stamp(&files);
+        assert_eq!(a, stamp(&files));
+        std::fs::write(&f, "ab").unwrap();
+        let b = stamp(&files);
+        assert_ne!(a, b);
+        std::fs::remove_file(&f).unwrap();
+        assert_ne!(b, stamp(&files));
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
