@@ -226,3 +226,45 @@ fn a_pixel_stride_renders_exactly_those_pixels_of_the_full_image() {
     }
     assert!(part.counters.primary * 20 < full.counters.primary);
 }
+
+#[test]
+fn a_tree_over_moving_objects_gives_the_same_image_as_testing_each() {
+    // Twelve moving spheres (enough for the kd-tree over swept boxes), two of them on the
+    // same path so that their hits tie; kdtree="0" tests every swept box instead.
+    let mut body = String::new();
+    for i in 0..12 {
+        let (x, z) = ((i % 4) as f32 * 3.0 - 4.5, (i / 4) as f32 * 3.0 - 3.0);
+        let x = if i == 11 { -4.5 } else { x };
+        let z = if i == 11 { -3.0 } else { z };
+        // The twin of sphere 0 looks different, so the tie's winner shows in the image.
+        let m = if i == 11 { "f" } else { "b" };
+        body += &format!(
+            r#"<Sphere radius="1" material="{m}"><Motion><Key time="0"><Translate x="{x}" y="1" z="{z}"/></Key><Key time="1"><Translate x="{}" y="1.5" z="{z}"/><RotateY angle="40"/></Key></Motion></Sphere>"#,
+            x + 1.2
+        );
+    }
+    let text = format!(
+        r#"<TurboRAY>
+  <Materials>
+    <Material name="f"><Ambient r="0.1" g="0.1" b="0.1"/><Diffuse r="0.6" g="0.6" b="0.6"/></Material>
+    <Material name="b"><Diffuse r="0.7" g="0.2" b="0.1"/><Reflection r="0.3" g="0.3" b="0.3"/></Material>
+  </Materials>
+  <Scene>
+    <Triangle material="f"><Vertex x="-50" y="0" z="-50"/><Vertex x="-50" y="0" z="50"/><Vertex x="50" y="0" z="50"/></Triangle>
+    <Triangle material="f"><Vertex x="-50" y="0" z="-50"/><Vertex x="50" y="0" z="50"/><Vertex x="50" y="0" z="-50"/></Triangle>
+    {body}
+    <SphereLight radius="2" samples="4"><Color r="0.8" g="0.8" b="0.8"/><Translate x="-10" y="20" z="-10"/></SphereLight>
+  </Scene>
+  <Render width="40" height="30" depth="2" raytrace5d="1" samples="8" KD>
+    <Camera fov="50"><Position x="0" y="10" z="-16"/><LookAt x="0" y="0" z="0"/></Camera>
+    <MotionBlur samples="4" ramp="0.2"/>
+  </Render>
+</TurboRAY>"#
+    );
+    let desc = parse(&text.replace("KD", ""));
+    let (scene, a) = render_desc(&desc, 2);
+    assert!(scene.dynamic.len() == 12 && scene.dynamic_tree.is_some());
+    let b = render_text(&text.replace("KD", r#"kdtree="0""#), 2);
+    assert_eq!(a.film, b.film);
+    assert_eq!(a.counters, b.counters);
+}

@@ -4,7 +4,7 @@
 
 use super::camera::Camera;
 use super::lights::{Light, LightShape};
-use crate::accel::{Hit, PrimSet, StaticGeometry};
+use crate::accel::{Hit, KdTree, PrimBounds, PrimSet, StaticGeometry};
 use crate::geometry::robust::{gamma, next_float_down, next_float_up};
 use crate::geometry::{Aabb, Ray, RayPrecomp, SphereGeom, TriVerts};
 use crate::sampling::warp::ShutterCurve;
@@ -232,6 +232,25 @@ pub struct DynamicObject {
     pub swept: Aabb,
 }
 
+/// The moving objects' swept boxes, as primitives of a kd-tree over them.
+struct SweptBoxes<'a>(&'a [DynamicObject]);
+
+impl PrimBounds for SweptBoxes<'_> {
+    fn prim_count(&self) -> usize {
+        self.0.len()
+    }
+    fn prim_bounds(&self, i: usize) -> Aabb {
+        self.0[i].swept
+    }
+    fn clipped_bounds(&self, i: usize, b: &Aabb) -> Aabb {
+        self.0[i].swept.intersection(b)
+    }
+}
+
+/// From this many moving objects on, rays find them through a kd-tree over their swept
+/// boxes instead of testing every box.
+pub const MIN_DYNAMIC_FOR_TREE: usize = 4;
+
 impl DynamicObject {
     /// The ray in the object's frame at the ray's time, and the transform back.
     #[inline]
@@ -252,6 +271,8 @@ pub struct RenderScene {
     pub materials: Vec<MaterialDesc>,
     pub surfaces: Surfaces,
     pub dynamic: Vec<DynamicObject>,
+    /// kd-tree over the swept boxes of `dynamic` (with the kd-tree on and enough of them).
+    pub dynamic_tree: Option<KdTree>,
     pub lights: Vec<Light>,
     /// Present when motion blur is on and something moves.
     pub shutter: Option<ShutterCurve>,
@@ -465,7 +486,10 @@ impl RenderScene {
             .collect();
         let (surfaces, d) = statics.finish(settings.kdtree);
         dropped += d;
+        let dynamic_tree = (settings.kdtree && dynamic.len() >= MIN_DYNAMIC_FOR_TREE)
+            .then(|| KdTree::build(&SweptBoxes(&dynamic)));
         RenderScene {
+            dynamic_tree,
             camera: Camera::new(&settings),
             settings,
             materials,
@@ -511,18 +535,41 @@ impl RenderScene {
                     kind: HitKind::Static,
                 });
         let mut tmax = best.map_or(f32::INFINITY, |b| b.hit.t);
-        for (i, obj) in self.dynamic.iter().enumerate() {
-            if obj.swept.intersect(&rp, 0.0, tmax).is_none() {
-                continue;
+        // A moving object wins over the static hit only when strictly closer, and over
+        // another moving object when closer or equal with a lower index, so the tree over
+        // swept boxes and the loop over them pick the same winner.
+        let mut winner = u32::MAX;
+        let mut test = |i: u32, tmax: &mut f32, best: &mut Option<SceneHit>| {
+            let obj = &self.dynamic[i as usize];
+            let ties = winner != u32::MAX && i < winner;
+            let limit = if ties { next_float_up(*tmax) } else { *tmax };
+            if obj.swept.intersect(&rp, 0.0, limit).is_none() {
+                return;
             }
             let (local, _) = obj.local_ray(ray);
             let lp = RayPrecomp::new(local);
-            if let Some(hit) = obj.surfaces.geom.closest(&lp, 0.0, tmax) {
-                tmax = hit.t;
-                best = Some(SceneHit {
-                    hit,
-                    kind: HitKind::Dynamic(i as u32),
+            if let Some(hit) = obj.surfaces.geom.closest(&lp, 0.0, limit) {
+                if hit.t < *tmax || (ties && hit.t == *tmax) {
+                    *tmax = hit.t;
+                    winner = i;
+                    *best = Some(SceneHit {
+                        hit,
+                        kind: HitKind::Dynamic(i),
+                    });
+                }
+            }
+        };
+        match &self.dynamic_tree {
+            Some(tree) => {
+                tree.closest(&rp, 0.0, next_float_up(tmax), |i| {
+                    test(i, &mut tmax, &mut best);
+                    tmax
                 });
+            }
+            None => {
+                for i in 0..self.dynamic.len() as u32 {
+                    test(i, &mut tmax, &mut best);
+                }
             }
         }
         if with_lights {
@@ -581,14 +628,24 @@ impl RenderScene {
     /// True when a moving object blocks `ray` for t in (0, tmax).
     #[inline]
     pub fn occluded_by_dynamic(&self, ray: &Ray, rp: &RayPrecomp, tmax: f32) -> bool {
-        self.dynamic.iter().any(|obj| {
+        let blocks = |obj: &DynamicObject| {
             obj.swept.intersect(rp, 0.0, tmax).is_some() && {
                 let (local, _) = obj.local_ray(ray);
                 obj.surfaces
                     .geom
                     .occluded(&RayPrecomp::new(local), 0.0, tmax)
             }
-        })
+        };
+        match &self.dynamic_tree {
+            Some(tree) => tree.any(rp, 0.0, tmax, |i| {
+                if blocks(&self.dynamic[i as usize]) {
+                    0.0
+                } else {
+                    f32::INFINITY
+                }
+            }),
+            None => self.dynamic.iter().any(blocks),
+        }
     }
 
     /// Shading record of a surface hit, in world space.
