@@ -176,25 +176,28 @@ impl StaticGeometry {
         }
         let axis = to / dist;
         let sin = radius / dist;
-        let cos = (1.0 - sin * sin).max(0.0).sqrt();
+        let cos2 = (1.0 - sin * sin).max(0.0);
         let reach = dist + radius;
         for (i, &(c, r)) in self.bounding_spheres.iter().enumerate() {
             if i as u32 == skip || r == f32::NEG_INFINITY {
                 continue;
             }
             let v = c - apex;
-            let len2 = v.length_squared();
-            let slack = 1e-4 * (len2.sqrt() + r) + 1e-30;
-            let r = r + slack;
+            // Slack for rounding, from the L1 norm (≥ the length, and needs no root).
+            let r = r + 1e-4 * (v.abs().element_sum() + r) + 1e-30;
             let t = v.dot(axis);
             if t > reach + r {
                 continue;
             }
+            let len2 = v.length_squared();
             if len2 > r * r {
-                // Distance of the centre from the cone's surface line (a lower bound of its
-                // true distance from the cone behind the apex as well).
-                let perp = (len2 - t * t).max(0.0).sqrt();
-                if perp * cos - t * sin > r {
+                // perp·cos − t·sin, with perp the centre's distance from the axis, is its
+                // distance from the cone's surface line (a lower bound of its distance from
+                // the cone behind the apex too). It exceeds r when r + t·sin < 0, or else
+                // when perp²·cos² > (r + t·sin)², compared without roots.
+                let rhs = r + t * sin;
+                let perp2 = (len2 - t * t).max(0.0);
+                if rhs < 0.0 || perp2 * cos2 > rhs * rhs {
                     continue;
                 }
             }
