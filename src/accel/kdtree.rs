@@ -428,6 +428,20 @@ impl KdTree {
         self.bounds
     }
 
+    /// Hints the cache to load node `i` (no effect on results; a no-op off x86-64).
+    #[inline(always)]
+    fn prefetch(&self, i: u32) {
+        #[cfg(target_arch = "x86_64")]
+        if let Some(n) = self.nodes.get(i as usize) {
+            use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
+            // SAFETY: a prefetch only hints the cache and never faults, and SSE (which it
+            // needs) is part of every x86-64 target; `n` is a live node anyway.
+            unsafe { _mm_prefetch::<_MM_HINT_T0>((n as *const Node).cast()) };
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        let _ = i;
+    }
+
     #[inline]
     fn leaf_prims(&self, node: Node) -> &[u32] {
         let count = (node.flags >> 2) as usize;
@@ -466,6 +480,8 @@ impl KdTree {
                 } else {
                     (node.flags >> 2, idx + 1)
                 };
+                // The above child is far from this node in memory: start loading it now.
+                self.prefetch(node.flags >> 2);
                 if t_plane.is_nan() {
                     // The ray lies in the split plane: visit both children over the same interval.
                     stack[sp] = (second, t0, t1);
