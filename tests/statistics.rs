@@ -22,20 +22,28 @@ fn disc_integral(f: impl Fn(f64, f64) -> f64, n: usize) -> f64 {
     s * (1.0 / n as f64) * (std::f64::consts::TAU / n as f64) / std::f64::consts::PI
 }
 
-#[test]
-fn partly_hidden_sphere_light_matches_the_analytic_value() {
-    // P = origin on a floor (N = +y). Sphere light of radius R at height H: seen from P its
-    // sample disc is horizontal. An occluder at height h covers z < c, so the sample
-    // (x, H, z) is hidden iff z·h/H < c. Pixel value = Kd·C·E[vis·N·L].
-    let (r, hgt, h, c) = (2.0f64, 10.0f64, 5.0f64, 0.4f64);
+/// A floor point P at the origin (N = +y) under a sphere light of radius R at height H;
+/// from P the light's sample disc is horizontal. An occluder at height h covers z < c, so
+/// the sample (x, H, z) is hidden iff z·h/H < c. P's pixel value is Kd·C·E[vis·N·L].
+const PENUMBRA: (f64, f64, f64, f64) = (2.0, 10.0, 5.0, 0.4);
+
+/// E[vis·N·L], E[(vis·N·L)²] and E[N·L] (no occluder) at the penumbra point, by quadrature.
+fn penumbra_moments() -> (f64, f64, f64) {
+    let (r, hgt, h, c) = PENUMBRA;
     let z0 = c * hgt / h;
     let f = |x: f64, z: f64| hgt / (hgt * hgt + x * x + z * z).sqrt();
     let g = |x: f64, z: f64| if z * r >= z0 { f(x * r, z * r) } else { 0.0 };
-    let mean = disc_integral(g, 2000);
-    let mean_sq = disc_integral(|x, z| g(x, z).powi(2), 2000);
-    let var = mean_sq - mean * mean;
-    let samples = 65536u32;
-    let text = format!(
+    (
+        disc_integral(g, 2000),
+        disc_integral(|x, z| g(x, z).powi(2), 2000),
+        disc_integral(|x, z| f(x * r, z * r), 2000),
+    )
+}
+
+/// The penumbra scene: its centre pixel (1, 1) sees P.
+fn penumbra_scene(light_samples: u32, render_attrs: &str) -> String {
+    let (r, hgt, h, c) = PENUMBRA;
+    format!(
         r#"<TurboRAY>
   <Materials><Material name="d"><Diffuse r="1" g="1" b="1"/></Material></Materials>
   <Scene>
@@ -44,13 +52,21 @@ fn partly_hidden_sphere_light_matches_the_analytic_value() {
     <Triangle material="d"><Vertex x="-50" y="{h}" z="-50"/><Vertex x="50" y="{h}" z="-50"/><Vertex x="0" y="{h}" z="{c}"/></Triangle>
     <Triangle material="d"><Vertex x="-50" y="{h}" z="-50"/><Vertex x="-50" y="{h}" z="{c}"/><Vertex x="0" y="{h}" z="{c}"/></Triangle>
     <Triangle material="d"><Vertex x="50" y="{h}" z="-50"/><Vertex x="50" y="{h}" z="{c}"/><Vertex x="0" y="{h}" z="{c}"/></Triangle>
-    <SphereLight radius="{r}" samples="{samples}"><Color r="1" g="1" b="1"/><Translate x="0" y="{hgt}" z="0"/></SphereLight>
+    <SphereLight radius="{r}" samples="{light_samples}"><Color r="1" g="1" b="1"/><Translate x="0" y="{hgt}" z="0"/></SphereLight>
   </Scene>
-  <Render width="3" height="3" depth="0" sampler="random" seed="5">
+  <Render width="3" height="3" depth="0" {render_attrs}>
     <Camera fov="10"><Position x="0" y="1" z="4"/><LookAt x="0" y="0" z="0"/></Camera>
   </Render>
 </TurboRAY>"#
-    );
+    )
+}
+
+#[test]
+fn partly_hidden_sphere_light_matches_the_analytic_value() {
+    let (mean, mean_sq, unblocked) = penumbra_moments();
+    let var = mean_sq - mean * mean;
+    let samples = 65536u32;
+    let text = penumbra_scene(samples, r#"sampler="random" seed="5""#);
     let out = render_text(&text, 1);
     let got = out.film.get(1, 1).x as f64;
     let sigma = (var / samples as f64).sqrt();
@@ -59,7 +75,6 @@ fn partly_hidden_sphere_light_matches_the_analytic_value() {
         "estimate {got}, analytic {mean} ± {sigma}"
     );
     // The occluder really hides part of the light (not a trivial 0 or 1).
-    let unblocked = disc_integral(|x, z| f(x * r, z * r), 2000);
     assert!(mean < 0.8 * unblocked && mean > 0.2 * unblocked);
 }
 
@@ -353,27 +368,11 @@ fn sobol_spreads_a_pixels_shadow_samples_over_the_light_across_its_camera_sample
     // one shadow sample each. Independent samples give the binomial variance; with Sobol
     // the 64 samples are one padded sequence over the light, so the variance across seeds
     // must fall far below (a stratified 2-D estimate of an edge: about n^-1.5 against n^-1).
-    let (r, hgt, h, c) = (2.0f64, 10.0f64, 5.0f64, 0.4f64);
-    let z0 = c * hgt / h;
-    let f = |x: f64, z: f64| hgt / (hgt * hgt + x * x + z * z).sqrt();
-    let g = |x: f64, z: f64| if z * r >= z0 { f(x * r, z * r) } else { 0.0 };
-    let mean = disc_integral(g, 2000);
+    let (mean, _, _) = penumbra_moments();
     let scene = |sampler: &str, seed: u64| {
-        format!(
-            r#"<TurboRAY>
-  <Materials><Material name="d"><Diffuse r="1" g="1" b="1"/></Material></Materials>
-  <Scene>
-    <Triangle material="d"><Vertex x="-100" y="0" z="-100"/><Vertex x="-100" y="0" z="100"/><Vertex x="100" y="0" z="100"/></Triangle>
-    <Triangle material="d"><Vertex x="-100" y="0" z="-100"/><Vertex x="100" y="0" z="100"/><Vertex x="100" y="0" z="-100"/></Triangle>
-    <Triangle material="d"><Vertex x="-50" y="{h}" z="-50"/><Vertex x="50" y="{h}" z="-50"/><Vertex x="0" y="{h}" z="{c}"/></Triangle>
-    <Triangle material="d"><Vertex x="-50" y="{h}" z="-50"/><Vertex x="-50" y="{h}" z="{c}"/><Vertex x="0" y="{h}" z="{c}"/></Triangle>
-    <Triangle material="d"><Vertex x="50" y="{h}" z="-50"/><Vertex x="50" y="{h}" z="{c}"/><Vertex x="0" y="{h}" z="{c}"/></Triangle>
-    <SphereLight radius="{r}" samples="1"><Color r="1" g="1" b="1"/><Translate x="0" y="{hgt}" z="0"/></SphereLight>
-  </Scene>
-  <Render width="3" height="3" depth="0" raytrace5d="1" samples="64" sampler="{sampler}" seed="{seed}">
-    <Camera fov="10"><Position x="0" y="1" z="4"/><LookAt x="0" y="0" z="0"/></Camera>
-  </Render>
-</TurboRAY>"#
+        penumbra_scene(
+            1,
+            &format!(r#"raytrace5d="1" samples="64" sampler="{sampler}" seed="{seed}""#),
         )
     };
     let seeds = 48u64;
