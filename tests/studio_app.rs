@@ -235,26 +235,15 @@ fn capped_preview_keeps_glossy_and_translucent_lobes_distributed() {
         .unwrap();
         let (d, o) = turboray::studio::worker::preview_desc(&desc, &Toggles::default(), 64, 48);
         let scene = RenderScene::build(&d, &o);
-        let a = render(
-            &scene,
-            &RenderJob {
+        let pass = |pass| {
+            let job = RenderJob {
                 threads: 2,
-                pass: 0,
+                pass,
                 ..RenderJob::default()
-            },
-        )
-        .unwrap()
-        .film;
-        let b = render(
-            &scene,
-            &RenderJob {
-                threads: 2,
-                pass: 1,
-                ..RenderJob::default()
-            },
-        )
-        .unwrap()
-        .film;
+            };
+            render(&scene, &job).unwrap().film
+        };
+        let (a, b) = (pass(0), pass(1));
         assert_ne!(a, b, "{name}: passes must differ (the lobe is sampled)");
     }
 }

@@ -104,11 +104,11 @@ pub struct StaticGeometry {
     pub accel: Accel,
     /// Bounding spheres (centre, radius) of every primitive, kept for small scenes only
     /// (see [`StaticGeometry::occluders_in_cone`]).
-    bounding_spheres: Vec<(Vec3, f32)>,
+    bounding_spheres: Option<Vec<(Vec3, f32)>>,
 }
 
-/// Scenes up to this many primitives answer the shadow rays of an area light from a list
-/// of the primitives that can block any of them (built once per shading point), instead
+/// Scenes up to this many primitives answer the shadow rays to a light from a list of the
+/// primitives that can block any of them (built once per shading point and light), instead
 /// of the kd-tree: with a handful of objects, setting up each traversal costs more than
 /// testing the few candidates (usually none).
 pub const MAX_PRIMS_FOR_OCCLUDER_LISTS: usize = 64;
@@ -126,22 +126,21 @@ impl StaticGeometry {
         } else {
             Accel::BruteForce
         };
-        let bounding_spheres = if use_kdtree && prims.len() <= MAX_PRIMS_FOR_OCCLUDER_LISTS {
-            (0..prims.len())
-                .map(|i| {
-                    let b = prims.prim_bounds(i);
-                    if b.is_empty() || !b.min.is_finite() || !b.max.is_finite() {
-                        // Never hit (the tree leaves it out too): a sphere no cone meets.
-                        (Vec3::ZERO, f32::NEG_INFINITY)
-                    } else {
-                        let c = (b.min + b.max) * 0.5;
-                        (c, (b.max - b.min).length() * 0.5)
-                    }
-                })
-                .collect()
-        } else {
-            Vec::new()
-        };
+        let bounding_spheres =
+            (use_kdtree && prims.len() <= MAX_PRIMS_FOR_OCCLUDER_LISTS).then(|| {
+                (0..prims.len())
+                    .map(|i| {
+                        let b = prims.prim_bounds(i);
+                        if b.is_empty() || !b.min.is_finite() || !b.max.is_finite() {
+                            // Never hit (the tree leaves it out too): a sphere no cone meets.
+                            (Vec3::ZERO, f32::NEG_INFINITY)
+                        } else {
+                            let c = (b.min + b.max) * 0.5;
+                            (c, (b.max - b.min).length() * 0.5)
+                        }
+                    })
+                    .collect()
+            });
         StaticGeometry {
             prims,
             accel,
@@ -165,9 +164,9 @@ impl StaticGeometry {
         out: &mut Vec<u32>,
     ) -> bool {
         out.clear();
-        if self.bounding_spheres.is_empty() && !self.prims.is_empty() {
+        let Some(spheres) = &self.bounding_spheres else {
             return false;
-        }
+        };
         let to = centre - apex;
         let dist = to.length();
         let radius = radius * (1.0 + 1e-4);
@@ -178,7 +177,7 @@ impl StaticGeometry {
         let sin = radius / dist;
         let cos2 = (1.0 - sin * sin).max(0.0);
         let reach = dist + radius;
-        for (i, &(c, r)) in self.bounding_spheres.iter().enumerate() {
+        for (i, &(c, r)) in spheres.iter().enumerate() {
             if i as u32 == skip || r == f32::NEG_INFINITY {
                 continue;
             }

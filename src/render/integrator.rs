@@ -305,23 +305,16 @@ impl<'a> Tracer<'a> {
             let shape = light.at(time);
             let area = light.is_area() && scene.soft_shadows;
             let s = if area { light.samples } else { 1 };
-            let padded = match self.camera_sample {
+            // With Sobol, the camera ray's hit takes its block of the pixel's sequence
+            // (see `camera_sample`); other hits draw their own pattern.
+            let (pattern_key, first) = match self.camera_sample {
                 Some((pixel, i)) if depth == 0 && area && self.sampler == SamplerKind::Sobol => i
                     .checked_mul(s)
                     .filter(|first| first.checked_add(s).is_some_and(|end| end <= 1 << 16))
-                    .map(|first| (pixel, first)),
-                _ => None,
+                    .map_or((key, 0), |first| (pixel, first)),
+                _ => (key, 0),
             };
-            let (pattern, first) = match padded {
-                Some((pixel, first)) => (
-                    Pattern::new(self.sampler, hash2(pixel, TAG_LIGHT + li as u64), s),
-                    first,
-                ),
-                None => (
-                    Pattern::new(self.sampler, hash2(key, TAG_LIGHT + li as u64), s),
-                    0,
-                ),
-            };
+            let pattern = Pattern::new(self.sampler, hash2(pattern_key, TAG_LIGHT + li as u64), s);
             let w = light.color / s as f32;
             let ls = shape.sampler(it.p);
             // Sample k: its unit direction and N·L, if it can light the point at all.
@@ -341,23 +334,20 @@ impl<'a> Tracer<'a> {
             // any ray to this light (the same answers as the tree, see
             // `StaticGeometry::occluders_in_cone`); building the list costs less than one
             // traversal, so it pays even for a single sample.
-            let mut occluders = std::mem::take(&mut self.occluders);
-            let listed = {
-                let (centre, radius) = shape.bounding_ball();
-                scene.surfaces.geom.occluders_in_cone(
-                    origin,
-                    centre,
-                    radius,
-                    it.origin_triangle,
-                    &mut occluders,
-                )
-            };
-            let occluders_ref = &occluders;
+            let (centre, radius) = shape.bounding_ball();
+            let listed = scene.surfaces.geom.occluders_in_cone(
+                origin,
+                centre,
+                radius,
+                it.origin_triangle,
+                &mut self.occluders,
+            );
+            let occluders = &self.occluders;
             let blocked = |lp: Vec3, c: &mut Counters| -> bool {
                 c.shadow += 1;
                 let ray = Ray::new(origin, lp - origin, time);
                 if listed {
-                    scene.occluded_by_listed(&ray, 1.0, occluders_ref)
+                    scene.occluded_by_listed(&ray, 1.0, occluders)
                 } else {
                     scene.occluded_from(&ray, 1.0, it.origin_triangle)
                 }
@@ -378,7 +368,6 @@ impl<'a> Tracer<'a> {
                         }
                     }
                 }
-                self.occluders = occluders;
                 continue;
             };
             // Shadow prediction (thesis 3.5): probes spread over the light decide first.
@@ -425,7 +414,6 @@ impl<'a> Tracer<'a> {
                 }
             }
             self.samples = cache;
-            self.occluders = occluders;
         }
         (diffuse, specular)
     }
