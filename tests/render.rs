@@ -230,13 +230,16 @@ fn a_pixel_stride_renders_exactly_those_pixels_of_the_full_image() {
 #[test]
 fn a_tree_over_moving_objects_gives_the_same_image_as_testing_each() {
     // Twelve moving spheres (enough for the kd-tree over swept boxes), two of them on the
-    // same path so that their hits tie; kdtree="0" tests every swept box instead.
+    // same path so that their hits tie; kdtree="0" tests every swept box instead. Both
+    // paths share the tie rule, so this checks that ties keep them equal, not the rule
+    // itself (identical swept boxes always land in the same leaves, visited in index
+    // order).
     let mut body = String::new();
     for i in 0..12 {
         let (x, z) = ((i % 4) as f32 * 3.0 - 4.5, (i / 4) as f32 * 3.0 - 3.0);
         let x = if i == 11 { -4.5 } else { x };
         let z = if i == 11 { -3.0 } else { z };
-        // The twin of sphere 0 looks different, so the tie's winner shows in the image.
+        // The twin of sphere 0 looks different, so a tie won differently would show.
         let m = if i == 11 { "f" } else { "b" };
         body += &format!(
             r#"<Sphere radius="1" material="{m}"><Motion><Key time="0"><Translate x="{x}" y="1" z="{z}"/></Key><Key time="1"><Translate x="{}" y="1.5" z="{z}"/><RotateY angle="40"/></Key></Motion></Sphere>"#,
