@@ -332,8 +332,8 @@ impl<'a> Tracer<'a> {
             let origin = offset_ray_origin(it.p, it.err, ng, ng);
             // In a small scene, test each shadow ray against the few shapes that can block
             // any ray to this light (the same answers as the tree, see
-            // `StaticGeometry::occluders_in_cone`); building the list costs less than one
-            // traversal, so it pays even for a single sample.
+            // `StaticGeometry::occluders_in_cone`). Built for single-sample lights too:
+            // sharp-shadows.ray (two point lights) went from 0.10–0.11 to 0.08 s.
             let (centre, radius) = shape.bounding_ball();
             let listed = scene.surfaces.geom.occluders_in_cone(
                 origin,
