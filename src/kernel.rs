@@ -2,6 +2,7 @@
 //! other kernels on identical work (records of 8 little-endian f32: ox oy oz tmin dx dy dz
 //! tmax; hits are (f32 t, u32 prim)).
 
+use crate::accel::bvh8::{Bvh8, BvhStack};
 use crate::accel::{PrimSet, StaticGeometry};
 use crate::geometry::{Ray, RayPrecomp, TriVerts};
 use crate::scene::Mesh;
@@ -55,6 +56,15 @@ pub fn mesh_triangles(mesh: &Mesh) -> Vec<TriVerts> {
         .collect()
 }
 
+/// Which structure the kernel searches.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum KernelAccel {
+    /// The wide BVH with AVX2 node and leaf tests (portable lanes without AVX2).
+    Bvh8,
+    /// The SAH kd-tree the renderer uses (thesis 3.2).
+    Kdtree,
+}
+
 /// Result of a kernel run.
 #[derive(Clone, Debug)]
 pub struct TraceReport {
@@ -63,7 +73,10 @@ pub struct TraceReport {
     pub build_s: f64,
     pub trace_s: f64,
     pub threads: usize,
-    pub kd: crate::accel::KdStats,
+    pub accel: KernelAccel,
+    pub nodes: usize,
+    /// Bytes of everything the traversal reads (nodes, references, triangle data).
+    pub bytes: usize,
     pub hits: Vec<u8>,
 }
 
@@ -76,10 +89,8 @@ impl TraceReport {
         }
     }
 
-    /// kd-tree nodes and references plus the triangles' vertex data, per triangle.
     pub fn bytes_per_triangle(&self) -> f64 {
-        (self.kd.bytes + self.tris * std::mem::size_of::<TriVerts>()) as f64
-            / self.tris.max(1) as f64
+        self.bytes as f64 / self.tris.max(1) as f64
     }
 
     pub fn json(&self) -> String {
@@ -90,20 +101,27 @@ impl TraceReport {
             "trace_s": self.trace_s,
             "mrays_per_s": self.mrays_per_s(),
             "threads": self.threads,
-            "kd_nodes": self.kd.nodes,
-            "kd_refs": self.kd.refs,
+            "accel": match self.accel { KernelAccel::Bvh8 => "bvh8", KernelAccel::Kdtree => "kdtree" },
+            "nodes": self.nodes,
             "bytes_per_tri": self.bytes_per_triangle(),
         })
         .to_string()
     }
 }
 
-/// Builds the kd-tree over `tris` and traces every ray (closest hit or occlusion).
+/// A built structure and the query it answers per ray.
+enum Built {
+    Bvh(Bvh8),
+    Kd(StaticGeometry),
+}
+
+/// Builds the chosen structure over `tris` and traces every ray (closest hit or occlusion).
 pub fn run(
     tris: Vec<TriVerts>,
     rays: &[BatchRay],
     occlusion: bool,
     threads: usize,
+    accel: KernelAccel,
 ) -> Result<TraceReport, String> {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
@@ -112,16 +130,24 @@ pub fn run(
     let threads = pool.current_num_threads();
     let ntris = tris.len();
     let t0 = Instant::now();
-    let geom = pool.install(|| {
-        StaticGeometry::new(
+    let built = pool.install(|| match accel {
+        KernelAccel::Bvh8 => Built::Bvh(Bvh8::build(&tris)),
+        KernelAccel::Kdtree => Built::Kd(StaticGeometry::new(
             PrimSet {
                 tris,
                 spheres: Vec::new(),
             },
             true,
-        )
+        )),
     });
     let build_s = t0.elapsed().as_secs_f64();
+    let (nodes, bytes) = match &built {
+        Built::Bvh(b) => (b.stats().nodes, b.stats().bytes),
+        Built::Kd(g) => {
+            let k = g.kd_stats();
+            (k.nodes, k.bytes + ntris * std::mem::size_of::<TriVerts>())
+        }
+    };
     let mut hits = vec![0u8; rays.len() * HIT_RECORD_BYTES];
     let t1 = Instant::now();
     const CHUNK: usize = 1024;
@@ -129,8 +155,9 @@ pub fn run(
         hits.par_chunks_mut(CHUNK * HIT_RECORD_BYTES)
             .zip(rays.par_chunks(CHUNK))
             .for_each(|(out, batch)| {
+                let mut stack = BvhStack::default();
                 for (o, r) in out.chunks_exact_mut(HIT_RECORD_BYTES).zip(batch) {
-                    let (t, prim) = trace_one(&geom, r, occlusion);
+                    let (t, prim) = trace_one(&built, r, occlusion, &mut stack);
                     o[..4].copy_from_slice(&t.to_le_bytes());
                     o[4..].copy_from_slice(&prim.to_le_bytes());
                 }
@@ -143,13 +170,15 @@ pub fn run(
         build_s,
         trace_s,
         threads,
-        kd: geom.kd_stats(),
+        accel,
+        nodes,
+        bytes,
         hits,
     })
 }
 
 #[inline]
-fn trace_one(geom: &StaticGeometry, r: &BatchRay, occlusion: bool) -> (f32, u32) {
+fn trace_one(built: &Built, r: &BatchRay, occlusion: bool, stack: &mut BvhStack) -> (f32, u32) {
     let valid = r.ray.d.is_finite()
         && r.ray.o.is_finite()
         && !(r.tmin > r.tmax)
@@ -162,13 +191,21 @@ fn trace_one(geom: &StaticGeometry, r: &BatchRay, occlusion: bool) -> (f32, u32)
     // The file's interval is closed [tmin, tmax]; queries are half-open, so lift tmax one ulp.
     let tmax = crate::geometry::robust::next_float_up(r.tmax);
     if occlusion {
-        if geom.occluded(&rp, r.tmin, tmax) {
+        let blocked = match built {
+            Built::Bvh(b) => b.occluded(&rp, r.tmin, tmax, u32::MAX, stack),
+            Built::Kd(g) => g.occluded(&rp, r.tmin, tmax),
+        };
+        if blocked {
             (0.0, u32::MAX)
         } else {
             (f32::INFINITY, u32::MAX)
         }
     } else {
-        match geom.closest(&rp, r.tmin, tmax) {
+        let hit = match built {
+            Built::Bvh(b) => b.closest(&rp, r.tmin, tmax, stack),
+            Built::Kd(g) => g.closest(&rp, r.tmin, tmax),
+        };
+        match hit {
             Some(h) => (h.t, h.prim),
             None => (f32::INFINITY, u32::MAX),
         }

@@ -48,6 +48,9 @@ enum Command {
         occlusion: bool,
         #[arg(long, default_value_t = 1)]
         threads: usize,
+        /// The structure searched: the wide BVH (fastest) or the renderer's kd-tree.
+        #[arg(long, value_enum, default_value = "bvh8")]
+        accel: turboray::kernel::KernelAccel,
     },
     /// The terminal render studio: live preview of a RAY file, effect hotkeys, a render queue.
     Studio {
@@ -231,6 +234,7 @@ fn run_trace(
     output: &Path,
     occlusion: bool,
     threads: usize,
+    accel: turboray::kernel::KernelAccel,
 ) -> Result<(), Failure> {
     let m = turboray::kernel::load_mesh(mesh).map_err(bad_input)?;
     let bytes = std::fs::read(rays)
@@ -242,6 +246,7 @@ fn run_trace(
         &batch,
         occlusion,
         threads,
+        accel,
     )
     .map_err(other)?;
     turboray::film::output::write_atomic(output, &report.hits)
@@ -275,7 +280,8 @@ fn main() -> ExitCode {
             output,
             occlusion,
             threads,
-        } => run_trace(mesh, rays, output, *occlusion, *threads),
+            accel,
+        } => run_trace(mesh, rays, output, *occlusion, *threads, *accel),
         Command::Studio {
             scene,
             out_dir,

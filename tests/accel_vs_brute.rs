@@ -1,13 +1,15 @@
-//! The kd-tree must return exactly what testing every primitive returns: same prim, same t
-//! (closest hit) and the same answer for any-hit queries.
+//! The kd-tree and the wide BVH must return exactly what testing every primitive returns:
+//! same prim, same t (closest hit) and the same answer for any-hit queries.
 
 mod common;
 use common::Rng;
 use glam::Vec3;
+use turboray::accel::bvh8::{Bvh8, BvhStack};
 use turboray::accel::{PrimSet, StaticGeometry};
 use turboray::geometry::{Ray, RayPrecomp, SphereGeom, TriVerts};
 
 fn compare(prims: PrimSet, rays: &[Ray], min_hits: usize) {
+    compare_bvh(&prims.tris, rays);
     let kd = StaticGeometry::new(prims.clone(), true);
     let brute = StaticGeometry::new(prims, false);
     let mut hits = 0;
@@ -32,6 +34,52 @@ fn compare(prims: PrimSet, rays: &[Ray], min_hits: usize) {
     assert!(
         hits >= min_hits,
         "only {hits} hits: the comparison would be too weak"
+    );
+}
+
+/// The BVH (triangles only) with its SIMD tests and with the portable ones against brute
+/// force over the same triangles: hits identical to the bit, including barycentrics.
+fn compare_bvh(tris: &[TriVerts], rays: &[Ray]) {
+    let brute = StaticGeometry::new(
+        PrimSet {
+            tris: tris.to_vec(),
+            spheres: Vec::new(),
+        },
+        false,
+    );
+    let simd = Bvh8::build(tris);
+    let portable = simd.clone().without_simd();
+    let mut stack = BvhStack::default();
+    let mut hits = 0;
+    for (i, r) in rays.iter().enumerate() {
+        let rp = RayPrecomp::new(*r);
+        let want = brute.closest(&rp, 0.0, f32::INFINITY);
+        hits += want.is_some() as usize;
+        for bvh in [&simd, &portable] {
+            let got = bvh.closest(&rp, 0.0, f32::INFINITY, &mut stack);
+            assert_eq!(got, want, "bvh (simd {}) ray {i}: {r:?}", bvh.uses_simd());
+            for tmax in [0.25f32, 1.0, 4.0] {
+                assert_eq!(
+                    bvh.occluded(&rp, 0.0, tmax, u32::MAX, &mut stack),
+                    brute.occluded(&rp, 0.0, tmax),
+                    "bvh occlusion ray {i} tmax {tmax}"
+                );
+            }
+            if let Some(h) = want {
+                // Skipping the closest triangle: blocked exactly when another one is hit.
+                let other = brute.occluded_skipping(&rp, 0.0, f32::INFINITY, h.prim);
+                assert_eq!(
+                    bvh.occluded(&rp, 0.0, f32::INFINITY, h.prim, &mut stack),
+                    other,
+                    "bvh occlusion skipping {} ray {i}",
+                    h.prim
+                );
+            }
+        }
+    }
+    assert!(
+        tris.is_empty() || hits > 0,
+        "no ray hits a triangle: the comparison would be empty"
     );
 }
 

@@ -1,0 +1,822 @@
+//! A wide bounding-volume hierarchy over triangles: a binned-SAH binary tree collapsed to
+//! eight children per node (Wald, Benthin, Boulos 2008; Embree's layout). With AVX2 a node's
+//! eight boxes are tested in one pass and a leaf's four triangles are filtered together;
+//! every triangle the filter keeps is decided by the scalar watertight test the kd-tree
+//! uses, on the same values, so hits (t, prim, barycentrics) equal brute force exactly.
+
+use super::prims::Hit;
+use crate::geometry::robust::{gamma, next_float_up};
+use crate::geometry::{Aabb, RayPrecomp, TriVerts};
+use glam::Vec3;
+
+const WIDTH: usize = 8;
+const LANES: usize = 4;
+const BINS: usize = 32;
+const LEAF: u32 = 1 << 31;
+const NO_CHILD: u32 = u32::MAX;
+/// Subtrees at least this large are built on two threads.
+const PARALLEL_MIN: usize = 4096;
+/// Below this binary depth splits follow the SAH; deeper ones take the object median, so
+/// the depth stays O(log N) on any input (e.g. exponentially spaced triangles).
+const SAH_DEPTH: usize = 48;
+
+/// Eight child boxes in lanes (`lo[axis][lane]`); unused lanes hold the empty box, which
+/// no ray meets, and `NO_CHILD`.
+#[derive(Clone, Debug, PartialEq)]
+#[repr(C, align(64))]
+struct Node {
+    lo: [[f32; WIDTH]; 3],
+    hi: [[f32; WIDTH]; 3],
+    child: [u32; WIDTH],
+}
+
+/// Up to four triangles in lanes: `v[vertex][axis][lane]`, `prim` u32::MAX when unused.
+#[derive(Clone, Debug, PartialEq)]
+#[repr(C, align(32))]
+struct Packet {
+    v: [[[f32; LANES]; 3]; 3],
+    prim: [u32; LANES],
+}
+
+impl Packet {
+    #[inline(always)]
+    fn tri(&self, lane: usize) -> TriVerts {
+        let v = &self.v;
+        TriVerts([0, 1, 2].map(|k| Vec3::new(v[k][0][lane], v[k][1][lane], v[k][2][lane])))
+    }
+
+    #[inline(always)]
+    fn valid_lanes(&self) -> u32 {
+        let mut m = 0;
+        for (l, &p) in self.prim.iter().enumerate() {
+            m |= ((p != u32::MAX) as u32) << l;
+        }
+        m
+    }
+}
+
+/// Size figures of a built hierarchy.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct BvhStats {
+    pub nodes: usize,
+    pub leaves: usize,
+    pub prims: usize,
+    pub max_depth: usize,
+    pub bytes: usize,
+}
+
+/// The scratch stack of a traversal, kept by the caller so queries allocate nothing.
+#[derive(Default)]
+pub struct BvhStack(Vec<(u32, f32)>);
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Bvh8 {
+    nodes: Vec<Node>,
+    packets: Vec<Packet>,
+    stats: BvhStats,
+    /// AVX2 was found on this CPU when the hierarchy was built.
+    simd: bool,
+}
+
+enum BuildNode {
+    Leaf { start: usize, len: usize },
+    Inner(Box<[(BuildNode, Aabb); 2]>),
+}
+
+struct Builder<'a> {
+    bounds: &'a [Aabb],
+    centroids: &'a [Vec3],
+}
+
+impl Builder<'_> {
+    fn bounds_of(&self, refs: &[u32]) -> (Aabb, Aabb) {
+        let mut b = Aabb::EMPTY;
+        let mut c = Aabb::EMPTY;
+        for &r in refs {
+            b = b.union(&self.bounds[r as usize]);
+            c.grow(self.centroids[r as usize]);
+        }
+        (b, c)
+    }
+
+    /// Builds the subtree over `refs` (which start at `offset` in the final order).
+    fn build(&self, refs: &mut [u32], offset: usize, depth: usize) -> (BuildNode, Aabb) {
+        let (bounds, cbounds) = self.bounds_of(refs);
+        if refs.len() <= LANES {
+            let leaf = BuildNode::Leaf {
+                start: offset,
+                len: refs.len(),
+            };
+            return (leaf, bounds);
+        }
+        let nl = if depth < SAH_DEPTH {
+            self.sah_partition(refs, &cbounds)
+        } else {
+            None
+        }
+        .unwrap_or_else(|| self.median_partition(refs, &cbounds));
+        let (left, right) = refs.split_at_mut(nl);
+        let (l, r) = if left.len().min(right.len()) >= PARALLEL_MIN {
+            rayon::join(
+                || self.build(left, offset, depth + 1),
+                || self.build(right, offset + nl, depth + 1),
+            )
+        } else {
+            (
+                self.build(left, offset, depth + 1),
+                self.build(right, offset + nl, depth + 1),
+            )
+        };
+        (BuildNode::Inner(Box::new([l, r])), bounds)
+    }
+
+    /// Binned SAH over the centroids (cost of a side: area × packets of four); returns the
+    /// size of the left part after partitioning, or None when every centroid coincides.
+    fn sah_partition(&self, refs: &mut [u32], cb: &Aabb) -> Option<usize> {
+        let mut best: Option<(f32, usize, usize)> = None;
+        for axis in 0..3 {
+            let ext = cb.max[axis] - cb.min[axis];
+            if !(ext > 0.0) {
+                continue;
+            }
+            let scale = BINS as f32 / ext;
+            let bin = |r: u32| bin_of(self.centroids[r as usize][axis], cb.min[axis], scale);
+            let mut counts = [0usize; BINS];
+            let mut boxes = [Aabb::EMPTY; BINS];
+            for &r in refs.iter() {
+                let b = bin(r);
+                counts[b] += 1;
+                boxes[b] = boxes[b].union(&self.bounds[r as usize]);
+            }
+            // right_cost[i]: cost of bins i.. as one side.
+            let mut right_cost = [0.0f32; BINS];
+            let (mut acc, mut n) = (Aabb::EMPTY, 0usize);
+            for i in (1..BINS).rev() {
+                acc = acc.union(&boxes[i]);
+                n += counts[i];
+                right_cost[i] = if n > 0 {
+                    acc.surface_area() * n.div_ceil(LANES) as f32
+                } else {
+                    f32::INFINITY
+                };
+            }
+            let (mut acc, mut n) = (Aabb::EMPTY, 0usize);
+            for i in 1..BINS {
+                acc = acc.union(&boxes[i - 1]);
+                n += counts[i - 1];
+                if n == 0 || n == refs.len() {
+                    continue;
+                }
+                let cost = acc.surface_area() * n.div_ceil(LANES) as f32 + right_cost[i];
+                if best.is_none_or(|(c, _, _)| cost < c) {
+                    best = Some((cost, axis, i));
+                }
+            }
+        }
+        let (_, axis, split) = best?;
+        let scale = BINS as f32 / (cb.max[axis] - cb.min[axis]);
+        let left = partition_in_place(refs, |r| {
+            bin_of(self.centroids[r as usize][axis], cb.min[axis], scale) < split
+        });
+        Some(left)
+    }
+
+    /// Halves `refs` at the median centroid along the widest axis (index breaks ties).
+    fn median_partition(&self, refs: &mut [u32], cb: &Aabb) -> usize {
+        let e = cb.extent();
+        let axis = if e.x >= e.y && e.x >= e.z {
+            0
+        } else if e.y >= e.z {
+            1
+        } else {
+            2
+        };
+        let mid = refs.len() / 2;
+        refs.select_nth_unstable_by(mid, |&a, &b| {
+            let (ca, cb) = (
+                self.centroids[a as usize][axis],
+                self.centroids[b as usize][axis],
+            );
+            ca.total_cmp(&cb).then(a.cmp(&b))
+        });
+        mid
+    }
+}
+
+#[inline]
+fn bin_of(c: f32, min: f32, scale: f32) -> usize {
+    (((c - min) * scale) as usize).min(BINS - 1)
+}
+
+/// Moves the items satisfying `left` to the front (order within each side is stable),
+/// returning how many there are.
+fn partition_in_place(refs: &mut [u32], left: impl Fn(u32) -> bool) -> usize {
+    let (l, r): (Vec<u32>, Vec<u32>) = refs.iter().partition(|&&x| left(x));
+    let n = l.len();
+    refs[..n].copy_from_slice(&l);
+    refs[n..].copy_from_slice(&r);
+    n
+}
+
+/// The ray in the form both node tests use.
+struct NodeRay {
+    o: [f32; 3],
+    inv: [f32; 3],
+    neg: [bool; 3],
+}
+
+/// Far distances are inflated so no box a ray touches is missed (Ize 2013); node pruning
+/// against the closest hit is loosened by the same factor.
+fn far_scale() -> f32 {
+    1.0 + 2.0 * gamma(3)
+}
+
+impl Bvh8 {
+    /// Builds over every triangle that can be hit (degenerate and non-finite ones are left
+    /// out, as the kd-tree does). Triangle i keeps index i in the hits.
+    pub fn build(tris: &[TriVerts]) -> Bvh8 {
+        let bounds: Vec<Aabb> = tris
+            .iter()
+            .map(|t| {
+                if t.is_degenerate() {
+                    Aabb::EMPTY
+                } else {
+                    t.bounds()
+                }
+            })
+            .collect();
+        let centroids: Vec<Vec3> = bounds.iter().map(|b| (b.min + b.max) * 0.5).collect();
+        let mut refs: Vec<u32> = (0..tris.len() as u32)
+            .filter(|&i| {
+                let b = &bounds[i as usize];
+                !b.is_empty() && b.min.is_finite() && b.max.is_finite()
+            })
+            .collect();
+        let builder = Builder {
+            bounds: &bounds,
+            centroids: &centroids,
+        };
+        let (root, root_bounds) = builder.build(&mut refs, 0, 0);
+        let mut bvh = Bvh8 {
+            nodes: Vec::new(),
+            packets: Vec::new(),
+            stats: BvhStats {
+                prims: refs.len(),
+                ..BvhStats::default()
+            },
+            simd: simd_available(),
+        };
+        let lanes = match &root {
+            BuildNode::Leaf { len: 0, .. } => Vec::new(),
+            BuildNode::Leaf { .. } => vec![(&root, root_bounds)],
+            BuildNode::Inner(kids) => kids.iter().map(|(n, b)| (n, *b)).collect(),
+        };
+        bvh.emit(lanes, tris, &refs, 1);
+        bvh.stats.nodes = bvh.nodes.len();
+        bvh.stats.leaves = bvh.packets.len();
+        bvh.stats.bytes = bvh.nodes.len() * std::mem::size_of::<Node>()
+            + bvh.packets.len() * std::mem::size_of::<Packet>();
+        bvh
+    }
+
+    /// Writes one wide node for `lanes` (opening the largest inner child until there are
+    /// eight), then its subtrees depth first; returns the node's index.
+    fn emit(
+        &mut self,
+        mut lanes: Vec<(&BuildNode, Aabb)>,
+        tris: &[TriVerts],
+        refs: &[u32],
+        depth: usize,
+    ) -> u32 {
+        self.stats.max_depth = self.stats.max_depth.max(depth);
+        while lanes.len() < WIDTH {
+            let widest = lanes
+                .iter()
+                .enumerate()
+                .filter(|(_, (n, _))| matches!(n, BuildNode::Inner(_)))
+                .max_by(|a, b| a.1 .1.surface_area().total_cmp(&b.1 .1.surface_area()))
+                .map(|(i, _)| i);
+            let Some(i) = widest else { break };
+            let BuildNode::Inner(kids) = lanes[i].0 else {
+                unreachable!()
+            };
+            lanes[i] = (&kids[0].0, kids[0].1);
+            lanes.insert(i + 1, (&kids[1].0, kids[1].1));
+        }
+        let me = self.nodes.len();
+        self.nodes.push(Node {
+            lo: [[f32::INFINITY; WIDTH]; 3],
+            hi: [[f32::NEG_INFINITY; WIDTH]; 3],
+            child: [NO_CHILD; WIDTH],
+        });
+        for (lane, (node, b)) in lanes.into_iter().enumerate() {
+            let child = match node {
+                BuildNode::Leaf { start, len } => {
+                    let mut p = Packet {
+                        v: [[[0.0; LANES]; 3]; 3],
+                        prim: [u32::MAX; LANES],
+                    };
+                    for (l, &prim) in refs[*start..start + len].iter().enumerate() {
+                        let t = &tris[prim as usize];
+                        for k in 0..3 {
+                            for a in 0..3 {
+                                p.v[k][a][l] = t.0[k][a];
+                            }
+                        }
+                        p.prim[l] = prim;
+                    }
+                    self.packets.push(p);
+                    LEAF | (self.packets.len() as u32 - 1)
+                }
+                BuildNode::Inner(kids) => {
+                    let sub = kids.iter().map(|(n, b)| (n, *b)).collect();
+                    self.emit(sub, tris, refs, depth + 1)
+                }
+            };
+            let n = &mut self.nodes[me];
+            for a in 0..3 {
+                n.lo[a][lane] = b.min[a];
+                n.hi[a][lane] = b.max[a];
+            }
+            n.child[lane] = child;
+        }
+        me as u32
+    }
+
+    pub fn stats(&self) -> BvhStats {
+        self.stats
+    }
+
+    /// Uses the portable node and leaf tests even where AVX2 exists (for tests that compare
+    /// the two paths).
+    pub fn without_simd(mut self) -> Self {
+        self.simd = false;
+        self
+    }
+
+    pub fn uses_simd(&self) -> bool {
+        self.simd
+    }
+
+    fn stack_capacity(&self) -> usize {
+        (WIDTH - 1) * self.stats.max_depth + 1
+    }
+
+    /// Closest hit with t in `[tmin, tmax)`; equal t goes to the lower prim index.
+    pub fn closest(
+        &self,
+        r: &RayPrecomp,
+        tmin: f32,
+        tmax: f32,
+        stack: &mut BvhStack,
+    ) -> Option<Hit> {
+        #[cfg(target_arch = "x86_64")]
+        if self.simd {
+            // SAFETY: `simd` is set only when the CPU reported AVX2 at build time.
+            return unsafe { simd::closest(self, r, tmin, tmax, stack) };
+        }
+        self.closest_with::<Portable>(r, tmin, tmax, stack)
+    }
+
+    /// True when a triangle other than `skip` is hit with t in `[tmin, tmax)`.
+    pub fn occluded(
+        &self,
+        r: &RayPrecomp,
+        tmin: f32,
+        tmax: f32,
+        skip: u32,
+        stack: &mut BvhStack,
+    ) -> bool {
+        #[cfg(target_arch = "x86_64")]
+        if self.simd {
+            // SAFETY: as in `closest`.
+            return unsafe { simd::occluded(self, r, tmin, tmax, skip, stack) };
+        }
+        self.occluded_with::<Portable>(r, tmin, tmax, skip, stack)
+    }
+
+    #[inline(always)]
+    fn closest_with<K: Kernel>(
+        &self,
+        r: &RayPrecomp,
+        tmin: f32,
+        tmax: f32,
+        stack: &mut BvhStack,
+    ) -> Option<Hit> {
+        let mut best = Hit {
+            t: tmax,
+            prim: u32::MAX,
+            b: [0.0; 3],
+        };
+        if self.stats.prims == 0 || !(tmin < tmax) {
+            return None;
+        }
+        let nr = node_ray(r);
+        let scale = far_scale();
+        // Boxes entered after `box_limit` cannot hold a hit at or before the best t.
+        let mut limit = tmax;
+        let mut box_limit = tmax * scale;
+        let stack = &mut stack.0;
+        stack.clear();
+        stack.reserve(self.stack_capacity());
+        let mut cur = 0u32;
+        'walk: loop {
+            if cur & LEAF == 0 {
+                let node = &self.nodes[cur as usize];
+                let (mut mask, tn) = K::node(node, &nr, tmin, box_limit);
+                if mask != 0 {
+                    let first = mask.trailing_zeros() as usize;
+                    mask &= mask - 1;
+                    if mask == 0 {
+                        cur = node.child[first];
+                        continue;
+                    }
+                    // Two or more: visit nearest first, push the rest farthest first.
+                    let mut near = [(0.0f32, 0u32); WIDTH];
+                    near[0] = (tn[first], node.child[first]);
+                    let mut n = 1;
+                    while mask != 0 {
+                        let l = mask.trailing_zeros() as usize;
+                        mask &= mask - 1;
+                        let item = (tn[l], node.child[l]);
+                        let mut j = n;
+                        while j > 0 && near[j - 1].0 > item.0 {
+                            near[j] = near[j - 1];
+                            j -= 1;
+                        }
+                        near[j] = item;
+                        n += 1;
+                    }
+                    for &(t, c) in near[1..n].iter().rev() {
+                        stack.push((c, t));
+                    }
+                    cur = near[0].1;
+                    continue;
+                }
+            } else {
+                let p = &self.packets[(cur & !LEAF) as usize];
+                let mut cand = K::leaf(p, r, tmax.min(limit)) & p.valid_lanes();
+                while cand != 0 {
+                    let l = cand.trailing_zeros() as usize;
+                    cand &= cand - 1;
+                    let prim = p.prim[l];
+                    if let Some(h) = p.tri(l).intersect(r, tmin, limit) {
+                        if h.t < best.t || (h.t == best.t && prim < best.prim) {
+                            best = Hit { t: h.t, prim, b: h.b };
+                            limit = next_float_up(best.t);
+                            box_limit = limit * scale;
+                        }
+                    }
+                }
+            }
+            while let Some((c, t)) = stack.pop() {
+                if t <= box_limit {
+                    cur = c;
+                    continue 'walk;
+                }
+            }
+            break;
+        }
+        (best.prim != u32::MAX).then_some(best)
+    }
+
+    #[inline(always)]
+    fn occluded_with<K: Kernel>(
+        &self,
+        r: &RayPrecomp,
+        tmin: f32,
+        tmax: f32,
+        skip: u32,
+        stack: &mut BvhStack,
+    ) -> bool {
+        if self.stats.prims == 0 || !(tmin < tmax) {
+            return false;
+        }
+        let nr = node_ray(r);
+        let box_limit = tmax * far_scale();
+        let stack = &mut stack.0;
+        stack.clear();
+        stack.reserve(self.stack_capacity());
+        let mut cur = 0u32;
+        loop {
+            if cur & LEAF == 0 {
+                let node = &self.nodes[cur as usize];
+                let (mut mask, _) = K::node(node, &nr, tmin, box_limit);
+                if mask != 0 {
+                    let first = mask.trailing_zeros() as usize;
+                    mask &= mask - 1;
+                    while mask != 0 {
+                        let l = mask.trailing_zeros() as usize;
+                        mask &= mask - 1;
+                        stack.push((node.child[l], 0.0));
+                    }
+                    cur = node.child[first];
+                    continue;
+                }
+            } else {
+                let p = &self.packets[(cur & !LEAF) as usize];
+                let mut cand = K::leaf(p, r, tmax) & p.valid_lanes();
+                while cand != 0 {
+                    let l = cand.trailing_zeros() as usize;
+                    cand &= cand - 1;
+                    if p.prim[l] != skip && p.tri(l).intersect(r, tmin, tmax).is_some() {
+                        return true;
+                    }
+                }
+            }
+            match stack.pop() {
+                Some((c, _)) => cur = c,
+                None => return false,
+            }
+        }
+    }
+}
+
+fn node_ray(r: &RayPrecomp) -> NodeRay {
+    NodeRay {
+        o: r.ray.o.to_array(),
+        inv: r.inv_d.to_array(),
+        neg: r.neg,
+    }
+}
+
+fn simd_available() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+/// The two per-node and per-leaf tests a traversal is instantiated with.
+trait Kernel {
+    /// Lanes whose box the ray meets within `[tmin, tmax]`, and each lane's entry t.
+    fn node(n: &Node, r: &NodeRay, tmin: f32, tmax: f32) -> (u32, [f32; WIDTH]);
+    /// Lanes the scalar watertight test could accept for t < `tmax`: a lane is dropped only
+    /// when that test, computing the same values, is certain to reject it.
+    fn leaf(p: &Packet, r: &RayPrecomp, tmax: f32) -> u32;
+}
+
+struct Portable;
+
+impl Kernel for Portable {
+    #[inline(always)]
+    fn node(n: &Node, r: &NodeRay, tmin: f32, tmax: f32) -> (u32, [f32; WIDTH]) {
+        let scale = far_scale();
+        let mut tn = [tmin; WIDTH];
+        let mut tf = [tmax; WIDTH];
+        for a in 0..3 {
+            let (near, far) = if r.neg[a] {
+                (&n.hi[a], &n.lo[a])
+            } else {
+                (&n.lo[a], &n.hi[a])
+            };
+            for l in 0..WIDTH {
+                // A NaN distance (origin on the plane, direction 0 on this axis) constrains
+                // nothing, as in the scalar slab test.
+                let t0 = (near[l] - r.o[a]) * r.inv[a];
+                let t1 = (far[l] - r.o[a]) * r.inv[a] * scale;
+                tn[l] = if t0 > tn[l] { t0 } else { tn[l] };
+                tf[l] = if t1 < tf[l] { t1 } else { tf[l] };
+            }
+        }
+        let mut mask = 0;
+        for l in 0..WIDTH {
+            mask |= ((tn[l] <= tf[l]) as u32) << l;
+        }
+        (mask, tn)
+    }
+
+    #[inline(always)]
+    fn leaf(_p: &Packet, _r: &RayPrecomp, _tmax: f32) -> u32 {
+        (1 << LANES) - 1
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+mod simd {
+    use super::*;
+    use std::arch::x86_64::*;
+
+    struct Avx2;
+
+    impl Kernel for Avx2 {
+        #[inline(always)]
+        fn node(n: &Node, r: &NodeRay, tmin: f32, tmax: f32) -> (u32, [f32; WIDTH]) {
+            // SAFETY: only reached from the `target_feature(enable = "avx2")` entry points
+            // below, which run only after AVX2 was detected.
+            unsafe { node_avx2(n, r, tmin, tmax) }
+        }
+
+        #[inline(always)]
+        fn leaf(p: &Packet, r: &RayPrecomp, tmax: f32) -> u32 {
+            // SAFETY: as for `node`.
+            unsafe { leaf_avx2(p, r, tmax) }
+        }
+    }
+
+    #[target_feature(enable = "avx2")]
+    pub(super) fn closest(
+        bvh: &Bvh8,
+        r: &RayPrecomp,
+        tmin: f32,
+        tmax: f32,
+        stack: &mut BvhStack,
+    ) -> Option<Hit> {
+        bvh.closest_with::<Avx2>(r, tmin, tmax, stack)
+    }
+
+    #[target_feature(enable = "avx2")]
+    pub(super) fn occluded(
+        bvh: &Bvh8,
+        r: &RayPrecomp,
+        tmin: f32,
+        tmax: f32,
+        skip: u32,
+        stack: &mut BvhStack,
+    ) -> bool {
+        bvh.occluded_with::<Avx2>(r, tmin, tmax, skip, stack)
+    }
+
+    #[inline(always)]
+    fn load8(a: &[f32; WIDTH]) -> __m256 {
+        // SAFETY: `a` is a reference to eight f32, so the unaligned 32-byte load is in bounds.
+        unsafe { _mm256_loadu_ps(a.as_ptr()) }
+    }
+
+    #[inline(always)]
+    fn load4(a: &[f32; LANES]) -> __m128 {
+        // SAFETY: `a` is a reference to four f32, so the 16-byte load is in bounds.
+        unsafe { _mm_loadu_ps(a.as_ptr()) }
+    }
+
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn node_avx2(n: &Node, r: &NodeRay, tmin: f32, tmax: f32) -> (u32, [f32; WIDTH]) {
+        let scale = _mm256_set1_ps(far_scale());
+        let mut tn = _mm256_set1_ps(tmin);
+        let mut tf = _mm256_set1_ps(tmax);
+        for a in 0..3 {
+            let (near, far) = if r.neg[a] {
+                (&n.hi[a], &n.lo[a])
+            } else {
+                (&n.lo[a], &n.hi[a])
+            };
+            let o = _mm256_set1_ps(r.o[a]);
+            let inv = _mm256_set1_ps(r.inv[a]);
+            let t0 = _mm256_mul_ps(_mm256_sub_ps(load8(near), o), inv);
+            let t1 = _mm256_mul_ps(_mm256_mul_ps(_mm256_sub_ps(load8(far), o), inv), scale);
+            // max/min return the second operand when the first is NaN, so a NaN distance
+            // constrains nothing (same as the portable test).
+            tn = _mm256_max_ps(t0, tn);
+            tf = _mm256_min_ps(t1, tf);
+        }
+        let mask = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(tn, tf)) as u32;
+        let mut out = [0.0f32; WIDTH];
+        // SAFETY: `out` holds eight f32, the size of the unaligned store.
+        unsafe { _mm256_storeu_ps(out.as_mut_ptr(), tn) };
+        (mask, out)
+    }
+
+    /// The scalar watertight test's first stages on four triangles at once, with the same
+    /// operations in the same order (no fused multiply-adds), so every value it compares is
+    /// bit-identical to the scalar test's.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn leaf_avx2(p: &Packet, r: &RayPrecomp, tmax: f32) -> u32 {
+        let (kx, ky, kz) = (r.kx, r.ky, r.kz);
+        let o = r.ray.o;
+        let (ox, oy, oz) = (
+            _mm_set1_ps(o[kx]),
+            _mm_set1_ps(o[ky]),
+            _mm_set1_ps(o[kz]),
+        );
+        let (sx, sy, sz) = (_mm_set1_ps(r.sx), _mm_set1_ps(r.sy), _mm_set1_ps(r.sz));
+        let vert = |k: usize| {
+            let x = _mm_sub_ps(load4(&p.v[k][kx]), ox);
+            let y = _mm_sub_ps(load4(&p.v[k][ky]), oy);
+            let z = _mm_sub_ps(load4(&p.v[k][kz]), oz);
+            (
+                _mm_add_ps(x, _mm_mul_ps(sx, z)),
+                _mm_add_ps(y, _mm_mul_ps(sy, z)),
+                _mm_mul_ps(z, sz),
+            )
+        };
+        let (p0x, p0y, p0z) = vert(0);
+        let (p1x, p1y, p1z) = vert(1);
+        let (p2x, p2y, p2z) = vert(2);
+        let e0 = _mm_sub_ps(_mm_mul_ps(p1x, p2y), _mm_mul_ps(p1y, p2x));
+        let e1 = _mm_sub_ps(_mm_mul_ps(p2x, p0y), _mm_mul_ps(p2y, p0x));
+        let e2 = _mm_sub_ps(_mm_mul_ps(p0x, p1y), _mm_mul_ps(p0y, p1x));
+        let zero = _mm_setzero_ps();
+        let or3 = |a, b, c| _mm_or_ps(_mm_or_ps(a, b), c);
+        // A zero edge function sends the scalar test to its f64 fallback: keep the lane.
+        let any_zero = or3(
+            _mm_cmpeq_ps(e0, zero),
+            _mm_cmpeq_ps(e1, zero),
+            _mm_cmpeq_ps(e2, zero),
+        );
+        let any_neg = or3(
+            _mm_cmplt_ps(e0, zero),
+            _mm_cmplt_ps(e1, zero),
+            _mm_cmplt_ps(e2, zero),
+        );
+        let any_pos = or3(
+            _mm_cmpgt_ps(e0, zero),
+            _mm_cmpgt_ps(e1, zero),
+            _mm_cmpgt_ps(e2, zero),
+        );
+        let det = _mm_add_ps(_mm_add_ps(e0, e1), e2);
+        let ts = _mm_add_ps(
+            _mm_add_ps(_mm_mul_ps(e0, p0z), _mm_mul_ps(e1, p1z)),
+            _mm_mul_ps(e2, p2z),
+        );
+        let tdet = _mm_mul_ps(_mm_set1_ps(tmax), det);
+        let behind_or_beyond_neg = _mm_and_ps(
+            _mm_cmplt_ps(det, zero),
+            _mm_or_ps(_mm_cmpge_ps(ts, zero), _mm_cmplt_ps(ts, tdet)),
+        );
+        let behind_or_beyond_pos = _mm_and_ps(
+            _mm_cmpgt_ps(det, zero),
+            _mm_or_ps(_mm_cmple_ps(ts, zero), _mm_cmpgt_ps(ts, tdet)),
+        );
+        let reject = or3(
+            _mm_and_ps(any_neg, any_pos),
+            _mm_cmpeq_ps(det, zero),
+            _mm_or_ps(behind_or_beyond_neg, behind_or_beyond_pos),
+        );
+        let keep = _mm_andnot_ps(reject, _mm_set1_ps(f32::from_bits(u32::MAX)));
+        (_mm_movemask_ps(_mm_or_ps(keep, any_zero)) as u32) & 0xF
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::Ray;
+
+    fn grid(n: usize) -> Vec<TriVerts> {
+        let mut t = Vec::new();
+        for i in 0..n {
+            for j in 0..n {
+                let (x, y) = (i as f32, j as f32);
+                let a = Vec3::new(x, y, 0.0);
+                let b = Vec3::new(x + 1.0, y, 0.0);
+                let c = Vec3::new(x, y + 1.0, 0.0);
+                let d = Vec3::new(x + 1.0, y + 1.0, 0.0);
+                t.push(TriVerts([a, b, c]));
+                t.push(TriVerts([b, d, c]));
+            }
+        }
+        t
+    }
+
+    #[test]
+    fn empty_and_tiny_inputs() {
+        let mut s = BvhStack::default();
+        let r = RayPrecomp::new(Ray::new(Vec3::new(0.2, 0.2, 1.0), -Vec3::Z, 0.0));
+        let empty = Bvh8::build(&[]);
+        assert!(empty.closest(&r, 0.0, f32::INFINITY, &mut s).is_none());
+        assert!(!empty.occluded(&r, 0.0, f32::INFINITY, u32::MAX, &mut s));
+        let one = Bvh8::build(&grid(1)[..1]);
+        let h = one.closest(&r, 0.0, f32::INFINITY, &mut s).unwrap();
+        assert_eq!((h.t, h.prim), (1.0, 0));
+        assert!(one.occluded(&r, 0.0, f32::INFINITY, u32::MAX, &mut s));
+        assert!(!one.occluded(&r, 0.0, f32::INFINITY, 0, &mut s));
+        assert!(!one.occluded(&r, 0.0, 1.0, u32::MAX, &mut s));
+    }
+
+    #[test]
+    fn wide_nodes_fill_up_and_every_triangle_is_reachable() {
+        let tris = grid(40);
+        let bvh = Bvh8::build(&tris);
+        let st = bvh.stats();
+        assert_eq!(st.prims, tris.len());
+        assert!(st.leaves >= tris.len() / LANES);
+        // Wide nodes: more than two leaves per node on average (a binary tree has one).
+        assert!(st.nodes * 2 < st.leaves, "{st:?}");
+        let mut seen = vec![false; tris.len()];
+        for p in &bvh.packets {
+            for &q in &p.prim {
+                if q != u32::MAX {
+                    assert!(!seen[q as usize]);
+                    seen[q as usize] = true;
+                }
+            }
+        }
+        assert!(seen.iter().all(|&s| s));
+    }
+
+    #[test]
+    fn coincident_triangles_build_shallow() {
+        let t = TriVerts([Vec3::ZERO, Vec3::X, Vec3::Y]);
+        let bvh = Bvh8::build(&vec![t; 1000]);
+        assert!(bvh.stats().max_depth <= 12, "{:?}", bvh.stats());
+        let mut s = BvhStack::default();
+        let r = RayPrecomp::new(Ray::new(Vec3::new(0.2, 0.2, 1.0), -Vec3::Z, 0.0));
+        assert_eq!(bvh.closest(&r, 0.0, 5.0, &mut s).unwrap().prim, 0);
+    }
+}
