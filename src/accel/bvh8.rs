@@ -10,7 +10,7 @@ use crate::geometry::{Aabb, RayPrecomp, TriVerts};
 use glam::Vec3;
 
 const WIDTH: usize = 8;
-const LANES: usize = 4;
+const LANES: usize = 8;
 const BINS: usize = 32;
 const LEAF: u32 = 1 << 31;
 const NO_CHILD: u32 = u32::MAX;
@@ -218,6 +218,92 @@ fn partition_in_place(refs: &mut [u32], left: impl Fn(u32) -> bool) -> usize {
     n
 }
 
+/// Relative costs of testing a wide node and a leaf packet, for the collapse.
+const NODE_COST: f32 = 1.0;
+const PACKET_COST: f32 = 1.0;
+
+/// How a binary subtree is laid out in wide nodes, chosen by dynamic programming to
+/// minimise the SAH cost (Ylitie, Karras, Laine 2017): `spread[j]` is the least cost of
+/// the subtree when it may take up to j lanes of its parent, `split[j]` how many of those
+/// go to the left child (0: the subtree takes one lane, as a leaf or its own wide node).
+/// Greedy collapsing (open the largest child) left 45 % of the bunny's nodes with two
+/// children; this fills them.
+struct Plan<'a> {
+    node: &'a BuildNode,
+    bounds: Aabb,
+    spread: [f32; WIDTH + 1],
+    split: [u8; WIDTH + 1],
+    kids: Option<Box<[Plan<'a>; 2]>>,
+}
+
+impl<'a> Plan<'a> {
+    fn new(node: &'a BuildNode, bounds: Aabb) -> Plan<'a> {
+        let area = bounds.surface_area();
+        match node {
+            BuildNode::Leaf { len, .. } => Plan {
+                node,
+                bounds,
+                spread: [area * PACKET_COST * len.div_ceil(LANES) as f32; WIDTH + 1],
+                split: [0; WIDTH + 1],
+                kids: None,
+            },
+            BuildNode::Inner(k) => {
+                let kids = Box::new([Plan::new(&k[0].0, k[0].1), Plan::new(&k[1].0, k[1].1)]);
+                // dist[j]: the two children share j lanes; best[j] the left child's share.
+                let mut dist = [f32::INFINITY; WIDTH + 1];
+                let mut best = [0u8; WIDTH + 1];
+                for j in 2..=WIDTH {
+                    for left in 1..j {
+                        let c = kids[0].spread[left] + kids[1].spread[j - left];
+                        if c < dist[j] {
+                            dist[j] = c;
+                            best[j] = left as u8;
+                        }
+                    }
+                }
+                let single = area * NODE_COST + dist[WIDTH];
+                let mut spread = [single; WIDTH + 1];
+                let mut split = [0u8; WIDTH + 1];
+                for j in 2..=WIDTH {
+                    if dist[j] < single {
+                        spread[j] = dist[j];
+                        split[j] = best[j];
+                    }
+                }
+                // The node's own lanes when it becomes a wide node: its best use of eight.
+                split[0] = best[WIDTH];
+                Plan {
+                    node,
+                    bounds,
+                    spread,
+                    split,
+                    kids: Some(kids),
+                }
+            }
+        }
+    }
+
+    /// The lanes of the wide node this (inner) subtree becomes.
+    fn own_lanes<'p>(&'p self, out: &mut Vec<&'p Plan<'a>>) {
+        if let Some(k) = &self.kids {
+            let left = self.split[0] as usize;
+            k[0].lanes(left, out);
+            k[1].lanes(WIDTH - left, out);
+        }
+    }
+
+    /// The lanes this subtree takes when it may use up to `j` of its parent's.
+    fn lanes<'p>(&'p self, j: usize, out: &mut Vec<&'p Plan<'a>>) {
+        match (&self.kids, self.split[j]) {
+            (Some(k), left) if left > 0 => {
+                k[0].lanes(left as usize, out);
+                k[1].lanes(j - left as usize, out);
+            }
+            _ => out.push(self),
+        }
+    }
+}
+
 /// The ray in the form both node tests use.
 struct NodeRay {
     o: [f32; 3],
@@ -266,12 +352,18 @@ impl Bvh8 {
             },
             simd: simd_available(),
         };
-        let lanes = match &root {
-            BuildNode::Leaf { len: 0, .. } => Vec::new(),
-            BuildNode::Leaf { .. } => vec![(&root, root_bounds)],
-            BuildNode::Inner(kids) => kids.iter().map(|(n, b)| (n, *b)).collect(),
-        };
-        bvh.emit(lanes, tris, &refs, 1);
+        let plan = Plan::new(&root, root_bounds);
+        match &root {
+            BuildNode::Leaf { len: 0, .. } => {
+                bvh.emit_lanes(&[], tris, &refs, 1);
+            }
+            BuildNode::Leaf { .. } => {
+                bvh.emit_lanes(&[&plan], tris, &refs, 1);
+            }
+            BuildNode::Inner(_) => {
+                bvh.emit(&plan, tris, &refs, 1);
+            }
+        }
         bvh.stats.nodes = bvh.nodes.len();
         bvh.stats.leaves = bvh.packets.len();
         bvh.stats.bytes = bvh.nodes.len() * std::mem::size_of::<Node>()
@@ -279,38 +371,30 @@ impl Bvh8 {
         bvh
     }
 
-    /// Writes one wide node for `lanes` (opening the largest inner child until there are
-    /// eight), then its subtrees depth first; returns the node's index.
-    fn emit(
+    /// Writes the wide node `plan` (an inner binary node) with the lanes its plan chose,
+    /// then their subtrees depth first; returns the node's index.
+    fn emit(&mut self, plan: &Plan, tris: &[TriVerts], refs: &[u32], depth: usize) -> u32 {
+        self.stats.max_depth = self.stats.max_depth.max(depth);
+        let mut lanes = Vec::with_capacity(WIDTH);
+        plan.own_lanes(&mut lanes);
+        self.emit_lanes(&lanes, tris, refs, depth)
+    }
+
+    fn emit_lanes(
         &mut self,
-        mut lanes: Vec<(&BuildNode, Aabb)>,
+        lanes: &[&Plan],
         tris: &[TriVerts],
         refs: &[u32],
         depth: usize,
     ) -> u32 {
-        self.stats.max_depth = self.stats.max_depth.max(depth);
-        while lanes.len() < WIDTH {
-            let widest = lanes
-                .iter()
-                .enumerate()
-                .filter(|(_, (n, _))| matches!(n, BuildNode::Inner(_)))
-                .max_by(|a, b| a.1 .1.surface_area().total_cmp(&b.1 .1.surface_area()))
-                .map(|(i, _)| i);
-            let Some(i) = widest else { break };
-            let BuildNode::Inner(kids) = lanes[i].0 else {
-                unreachable!()
-            };
-            lanes[i] = (&kids[0].0, kids[0].1);
-            lanes.insert(i + 1, (&kids[1].0, kids[1].1));
-        }
         let me = self.nodes.len();
         self.nodes.push(Node {
             lo: [[f32::INFINITY; WIDTH]; 3],
             hi: [[f32::NEG_INFINITY; WIDTH]; 3],
             child: [NO_CHILD; WIDTH],
         });
-        for (lane, (node, b)) in lanes.into_iter().enumerate() {
-            let child = match node {
+        for (lane, plan) in lanes.iter().enumerate() {
+            let child = match plan.node {
                 BuildNode::Leaf { start, len } => {
                     let mut p = Packet {
                         v: [[[0.0; LANES]; 3]; 3],
@@ -328,15 +412,12 @@ impl Bvh8 {
                     self.packets.push(p);
                     LEAF | (self.packets.len() as u32 - 1)
                 }
-                BuildNode::Inner(kids) => {
-                    let sub = kids.iter().map(|(n, b)| (n, *b)).collect();
-                    self.emit(sub, tris, refs, depth + 1)
-                }
+                BuildNode::Inner(_) => self.emit(plan, tris, refs, depth + 1),
             };
             let n = &mut self.nodes[me];
             for a in 0..3 {
-                n.lo[a][lane] = b.min[a];
-                n.hi[a][lane] = b.max[a];
+                n.lo[a][lane] = plan.bounds.min[a];
+                n.hi[a][lane] = plan.bounds.max[a];
             }
             n.child[lane] = child;
         }
@@ -448,6 +529,7 @@ impl Bvh8 {
                         n += 1;
                     }
                     for &(t, c) in near[1..n].iter().rev() {
+                        self.prefetch(c);
                         stack.push((c, t));
                     }
                     cur = near[0].1;
@@ -462,7 +544,11 @@ impl Bvh8 {
                     let prim = p.prim[l];
                     if let Some(h) = p.tri(l).intersect(r, tmin, limit) {
                         if h.t < best.t || (h.t == best.t && prim < best.prim) {
-                            best = Hit { t: h.t, prim, b: h.b };
+                            best = Hit {
+                                t: h.t,
+                                prim,
+                                b: h.b,
+                            };
                             limit = next_float_up(best.t);
                             box_limit = limit * scale;
                         }
@@ -508,6 +594,7 @@ impl Bvh8 {
                     while mask != 0 {
                         let l = mask.trailing_zeros() as usize;
                         mask &= mask - 1;
+                        self.prefetch(node.child[l]);
                         stack.push((node.child[l], 0.0));
                     }
                     cur = node.child[first];
@@ -529,6 +616,36 @@ impl Bvh8 {
                 None => return false,
             }
         }
+    }
+}
+
+impl Bvh8 {
+    /// Hints the cache to load a child that waits on the stack (no effect on results; a
+    /// no-op off x86-64): nodes and leaves are visited in random order, so they miss.
+    #[inline(always)]
+    fn prefetch(&self, child: u32) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
+            let (ptr, lines): (*const i8, usize) = if child & LEAF == 0 {
+                match self.nodes.get(child as usize) {
+                    Some(n) => ((n as *const Node).cast(), 4),
+                    None => return,
+                }
+            } else {
+                match self.packets.get((child & !LEAF) as usize) {
+                    Some(p) => ((p as *const Packet).cast(), 5),
+                    None => return,
+                }
+            };
+            for k in 0..lines {
+                // SAFETY: a prefetch only hints the cache and never faults, and SSE (which it
+                // needs) is part of every x86-64 target; `ptr + 64·k` lies inside the item.
+                unsafe { _mm_prefetch::<_MM_HINT_T0>(ptr.add(64 * k)) };
+            }
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        let _ = child;
     }
 }
 
@@ -647,12 +764,6 @@ mod simd {
         unsafe { _mm256_loadu_ps(a.as_ptr()) }
     }
 
-    #[inline(always)]
-    fn load4(a: &[f32; LANES]) -> __m128 {
-        // SAFETY: `a` is a reference to four f32, so the 16-byte load is in bounds.
-        unsafe { _mm_loadu_ps(a.as_ptr()) }
-    }
-
     #[target_feature(enable = "avx2")]
     #[inline]
     fn node_avx2(n: &Node, r: &NodeRay, tmin: f32, tmax: f32) -> (u32, [f32; WIDTH]) {
@@ -690,66 +801,76 @@ mod simd {
         let (kx, ky, kz) = (r.kx, r.ky, r.kz);
         let o = r.ray.o;
         let (ox, oy, oz) = (
-            _mm_set1_ps(o[kx]),
-            _mm_set1_ps(o[ky]),
-            _mm_set1_ps(o[kz]),
+            _mm256_set1_ps(o[kx]),
+            _mm256_set1_ps(o[ky]),
+            _mm256_set1_ps(o[kz]),
         );
-        let (sx, sy, sz) = (_mm_set1_ps(r.sx), _mm_set1_ps(r.sy), _mm_set1_ps(r.sz));
+        let (sx, sy, sz) = (
+            _mm256_set1_ps(r.sx),
+            _mm256_set1_ps(r.sy),
+            _mm256_set1_ps(r.sz),
+        );
         let vert = |k: usize| {
-            let x = _mm_sub_ps(load4(&p.v[k][kx]), ox);
-            let y = _mm_sub_ps(load4(&p.v[k][ky]), oy);
-            let z = _mm_sub_ps(load4(&p.v[k][kz]), oz);
+            let x = _mm256_sub_ps(load8(&p.v[k][kx]), ox);
+            let y = _mm256_sub_ps(load8(&p.v[k][ky]), oy);
+            let z = _mm256_sub_ps(load8(&p.v[k][kz]), oz);
             (
-                _mm_add_ps(x, _mm_mul_ps(sx, z)),
-                _mm_add_ps(y, _mm_mul_ps(sy, z)),
-                _mm_mul_ps(z, sz),
+                _mm256_add_ps(x, _mm256_mul_ps(sx, z)),
+                _mm256_add_ps(y, _mm256_mul_ps(sy, z)),
+                _mm256_mul_ps(z, sz),
             )
         };
         let (p0x, p0y, p0z) = vert(0);
         let (p1x, p1y, p1z) = vert(1);
         let (p2x, p2y, p2z) = vert(2);
-        let e0 = _mm_sub_ps(_mm_mul_ps(p1x, p2y), _mm_mul_ps(p1y, p2x));
-        let e1 = _mm_sub_ps(_mm_mul_ps(p2x, p0y), _mm_mul_ps(p2y, p0x));
-        let e2 = _mm_sub_ps(_mm_mul_ps(p0x, p1y), _mm_mul_ps(p0y, p1x));
-        let zero = _mm_setzero_ps();
-        let or3 = |a, b, c| _mm_or_ps(_mm_or_ps(a, b), c);
+        let e0 = _mm256_sub_ps(_mm256_mul_ps(p1x, p2y), _mm256_mul_ps(p1y, p2x));
+        let e1 = _mm256_sub_ps(_mm256_mul_ps(p2x, p0y), _mm256_mul_ps(p2y, p0x));
+        let e2 = _mm256_sub_ps(_mm256_mul_ps(p0x, p1y), _mm256_mul_ps(p0y, p1x));
+        let zero = _mm256_setzero_ps();
+        let or3 = |a, b, c| _mm256_or_ps(_mm256_or_ps(a, b), c);
         // A zero edge function sends the scalar test to its f64 fallback: keep the lane.
         let any_zero = or3(
-            _mm_cmpeq_ps(e0, zero),
-            _mm_cmpeq_ps(e1, zero),
-            _mm_cmpeq_ps(e2, zero),
+            _mm256_cmp_ps::<_CMP_EQ_OQ>(e0, zero),
+            _mm256_cmp_ps::<_CMP_EQ_OQ>(e1, zero),
+            _mm256_cmp_ps::<_CMP_EQ_OQ>(e2, zero),
         );
         let any_neg = or3(
-            _mm_cmplt_ps(e0, zero),
-            _mm_cmplt_ps(e1, zero),
-            _mm_cmplt_ps(e2, zero),
+            _mm256_cmp_ps::<_CMP_LT_OQ>(e0, zero),
+            _mm256_cmp_ps::<_CMP_LT_OQ>(e1, zero),
+            _mm256_cmp_ps::<_CMP_LT_OQ>(e2, zero),
         );
         let any_pos = or3(
-            _mm_cmpgt_ps(e0, zero),
-            _mm_cmpgt_ps(e1, zero),
-            _mm_cmpgt_ps(e2, zero),
+            _mm256_cmp_ps::<_CMP_GT_OQ>(e0, zero),
+            _mm256_cmp_ps::<_CMP_GT_OQ>(e1, zero),
+            _mm256_cmp_ps::<_CMP_GT_OQ>(e2, zero),
         );
-        let det = _mm_add_ps(_mm_add_ps(e0, e1), e2);
-        let ts = _mm_add_ps(
-            _mm_add_ps(_mm_mul_ps(e0, p0z), _mm_mul_ps(e1, p1z)),
-            _mm_mul_ps(e2, p2z),
+        let det = _mm256_add_ps(_mm256_add_ps(e0, e1), e2);
+        let ts = _mm256_add_ps(
+            _mm256_add_ps(_mm256_mul_ps(e0, p0z), _mm256_mul_ps(e1, p1z)),
+            _mm256_mul_ps(e2, p2z),
         );
-        let tdet = _mm_mul_ps(_mm_set1_ps(tmax), det);
-        let behind_or_beyond_neg = _mm_and_ps(
-            _mm_cmplt_ps(det, zero),
-            _mm_or_ps(_mm_cmpge_ps(ts, zero), _mm_cmplt_ps(ts, tdet)),
+        let tdet = _mm256_mul_ps(_mm256_set1_ps(tmax), det);
+        let behind_or_beyond_neg = _mm256_and_ps(
+            _mm256_cmp_ps::<_CMP_LT_OQ>(det, zero),
+            _mm256_or_ps(
+                _mm256_cmp_ps::<_CMP_GE_OQ>(ts, zero),
+                _mm256_cmp_ps::<_CMP_LT_OQ>(ts, tdet),
+            ),
         );
-        let behind_or_beyond_pos = _mm_and_ps(
-            _mm_cmpgt_ps(det, zero),
-            _mm_or_ps(_mm_cmple_ps(ts, zero), _mm_cmpgt_ps(ts, tdet)),
+        let behind_or_beyond_pos = _mm256_and_ps(
+            _mm256_cmp_ps::<_CMP_GT_OQ>(det, zero),
+            _mm256_or_ps(
+                _mm256_cmp_ps::<_CMP_LE_OQ>(ts, zero),
+                _mm256_cmp_ps::<_CMP_GT_OQ>(ts, tdet),
+            ),
         );
         let reject = or3(
-            _mm_and_ps(any_neg, any_pos),
-            _mm_cmpeq_ps(det, zero),
-            _mm_or_ps(behind_or_beyond_neg, behind_or_beyond_pos),
+            _mm256_and_ps(any_neg, any_pos),
+            _mm256_cmp_ps::<_CMP_EQ_OQ>(det, zero),
+            _mm256_or_ps(behind_or_beyond_neg, behind_or_beyond_pos),
         );
-        let keep = _mm_andnot_ps(reject, _mm_set1_ps(f32::from_bits(u32::MAX)));
-        (_mm_movemask_ps(_mm_or_ps(keep, any_zero)) as u32) & 0xF
+        let keep = _mm256_andnot_ps(reject, _mm256_set1_ps(f32::from_bits(u32::MAX)));
+        (_mm256_movemask_ps(_mm256_or_ps(keep, any_zero)) as u32) & 0xFF
     }
 }
 
