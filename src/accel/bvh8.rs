@@ -492,7 +492,7 @@ impl Bvh8 {
         if self.stats.prims == 0 || !(tmin < tmax) {
             return None;
         }
-        let nr = node_ray(r);
+        let kr = K::prepare(r, tmin);
         let scale = far_scale();
         // Boxes entered after `box_limit` cannot hold a hit at or before the best t.
         let mut limit = tmax;
@@ -504,7 +504,7 @@ impl Bvh8 {
         'walk: loop {
             if cur & LEAF == 0 {
                 let node = &self.nodes[cur as usize];
-                let (mut mask, tn) = K::node(node, &nr, tmin, box_limit);
+                let (mut mask, tn) = K::node(node, &kr, box_limit);
                 if mask != 0 {
                     let first = mask.trailing_zeros() as usize;
                     mask &= mask - 1;
@@ -537,7 +537,7 @@ impl Bvh8 {
                 }
             } else {
                 let p = &self.packets[(cur & !LEAF) as usize];
-                let mut cand = K::leaf(p, r, tmax.min(limit)) & p.valid_lanes();
+                let mut cand = K::leaf(p, &kr, tmax.min(limit)) & p.valid_lanes();
                 while cand != 0 {
                     let l = cand.trailing_zeros() as usize;
                     cand &= cand - 1;
@@ -578,7 +578,7 @@ impl Bvh8 {
         if self.stats.prims == 0 || !(tmin < tmax) {
             return false;
         }
-        let nr = node_ray(r);
+        let kr = K::prepare(r, tmin);
         let box_limit = tmax * far_scale();
         let stack = &mut stack.0;
         stack.clear();
@@ -587,7 +587,7 @@ impl Bvh8 {
         loop {
             if cur & LEAF == 0 {
                 let node = &self.nodes[cur as usize];
-                let (mut mask, tn) = K::node(node, &nr, tmin, box_limit);
+                let (mut mask, tn) = K::node(node, &kr, box_limit);
                 if mask != 0 {
                     let first = mask.trailing_zeros() as usize;
                     mask &= mask - 1;
@@ -623,7 +623,7 @@ impl Bvh8 {
                 }
             } else {
                 let p = &self.packets[(cur & !LEAF) as usize];
-                let mut cand = K::leaf(p, r, tmax) & p.valid_lanes();
+                let mut cand = K::leaf(p, &kr, tmax) & p.valid_lanes();
                 while cand != 0 {
                     let l = cand.trailing_zeros() as usize;
                     cand &= cand - 1;
@@ -689,20 +689,31 @@ fn simd_available() -> bool {
     }
 }
 
-/// The two per-node and per-leaf tests a traversal is instantiated with.
+/// The per-node and per-leaf tests a traversal is instantiated with, and the per-ray
+/// constants they share (prepared once per ray).
 trait Kernel {
+    type Ray;
+    fn prepare(r: &RayPrecomp, tmin: f32) -> Self::Ray;
     /// Lanes whose box the ray meets within `[tmin, tmax]`, and each lane's entry t.
-    fn node(n: &Node, r: &NodeRay, tmin: f32, tmax: f32) -> (u32, [f32; WIDTH]);
+    fn node(n: &Node, r: &Self::Ray, tmax: f32) -> (u32, [f32; WIDTH]);
     /// Lanes the scalar watertight test could accept for t < `tmax`: a lane is dropped only
     /// when that test, computing the same values, is certain to reject it.
-    fn leaf(p: &Packet, r: &RayPrecomp, tmax: f32) -> u32;
+    fn leaf(p: &Packet, r: &Self::Ray, tmax: f32) -> u32;
 }
 
 struct Portable;
 
 impl Kernel for Portable {
+    type Ray = (NodeRay, f32);
+
     #[inline(always)]
-    fn node(n: &Node, r: &NodeRay, tmin: f32, tmax: f32) -> (u32, [f32; WIDTH]) {
+    fn prepare(r: &RayPrecomp, tmin: f32) -> Self::Ray {
+        (node_ray(r), tmin)
+    }
+
+    #[inline(always)]
+    fn node(n: &Node, (r, tmin): &Self::Ray, tmax: f32) -> (u32, [f32; WIDTH]) {
+        let (r, tmin) = (r, *tmin);
         let scale = far_scale();
         let mut tn = [tmin; WIDTH];
         let mut tf = [tmax; WIDTH];
@@ -729,7 +740,7 @@ impl Kernel for Portable {
     }
 
     #[inline(always)]
-    fn leaf(_p: &Packet, _r: &RayPrecomp, _tmax: f32) -> u32 {
+    fn leaf(_p: &Packet, _r: &Self::Ray, _tmax: f32) -> u32 {
         (1 << LANES) - 1
     }
 }
@@ -741,18 +752,58 @@ mod simd {
 
     struct Avx2;
 
+    /// The ray's constants in broadcast form, built once: broadcasting them per node from
+    /// a struct just written on the stack stalled on store forwarding.
+    pub(super) struct AvxRay {
+        o: [__m256; 3],
+        inv: [__m256; 3],
+        neg: [bool; 3],
+        tmin: __m256,
+        scale: __m256,
+        /// Watertight test: origin in sheared axis order and the shear constants.
+        ok: [__m256; 3],
+        axes: [usize; 3],
+        shear: [__m256; 3],
+    }
+
     impl Kernel for Avx2 {
+        type Ray = AvxRay;
+
         #[inline(always)]
-        fn node(n: &Node, r: &NodeRay, tmin: f32, tmax: f32) -> (u32, [f32; WIDTH]) {
+        fn prepare(r: &RayPrecomp, tmin: f32) -> AvxRay {
             // SAFETY: only reached from the `target_feature(enable = "avx2")` entry points
             // below, which run only after AVX2 was detected.
-            unsafe { node_avx2(n, r, tmin, tmax) }
+            unsafe { prepare_avx2(r, tmin) }
         }
 
         #[inline(always)]
-        fn leaf(p: &Packet, r: &RayPrecomp, tmax: f32) -> u32 {
-            // SAFETY: as for `node`.
+        fn node(n: &Node, r: &AvxRay, tmax: f32) -> (u32, [f32; WIDTH]) {
+            // SAFETY: as for `prepare`.
+            unsafe { node_avx2(n, r, tmax) }
+        }
+
+        #[inline(always)]
+        fn leaf(p: &Packet, r: &AvxRay, tmax: f32) -> u32 {
+            // SAFETY: as for `prepare`.
             unsafe { leaf_avx2(p, r, tmax) }
+        }
+    }
+
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn prepare_avx2(r: &RayPrecomp, tmin: f32) -> AvxRay {
+        let o = r.ray.o;
+        let inv = r.inv_d;
+        let axes = [r.kx, r.ky, r.kz];
+        AvxRay {
+            o: [0, 1, 2].map(|a| _mm256_set1_ps(o[a])),
+            inv: [0, 1, 2].map(|a| _mm256_set1_ps(inv[a])),
+            neg: r.neg,
+            tmin: _mm256_set1_ps(tmin),
+            scale: _mm256_set1_ps(far_scale()),
+            ok: axes.map(|a| _mm256_set1_ps(o[a])),
+            axes,
+            shear: [r.sx, r.sy, r.sz].map(|v| _mm256_set1_ps(v)),
         }
     }
 
@@ -787,9 +838,9 @@ mod simd {
 
     #[target_feature(enable = "avx2")]
     #[inline]
-    fn node_avx2(n: &Node, r: &NodeRay, tmin: f32, tmax: f32) -> (u32, [f32; WIDTH]) {
-        let scale = _mm256_set1_ps(far_scale());
-        let mut tn = _mm256_set1_ps(tmin);
+    fn node_avx2(n: &Node, r: &AvxRay, tmax: f32) -> (u32, [f32; WIDTH]) {
+        let scale = r.scale;
+        let mut tn = r.tmin;
         let mut tf = _mm256_set1_ps(tmax);
         for a in 0..3 {
             let (near, far) = if r.neg[a] {
@@ -797,8 +848,7 @@ mod simd {
             } else {
                 (&n.lo[a], &n.hi[a])
             };
-            let o = _mm256_set1_ps(r.o[a]);
-            let inv = _mm256_set1_ps(r.inv[a]);
+            let (o, inv) = (r.o[a], r.inv[a]);
             let t0 = _mm256_mul_ps(_mm256_sub_ps(load8(near), o), inv);
             let t1 = _mm256_mul_ps(_mm256_mul_ps(_mm256_sub_ps(load8(far), o), inv), scale);
             // max/min return the second operand when the first is NaN, so a NaN distance
@@ -818,19 +868,10 @@ mod simd {
     /// bit-identical to the scalar test's.
     #[target_feature(enable = "avx2")]
     #[inline]
-    fn leaf_avx2(p: &Packet, r: &RayPrecomp, tmax: f32) -> u32 {
-        let (kx, ky, kz) = (r.kx, r.ky, r.kz);
-        let o = r.ray.o;
-        let (ox, oy, oz) = (
-            _mm256_set1_ps(o[kx]),
-            _mm256_set1_ps(o[ky]),
-            _mm256_set1_ps(o[kz]),
-        );
-        let (sx, sy, sz) = (
-            _mm256_set1_ps(r.sx),
-            _mm256_set1_ps(r.sy),
-            _mm256_set1_ps(r.sz),
-        );
+    fn leaf_avx2(p: &Packet, r: &AvxRay, tmax: f32) -> u32 {
+        let [kx, ky, kz] = r.axes;
+        let [ox, oy, oz] = r.ok;
+        let [sx, sy, sz] = r.shear;
         let vert = |k: usize| {
             let x = _mm256_sub_ps(load8(&p.v[k][kx]), ox);
             let y = _mm256_sub_ps(load8(&p.v[k][ky]), oy);
