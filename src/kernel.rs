@@ -189,13 +189,12 @@ fn trace_one(built: &Built, r: &BatchRay, occlusion: bool, stack: &mut BvhStack)
     if !valid {
         return (f32::INFINITY, u32::MAX);
     }
-    let rp = RayPrecomp::new(r.ray);
     // The file's interval is closed [tmin, tmax]; queries are half-open, so lift tmax one ulp.
     let tmax = crate::geometry::robust::next_float_up(r.tmax);
     if occlusion {
         let blocked = match built {
-            Built::Bvh(b) => b.occluded(&rp, r.tmin, tmax, u32::MAX, stack),
-            Built::Kd(g) => g.occluded(&rp, r.tmin, tmax),
+            Built::Bvh(b) => b.occluded(&r.ray, r.tmin, tmax, u32::MAX, stack),
+            Built::Kd(g) => g.occluded(&RayPrecomp::new(r.ray), r.tmin, tmax),
         };
         if blocked {
             (0.0, u32::MAX)
@@ -204,8 +203,8 @@ fn trace_one(built: &Built, r: &BatchRay, occlusion: bool, stack: &mut BvhStack)
         }
     } else {
         let hit = match built {
-            Built::Bvh(b) => b.closest(&rp, r.tmin, tmax, stack),
-            Built::Kd(g) => g.closest(&rp, r.tmin, tmax),
+            Built::Bvh(b) => b.closest(&r.ray, r.tmin, tmax, stack),
+            Built::Kd(g) => g.closest(&RayPrecomp::new(r.ray), r.tmin, tmax),
         };
         match hit {
             Some(h) => (h.t, h.prim),

@@ -56,11 +56,11 @@ fn compare_bvh(tris: &[TriVerts], rays: &[Ray]) {
         let want = brute.closest(&rp, 0.0, f32::INFINITY);
         hits += want.is_some() as usize;
         for bvh in [&simd, &portable] {
-            let got = bvh.closest(&rp, 0.0, f32::INFINITY, &mut stack);
+            let got = bvh.closest(r, 0.0, f32::INFINITY, &mut stack);
             assert_eq!(got, want, "bvh (simd {}) ray {i}: {r:?}", bvh.uses_simd());
             for tmax in [0.25f32, 1.0, 4.0] {
                 assert_eq!(
-                    bvh.occluded(&rp, 0.0, tmax, u32::MAX, &mut stack),
+                    bvh.occluded(r, 0.0, tmax, u32::MAX, &mut stack),
                     brute.occluded(&rp, 0.0, tmax),
                     "bvh occlusion ray {i} tmax {tmax}"
                 );
@@ -69,7 +69,7 @@ fn compare_bvh(tris: &[TriVerts], rays: &[Ray]) {
                 // Skipping the closest triangle: blocked exactly when another one is hit.
                 let other = brute.occluded_skipping(&rp, 0.0, f32::INFINITY, h.prim);
                 assert_eq!(
-                    bvh.occluded(&rp, 0.0, f32::INFINITY, h.prim, &mut stack),
+                    bvh.occluded(r, 0.0, f32::INFINITY, h.prim, &mut stack),
                     other,
                     "bvh occlusion skipping {} ray {i}",
                     h.prim

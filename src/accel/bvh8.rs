@@ -6,7 +6,7 @@
 
 use super::prims::Hit;
 use crate::geometry::robust::{gamma, next_float_up};
-use crate::geometry::{Aabb, RayPrecomp, TriVerts};
+use crate::geometry::{Aabb, Ray, RayPrecomp, TriVerts};
 use glam::Vec3;
 
 const WIDTH: usize = 8;
@@ -444,13 +444,7 @@ impl Bvh8 {
     }
 
     /// Closest hit with t in `[tmin, tmax)`; equal t goes to the lower prim index.
-    pub fn closest(
-        &self,
-        r: &RayPrecomp,
-        tmin: f32,
-        tmax: f32,
-        stack: &mut BvhStack,
-    ) -> Option<Hit> {
+    pub fn closest(&self, r: &Ray, tmin: f32, tmax: f32, stack: &mut BvhStack) -> Option<Hit> {
         #[cfg(target_arch = "x86_64")]
         if self.simd {
             // SAFETY: `simd` is set only when the CPU reported AVX2 at build time.
@@ -460,14 +454,7 @@ impl Bvh8 {
     }
 
     /// True when a triangle other than `skip` is hit with t in `[tmin, tmax)`.
-    pub fn occluded(
-        &self,
-        r: &RayPrecomp,
-        tmin: f32,
-        tmax: f32,
-        skip: u32,
-        stack: &mut BvhStack,
-    ) -> bool {
+    pub fn occluded(&self, r: &Ray, tmin: f32, tmax: f32, skip: u32, stack: &mut BvhStack) -> bool {
         #[cfg(target_arch = "x86_64")]
         if self.simd {
             // SAFETY: as in `closest`.
@@ -479,7 +466,7 @@ impl Bvh8 {
     #[inline(always)]
     fn closest_with<K: Kernel>(
         &self,
-        r: &RayPrecomp,
+        ray: &Ray,
         tmin: f32,
         tmax: f32,
         stack: &mut BvhStack,
@@ -492,6 +479,10 @@ impl Bvh8 {
         if self.stats.prims == 0 || !(tmin < tmax) {
             return None;
         }
+        // Built here, not passed in: its fields then stay in registers (reading a struct the
+        // caller had just stored stalled on store forwarding).
+        let rp = RayPrecomp::new(*ray);
+        let r = &rp;
         let kr = K::prepare(r, tmin);
         let scale = far_scale();
         // Boxes entered after `box_limit` cannot hold a hit at or before the best t.
@@ -569,7 +560,7 @@ impl Bvh8 {
     #[inline(always)]
     fn occluded_with<K: Kernel>(
         &self,
-        r: &RayPrecomp,
+        ray: &Ray,
         tmin: f32,
         tmax: f32,
         skip: u32,
@@ -578,6 +569,10 @@ impl Bvh8 {
         if self.stats.prims == 0 || !(tmin < tmax) {
             return false;
         }
+        // Built here, not passed in: its fields then stay in registers (reading a struct the
+        // caller had just stored stalled on store forwarding).
+        let rp = RayPrecomp::new(*ray);
+        let r = &rp;
         let kr = K::prepare(r, tmin);
         let box_limit = tmax * far_scale();
         let stack = &mut stack.0;
@@ -792,25 +787,41 @@ mod simd {
     #[target_feature(enable = "avx2")]
     #[inline]
     fn prepare_avx2(r: &RayPrecomp, tmin: f32) -> AvxRay {
-        let o = r.ray.o;
-        let inv = r.inv_d;
-        let axes = [r.kx, r.ky, r.kz];
+        // Element by element: arrays built with `map` went through the stack and were read
+        // back wider than written (a store-forwarding stall per ray).
+        let (o, inv) = (r.ray.o, r.inv_d);
         AvxRay {
-            o: [0, 1, 2].map(|a| _mm256_set1_ps(o[a])),
-            inv: [0, 1, 2].map(|a| _mm256_set1_ps(inv[a])),
+            o: [
+                _mm256_set1_ps(o.x),
+                _mm256_set1_ps(o.y),
+                _mm256_set1_ps(o.z),
+            ],
+            inv: [
+                _mm256_set1_ps(inv.x),
+                _mm256_set1_ps(inv.y),
+                _mm256_set1_ps(inv.z),
+            ],
             neg: r.neg,
             tmin: _mm256_set1_ps(tmin),
             scale: _mm256_set1_ps(far_scale()),
-            ok: axes.map(|a| _mm256_set1_ps(o[a])),
-            axes,
-            shear: [r.sx, r.sy, r.sz].map(|v| _mm256_set1_ps(v)),
+            ok: [
+                _mm256_set1_ps(o[r.kx]),
+                _mm256_set1_ps(o[r.ky]),
+                _mm256_set1_ps(o[r.kz]),
+            ],
+            axes: [r.kx, r.ky, r.kz],
+            shear: [
+                _mm256_set1_ps(r.sx),
+                _mm256_set1_ps(r.sy),
+                _mm256_set1_ps(r.sz),
+            ],
         }
     }
 
     #[target_feature(enable = "avx2")]
     pub(super) fn closest(
         bvh: &Bvh8,
-        r: &RayPrecomp,
+        r: &Ray,
         tmin: f32,
         tmax: f32,
         stack: &mut BvhStack,
@@ -821,7 +832,7 @@ mod simd {
     #[target_feature(enable = "avx2")]
     pub(super) fn occluded(
         bvh: &Bvh8,
-        r: &RayPrecomp,
+        r: &Ray,
         tmin: f32,
         tmax: f32,
         skip: u32,
@@ -939,7 +950,6 @@ mod simd {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::geometry::Ray;
 
     fn grid(n: usize) -> Vec<TriVerts> {
         let mut t = Vec::new();
@@ -960,7 +970,7 @@ mod tests {
     #[test]
     fn empty_and_tiny_inputs() {
         let mut s = BvhStack::default();
-        let r = RayPrecomp::new(Ray::new(Vec3::new(0.2, 0.2, 1.0), -Vec3::Z, 0.0));
+        let r = Ray::new(Vec3::new(0.2, 0.2, 1.0), -Vec3::Z, 0.0);
         let empty = Bvh8::build(&[]);
         assert!(empty.closest(&r, 0.0, f32::INFINITY, &mut s).is_none());
         assert!(!empty.occluded(&r, 0.0, f32::INFINITY, u32::MAX, &mut s));
@@ -999,7 +1009,7 @@ mod tests {
         let bvh = Bvh8::build(&vec![t; 1000]);
         assert!(bvh.stats().max_depth <= 12, "{:?}", bvh.stats());
         let mut s = BvhStack::default();
-        let r = RayPrecomp::new(Ray::new(Vec3::new(0.2, 0.2, 1.0), -Vec3::Z, 0.0));
+        let r = Ray::new(Vec3::new(0.2, 0.2, 1.0), -Vec3::Z, 0.0);
         assert_eq!(bvh.closest(&r, 0.0, 5.0, &mut s).unwrap().prim, 0);
     }
 }
