@@ -84,7 +84,7 @@ enum BenchWhat {
         #[arg(long)]
         only: Option<String>,
     },
-    /// kd-tree build time and bytes per triangle on icospheres (20k to 1.3M triangles)
+    /// kd-tree and wide-BVH build time and bytes per triangle on icospheres (20k to 1.3M triangles)
     /// and on every .obj of MODELS.
     Build {
         models: Option<PathBuf>,

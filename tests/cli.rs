@@ -186,47 +186,61 @@ fn trace_kernel_round_trip() {
         }
     }
     std::fs::write(&rays, &bytes).unwrap();
-    let hits = tmp("q.hits");
-    let o = bin()
-        .arg("trace")
-        .arg(&mesh)
-        .arg(&rays)
-        .arg(&hits)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let line = String::from_utf8_lossy(&o.stdout);
-    let j: serde_json::Value = serde_json::from_str(line.trim()).unwrap();
-    assert_eq!(j["tris"], 2);
-    assert_eq!(j["rays"], 4);
-    for k in ["build_s", "trace_s", "mrays_per_s", "threads"] {
-        assert!(j.get(k).is_some());
+    for accel in ["bvh8", "kdtree"] {
+        let hits = tmp(&format!("q-{accel}.hits"));
+        let o = bin()
+            .arg("trace")
+            .arg(&mesh)
+            .arg(&rays)
+            .arg(&hits)
+            .args(["--accel", accel])
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let line = String::from_utf8_lossy(&o.stdout);
+        let j: serde_json::Value = serde_json::from_str(line.trim()).unwrap();
+        assert_eq!(j["tris"], 2);
+        assert_eq!(j["rays"], 4);
+        assert_eq!(j["accel"], accel);
+        for k in [
+            "build_s",
+            "trace_s",
+            "mrays_per_s",
+            "threads",
+            "nodes",
+            "bytes_per_tri",
+        ] {
+            assert!(j.get(k).is_some(), "{k}");
+        }
+        let h = std::fs::read(&hits).unwrap();
+        let rec = |i: usize| {
+            let t = f32::from_le_bytes(h[8 * i..8 * i + 4].try_into().unwrap());
+            let p = u32::from_le_bytes(h[8 * i + 4..8 * i + 8].try_into().unwrap());
+            (t, p)
+        };
+        assert_eq!(rec(0), (0.5, 0), "{accel}");
+        assert_eq!(rec(1), (1.0, 1), "{accel}");
+        assert_eq!(rec(2), (f32::INFINITY, u32::MAX), "{accel}");
+        assert_eq!(rec(3), (f32::INFINITY, u32::MAX), "{accel}");
+        let o = bin()
+            .arg("trace")
+            .arg(&mesh)
+            .arg(&rays)
+            .arg(&hits)
+            .arg("--occlusion")
+            .args(["--accel", accel])
+            .output()
+            .unwrap();
+        assert!(o.status.success());
+        let h = std::fs::read(&hits).unwrap();
+        let t = |i: usize| f32::from_le_bytes(h[8 * i..8 * i + 4].try_into().unwrap());
+        assert_eq!(
+            (t(0), t(1), t(2), t(3)),
+            (0.0, 0.0, f32::INFINITY, f32::INFINITY),
+            "{accel}"
+        );
     }
-    let h = std::fs::read(&hits).unwrap();
-    let rec = |i: usize| {
-        let t = f32::from_le_bytes(h[8 * i..8 * i + 4].try_into().unwrap());
-        let p = u32::from_le_bytes(h[8 * i + 4..8 * i + 8].try_into().unwrap());
-        (t, p)
-    };
-    assert_eq!(rec(0), (0.5, 0));
-    assert_eq!(rec(1), (1.0, 1));
-    assert_eq!(rec(2), (f32::INFINITY, u32::MAX));
-    assert_eq!(rec(3), (f32::INFINITY, u32::MAX));
-    let o = bin()
-        .arg("trace")
-        .arg(&mesh)
-        .arg(&rays)
-        .arg(&hits)
-        .arg("--occlusion")
-        .output()
-        .unwrap();
-    assert!(o.status.success());
-    let h = std::fs::read(&hits).unwrap();
-    let t = |i: usize| f32::from_le_bytes(h[8 * i..8 * i + 4].try_into().unwrap());
-    assert_eq!(
-        (t(0), t(1), t(2), t(3)),
-        (0.0, 0.0, f32::INFINITY, f32::INFINITY)
-    );
+    let hits = tmp("q.hits");
     // A truncated ray file is bad input.
     std::fs::write(&rays, &bytes[..31]).unwrap();
     let o = bin()
@@ -237,4 +251,55 @@ fn trace_kernel_round_trip() {
         .output()
         .unwrap();
     assert_eq!(o.status.code(), Some(2));
+}
+
+/// The two structures behind `trace` write byte-identical hit files, on one thread and on
+/// two, for closest hits and occlusion (random rays from around and inside the bunny).
+#[test]
+fn trace_bvh8_and_kdtree_write_the_same_hits() {
+    let mesh = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/bunny.obj");
+    let mut state = 0x9e3779b97f4a7c15u64;
+    let mut f = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state >> 40) as f32 / (1u64 << 24) as f32
+    };
+    let mut bytes = Vec::new();
+    for i in 0..20_000 {
+        let c = [-0.017f32, 0.11, 0.0];
+        let o: Vec<f32> = (0..3).map(|k| c[k] + (f() - 0.5) * 0.3).collect();
+        let d: Vec<f32> = (0..3).map(|_| f() - 0.5).collect();
+        let tmax = if i % 3 == 0 { 0.2 } else { f32::INFINITY };
+        for v in [o[0], o[1], o[2], 0.0, d[0], d[1], d[2], tmax] {
+            bytes.extend_from_slice(&v.to_le_bytes());
+        }
+    }
+    let rays = tmp("bunny-mix.rays");
+    std::fs::write(&rays, &bytes).unwrap();
+    for occlusion in [false, true] {
+        let mut outputs = Vec::new();
+        for accel in ["bvh8", "kdtree"] {
+            for threads in ["1", "2"] {
+                let hits = tmp(&format!("bunny-{accel}-{threads}-{occlusion}.hits"));
+                let mut cmd = bin();
+                cmd.arg("trace").arg(mesh).arg(&rays).arg(&hits);
+                cmd.args(["--accel", accel, "--threads", threads]);
+                if occlusion {
+                    cmd.arg("--occlusion");
+                }
+                let o = cmd.output().unwrap();
+                assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+                outputs.push(std::fs::read(&hits).unwrap());
+            }
+        }
+        let hit_count = outputs[0]
+            .chunks_exact(8)
+            .filter(|r| f32::from_le_bytes(r[..4].try_into().unwrap()).is_finite())
+            .count();
+        assert!(hit_count > 1000, "only {hit_count} hits");
+        for o in &outputs[1..] {
+            assert!(o == &outputs[0], "occlusion {occlusion}: hit files differ");
+        }
+    }
 }

@@ -119,7 +119,7 @@ pub fn icosphere(level: u32) -> Vec<TriVerts> {
     tris.into_iter().map(TriVerts).collect()
 }
 
-/// kd-tree build time and memory per triangle, on icospheres of growing size and on
+/// kd-tree and wide-BVH build time and memory per triangle, on icospheres of growing size and on
 /// every `.obj` of `models` (if given).
 pub fn build(models: Option<&Path>, threads: usize) -> Result<String, String> {
     let pool = rayon::ThreadPoolBuilder::new()
@@ -127,7 +127,7 @@ pub fn build(models: Option<&Path>, threads: usize) -> Result<String, String> {
         .build()
         .map_err(|e| e.to_string())?;
     let mut out = String::from(
-        "| mesh | triangles | build s | µs / triangle | nodes | refs / triangle | bytes / triangle (tree + vertices) |\n|---|---:|---:|---:|---:|---:|---:|\n",
+        "| mesh | triangles | structure | build s | µs / triangle | nodes | refs / triangle | bytes / triangle (all data traversal reads) |\n|---|---:|---|---:|---:|---:|---:|---:|\n",
     );
     let mut meshes: Vec<(String, Vec<TriVerts>)> = (5..=8)
         .map(|l| (format!("icosphere-{l}"), icosphere(l)))
@@ -154,12 +154,23 @@ pub fn build(models: Option<&Path>, threads: usize) -> Result<String, String> {
         let tree = pool.install(|| crate::accel::KdTree::build(&prims));
         let s = t.elapsed().as_secs_f64();
         let k = tree.stats();
-        let row = format!(
-            "| {name} | {n} | {s:.3} | {:.2} | {} | {:.2} | {:.1} |\n",
+        let mut row = format!(
+            "| {name} | {n} | kd-tree | {s:.3} | {:.2} | {} | {:.2} | {:.1} |\n",
             s * 1e6 / n as f64,
             k.nodes,
             k.refs as f64 / n as f64,
             (k.bytes + n * std::mem::size_of::<TriVerts>()) as f64 / n as f64
+        );
+        drop(tree);
+        let t = Instant::now();
+        let bvh = pool.install(|| crate::accel::bvh8::Bvh8::build(&prims.tris));
+        let s = t.elapsed().as_secs_f64();
+        let b = bvh.stats();
+        row += &format!(
+            "| {name} | {n} | wide BVH | {s:.3} | {:.2} | {} | 1.00 | {:.1} |\n",
+            s * 1e6 / n as f64,
+            b.nodes,
+            b.bytes as f64 / n as f64
         );
         eprint!("{row}");
         out += &row;
