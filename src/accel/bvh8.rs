@@ -30,7 +30,13 @@ struct Node {
     child: [u32; WIDTH],
 }
 
-/// Up to four triangles in lanes: `v[vertex][axis][lane]`, `prim` u32::MAX when unused.
+const EMPTY_NODE: Node = Node {
+    lo: [[f32::INFINITY; WIDTH]; 3],
+    hi: [[f32::NEG_INFINITY; WIDTH]; 3],
+    child: [NO_CHILD; WIDTH],
+};
+
+/// Up to eight triangles in lanes: `v[vertex][axis][lane]`, `prim` u32::MAX when unused.
 #[derive(Clone, Debug, PartialEq)]
 #[repr(C, align(32))]
 struct Packet {
@@ -373,8 +379,8 @@ impl Bvh8 {
 
     /// Writes the wide node `plan` (an inner binary node) with the lanes its plan chose,
     /// then their subtrees depth first; returns the node's index.
+    /// Writes the wide node `plan` (an inner binary node) with the lanes its plan chose.
     fn emit(&mut self, plan: &Plan, tris: &[TriVerts], refs: &[u32], depth: usize) -> u32 {
-        self.stats.max_depth = self.stats.max_depth.max(depth);
         let mut lanes = Vec::with_capacity(WIDTH);
         plan.own_lanes(&mut lanes);
         self.emit_lanes(&lanes, tris, refs, depth)
@@ -388,11 +394,17 @@ impl Bvh8 {
         depth: usize,
     ) -> u32 {
         let me = self.nodes.len();
-        self.nodes.push(Node {
-            lo: [[f32::INFINITY; WIDTH]; 3],
-            hi: [[f32::NEG_INFINITY; WIDTH]; 3],
-            child: [NO_CHILD; WIDTH],
-        });
+        self.nodes.push(EMPTY_NODE);
+        self.fill(me, lanes, tris, refs, depth);
+        me as u32
+    }
+
+    /// Fills node `me`: first the packets of all its leaf lanes and the slots of all its
+    /// inner lanes, each group contiguous (siblings a ray crosses together share cache
+    /// lines and prefetch streams), then the inner lanes' subtrees.
+    fn fill(&mut self, me: usize, lanes: &[&Plan], tris: &[TriVerts], refs: &[u32], depth: usize) {
+        self.stats.max_depth = self.stats.max_depth.max(depth);
+        let mut inner = Vec::new();
         for (lane, plan) in lanes.iter().enumerate() {
             let child = match plan.node {
                 BuildNode::Leaf { start, len } => {
@@ -412,7 +424,11 @@ impl Bvh8 {
                     self.packets.push(p);
                     LEAF | (self.packets.len() as u32 - 1)
                 }
-                BuildNode::Inner(_) => self.emit(plan, tris, refs, depth + 1),
+                BuildNode::Inner(_) => {
+                    self.nodes.push(EMPTY_NODE);
+                    inner.push((self.nodes.len() - 1, *plan));
+                    (self.nodes.len() - 1) as u32
+                }
             };
             let n = &mut self.nodes[me];
             for a in 0..3 {
@@ -421,7 +437,11 @@ impl Bvh8 {
             }
             n.child[lane] = child;
         }
-        me as u32
+        for (slot, plan) in inner {
+            let mut sub = Vec::with_capacity(WIDTH);
+            plan.own_lanes(&mut sub);
+            self.fill(slot, &sub, tris, refs, depth + 1);
+        }
     }
 
     pub fn stats(&self) -> BvhStats {
