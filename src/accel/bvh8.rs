@@ -1,6 +1,6 @@
 //! A wide bounding-volume hierarchy over triangles: a binned-SAH binary tree collapsed to
 //! eight children per node (Wald, Benthin, Boulos 2008; Embree's layout). With AVX2 a node's
-//! eight boxes are tested in one pass and a leaf's four triangles are filtered together;
+//! eight boxes are tested in one pass and a leaf's eight triangles are filtered together;
 //! every triangle the filter keeps is decided by the scalar watertight test the kd-tree
 //! uses, on the same values, so hits (t, prim, barycentrics) equal brute force exactly.
 
@@ -136,7 +136,7 @@ impl Builder<'_> {
         (BuildNode::Inner(Box::new([l, r])), bounds)
     }
 
-    /// Binned SAH over the centroids (cost of a side: area × packets of four); returns the
+    /// Binned SAH over the centroids (cost of a side: area × packets of eight); returns the
     /// size of the left part after partitioning, or None when every centroid coincides.
     fn sah_partition(&self, refs: &mut [u32], cb: &Aabb) -> Option<usize> {
         let mut best: Option<(f32, usize, usize)> = None;
@@ -894,7 +894,7 @@ mod simd {
         (mask, out)
     }
 
-    /// The scalar watertight test's first stages on four triangles at once, with the same
+    /// The scalar watertight test's first stages on eight triangles at once, with the same
     /// operations in the same order (no fused multiply-adds), so every value it compares is
     /// bit-identical to the scalar test's.
     #[target_feature(enable = "avx2")]
