@@ -2,7 +2,7 @@
 //! with both structures, on three ray batches made the way `../shared/bench-embree/
 //! make_rays.py` makes them (a pinhole camera framing the mesh; random surface points in
 //! random directions; surface points to a rectangle light above). Prints Mrays/s per
-//! batch, structure and thread count, the best of three runs each. The figures against
+//! batch, structure and thread count: one warm-up pass, then the median of five. The figures against
 //! Embree itself come from the side-by-side script (README).
 
 use glam::Vec3;
@@ -105,29 +105,27 @@ fn main() {
     let tris = kernel::mesh_triangles(&mesh);
     let n = 1_000_000;
     println!(
-        "bunny, {} triangles, {n} rays per batch, best of 3 (Mrays/s)",
+        "bunny, {} triangles, {n} rays per batch, warm-up pass then median of 5 (Mrays/s)",
         tris.len()
     );
     println!("| rays | threads | wide BVH | kd-tree | ratio |");
     println!("|---|---:|---:|---:|---:|");
     for (name, occlusion, rays) in batches(&tris, n) {
         for threads in [1, 2] {
-            let mut best = [0.0f64; 2];
+            let mut mrays = [0.0f64; 2];
             for (k, accel) in [KernelAccel::Bvh8, KernelAccel::Kdtree]
                 .into_iter()
                 .enumerate()
             {
-                for _ in 0..3 {
-                    let r = kernel::run(tris.clone(), &rays, occlusion, threads, accel)
-                        .expect("kernel run");
-                    best[k] = best[k].max(r.mrays_per_s());
-                }
+                let r = kernel::run(tris.clone(), &rays, occlusion, threads, accel, 5)
+                    .expect("kernel run");
+                mrays[k] = r.mrays_per_s();
             }
             println!(
                 "| {name} | {threads} | {:.2} | {:.2} | {:.2} |",
-                best[0],
-                best[1],
-                best[0] / best[1]
+                mrays[0],
+                mrays[1],
+                mrays[0] / mrays[1]
             );
         }
     }

@@ -71,7 +71,10 @@ pub struct TraceReport {
     pub tris: usize,
     pub rays: usize,
     pub build_s: f64,
+    /// Median over the timed passes (the only pass when `repeat` is 1).
     pub trace_s: f64,
+    pub trace_s_min: f64,
+    pub repeat: usize,
     pub threads: usize,
     pub accel: KernelAccel,
     pub nodes: usize,
@@ -99,6 +102,8 @@ impl TraceReport {
             "rays": self.rays,
             "build_s": self.build_s,
             "trace_s": self.trace_s,
+            "trace_s_min": self.trace_s_min,
+            "repeat": self.repeat,
             "mrays_per_s": self.mrays_per_s(),
             "threads": self.threads,
             "accel": match self.accel { KernelAccel::Bvh8 => "bvh8", KernelAccel::Kdtree => "kdtree" },
@@ -116,12 +121,16 @@ enum Built {
 }
 
 /// Builds the chosen structure over `tris` and traces every ray (closest hit or occlusion).
+/// With `repeat` > 1 the batch is traced once untimed (warm caches), then `repeat` timed
+/// times, and the median pass is reported, as `../shared/bench-embree/embree_bench.py`
+/// times Embree.
 pub fn run(
     tris: Vec<TriVerts>,
     rays: &[BatchRay],
     occlusion: bool,
     threads: usize,
     accel: KernelAccel,
+    repeat: usize,
 ) -> Result<TraceReport, String> {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
@@ -151,26 +160,38 @@ pub fn run(
     // Written before the clock starts so first-touch page faults are not timed (every
     // byte is overwritten below).
     let mut hits = vec![0xFFu8; rays.len() * HIT_RECORD_BYTES];
-    let t1 = Instant::now();
     const CHUNK: usize = 1024;
-    pool.install(|| {
-        hits.par_chunks_mut(CHUNK * HIT_RECORD_BYTES)
-            .zip(rays.par_chunks(CHUNK))
-            .for_each(|(out, batch)| {
-                let mut stack = BvhStack::default();
-                for (o, r) in out.chunks_exact_mut(HIT_RECORD_BYTES).zip(batch) {
-                    let (t, prim) = trace_one(&built, r, occlusion, &mut stack);
-                    o[..4].copy_from_slice(&t.to_le_bytes());
-                    o[4..].copy_from_slice(&prim.to_le_bytes());
-                }
-            })
-    });
-    let trace_s = t1.elapsed().as_secs_f64();
+    let mut pass = || {
+        let t1 = Instant::now();
+        pool.install(|| {
+            hits.par_chunks_mut(CHUNK * HIT_RECORD_BYTES)
+                .zip(rays.par_chunks(CHUNK))
+                .for_each(|(out, batch)| {
+                    let mut stack = BvhStack::default();
+                    for (o, r) in out.chunks_exact_mut(HIT_RECORD_BYTES).zip(batch) {
+                        let (t, prim) = trace_one(&built, r, occlusion, &mut stack);
+                        o[..4].copy_from_slice(&t.to_le_bytes());
+                        o[4..].copy_from_slice(&prim.to_le_bytes());
+                    }
+                })
+        });
+        t1.elapsed().as_secs_f64()
+    };
+    let repeat = repeat.max(1);
+    if repeat > 1 {
+        pass();
+    }
+    let mut times: Vec<f64> = (0..repeat).map(|_| pass()).collect();
+    times.sort_by(f64::total_cmp);
+    let trace_s = times[times.len() / 2];
+    let trace_s_min = times[0];
     Ok(TraceReport {
         tris: ntris,
         rays: rays.len(),
         build_s,
         trace_s,
+        trace_s_min,
+        repeat,
         threads,
         accel,
         nodes,

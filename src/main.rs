@@ -51,6 +51,10 @@ enum Command {
         /// The structure searched: the wide BVH (fastest) or the renderer's kd-tree.
         #[arg(long, value_enum, default_value = "bvh8")]
         accel: turboray::kernel::KernelAccel,
+        /// Timed passes: with K > 1, one untimed warm-up pass, then K timed, the median
+        /// reported (how the Embree side-by-side script times Embree).
+        #[arg(long, default_value_t = 1)]
+        repeat: usize,
     },
     /// The terminal render studio: live preview of a RAY file, effect hotkeys, a render queue.
     Studio {
@@ -235,6 +239,7 @@ fn run_trace(
     occlusion: bool,
     threads: usize,
     accel: turboray::kernel::KernelAccel,
+    repeat: usize,
 ) -> Result<(), Failure> {
     let m = turboray::kernel::load_mesh(mesh).map_err(bad_input)?;
     let bytes = std::fs::read(rays)
@@ -247,6 +252,7 @@ fn run_trace(
         occlusion,
         threads,
         accel,
+        repeat,
     )
     .map_err(other)?;
     turboray::film::output::write_atomic(output, &report.hits)
@@ -281,7 +287,8 @@ fn main() -> ExitCode {
             occlusion,
             threads,
             accel,
-        } => run_trace(mesh, rays, output, *occlusion, *threads, *accel),
+            repeat,
+        } => run_trace(mesh, rays, output, *occlusion, *threads, *accel, *repeat),
         Command::Studio {
             scene,
             out_dir,
