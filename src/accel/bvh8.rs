@@ -523,7 +523,9 @@ impl Bvh8 {
                         cur = node.child[first];
                         continue;
                     }
-                    // Two or more: visit nearest first, push the rest farthest first.
+                    // Two or more: visit nearest first, push the rest farthest first. (The
+                    // any-hit query repeats this sort with its own key; one shared helper
+                    // made primary rays 10 % slower, median of 9, so each keeps its copy.)
                     let mut near = [(0.0f32, 0u32); WIDTH];
                     near[0] = (tn[first], node.child[first]);
                     let mut n = 1;
