@@ -311,6 +311,7 @@ impl<'a> Plan<'a> {
 }
 
 /// The ray in the form both node tests use.
+#[derive(Clone, Copy)]
 struct NodeRay {
     o: [f32; 3],
     inv: [f32; 3],
@@ -499,11 +500,11 @@ impl Bvh8 {
         if self.stats.prims == 0 || !(tmin < tmax) {
             return None;
         }
-        // Built here, not passed in: its fields then stay in registers (reading a struct the
-        // caller had just stored stalled on store forwarding).
-        let rp = RayPrecomp::new(*ray);
-        let r = &rp;
-        let kr = K::prepare(r, tmin);
+        // Built here, not passed in: the fields then stay in registers (reading a struct the
+        // caller had just stored stalled on store forwarding). The watertight constants wait
+        // for the first leaf.
+        let kr = K::prepare(&node_ray(ray), tmin);
+        let mut leaf_ray: Option<(RayPrecomp, K::LeafRay)> = None;
         let scale = far_scale();
         // Boxes entered after `box_limit` cannot hold a hit at or before the best t.
         let mut limit = tmax;
@@ -550,7 +551,12 @@ impl Bvh8 {
                 }
             } else {
                 let p = &self.packets[(cur & !LEAF) as usize];
-                let mut cand = K::leaf(p, &kr, tmax.min(limit)) & p.valid_lanes();
+                let (r, lr) = leaf_ray.get_or_insert_with(|| {
+                    let rp = RayPrecomp::new(*ray);
+                    let lr = K::prepare_leaf(&rp);
+                    (rp, lr)
+                });
+                let mut cand = K::leaf(p, lr, tmax.min(limit)) & p.valid_lanes();
                 while cand != 0 {
                     let l = cand.trailing_zeros() as usize;
                     cand &= cand - 1;
@@ -591,11 +597,11 @@ impl Bvh8 {
         if self.stats.prims == 0 || !(tmin < tmax) {
             return false;
         }
-        // Built here, not passed in: its fields then stay in registers (reading a struct the
-        // caller had just stored stalled on store forwarding).
-        let rp = RayPrecomp::new(*ray);
-        let r = &rp;
-        let kr = K::prepare(r, tmin);
+        // Built here, not passed in: the fields then stay in registers (reading a struct the
+        // caller had just stored stalled on store forwarding). The watertight constants wait
+        // for the first leaf.
+        let kr = K::prepare(&node_ray(ray), tmin);
+        let mut leaf_ray: Option<(RayPrecomp, K::LeafRay)> = None;
         let box_limit = tmax * far_scale();
         let stack = &mut stack.0;
         stack.clear();
@@ -640,7 +646,12 @@ impl Bvh8 {
                 }
             } else {
                 let p = &self.packets[(cur & !LEAF) as usize];
-                let mut cand = K::leaf(p, &kr, tmax) & p.valid_lanes();
+                let (r, lr) = leaf_ray.get_or_insert_with(|| {
+                    let rp = RayPrecomp::new(*ray);
+                    let lr = K::prepare_leaf(&rp);
+                    (rp, lr)
+                });
+                let mut cand = K::leaf(p, lr, tmax) & p.valid_lanes();
                 while cand != 0 {
                     let l = cand.trailing_zeros() as usize;
                     cand &= cand - 1;
@@ -687,11 +698,12 @@ impl Bvh8 {
     }
 }
 
-fn node_ray(r: &RayPrecomp) -> NodeRay {
+fn node_ray(ray: &Ray) -> NodeRay {
+    let (inv, neg) = crate::geometry::ray::reciprocal_and_signs(ray.d);
     NodeRay {
-        o: r.ray.o.to_array(),
-        inv: r.inv_d.to_array(),
-        neg: r.neg,
+        o: ray.o.to_array(),
+        inv: inv.to_array(),
+        neg,
     }
 }
 
@@ -710,23 +722,30 @@ fn simd_available() -> bool {
 /// constants they share (prepared once per ray).
 trait Kernel {
     type Ray;
-    fn prepare(r: &RayPrecomp, tmin: f32) -> Self::Ray;
+    /// What the leaf test needs, built at a ray's first leaf (most primary rays reach none).
+    type LeafRay;
+    fn prepare(r: &NodeRay, tmin: f32) -> Self::Ray;
+    fn prepare_leaf(r: &RayPrecomp) -> Self::LeafRay;
     /// Lanes whose box the ray meets within `[tmin, tmax]`, and each lane's entry t.
     fn node(n: &Node, r: &Self::Ray, tmax: f32) -> (u32, [f32; WIDTH]);
     /// Lanes the scalar watertight test could accept for t < `tmax`: a lane is dropped only
     /// when that test, computing the same values, is certain to reject it.
-    fn leaf(p: &Packet, r: &Self::Ray, tmax: f32) -> u32;
+    fn leaf(p: &Packet, r: &Self::LeafRay, tmax: f32) -> u32;
 }
 
 struct Portable;
 
 impl Kernel for Portable {
     type Ray = (NodeRay, f32);
+    type LeafRay = ();
 
     #[inline(always)]
-    fn prepare(r: &RayPrecomp, tmin: f32) -> Self::Ray {
-        (node_ray(r), tmin)
+    fn prepare(r: &NodeRay, tmin: f32) -> Self::Ray {
+        (*r, tmin)
     }
+
+    #[inline(always)]
+    fn prepare_leaf(_r: &RayPrecomp) {}
 
     #[inline(always)]
     fn node(n: &Node, (r, tmin): &Self::Ray, tmax: f32) -> (u32, [f32; WIDTH]) {
@@ -757,7 +776,7 @@ impl Kernel for Portable {
     }
 
     #[inline(always)]
-    fn leaf(_p: &Packet, _r: &Self::Ray, _tmax: f32) -> u32 {
+    fn leaf(_p: &Packet, _r: &(), _tmax: f32) -> u32 {
         (1 << LANES) - 1
     }
 }
@@ -777,7 +796,10 @@ mod simd {
         neg: [bool; 3],
         tmin: __m256,
         scale: __m256,
-        /// Watertight test: origin in sheared axis order and the shear constants.
+    }
+
+    /// Watertight test: origin in sheared axis order and the shear constants.
+    pub(super) struct AvxLeafRay {
         ok: [__m256; 3],
         axes: [usize; 3],
         shear: [__m256; 3],
@@ -785,12 +807,19 @@ mod simd {
 
     impl Kernel for Avx2 {
         type Ray = AvxRay;
+        type LeafRay = AvxLeafRay;
 
         #[inline(always)]
-        fn prepare(r: &RayPrecomp, tmin: f32) -> AvxRay {
+        fn prepare(r: &NodeRay, tmin: f32) -> AvxRay {
             // SAFETY: only reached from the `target_feature(enable = "avx2")` entry points
             // below, which run only after AVX2 was detected.
             unsafe { prepare_avx2(r, tmin) }
+        }
+
+        #[inline(always)]
+        fn prepare_leaf(r: &RayPrecomp) -> AvxLeafRay {
+            // SAFETY: as for `prepare`.
+            unsafe { prepare_leaf_avx2(r) }
         }
 
         #[inline(always)]
@@ -800,7 +829,7 @@ mod simd {
         }
 
         #[inline(always)]
-        fn leaf(p: &Packet, r: &AvxRay, tmax: f32) -> u32 {
+        fn leaf(p: &Packet, r: &AvxLeafRay, tmax: f32) -> u32 {
             // SAFETY: as for `prepare`.
             unsafe { leaf_avx2(p, r, tmax) }
         }
@@ -808,24 +837,32 @@ mod simd {
 
     #[target_feature(enable = "avx2")]
     #[inline]
-    fn prepare_avx2(r: &RayPrecomp, tmin: f32) -> AvxRay {
+    fn prepare_avx2(r: &NodeRay, tmin: f32) -> AvxRay {
         // Element by element: arrays built with `map` went through the stack and were read
         // back wider than written (a store-forwarding stall per ray).
-        let (o, inv) = (r.ray.o, r.inv_d);
+        let (o, inv) = (r.o, r.inv);
         AvxRay {
             o: [
-                _mm256_set1_ps(o.x),
-                _mm256_set1_ps(o.y),
-                _mm256_set1_ps(o.z),
+                _mm256_set1_ps(o[0]),
+                _mm256_set1_ps(o[1]),
+                _mm256_set1_ps(o[2]),
             ],
             inv: [
-                _mm256_set1_ps(inv.x),
-                _mm256_set1_ps(inv.y),
-                _mm256_set1_ps(inv.z),
+                _mm256_set1_ps(inv[0]),
+                _mm256_set1_ps(inv[1]),
+                _mm256_set1_ps(inv[2]),
             ],
             neg: r.neg,
             tmin: _mm256_set1_ps(tmin),
             scale: _mm256_set1_ps(far_scale()),
+        }
+    }
+
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn prepare_leaf_avx2(r: &RayPrecomp) -> AvxLeafRay {
+        let o = r.ray.o;
+        AvxLeafRay {
             ok: [
                 _mm256_set1_ps(o[r.kx]),
                 _mm256_set1_ps(o[r.ky]),
@@ -901,7 +938,7 @@ mod simd {
     /// bit-identical to the scalar test's.
     #[target_feature(enable = "avx2")]
     #[inline]
-    fn leaf_avx2(p: &Packet, r: &AvxRay, tmax: f32) -> u32 {
+    fn leaf_avx2(p: &Packet, r: &AvxLeafRay, tmax: f32) -> u32 {
         let [kx, ky, kz] = r.axes;
         let [ox, oy, oz] = r.ok;
         let [sx, sy, sz] = r.shear;

@@ -22,6 +22,14 @@ impl Ray {
     }
 }
 
+/// 1/d per axis (one SIMD division; ±inf for zero components, keeping the sign of ±0) and
+/// the signs the slab tests order their planes by (Williams et al. 2005).
+#[inline(always)]
+pub fn reciprocal_and_signs(d: Vec3) -> (Vec3, [bool; 3]) {
+    let inv = Vec3::from(glam::Vec3A::ONE / glam::Vec3A::from(d));
+    (inv, [inv.x < 0.0, inv.y < 0.0, inv.z < 0.0])
+}
+
 /// What the slab test and the watertight test need of a ray, computed once.
 #[derive(Clone, Copy, Debug)]
 pub struct RayPrecomp {
@@ -46,10 +54,8 @@ impl RayPrecomp {
     #[inline(always)]
     pub fn new(ray: Ray) -> Self {
         let d = ray.d;
-        // One SIMD division for the three reciprocals.
-        let inv_a = glam::Vec3A::ONE / glam::Vec3A::from(d);
-        let inv_d = Vec3::from(inv_a);
-        let neg = [inv_d.x < 0.0, inv_d.y < 0.0, inv_d.z < 0.0];
+        let (inv_d, neg) = reciprocal_and_signs(d);
+        let inv_a = glam::Vec3A::from(inv_d);
         let ad = d.abs();
         let kz = if ad.x > ad.y {
             if ad.x > ad.z {
