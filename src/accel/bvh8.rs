@@ -1,8 +1,10 @@
 //! A wide bounding-volume hierarchy over triangles: a binned-SAH binary tree collapsed to
 //! eight children per node (Wald, Benthin, Boulos 2008; Embree's layout). With AVX2 a node's
-//! eight boxes are tested in one pass and a leaf's eight triangles are filtered together;
-//! every triangle the filter keeps is decided by the scalar watertight test the kd-tree
-//! uses, on the same values, so hits (t, prim, barycentrics) equal brute force exactly.
+//! eight boxes are tested in one pass and a leaf's eight triangles run the kd-tree's
+//! watertight test together, with its operations in its order (no fused multiply-adds), so
+//! every value is bit-identical; lanes where that test takes its f64 fallback (an edge
+//! function exactly 0) are left to the scalar test. Hits (t, prim, barycentrics) therefore
+//! equal brute force exactly.
 
 use super::prims::Hit;
 use crate::geometry::robust::{gamma, next_float_up};
@@ -505,6 +507,7 @@ impl Bvh8 {
         // for the first leaf.
         let kr = K::prepare(&node_ray(ray), tmin);
         let mut leaf_ray: Option<(RayPrecomp, K::LeafRay)> = None;
+        let mut out = LeafOut::default();
         let scale = far_scale();
         // Boxes entered after `box_limit` cannot hold a hit at or before the best t.
         let mut limit = tmax;
@@ -556,7 +559,21 @@ impl Bvh8 {
                     let lr = K::prepare_leaf(&rp);
                     (rp, lr)
                 });
-                let mut cand = K::leaf(p, lr, tmax.min(limit)) & p.valid_lanes();
+                let valid = p.valid_lanes();
+                let (hit, scalar) = K::leaf(p, lr, tmin, limit, &mut out);
+                let mut hit = hit & valid;
+                while hit != 0 {
+                    let l = hit.trailing_zeros() as usize;
+                    hit &= hit - 1;
+                    let (t, prim) = (out.t[l], p.prim[l]);
+                    if t < best.t || (t == best.t && prim < best.prim) {
+                        let b = [out.b[0][l], out.b[1][l], out.b[2][l]];
+                        best = Hit { t, prim, b };
+                        limit = next_float_up(best.t);
+                        box_limit = limit * scale;
+                    }
+                }
+                let mut cand = scalar & valid;
                 while cand != 0 {
                     let l = cand.trailing_zeros() as usize;
                     cand &= cand - 1;
@@ -602,6 +619,7 @@ impl Bvh8 {
         // for the first leaf.
         let kr = K::prepare(&node_ray(ray), tmin);
         let mut leaf_ray: Option<(RayPrecomp, K::LeafRay)> = None;
+        let mut out = LeafOut::default();
         let box_limit = tmax * far_scale();
         let stack = &mut stack.0;
         stack.clear();
@@ -651,7 +669,17 @@ impl Bvh8 {
                     let lr = K::prepare_leaf(&rp);
                     (rp, lr)
                 });
-                let mut cand = K::leaf(p, lr, tmax) & p.valid_lanes();
+                let valid = p.valid_lanes();
+                let (hit, scalar) = K::leaf(p, lr, tmin, tmax, &mut out);
+                let mut hit = hit & valid;
+                while hit != 0 {
+                    let l = hit.trailing_zeros() as usize;
+                    hit &= hit - 1;
+                    if p.prim[l] != skip {
+                        return true;
+                    }
+                }
+                let mut cand = scalar & valid;
                 while cand != 0 {
                     let l = cand.trailing_zeros() as usize;
                     cand &= cand - 1;
@@ -728,9 +756,17 @@ trait Kernel {
     fn prepare_leaf(r: &RayPrecomp) -> Self::LeafRay;
     /// Lanes whose box the ray meets within `[tmin, tmax]`, and each lane's entry t.
     fn node(n: &Node, r: &Self::Ray, tmax: f32) -> (u32, [f32; WIDTH]);
-    /// Lanes the scalar watertight test could accept for t < `tmax`: a lane is dropped only
-    /// when that test, computing the same values, is certain to reject it.
-    fn leaf(p: &Packet, r: &Self::LeafRay, tmax: f32) -> u32;
+    /// The watertight test on a packet's lanes for t in `[tmin, tmax)`, with the scalar
+    /// test's operations in its order: returns (lanes hit, with t and barycentrics in
+    /// `out`; lanes the scalar test must decide, where its f64 fallback applies).
+    fn leaf(p: &Packet, r: &Self::LeafRay, tmin: f32, tmax: f32, out: &mut LeafOut) -> (u32, u32);
+}
+
+/// Per-lane results of a leaf test.
+#[derive(Default)]
+struct LeafOut {
+    t: [f32; LANES],
+    b: [[f32; LANES]; 3],
 }
 
 struct Portable;
@@ -776,8 +812,8 @@ impl Kernel for Portable {
     }
 
     #[inline(always)]
-    fn leaf(_p: &Packet, _r: &(), _tmax: f32) -> u32 {
-        (1 << LANES) - 1
+    fn leaf(_p: &Packet, _r: &(), _tmin: f32, _tmax: f32, _out: &mut LeafOut) -> (u32, u32) {
+        (0, (1 << LANES) - 1)
     }
 }
 
@@ -829,9 +865,9 @@ mod simd {
         }
 
         #[inline(always)]
-        fn leaf(p: &Packet, r: &AvxLeafRay, tmax: f32) -> u32 {
+        fn leaf(p: &Packet, r: &AvxLeafRay, tmin: f32, tmax: f32, out: &mut LeafOut) -> (u32, u32) {
             // SAFETY: as for `prepare`.
-            unsafe { leaf_avx2(p, r, tmax) }
+            unsafe { leaf_avx2(p, r, tmin, tmax, out) }
         }
     }
 
@@ -933,12 +969,18 @@ mod simd {
         (mask, out)
     }
 
-    /// The scalar watertight test's first stages on eight triangles at once, with the same
-    /// operations in the same order (no fused multiply-adds), so every value it compares is
-    /// bit-identical to the scalar test's.
+    /// The scalar watertight test on eight triangles at once, with the same operations in
+    /// the same order (no fused multiply-adds), so every value it compares is bit-identical
+    /// to the scalar test's.
     #[target_feature(enable = "avx2")]
     #[inline]
-    fn leaf_avx2(p: &Packet, r: &AvxLeafRay, tmax: f32) -> u32 {
+    fn leaf_avx2(
+        p: &Packet,
+        r: &AvxLeafRay,
+        tmin: f32,
+        tmax: f32,
+        out: &mut LeafOut,
+    ) -> (u32, u32) {
         let [kx, ky, kz] = r.axes;
         let [ox, oy, oz] = r.ok;
         let [sx, sy, sz] = r.shear;
@@ -1001,8 +1043,70 @@ mod simd {
             _mm256_cmp_ps::<_CMP_EQ_OQ>(det, zero),
             _mm256_or_ps(behind_or_beyond_neg, behind_or_beyond_pos),
         );
-        let keep = _mm256_andnot_ps(reject, _mm256_set1_ps(f32::from_bits(u32::MAX)));
-        (_mm256_movemask_ps(_mm256_or_ps(keep, any_zero)) as u32) & 0xFF
+        let scalar = _mm256_movemask_ps(any_zero) as u32;
+        let keep = !(_mm256_movemask_ps(_mm256_or_ps(reject, any_zero)) as u32) & 0xFF;
+        if keep == 0 {
+            return (0, scalar);
+        }
+        // The rest of the scalar test: t, its range, and the conservative t > δt bound.
+        let inv_det = _mm256_div_ps(_mm256_set1_ps(1.0), det);
+        let t = _mm256_mul_ps(ts, inv_det);
+        let abs = |v| _mm256_andnot_ps(_mm256_set1_ps(-0.0), v);
+        let max3 = |a, b, c| _mm256_max_ps(_mm256_max_ps(abs(a), abs(b)), abs(c));
+        let max_zt = max3(p0z, p1z, p2z);
+        let max_xt = max3(p0x, p1x, p2x);
+        let max_yt = max3(p0y, p1y, p2y);
+        let (g2, g3, g5) = (
+            _mm256_set1_ps(gamma(2)),
+            _mm256_set1_ps(gamma(3)),
+            _mm256_set1_ps(gamma(5)),
+        );
+        let delta_z = _mm256_mul_ps(g3, max_zt);
+        let delta_x = _mm256_mul_ps(g5, _mm256_add_ps(max_xt, max_zt));
+        let delta_y = _mm256_mul_ps(g5, _mm256_add_ps(max_yt, max_zt));
+        let delta_e = _mm256_mul_ps(
+            _mm256_set1_ps(2.0),
+            _mm256_add_ps(
+                _mm256_add_ps(
+                    _mm256_mul_ps(_mm256_mul_ps(g2, max_xt), max_yt),
+                    _mm256_mul_ps(delta_y, max_xt),
+                ),
+                _mm256_mul_ps(delta_x, max_yt),
+            ),
+        );
+        let max_e = max3(e0, e1, e2);
+        let delta_t = _mm256_mul_ps(
+            _mm256_mul_ps(
+                _mm256_set1_ps(3.0),
+                _mm256_add_ps(
+                    _mm256_add_ps(
+                        _mm256_mul_ps(_mm256_mul_ps(g3, max_e), max_zt),
+                        _mm256_mul_ps(delta_e, max_zt),
+                    ),
+                    _mm256_mul_ps(delta_z, max_e),
+                ),
+            ),
+            abs(inv_det),
+        );
+        let miss = or3(
+            _mm256_cmp_ps::<_CMP_NLT_UQ>(abs(det), _mm256_set1_ps(f32::INFINITY)),
+            _mm256_or_ps(
+                _mm256_cmp_ps::<_CMP_LT_OQ>(t, _mm256_set1_ps(tmin)),
+                _mm256_cmp_ps::<_CMP_GE_OQ>(t, _mm256_set1_ps(tmax)),
+            ),
+            _mm256_cmp_ps::<_CMP_LE_OQ>(t, delta_t),
+        );
+        let hit = keep & !(_mm256_movemask_ps(miss) as u32);
+        if hit != 0 {
+            // SAFETY: each destination holds eight f32, the size of the unaligned store.
+            unsafe {
+                _mm256_storeu_ps(out.t.as_mut_ptr(), t);
+                _mm256_storeu_ps(out.b[0].as_mut_ptr(), _mm256_mul_ps(e0, inv_det));
+                _mm256_storeu_ps(out.b[1].as_mut_ptr(), _mm256_mul_ps(e1, inv_det));
+                _mm256_storeu_ps(out.b[2].as_mut_ptr(), _mm256_mul_ps(e2, inv_det));
+            }
+        }
+        (hit, scalar)
     }
 }
 
