@@ -411,8 +411,10 @@ impl Bvh8 {
         for (lane, plan) in lanes.iter().enumerate() {
             let child = match plan.node {
                 BuildNode::Leaf { start, len } => {
+                    // Unused lanes hold NaN vertices, which every lane test rejects, so a
+                    // leaf test needs no lane mask (reading `prim` for one was a cache miss).
                     let mut p = Packet {
-                        v: [[[0.0; LANES]; 3]; 3],
+                        v: [[[f32::NAN; LANES]; 3]; 3],
                         prim: [u32::MAX; LANES],
                     };
                     for (l, &prim) in refs[*start..start + len].iter().enumerate() {
@@ -559,9 +561,7 @@ impl Bvh8 {
                     let lr = K::prepare_leaf(&rp);
                     (rp, lr)
                 });
-                let valid = p.valid_lanes();
-                let (hit, scalar) = K::leaf(p, lr, tmin, limit, &mut out);
-                let mut hit = hit & valid;
+                let (mut hit, scalar) = K::leaf(p, lr, tmin, limit, &mut out);
                 while hit != 0 {
                     let l = hit.trailing_zeros() as usize;
                     hit &= hit - 1;
@@ -573,7 +573,7 @@ impl Bvh8 {
                         box_limit = limit * scale;
                     }
                 }
-                let mut cand = scalar & valid;
+                let mut cand = scalar;
                 while cand != 0 {
                     let l = cand.trailing_zeros() as usize;
                     cand &= cand - 1;
@@ -669,9 +669,7 @@ impl Bvh8 {
                     let lr = K::prepare_leaf(&rp);
                     (rp, lr)
                 });
-                let valid = p.valid_lanes();
-                let (hit, scalar) = K::leaf(p, lr, tmin, tmax, &mut out);
-                let mut hit = hit & valid;
+                let (mut hit, scalar) = K::leaf(p, lr, tmin, tmax, &mut out);
                 while hit != 0 {
                     let l = hit.trailing_zeros() as usize;
                     hit &= hit - 1;
@@ -679,7 +677,7 @@ impl Bvh8 {
                         return true;
                     }
                 }
-                let mut cand = scalar & valid;
+                let mut cand = scalar;
                 while cand != 0 {
                     let l = cand.trailing_zeros() as usize;
                     cand &= cand - 1;
@@ -812,8 +810,8 @@ impl Kernel for Portable {
     }
 
     #[inline(always)]
-    fn leaf(_p: &Packet, _r: &(), _tmin: f32, _tmax: f32, _out: &mut LeafOut) -> (u32, u32) {
-        (0, (1 << LANES) - 1)
+    fn leaf(p: &Packet, _r: &(), _tmin: f32, _tmax: f32, _out: &mut LeafOut) -> (u32, u32) {
+        (0, p.valid_lanes())
     }
 }
 
@@ -1038,9 +1036,13 @@ mod simd {
                 _mm256_cmp_ps::<_CMP_GT_OQ>(ts, tdet),
             ),
         );
+        // (A NaN det is rejected by the scalar test too; unused lanes are NaN.)
         let reject = or3(
             _mm256_and_ps(any_neg, any_pos),
-            _mm256_cmp_ps::<_CMP_EQ_OQ>(det, zero),
+            _mm256_or_ps(
+                _mm256_cmp_ps::<_CMP_EQ_OQ>(det, zero),
+                _mm256_cmp_ps::<_CMP_UNORD_Q>(det, det),
+            ),
             _mm256_or_ps(behind_or_beyond_neg, behind_or_beyond_pos),
         );
         let scalar = _mm256_movemask_ps(any_zero) as u32;
