@@ -5,20 +5,13 @@
 //! batch, structure and thread count: one warm-up pass, then the median of five. The figures against
 //! Embree itself come from the side-by-side script (README).
 
+#[path = "../tests/common/mod.rs"]
+mod common;
+
+use common::Rng;
 use glam::Vec3;
 use turboray::geometry::{Ray, TriVerts};
 use turboray::kernel::{self, BatchRay, KernelAccel};
-
-struct Rng(u64);
-
-impl Rng {
-    fn f(&mut self) -> f32 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        (self.0 >> 40) as f32 / (1u64 << 24) as f32
-    }
-}
 
 /// A point uniformly distributed on the surface, with its triangle's unit normal.
 fn surface_point(tris: &[TriVerts], cdf: &[f32], rng: &mut Rng) -> (Vec3, Vec3) {

@@ -1,5 +1,7 @@
 //! The `turboray` binary as a user runs it: outputs, exit codes and messages.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -258,13 +260,8 @@ fn trace_kernel_round_trip() {
 #[test]
 fn trace_bvh8_and_kdtree_write_the_same_hits() {
     let mesh = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/bunny.obj");
-    let mut state = 0x9e3779b97f4a7c15u64;
-    let mut f = move || {
-        state ^= state << 13;
-        state ^= state >> 7;
-        state ^= state << 17;
-        (state >> 40) as f32 / (1u64 << 24) as f32
-    };
+    let mut rng = common::Rng(0x9e3779b97f4a7c15);
+    let mut f = || rng.f();
     let mut bytes = Vec::new();
     for i in 0..20_000 {
         let c = [-0.017f32, 0.11, 0.0];
