@@ -508,8 +508,7 @@ impl Bvh8 {
         // caller had just stored stalled on store forwarding). The watertight constants wait
         // for the first leaf.
         let kr = K::prepare(&node_ray(ray), tmin);
-        let mut leaf_ray: Option<(RayPrecomp, K::LeafRay)> = None;
-        let mut out = LeafOut::default();
+        let mut leaf_ray: Option<LeafState<K>> = None;
         let scale = far_scale();
         // Boxes entered after `box_limit` cannot hold a hit at or before the best t.
         let mut limit = tmax;
@@ -556,12 +555,12 @@ impl Bvh8 {
                 }
             } else {
                 let p = &self.packets[(cur & !LEAF) as usize];
-                let (r, lr) = leaf_ray.get_or_insert_with(|| {
-                    let rp = RayPrecomp::new(*ray);
-                    let lr = K::prepare_leaf(&rp);
-                    (rp, lr)
-                });
-                let (mut hit, scalar) = K::leaf(p, lr, tmin, limit, &mut out);
+                let LeafState {
+                    rp: r,
+                    ray: lr,
+                    out,
+                } = leaf_ray.get_or_insert_with(|| LeafState::new(ray));
+                let (mut hit, scalar) = K::leaf(p, lr, tmin, limit, out);
                 while hit != 0 {
                     let l = hit.trailing_zeros() as usize;
                     hit &= hit - 1;
@@ -618,8 +617,7 @@ impl Bvh8 {
         // caller had just stored stalled on store forwarding). The watertight constants wait
         // for the first leaf.
         let kr = K::prepare(&node_ray(ray), tmin);
-        let mut leaf_ray: Option<(RayPrecomp, K::LeafRay)> = None;
-        let mut out = LeafOut::default();
+        let mut leaf_ray: Option<LeafState<K>> = None;
         let box_limit = tmax * far_scale();
         let stack = &mut stack.0;
         stack.clear();
@@ -664,12 +662,12 @@ impl Bvh8 {
                 }
             } else {
                 let p = &self.packets[(cur & !LEAF) as usize];
-                let (r, lr) = leaf_ray.get_or_insert_with(|| {
-                    let rp = RayPrecomp::new(*ray);
-                    let lr = K::prepare_leaf(&rp);
-                    (rp, lr)
-                });
-                let (mut hit, scalar) = K::leaf(p, lr, tmin, tmax, &mut out);
+                let LeafState {
+                    rp: r,
+                    ray: lr,
+                    out,
+                } = leaf_ray.get_or_insert_with(|| LeafState::new(ray));
+                let (mut hit, scalar) = K::leaf(p, lr, tmin, tmax, out);
                 while hit != 0 {
                     let l = hit.trailing_zeros() as usize;
                     hit &= hit - 1;
@@ -758,6 +756,27 @@ trait Kernel {
     /// test's operations in its order: returns (lanes hit, with t and barycentrics in
     /// `out`; lanes the scalar test must decide, where its f64 fallback applies).
     fn leaf(p: &Packet, r: &Self::LeafRay, tmin: f32, tmax: f32, out: &mut LeafOut) -> (u32, u32);
+}
+
+/// What a ray's leaf tests need, built at its first leaf (most primary rays reach none):
+/// the scalar test's constants, the kernel's broadcast form of them, and the lane results.
+struct LeafState<K: Kernel> {
+    rp: RayPrecomp,
+    ray: K::LeafRay,
+    out: LeafOut,
+}
+
+impl<K: Kernel> LeafState<K> {
+    #[inline(always)]
+    fn new(ray: &Ray) -> Self {
+        let rp = RayPrecomp::new(*ray);
+        let ray = K::prepare_leaf(&rp);
+        LeafState {
+            rp,
+            ray,
+            out: LeafOut::default(),
+        }
+    }
 }
 
 /// Per-lane results of a leaf test.
