@@ -22,19 +22,25 @@ const PARALLEL_MIN: usize = 4096;
 /// the depth stays O(log N) on any input (e.g. exponentially spaced triangles).
 const SAH_DEPTH: usize = 48;
 
-/// Eight child boxes in lanes (`lo[axis][lane]`); unused lanes hold the empty box, which
-/// no ray meets, and `NO_CHILD`.
+/// Eight child boxes in lanes: `planes[axis][lane]` the low bounds, `planes[3 + axis]` the
+/// high ones, so a ray picks its near and far plane of each axis by index, once; unused
+/// lanes hold the empty box, which no ray meets, and `NO_CHILD`.
 #[derive(Clone, Debug, PartialEq)]
 #[repr(C, align(64))]
 struct Node {
-    lo: [[f32; WIDTH]; 3],
-    hi: [[f32; WIDTH]; 3],
+    planes: [[f32; WIDTH]; 6],
     child: [u32; WIDTH],
 }
 
 const EMPTY_NODE: Node = Node {
-    lo: [[f32::INFINITY; WIDTH]; 3],
-    hi: [[f32::NEG_INFINITY; WIDTH]; 3],
+    planes: [
+        [f32::INFINITY; WIDTH],
+        [f32::INFINITY; WIDTH],
+        [f32::INFINITY; WIDTH],
+        [f32::NEG_INFINITY; WIDTH],
+        [f32::NEG_INFINITY; WIDTH],
+        [f32::NEG_INFINITY; WIDTH],
+    ],
     child: [NO_CHILD; WIDTH],
 };
 
@@ -317,7 +323,10 @@ impl<'a> Plan<'a> {
 struct NodeRay {
     o: [f32; 3],
     inv: [f32; 3],
-    neg: [bool; 3],
+    /// Per axis, the index in `Node::planes` of the plane the ray enters by and of the one
+    /// it leaves by.
+    near: [usize; 3],
+    far: [usize; 3],
 }
 
 /// Far distances are inflated so no box a ray touches is missed (Ize 2013); node pruning
@@ -437,8 +446,8 @@ impl Bvh8 {
             };
             let n = &mut self.nodes[me];
             for a in 0..3 {
-                n.lo[a][lane] = plan.bounds.min[a];
-                n.hi[a][lane] = plan.bounds.max[a];
+                n.planes[a][lane] = plan.bounds.min[a];
+                n.planes[3 + a][lane] = plan.bounds.max[a];
             }
             n.child[lane] = child;
         }
@@ -520,37 +529,9 @@ impl Bvh8 {
         'walk: loop {
             if cur & LEAF == 0 {
                 let node = &self.nodes[cur as usize];
-                let (mut mask, tn) = K::node(node, &kr, box_limit);
+                let (mask, tn) = K::node(node, &kr, box_limit);
                 if mask != 0 {
-                    let first = mask.trailing_zeros() as usize;
-                    mask &= mask - 1;
-                    if mask == 0 {
-                        cur = node.child[first];
-                        continue;
-                    }
-                    // Two or more: visit nearest first, push the rest farthest first. (The
-                    // any-hit query repeats this sort with its own key; one shared helper
-                    // made primary rays 10 % slower, median of 9, so each keeps its copy.)
-                    let mut near = [(0.0f32, 0u32); WIDTH];
-                    near[0] = (tn[first], node.child[first]);
-                    let mut n = 1;
-                    while mask != 0 {
-                        let l = mask.trailing_zeros() as usize;
-                        mask &= mask - 1;
-                        let item = (tn[l], node.child[l]);
-                        let mut j = n;
-                        while j > 0 && near[j - 1].0 > item.0 {
-                            near[j] = near[j - 1];
-                            j -= 1;
-                        }
-                        near[j] = item;
-                        n += 1;
-                    }
-                    for &(t, c) in near[1..n].iter().rev() {
-                        self.prefetch(c);
-                        stack.push((c, t));
-                    }
-                    cur = near[0].1;
+                    cur = next_child(self, node, mask, &tn, stack);
                     continue;
                 }
             } else {
@@ -626,38 +607,14 @@ impl Bvh8 {
         loop {
             if cur & LEAF == 0 {
                 let node = &self.nodes[cur as usize];
-                let (mut mask, tn) = K::node(node, &kr, box_limit);
+                let (mask, tn) = K::node(node, &kr, box_limit);
                 if mask != 0 {
-                    let first = mask.trailing_zeros() as usize;
-                    mask &= mask - 1;
-                    if mask == 0 {
-                        cur = node.child[first];
-                        continue;
-                    }
                     // Farthest entry first: a ray leaving a surface usually crosses the boxes
                     // around its origin without a hit, and its blocker lies farther on
                     // (bunny shadow rays: 2.36 -> 3.25 Mrays/s against index order, median of
                     // 7; nearest first was slower than index order).
-                    let mut near = [(0.0f32, 0u32); WIDTH];
-                    near[0] = (-tn[first], node.child[first]);
-                    let mut n = 1;
-                    while mask != 0 {
-                        let l = mask.trailing_zeros() as usize;
-                        mask &= mask - 1;
-                        let item = (-tn[l], node.child[l]);
-                        let mut j = n;
-                        while j > 0 && near[j - 1].0 > item.0 {
-                            near[j] = near[j - 1];
-                            j -= 1;
-                        }
-                        near[j] = item;
-                        n += 1;
-                    }
-                    for &(t, c) in near[1..n].iter().rev() {
-                        self.prefetch(c);
-                        stack.push((c, t));
-                    }
-                    cur = near[0].1;
+                    let key = tn.map(|t| -t);
+                    cur = next_child(self, node, mask, &key, stack);
                     continue;
                 }
             } else {
@@ -692,6 +649,57 @@ impl Bvh8 {
     }
 }
 
+/// Of the children in `mask` (at least one), returns the one with the smallest `key` and
+/// pushes the others so they pop in increasing key order; stack entries carry their key.
+/// One child needs no stack and two need one compare; more are sorted on the stack itself.
+#[inline(always)]
+fn next_child(
+    bvh: &Bvh8,
+    node: &Node,
+    mut mask: u32,
+    key: &[f32; WIDTH],
+    stack: &mut Vec<(u32, f32)>,
+) -> u32 {
+    let a = mask.trailing_zeros() as usize;
+    mask &= mask - 1;
+    if mask == 0 {
+        return node.child[a];
+    }
+    let b = mask.trailing_zeros() as usize;
+    mask &= mask - 1;
+    let (ka, kb) = (key[a], key[b]);
+    let (ca, cb) = (node.child[a], node.child[b]);
+    // Written as selects so they compile to conditional moves, not a branch.
+    let a_first = ka <= kb;
+    let (near, far) = (
+        if a_first { ca } else { cb },
+        (if a_first { cb } else { ca }, if a_first { kb } else { ka }),
+    );
+    bvh.prefetch(far.0);
+    stack.push(far);
+    if mask == 0 {
+        return near;
+    }
+    // Three or more: the pushed run, farthest at the bottom, grows by insertion.
+    let base = stack.len() - 1;
+    stack.push((near, if a_first { ka } else { kb }));
+    while mask != 0 {
+        let l = mask.trailing_zeros() as usize;
+        mask &= mask - 1;
+        let item = (node.child[l], key[l]);
+        bvh.prefetch(item.0);
+        let mut j = stack.len();
+        stack.push(item);
+        while j > base && stack[j - 1].1 < item.1 {
+            stack[j] = stack[j - 1];
+            j -= 1;
+        }
+        stack[j] = item;
+    }
+    // The nearest is on top: visit it now (it was prefetched with the rest).
+    stack.pop().map_or(NO_CHILD, |(c, _)| c)
+}
+
 impl Bvh8 {
     /// Hints the cache to load a child that waits on the stack (no effect on results; a
     /// no-op off x86-64): nodes and leaves are visited in random order, so they miss.
@@ -700,21 +708,18 @@ impl Bvh8 {
         #[cfg(target_arch = "x86_64")]
         {
             use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
-            let (ptr, lines): (*const i8, usize) = if child & LEAF == 0 {
-                match self.nodes.get(child as usize) {
-                    Some(n) => ((n as *const Node).cast(), 4),
-                    None => return,
-                }
-            } else {
-                match self.packets.get((child & !LEAF) as usize) {
-                    Some(p) => ((p as *const Packet).cast(), 5),
-                    None => return,
-                }
-            };
-            for k in 0..lines {
+            // Both addresses are formed and one chosen by a select (a branch on the child
+            // kind mispredicted); `wrapping_add` never dereferences, and an address past an
+            // array (`NO_CHILD` is never pushed) would only be a useless hint.
+            let idx = (child & !LEAF) as usize;
+            let node = self.nodes.as_ptr().wrapping_add(idx).cast::<i8>();
+            let packet = self.packets.as_ptr().wrapping_add(idx).cast::<i8>();
+            let ptr = if child & LEAF == 0 { node } else { packet };
+            for k in 0..5 {
                 // SAFETY: a prefetch only hints the cache and never faults, and SSE (which it
-                // needs) is part of every x86-64 target; `ptr + 64·k` lies inside the item.
-                unsafe { _mm_prefetch::<_MM_HINT_T0>(ptr.add(64 * k)) };
+                // needs) is part of every x86-64 target. (Five lines: a packet's size; for a
+                // node the fifth is its neighbour's first.)
+                unsafe { _mm_prefetch::<_MM_HINT_T0>(ptr.wrapping_add(64 * k)) };
             }
         }
         #[cfg(not(target_arch = "x86_64"))]
@@ -727,7 +732,8 @@ fn node_ray(ray: &Ray) -> NodeRay {
     NodeRay {
         o: ray.o.to_array(),
         inv: inv.to_array(),
-        neg,
+        near: [0, 1, 2].map(|a| if neg[a] { 3 + a } else { a }),
+        far: [0, 1, 2].map(|a| if neg[a] { a } else { 3 + a }),
     }
 }
 
@@ -807,11 +813,7 @@ impl Kernel for Portable {
         let mut tn = [tmin; WIDTH];
         let mut tf = [tmax; WIDTH];
         for a in 0..3 {
-            let (near, far) = if r.neg[a] {
-                (&n.hi[a], &n.lo[a])
-            } else {
-                (&n.lo[a], &n.hi[a])
-            };
+            let (near, far) = (&n.planes[r.near[a]], &n.planes[r.far[a]]);
             for l in 0..WIDTH {
                 // A NaN distance (origin on the plane, direction 0 on this axis) constrains
                 // nothing, as in the scalar slab test.
@@ -846,7 +848,8 @@ mod simd {
     pub(super) struct AvxRay {
         o: [__m256; 3],
         inv: [__m256; 3],
-        neg: [bool; 3],
+        near: [usize; 3],
+        far: [usize; 3],
         tmin: __m256,
         scale: __m256,
     }
@@ -905,7 +908,8 @@ mod simd {
                 _mm256_set1_ps(inv[1]),
                 _mm256_set1_ps(inv[2]),
             ],
-            neg: r.neg,
+            near: r.near,
+            far: r.far,
             tmin: _mm256_set1_ps(tmin),
             scale: _mm256_set1_ps(far_scale()),
         }
@@ -966,11 +970,7 @@ mod simd {
         let mut tn = r.tmin;
         let mut tf = _mm256_set1_ps(tmax);
         for a in 0..3 {
-            let (near, far) = if r.neg[a] {
-                (&n.hi[a], &n.lo[a])
-            } else {
-                (&n.lo[a], &n.hi[a])
-            };
+            let (near, far) = (&n.planes[r.near[a]], &n.planes[r.far[a]]);
             let (o, inv) = (r.o[a], r.inv[a]);
             let t0 = _mm256_mul_ps(_mm256_sub_ps(load8(near), o), inv);
             let t1 = _mm256_mul_ps(_mm256_mul_ps(_mm256_sub_ps(load8(far), o), inv), scale);
@@ -989,145 +989,156 @@ mod simd {
     /// The scalar watertight test on eight triangles at once, with the same operations in
     /// the same order (no fused multiply-adds), so every value it compares is bit-identical
     /// to the scalar test's.
-    #[target_feature(enable = "avx2")]
-    #[inline]
-    fn leaf_avx2(
+    ///
+    /// No `target_feature` attribute: stable Rust cannot force such a function inline, and
+    /// LLVM judged this one too big to inline by itself (a call per leaf with the ray's
+    /// constants spilled around it). Forced inline into the AVX2 traversal, its intrinsics
+    /// inline there.
+    ///
+    /// # Safety
+    /// Call only from code compiled with AVX2 enabled, after AVX2 was detected.
+    #[inline(always)]
+    unsafe fn leaf_avx2(
         p: &Packet,
         r: &AvxLeafRay,
         tmin: f32,
         tmax: f32,
         out: &mut LeafOut,
     ) -> (u32, u32) {
-        let [kx, ky, kz] = r.axes;
-        let [ox, oy, oz] = r.ok;
-        let [sx, sy, sz] = r.shear;
-        let vert = |k: usize| {
-            let x = _mm256_sub_ps(load8(&p.v[k][kx]), ox);
-            let y = _mm256_sub_ps(load8(&p.v[k][ky]), oy);
-            let z = _mm256_sub_ps(load8(&p.v[k][kz]), oz);
-            (
-                _mm256_add_ps(x, _mm256_mul_ps(sx, z)),
-                _mm256_add_ps(y, _mm256_mul_ps(sy, z)),
-                _mm256_mul_ps(z, sz),
-            )
-        };
-        let (p0x, p0y, p0z) = vert(0);
-        let (p1x, p1y, p1z) = vert(1);
-        let (p2x, p2y, p2z) = vert(2);
-        let e0 = _mm256_sub_ps(_mm256_mul_ps(p1x, p2y), _mm256_mul_ps(p1y, p2x));
-        let e1 = _mm256_sub_ps(_mm256_mul_ps(p2x, p0y), _mm256_mul_ps(p2y, p0x));
-        let e2 = _mm256_sub_ps(_mm256_mul_ps(p0x, p1y), _mm256_mul_ps(p0y, p1x));
-        let zero = _mm256_setzero_ps();
-        let or3 = |a, b, c| _mm256_or_ps(_mm256_or_ps(a, b), c);
-        // A zero edge function sends the scalar test to its f64 fallback: keep the lane.
-        let any_zero = or3(
-            _mm256_cmp_ps::<_CMP_EQ_OQ>(e0, zero),
-            _mm256_cmp_ps::<_CMP_EQ_OQ>(e1, zero),
-            _mm256_cmp_ps::<_CMP_EQ_OQ>(e2, zero),
-        );
-        let any_neg = or3(
-            _mm256_cmp_ps::<_CMP_LT_OQ>(e0, zero),
-            _mm256_cmp_ps::<_CMP_LT_OQ>(e1, zero),
-            _mm256_cmp_ps::<_CMP_LT_OQ>(e2, zero),
-        );
-        let any_pos = or3(
-            _mm256_cmp_ps::<_CMP_GT_OQ>(e0, zero),
-            _mm256_cmp_ps::<_CMP_GT_OQ>(e1, zero),
-            _mm256_cmp_ps::<_CMP_GT_OQ>(e2, zero),
-        );
-        let det = _mm256_add_ps(_mm256_add_ps(e0, e1), e2);
-        let ts = _mm256_add_ps(
-            _mm256_add_ps(_mm256_mul_ps(e0, p0z), _mm256_mul_ps(e1, p1z)),
-            _mm256_mul_ps(e2, p2z),
-        );
-        let tdet = _mm256_mul_ps(_mm256_set1_ps(tmax), det);
-        let behind_or_beyond_neg = _mm256_and_ps(
-            _mm256_cmp_ps::<_CMP_LT_OQ>(det, zero),
-            _mm256_or_ps(
-                _mm256_cmp_ps::<_CMP_GE_OQ>(ts, zero),
-                _mm256_cmp_ps::<_CMP_LT_OQ>(ts, tdet),
-            ),
-        );
-        let behind_or_beyond_pos = _mm256_and_ps(
-            _mm256_cmp_ps::<_CMP_GT_OQ>(det, zero),
-            _mm256_or_ps(
-                _mm256_cmp_ps::<_CMP_LE_OQ>(ts, zero),
-                _mm256_cmp_ps::<_CMP_GT_OQ>(ts, tdet),
-            ),
-        );
-        // (A NaN det is rejected by the scalar test too; unused lanes are NaN.)
-        let reject = or3(
-            _mm256_and_ps(any_neg, any_pos),
-            _mm256_or_ps(
-                _mm256_cmp_ps::<_CMP_EQ_OQ>(det, zero),
-                _mm256_cmp_ps::<_CMP_UNORD_Q>(det, det),
-            ),
-            _mm256_or_ps(behind_or_beyond_neg, behind_or_beyond_pos),
-        );
-        let scalar = _mm256_movemask_ps(any_zero) as u32;
-        let keep = !(_mm256_movemask_ps(_mm256_or_ps(reject, any_zero)) as u32) & 0xFF;
-        if keep == 0 {
-            return (0, scalar);
-        }
-        // The rest of the scalar test: t, its range, and the conservative t > δt bound.
-        let inv_det = _mm256_div_ps(_mm256_set1_ps(1.0), det);
-        let t = _mm256_mul_ps(ts, inv_det);
-        let abs = |v| _mm256_andnot_ps(_mm256_set1_ps(-0.0), v);
-        let max3 = |a, b, c| _mm256_max_ps(_mm256_max_ps(abs(a), abs(b)), abs(c));
-        let max_zt = max3(p0z, p1z, p2z);
-        let max_xt = max3(p0x, p1x, p2x);
-        let max_yt = max3(p0y, p1y, p2y);
-        let (g2, g3, g5) = (
-            _mm256_set1_ps(gamma(2)),
-            _mm256_set1_ps(gamma(3)),
-            _mm256_set1_ps(gamma(5)),
-        );
-        let delta_z = _mm256_mul_ps(g3, max_zt);
-        let delta_x = _mm256_mul_ps(g5, _mm256_add_ps(max_xt, max_zt));
-        let delta_y = _mm256_mul_ps(g5, _mm256_add_ps(max_yt, max_zt));
-        let delta_e = _mm256_mul_ps(
-            _mm256_set1_ps(2.0),
-            _mm256_add_ps(
-                _mm256_add_ps(
-                    _mm256_mul_ps(_mm256_mul_ps(g2, max_xt), max_yt),
-                    _mm256_mul_ps(delta_y, max_xt),
+        // SAFETY: the caller guarantees AVX2 (see above).
+        unsafe {
+            let [kx, ky, kz] = r.axes;
+            let [ox, oy, oz] = r.ok;
+            let [sx, sy, sz] = r.shear;
+            // A macro, not a closure: the closure was not inlined.
+            macro_rules! vert {
+                ($k:expr) => {{
+                    let x = _mm256_sub_ps(load8(&p.v[$k][kx]), ox);
+                    let y = _mm256_sub_ps(load8(&p.v[$k][ky]), oy);
+                    let z = _mm256_sub_ps(load8(&p.v[$k][kz]), oz);
+                    (
+                        _mm256_add_ps(x, _mm256_mul_ps(sx, z)),
+                        _mm256_add_ps(y, _mm256_mul_ps(sy, z)),
+                        _mm256_mul_ps(z, sz),
+                    )
+                }};
+            }
+            let (p0x, p0y, p0z) = vert!(0);
+            let (p1x, p1y, p1z) = vert!(1);
+            let (p2x, p2y, p2z) = vert!(2);
+            let e0 = _mm256_sub_ps(_mm256_mul_ps(p1x, p2y), _mm256_mul_ps(p1y, p2x));
+            let e1 = _mm256_sub_ps(_mm256_mul_ps(p2x, p0y), _mm256_mul_ps(p2y, p0x));
+            let e2 = _mm256_sub_ps(_mm256_mul_ps(p0x, p1y), _mm256_mul_ps(p0y, p1x));
+            let zero = _mm256_setzero_ps();
+            let or3 = |a, b, c| _mm256_or_ps(_mm256_or_ps(a, b), c);
+            // A zero edge function sends the scalar test to its f64 fallback: keep the lane.
+            let any_zero = or3(
+                _mm256_cmp_ps::<_CMP_EQ_OQ>(e0, zero),
+                _mm256_cmp_ps::<_CMP_EQ_OQ>(e1, zero),
+                _mm256_cmp_ps::<_CMP_EQ_OQ>(e2, zero),
+            );
+            let any_neg = or3(
+                _mm256_cmp_ps::<_CMP_LT_OQ>(e0, zero),
+                _mm256_cmp_ps::<_CMP_LT_OQ>(e1, zero),
+                _mm256_cmp_ps::<_CMP_LT_OQ>(e2, zero),
+            );
+            let any_pos = or3(
+                _mm256_cmp_ps::<_CMP_GT_OQ>(e0, zero),
+                _mm256_cmp_ps::<_CMP_GT_OQ>(e1, zero),
+                _mm256_cmp_ps::<_CMP_GT_OQ>(e2, zero),
+            );
+            let det = _mm256_add_ps(_mm256_add_ps(e0, e1), e2);
+            let ts = _mm256_add_ps(
+                _mm256_add_ps(_mm256_mul_ps(e0, p0z), _mm256_mul_ps(e1, p1z)),
+                _mm256_mul_ps(e2, p2z),
+            );
+            let tdet = _mm256_mul_ps(_mm256_set1_ps(tmax), det);
+            let behind_or_beyond_neg = _mm256_and_ps(
+                _mm256_cmp_ps::<_CMP_LT_OQ>(det, zero),
+                _mm256_or_ps(
+                    _mm256_cmp_ps::<_CMP_GE_OQ>(ts, zero),
+                    _mm256_cmp_ps::<_CMP_LT_OQ>(ts, tdet),
                 ),
-                _mm256_mul_ps(delta_x, max_yt),
-            ),
-        );
-        let max_e = max3(e0, e1, e2);
-        let delta_t = _mm256_mul_ps(
-            _mm256_mul_ps(
-                _mm256_set1_ps(3.0),
+            );
+            let behind_or_beyond_pos = _mm256_and_ps(
+                _mm256_cmp_ps::<_CMP_GT_OQ>(det, zero),
+                _mm256_or_ps(
+                    _mm256_cmp_ps::<_CMP_LE_OQ>(ts, zero),
+                    _mm256_cmp_ps::<_CMP_GT_OQ>(ts, tdet),
+                ),
+            );
+            // (A NaN det is rejected by the scalar test too; unused lanes are NaN.)
+            let reject = or3(
+                _mm256_and_ps(any_neg, any_pos),
+                _mm256_or_ps(
+                    _mm256_cmp_ps::<_CMP_EQ_OQ>(det, zero),
+                    _mm256_cmp_ps::<_CMP_UNORD_Q>(det, det),
+                ),
+                _mm256_or_ps(behind_or_beyond_neg, behind_or_beyond_pos),
+            );
+            let scalar = _mm256_movemask_ps(any_zero) as u32;
+            let keep = !(_mm256_movemask_ps(_mm256_or_ps(reject, any_zero)) as u32) & 0xFF;
+            if keep == 0 {
+                return (0, scalar);
+            }
+            // The rest of the scalar test: t, its range, and the conservative t > δt bound.
+            let inv_det = _mm256_div_ps(_mm256_set1_ps(1.0), det);
+            let t = _mm256_mul_ps(ts, inv_det);
+            let abs = |v| _mm256_andnot_ps(_mm256_set1_ps(-0.0), v);
+            let max3 = |a, b, c| _mm256_max_ps(_mm256_max_ps(abs(a), abs(b)), abs(c));
+            let max_zt = max3(p0z, p1z, p2z);
+            let max_xt = max3(p0x, p1x, p2x);
+            let max_yt = max3(p0y, p1y, p2y);
+            let (g2, g3, g5) = (
+                _mm256_set1_ps(gamma(2)),
+                _mm256_set1_ps(gamma(3)),
+                _mm256_set1_ps(gamma(5)),
+            );
+            let delta_z = _mm256_mul_ps(g3, max_zt);
+            let delta_x = _mm256_mul_ps(g5, _mm256_add_ps(max_xt, max_zt));
+            let delta_y = _mm256_mul_ps(g5, _mm256_add_ps(max_yt, max_zt));
+            let delta_e = _mm256_mul_ps(
+                _mm256_set1_ps(2.0),
                 _mm256_add_ps(
                     _mm256_add_ps(
-                        _mm256_mul_ps(_mm256_mul_ps(g3, max_e), max_zt),
-                        _mm256_mul_ps(delta_e, max_zt),
+                        _mm256_mul_ps(_mm256_mul_ps(g2, max_xt), max_yt),
+                        _mm256_mul_ps(delta_y, max_xt),
                     ),
-                    _mm256_mul_ps(delta_z, max_e),
+                    _mm256_mul_ps(delta_x, max_yt),
                 ),
-            ),
-            abs(inv_det),
-        );
-        let miss = or3(
-            _mm256_cmp_ps::<_CMP_NLT_UQ>(abs(det), _mm256_set1_ps(f32::INFINITY)),
-            _mm256_or_ps(
-                _mm256_cmp_ps::<_CMP_LT_OQ>(t, _mm256_set1_ps(tmin)),
-                _mm256_cmp_ps::<_CMP_GE_OQ>(t, _mm256_set1_ps(tmax)),
-            ),
-            _mm256_cmp_ps::<_CMP_LE_OQ>(t, delta_t),
-        );
-        let hit = keep & !(_mm256_movemask_ps(miss) as u32);
-        if hit != 0 {
-            // SAFETY: each destination holds eight f32, the size of the unaligned store.
-            unsafe {
+            );
+            let max_e = max3(e0, e1, e2);
+            let delta_t = _mm256_mul_ps(
+                _mm256_mul_ps(
+                    _mm256_set1_ps(3.0),
+                    _mm256_add_ps(
+                        _mm256_add_ps(
+                            _mm256_mul_ps(_mm256_mul_ps(g3, max_e), max_zt),
+                            _mm256_mul_ps(delta_e, max_zt),
+                        ),
+                        _mm256_mul_ps(delta_z, max_e),
+                    ),
+                ),
+                abs(inv_det),
+            );
+            let miss = or3(
+                _mm256_cmp_ps::<_CMP_NLT_UQ>(abs(det), _mm256_set1_ps(f32::INFINITY)),
+                _mm256_or_ps(
+                    _mm256_cmp_ps::<_CMP_LT_OQ>(t, _mm256_set1_ps(tmin)),
+                    _mm256_cmp_ps::<_CMP_GE_OQ>(t, _mm256_set1_ps(tmax)),
+                ),
+                _mm256_cmp_ps::<_CMP_LE_OQ>(t, delta_t),
+            );
+            let hit = keep & !(_mm256_movemask_ps(miss) as u32);
+            if hit != 0 {
+                // (Each destination holds eight f32, the size of the unaligned store.)
                 _mm256_storeu_ps(out.t.as_mut_ptr(), t);
                 _mm256_storeu_ps(out.b[0].as_mut_ptr(), _mm256_mul_ps(e0, inv_det));
                 _mm256_storeu_ps(out.b[1].as_mut_ptr(), _mm256_mul_ps(e1, inv_det));
                 _mm256_storeu_ps(out.b[2].as_mut_ptr(), _mm256_mul_ps(e2, inv_det));
             }
+            (hit, scalar)
         }
-        (hit, scalar)
     }
 }
 
