@@ -161,6 +161,39 @@ fn axis_parallel_and_signed_zero_directions() {
 }
 
 #[test]
+fn oblique_rays_through_box_corners_and_shared_edges() {
+    // A bumpy grid whose leaf boxes meet at integer coordinates; rays in general
+    // directions (the BVH's shorter node test) aimed exactly at grid vertices and edge
+    // midpoints graze box corners, edges and faces. Repeated far from the origin, where
+    // one ulp is large.
+    for offset in [0.0f32, 4096.0] {
+        let mut rng = Rng(23);
+        let base = Vec3::splat(offset);
+        let height = |i: usize, j: usize| ((i * 5 + j * 11) % 7) as f32 * 0.25;
+        let p = |i: usize, j: usize| base + Vec3::new(i as f32, height(i, j), j as f32);
+        let mut tris = Vec::new();
+        for i in 0..24 {
+            for j in 0..24 {
+                tris.push(TriVerts([p(i, j), p(i + 1, j), p(i + 1, j + 1)]));
+                tris.push(TriVerts([p(i, j), p(i + 1, j + 1), p(i, j + 1)]));
+            }
+        }
+        let mut rays = Vec::new();
+        for _ in 0..4000 {
+            let (i, j) = ((rng.next() % 25) as usize, (rng.next() % 25) as usize);
+            let target = match rng.next() % 3 {
+                0 => p(i, j),
+                1 => (p(i, j) + p((i + 1).min(24), j)) * 0.5,
+                _ => (p(i, j) + p(i, (j + 1).min(24))) * 0.5,
+            };
+            let o = base + rng.v(-4.0, 28.0) + Vec3::new(0.0, 12.0, 0.0);
+            rays.push(Ray::new(o, target - o, 0.0));
+        }
+        compare_bvh(&tris, &rays);
+    }
+}
+
+#[test]
 fn real_mesh_bunny() {
     let mesh = turboray::kernel::load_mesh(std::path::Path::new(concat!(
         env!("CARGO_MANIFEST_DIR"),

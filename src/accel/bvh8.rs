@@ -7,7 +7,7 @@
 //! equal brute force exactly.
 
 use super::prims::Hit;
-use crate::geometry::robust::{gamma, next_float_up};
+use crate::geometry::robust::{far_inflation, gamma, next_float_up};
 use crate::geometry::{Aabb, Ray, RayPrecomp, TriVerts};
 use glam::Vec3;
 
@@ -82,6 +82,42 @@ pub struct BvhStats {
 /// The scratch stack of a traversal, kept by the caller so queries allocate nothing.
 #[derive(Default)]
 pub struct BvhStack(Vec<(u32, f32)>);
+
+/// A traversal's view of its stack: entries (child, key) in a slice sized for the deepest
+/// traversal, and the depth in a local, so pushes neither check capacity nor store a
+/// length through a pointer.
+struct Stack<'s> {
+    buf: &'s mut [(u32, f32)],
+    sp: usize,
+}
+
+impl<'s> Stack<'s> {
+    #[inline(always)]
+    fn new(store: &'s mut BvhStack, capacity: usize) -> Self {
+        if store.0.len() < capacity {
+            store.0.resize(capacity, (NO_CHILD, 0.0));
+        }
+        Stack {
+            buf: &mut store.0,
+            sp: 0,
+        }
+    }
+
+    #[inline(always)]
+    fn push(&mut self, item: (u32, f32)) {
+        self.buf[self.sp] = item;
+        self.sp += 1;
+    }
+
+    #[inline(always)]
+    fn pop(&mut self) -> Option<(u32, f32)> {
+        if self.sp == 0 {
+            return None;
+        }
+        self.sp -= 1;
+        Some(self.buf[self.sp])
+    }
+}
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct Bvh8 {
@@ -329,10 +365,11 @@ struct NodeRay {
     far: [usize; 3],
 }
 
-/// Far distances are inflated so no box a ray touches is missed (Ize 2013); node pruning
-/// against the closest hit is loosened by the same factor.
+/// Far distances are inflated so no box a ray touches is missed (see `far_inflation`);
+/// node pruning against the closest hit is loosened by the same factor, which also covers
+/// the short node test's folding of it into 1/d.
 fn far_scale() -> f32 {
-    1.0 + 2.0 * gamma(3)
+    far_inflation()
 }
 
 impl Bvh8 {
@@ -473,6 +510,8 @@ impl Bvh8 {
         self.simd
     }
 
+    /// Each level of the path down holds at most seven waiting children, and a node with
+    /// eight hit children has all eight on the stack for a moment.
     fn stack_capacity(&self) -> usize {
         (WIDTH - 1) * self.stats.max_depth + 1
     }
@@ -522,16 +561,14 @@ impl Bvh8 {
         // Boxes entered after `box_limit` cannot hold a hit at or before the best t.
         let mut limit = tmax;
         let mut box_limit = tmax * scale;
-        let stack = &mut stack.0;
-        stack.clear();
-        stack.reserve(self.stack_capacity());
+        let mut stack = Stack::new(stack, self.stack_capacity());
         let mut cur = 0u32;
         'walk: loop {
             if cur & LEAF == 0 {
                 let node = &self.nodes[cur as usize];
                 let (mask, tn) = K::node(node, &kr, box_limit);
                 if mask != 0 {
-                    cur = next_child(self, node, mask, &tn, stack);
+                    cur = next_child(self, node, mask, &tn, &mut stack);
                     continue;
                 }
             } else {
@@ -600,9 +637,7 @@ impl Bvh8 {
         let kr = K::prepare(&node_ray(ray), tmin);
         let mut leaf_ray: Option<LeafState<K>> = None;
         let box_limit = tmax * far_scale();
-        let stack = &mut stack.0;
-        stack.clear();
-        stack.reserve(self.stack_capacity());
+        let mut stack = Stack::new(stack, self.stack_capacity());
         let mut cur = 0u32;
         loop {
             if cur & LEAF == 0 {
@@ -614,7 +649,7 @@ impl Bvh8 {
                     // (bunny shadow rays: 2.36 -> 3.25 Mrays/s against index order, median of
                     // 7; nearest first was slower than index order).
                     let key = tn.map(|t| -t);
-                    cur = next_child(self, node, mask, &key, stack);
+                    cur = next_child(self, node, mask, &key, &mut stack);
                     continue;
                 }
             } else {
@@ -658,7 +693,7 @@ fn next_child(
     node: &Node,
     mut mask: u32,
     key: &[f32; WIDTH],
-    stack: &mut Vec<(u32, f32)>,
+    stack: &mut Stack,
 ) -> u32 {
     let a = mask.trailing_zeros() as usize;
     mask &= mask - 1;
@@ -681,20 +716,21 @@ fn next_child(
         return near;
     }
     // Three or more: the pushed run, farthest at the bottom, grows by insertion.
-    let base = stack.len() - 1;
+    let base = stack.sp - 1;
     stack.push((near, if a_first { ka } else { kb }));
     while mask != 0 {
         let l = mask.trailing_zeros() as usize;
         mask &= mask - 1;
         let item = (node.child[l], key[l]);
         bvh.prefetch(item.0);
-        let mut j = stack.len();
+        let mut j = stack.sp;
         stack.push(item);
-        while j > base && stack[j - 1].1 < item.1 {
-            stack[j] = stack[j - 1];
+        let buf = &mut *stack.buf;
+        while j > base && buf[j - 1].1 < item.1 {
+            buf[j] = buf[j - 1];
             j -= 1;
         }
-        stack[j] = item;
+        buf[j] = item;
     }
     // The nearest is on top: visit it now (it was prefetched with the rest).
     stack.pop().map_or(NO_CHILD, |(c, _)| c)
@@ -841,13 +877,27 @@ mod simd {
     use super::*;
     use std::arch::x86_64::*;
 
-    struct Avx2;
+    /// `SHORT`: the node test with the shorter dependency chain (the far inflation folded
+    /// into the reciprocal, as many roundings as multiplying by it; the min/max reduced as
+    /// trees), valid when no slab distance can
+    /// be NaN: every 1/d component finite and normal (a NaN needs 0 · ∞). Other rays, axis
+    /// parallel ones for instance, take the sequential test, which ignores NaN distances.
+    struct Avx2<const SHORT: bool>;
+
+    /// True when the short node test applies to a ray with this direction.
+    #[inline(always)]
+    pub(super) fn short_test_applies(d: Vec3) -> bool {
+        let inv = (glam::Vec3A::ONE / glam::Vec3A::from(d)).abs();
+        inv.cmpge(glam::Vec3A::splat(f32::MIN_POSITIVE)).all() && inv.is_finite()
+    }
 
     /// The ray's constants in broadcast form, built once: broadcasting them per node from
     /// a struct just written on the stack stalled on store forwarding.
     pub(super) struct AvxRay {
         o: [__m256; 3],
         inv: [__m256; 3],
+        /// `inv` times the folded far scale (the short test only).
+        inv_far: [__m256; 3],
         near: [usize; 3],
         far: [usize; 3],
         tmin: __m256,
@@ -861,7 +911,7 @@ mod simd {
         shear: [__m256; 3],
     }
 
-    impl Kernel for Avx2 {
+    impl<const SHORT: bool> Kernel for Avx2<SHORT> {
         type Ray = AvxRay;
         type LeafRay = AvxLeafRay;
 
@@ -869,7 +919,7 @@ mod simd {
         fn prepare(r: &NodeRay, tmin: f32) -> AvxRay {
             // SAFETY: only reached from the `target_feature(enable = "avx2")` entry points
             // below, which run only after AVX2 was detected.
-            unsafe { prepare_avx2(r, tmin) }
+            unsafe { prepare_avx2::<SHORT>(r, tmin) }
         }
 
         #[inline(always)]
@@ -881,7 +931,7 @@ mod simd {
         #[inline(always)]
         fn node(n: &Node, r: &AvxRay, tmax: f32) -> (u32, [f32; WIDTH]) {
             // SAFETY: as for `prepare`.
-            unsafe { node_avx2(n, r, tmax) }
+            unsafe { node_avx2::<SHORT>(n, r, tmax) }
         }
 
         #[inline(always)]
@@ -893,7 +943,7 @@ mod simd {
 
     #[target_feature(enable = "avx2")]
     #[inline]
-    fn prepare_avx2(r: &NodeRay, tmin: f32) -> AvxRay {
+    fn prepare_avx2<const SHORT: bool>(r: &NodeRay, tmin: f32) -> AvxRay {
         // Element by element: arrays built with `map` went through the stack and were read
         // back wider than written (a store-forwarding stall per ray).
         let (o, inv) = (r.o, r.inv);
@@ -908,6 +958,16 @@ mod simd {
                 _mm256_set1_ps(inv[1]),
                 _mm256_set1_ps(inv[2]),
             ],
+            inv_far: if SHORT {
+                let s = far_scale();
+                [
+                    _mm256_set1_ps(inv[0] * s),
+                    _mm256_set1_ps(inv[1] * s),
+                    _mm256_set1_ps(inv[2] * s),
+                ]
+            } else {
+                [_mm256_setzero_ps(); 3]
+            },
             near: r.near,
             far: r.far,
             tmin: _mm256_set1_ps(tmin),
@@ -942,7 +1002,11 @@ mod simd {
         tmax: f32,
         stack: &mut BvhStack,
     ) -> Option<Hit> {
-        bvh.closest_with::<Avx2>(r, tmin, tmax, stack)
+        if short_test_applies(r.d) {
+            bvh.closest_with::<Avx2<true>>(r, tmin, tmax, stack)
+        } else {
+            bvh.closest_with::<Avx2<false>>(r, tmin, tmax, stack)
+        }
     }
 
     #[target_feature(enable = "avx2")]
@@ -954,7 +1018,11 @@ mod simd {
         skip: u32,
         stack: &mut BvhStack,
     ) -> bool {
-        bvh.occluded_with::<Avx2>(r, tmin, tmax, skip, stack)
+        if short_test_applies(r.d) {
+            bvh.occluded_with::<Avx2<true>>(r, tmin, tmax, skip, stack)
+        } else {
+            bvh.occluded_with::<Avx2<false>>(r, tmin, tmax, skip, stack)
+        }
     }
 
     #[inline(always)]
@@ -963,27 +1031,57 @@ mod simd {
         unsafe { _mm256_loadu_ps(a.as_ptr()) }
     }
 
-    #[target_feature(enable = "avx2")]
-    #[inline]
-    fn node_avx2(n: &Node, r: &AvxRay, tmax: f32) -> (u32, [f32; WIDTH]) {
-        let scale = r.scale;
-        let mut tn = r.tmin;
-        let mut tf = _mm256_set1_ps(tmax);
-        for a in 0..3 {
-            let (near, far) = (&n.planes[r.near[a]], &n.planes[r.far[a]]);
-            let (o, inv) = (r.o[a], r.inv[a]);
-            let t0 = _mm256_mul_ps(_mm256_sub_ps(load8(near), o), inv);
-            let t1 = _mm256_mul_ps(_mm256_mul_ps(_mm256_sub_ps(load8(far), o), inv), scale);
-            // max/min return the second operand when the first is NaN, so a NaN distance
-            // constrains nothing (same as the portable test).
-            tn = _mm256_max_ps(t0, tn);
-            tf = _mm256_min_ps(t1, tf);
+    /// Forced inline, without a `target_feature` attribute, for the reason given at
+    /// `leaf_avx2` (with two traversal instantiations LLVM stopped inlining it).
+    ///
+    /// # Safety
+    /// Call only from code compiled with AVX2 enabled, after AVX2 was detected.
+    #[inline(always)]
+    unsafe fn node_avx2<const SHORT: bool>(n: &Node, r: &AvxRay, tmax: f32) -> (u32, [f32; WIDTH]) {
+        // SAFETY: the caller guarantees AVX2 (see above).
+        unsafe {
+            let tmax = _mm256_set1_ps(tmax);
+            if SHORT {
+                // No NaN here (see `Avx2`), so the reductions may be trees: two steps of latency
+                // each instead of three, and one multiply fewer on the far side.
+                macro_rules! slab {
+                    ($a:expr) => {{
+                        let (near, far) = (&n.planes[r.near[$a]], &n.planes[r.far[$a]]);
+                        let o = r.o[$a];
+                        (
+                            _mm256_mul_ps(_mm256_sub_ps(load8(near), o), r.inv[$a]),
+                            _mm256_mul_ps(_mm256_sub_ps(load8(far), o), r.inv_far[$a]),
+                        )
+                    }};
+                }
+                let ((nx, fx), (ny, fy), (nz, fz)) = (slab!(0), slab!(1), slab!(2));
+                let tn = _mm256_max_ps(_mm256_max_ps(nx, ny), _mm256_max_ps(nz, r.tmin));
+                let tf = _mm256_min_ps(_mm256_min_ps(fx, fy), _mm256_min_ps(fz, tmax));
+                let mask = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(tn, tf)) as u32;
+                let mut out = [0.0f32; WIDTH];
+                // (`out` holds eight f32, the size of the unaligned store.)
+                _mm256_storeu_ps(out.as_mut_ptr(), tn);
+                return (mask, out);
+            }
+            let scale = r.scale;
+            let mut tn = r.tmin;
+            let mut tf = tmax;
+            for a in 0..3 {
+                let (near, far) = (&n.planes[r.near[a]], &n.planes[r.far[a]]);
+                let (o, inv) = (r.o[a], r.inv[a]);
+                let t0 = _mm256_mul_ps(_mm256_sub_ps(load8(near), o), inv);
+                let t1 = _mm256_mul_ps(_mm256_mul_ps(_mm256_sub_ps(load8(far), o), inv), scale);
+                // max/min return the second operand when the first is NaN, so a NaN distance
+                // constrains nothing (same as the portable test).
+                tn = _mm256_max_ps(t0, tn);
+                tf = _mm256_min_ps(t1, tf);
+            }
+            let mask = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(tn, tf)) as u32;
+            let mut out = [0.0f32; WIDTH];
+            // (`out` holds eight f32, the size of the unaligned store.)
+            _mm256_storeu_ps(out.as_mut_ptr(), tn);
+            (mask, out)
         }
-        let mask = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(tn, tf)) as u32;
-        let mut out = [0.0f32; WIDTH];
-        // SAFETY: `out` holds eight f32, the size of the unaligned store.
-        unsafe { _mm256_storeu_ps(out.as_mut_ptr(), tn) };
-        (mask, out)
     }
 
     /// The scalar watertight test on eight triangles at once, with the same operations in
@@ -1160,6 +1258,23 @@ mod tests {
             }
         }
         t
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn the_short_node_test_is_kept_for_rays_without_nan_distances() {
+        use super::simd::short_test_applies;
+        assert!(short_test_applies(Vec3::new(0.3, -1.0, 2.0)));
+        assert!(short_test_applies(Vec3::new(1e-30, -1e30, 1.0)));
+        // 1/d infinite (zero or tiny components) or subnormal (huge ones).
+        for d in [
+            Vec3::new(0.0, 1.0, 1.0),
+            Vec3::new(1.0, -0.0, 1.0),
+            Vec3::new(1.0, 1.0, 1e-40),
+            Vec3::new(1.0, f32::MAX, 1.0),
+        ] {
+            assert!(!short_test_applies(d), "{d:?}");
+        }
     }
 
     #[test]

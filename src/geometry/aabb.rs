@@ -1,7 +1,7 @@
 //! Axis-aligned boxes and the robust slab test (Williams et al. 2005; Ize 2013).
 
 use super::ray::RayPrecomp;
-use super::robust::{gamma, max_keep, min_keep};
+use super::robust::{far_inflation, max_keep, min_keep};
 use glam::Vec3;
 
 /// Closed axis-aligned box `[min, max]`. The empty box has min > max.
@@ -66,8 +66,8 @@ impl Aabb {
 
     /// Clips `[tmin, tmax]` to the box. An axis whose slab distances come out NaN (origin
     /// on a slab plane, direction 0 on that axis) constrains nothing: the ray lies in a
-    /// face of the closed box. `t_far` is inflated by 1+2γ(3) so no boundary hit is lost
-    /// (Ize 2013). Three axes at once in SIMD lanes.
+    /// face of the closed box. `t_far` is inflated by `far_inflation()` so no boundary hit
+    /// is lost (Ize 2013). Three axes at once in SIMD lanes.
     #[inline]
     pub fn intersect(&self, r: &RayPrecomp, tmin: f32, tmax: f32) -> Option<(f32, f32)> {
         use glam::Vec3A;
@@ -76,7 +76,7 @@ impl Aabb {
         let nan = ta.cmpne(ta) | tb.cmpne(tb);
         let near = Vec3A::select(nan, Vec3A::splat(f32::NEG_INFINITY), ta.min(tb));
         let far = Vec3A::select(nan, Vec3A::splat(f32::INFINITY), ta.max(tb));
-        let far = far * (1.0 + 2.0 * gamma(3));
+        let far = far * far_inflation();
         let t0 = max_keep(tmin, near.max_element());
         let t1 = min_keep(tmax, far.min_element());
         (t0 <= t1).then_some((t0, t1))

@@ -14,6 +14,16 @@ pub fn gamma(n: i32) -> f32 {
     ne / (1.0 - ne)
 }
 
+/// The factor a slab test's far distance is multiplied by so that no box a ray touches is
+/// missed (Ize 2013). A near distance (p − o)·(1/d) carries three roundings; a far one
+/// also that of this product (or of 1/d times the factor, when it is folded into the
+/// reciprocal): four. The factor must reach (1 + u)³ / (1 − u)⁴ ≈ 1 + 7u, so pbrt's
+/// 1 + 2γ(3) = 1 + 6u falls an ulp short; 1 + 2γ(4) rounds to 1 + 8u.
+#[inline]
+pub fn far_inflation() -> f32 {
+    1.0 + 2.0 * gamma(4)
+}
+
 /// Smallest f32 strictly greater than `v` (identity on +inf and NaN).
 #[inline]
 pub fn next_float_up(v: f32) -> f32 {
@@ -97,6 +107,15 @@ mod tests {
         assert!(gamma(1) > MACHINE_EPSILON);
         assert!(gamma(3) < 3.0 * MACHINE_EPSILON * 1.0001);
         assert_eq!(gamma(0), 0.0);
+    }
+
+    #[test]
+    fn far_inflation_covers_three_near_and_four_far_roundings() {
+        let u = f64::from(MACHINE_EPSILON);
+        let need = (1.0 + u).powi(3) / (1.0 - u).powi(4);
+        assert!(f64::from(far_inflation()) >= need);
+        // The bound pbrt uses would not.
+        assert!(f64::from(1.0 + 2.0 * gamma(3)) < need);
     }
 
     #[test]
