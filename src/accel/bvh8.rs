@@ -809,7 +809,11 @@ struct LeafState<K: Kernel> {
 }
 
 impl<K: Kernel> LeafState<K> {
-    #[inline(always)]
+    /// Built out of line: inlined, its set-up was hoisted before the traversal loop and
+    /// held registers across every node (bunny rays, cachegrind: primary 619 -> 574
+    /// instructions per ray, incoherent 1692 -> 1642; best of 5 Mrays/s 16.07 -> 17.07 and
+    /// 2.81 -> 3.00; shadow rays within noise).
+    #[inline(never)]
     fn new(ray: &Ray) -> Self {
         let rp = RayPrecomp::new(*ray);
         let ray = K::prepare_leaf(&rp);
