@@ -168,7 +168,12 @@ pub fn run(
                 .zip(rays.par_chunks(CHUNK))
                 .for_each(|(out, batch)| {
                     let mut stack = BvhStack::default();
-                    for (o, r) in out.chunks_exact_mut(HIT_RECORD_BYTES).zip(batch) {
+                    for (i, (o, r)) in out
+                        .chunks_exact_mut(HIT_RECORD_BYTES)
+                        .zip(batch)
+                        .enumerate()
+                    {
+                        prefetch_ray(batch, i + RAY_PREFETCH_AHEAD);
                         let (t, prim) = trace_one(&built, r, occlusion, &mut stack);
                         o[..4].copy_from_slice(&t.to_le_bytes());
                         o[4..].copy_from_slice(&prim.to_le_bytes());
@@ -198,6 +203,25 @@ pub fn run(
         bytes,
         hits,
     })
+}
+
+/// How many rays ahead of the one being traced the batch is prefetched.
+const RAY_PREFETCH_AHEAD: usize = 8;
+
+/// Hints the cache to load ray `i` of the batch (none past its end). The hardware's
+/// stream prefetcher did not keep up: a profile of primary rays had the loads of each
+/// ray's fields among the hottest instructions of the loop.
+#[inline(always)]
+fn prefetch_ray(batch: &[BatchRay], i: usize) {
+    #[cfg(target_arch = "x86_64")]
+    if let Some(r) = batch.get(i) {
+        use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
+        // SAFETY: a prefetch only hints the cache and never faults; SSE is part of every
+        // x86-64 target.
+        unsafe { _mm_prefetch::<_MM_HINT_T0>((r as *const BatchRay).cast()) };
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = (batch, i);
 }
 
 #[inline]
