@@ -110,7 +110,7 @@ fn main() {
                 .into_iter()
                 .enumerate()
             {
-                let r = kernel::run(tris.clone(), &rays, occlusion, threads, accel, 5)
+                let r = kernel::run(tris.clone(), &rays, occlusion, threads, accel, 5, true)
                     .expect("kernel run");
                 mrays[k] = r.mrays_per_s();
             }

@@ -68,6 +68,8 @@ pub enum KernelAccel {
 /// Result of a kernel run.
 #[derive(Clone, Debug)]
 pub struct TraceReport {
+    /// The worker threads were pinned to CPUs.
+    pub pinned: bool,
     pub tris: usize,
     pub rays: usize,
     pub build_s: f64,
@@ -106,6 +108,7 @@ impl TraceReport {
             "repeat": self.repeat,
             "mrays_per_s": self.mrays_per_s(),
             "threads": self.threads,
+            "pinned": self.pinned,
             "accel": match self.accel { KernelAccel::Bvh8 => "bvh8", KernelAccel::Kdtree => "kdtree" },
             "nodes": self.nodes,
             "bytes_per_tri": self.bytes_per_triangle(),
@@ -123,7 +126,8 @@ enum Built {
 /// Builds the chosen structure over `tris` and traces every ray (closest hit or occlusion).
 /// With `repeat` > 1 the batch is traced once untimed (warm caches), then `repeat` timed
 /// times, and the median pass is reported, as `../shared/bench-embree/embree_bench.py`
-/// times Embree.
+/// times Embree. With `pin`, worker i runs on the i-th CPU the process may use (as that
+/// script pins Embree), when there are at least `threads` of them.
 pub fn run(
     tris: Vec<TriVerts>,
     rays: &[BatchRay],
@@ -131,9 +135,24 @@ pub fn run(
     threads: usize,
     accel: KernelAccel,
     repeat: usize,
+    pin: bool,
 ) -> Result<TraceReport, String> {
+    let cores = if pin {
+        core_affinity::get_core_ids().unwrap_or_default()
+    } else {
+        Vec::new()
+    };
+    let pinned = threads >= 1 && cores.len() >= threads;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
+        .start_handler(move |i| {
+            if pinned {
+                if let Some(&core) = cores.get(i) {
+                    // Best effort: a refused request leaves the thread where it is.
+                    core_affinity::set_for_current(core);
+                }
+            }
+        })
         .build()
         .map_err(|e| e.to_string())?;
     let threads = pool.current_num_threads();
@@ -191,6 +210,7 @@ pub fn run(
     let trace_s = times[times.len() / 2];
     let trace_s_min = times[0];
     Ok(TraceReport {
+        pinned,
         tris: ntris,
         rays: rays.len(),
         build_s,

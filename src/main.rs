@@ -55,6 +55,11 @@ enum Command {
         /// reported (how the Embree side-by-side script times Embree).
         #[arg(long, default_value_t = 1)]
         repeat: usize,
+        /// Let the OS place the worker threads. By default worker i is pinned to the i-th
+        /// CPU the process may use, as the Embree side-by-side script pins Embree
+        /// (unpinned, a thread moved between CPUs varied one-thread runs by ±10 %).
+        #[arg(long)]
+        no_pin: bool,
     },
     /// The terminal render studio: live preview of a RAY file, effect hotkeys, a render queue.
     Studio {
@@ -232,15 +237,16 @@ fn run_render(
     Ok(())
 }
 
-fn run_trace(
-    mesh: &Path,
-    rays: &Path,
-    output: &Path,
+/// `trace`'s options past its three paths.
+struct TraceOptions {
     occlusion: bool,
     threads: usize,
     accel: turboray::kernel::KernelAccel,
     repeat: usize,
-) -> Result<(), Failure> {
+    pin: bool,
+}
+
+fn run_trace(mesh: &Path, rays: &Path, output: &Path, o: TraceOptions) -> Result<(), Failure> {
     let m = turboray::kernel::load_mesh(mesh).map_err(bad_input)?;
     let bytes = std::fs::read(rays)
         .map_err(|e| bad_input(format!("{}: cannot read: {e}", rays.display())))?;
@@ -249,10 +255,11 @@ fn run_trace(
     let report = turboray::kernel::run(
         turboray::kernel::mesh_triangles(&m),
         &batch,
-        occlusion,
-        threads,
-        accel,
-        repeat,
+        o.occlusion,
+        o.threads,
+        o.accel,
+        o.repeat,
+        o.pin,
     )
     .map_err(other)?;
     turboray::film::output::write_atomic(output, &report.hits)
@@ -288,7 +295,19 @@ fn main() -> ExitCode {
             threads,
             accel,
             repeat,
-        } => run_trace(mesh, rays, output, *occlusion, *threads, *accel, *repeat),
+            no_pin,
+        } => run_trace(
+            mesh,
+            rays,
+            output,
+            TraceOptions {
+                occlusion: *occlusion,
+                threads: *threads,
+                accel: *accel,
+                repeat: *repeat,
+                pin: !*no_pin,
+            },
+        ),
         Command::Studio {
             scene,
             out_dir,

@@ -224,6 +224,22 @@ fn trace_kernel_round_trip() {
         assert_eq!(rec(1), (1.0, 1), "{accel}");
         assert_eq!(rec(2), (f32::INFINITY, u32::MAX), "{accel}");
         assert_eq!(rec(3), (f32::INFINITY, u32::MAX), "{accel}");
+        // Unpinned threads give the same hits and say so.
+        assert!(j["pinned"].is_boolean(), "{accel}");
+        let first = h.clone();
+        let o = bin()
+            .arg("trace")
+            .arg(&mesh)
+            .arg(&rays)
+            .arg(&hits)
+            .args(["--accel", accel, "--no-pin"])
+            .output()
+            .unwrap();
+        assert!(o.status.success());
+        let j: serde_json::Value =
+            serde_json::from_str(String::from_utf8_lossy(&o.stdout).trim()).unwrap();
+        assert_eq!(j["pinned"], false, "{accel}");
+        assert_eq!(std::fs::read(&hits).unwrap(), first, "{accel}");
         let o = bin()
             .arg("trace")
             .arg(&mesh)
