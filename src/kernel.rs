@@ -142,19 +142,25 @@ pub fn run(
     } else {
         Vec::new()
     };
-    let pinned = threads >= 1 && cores.len() >= threads;
+    let want_pin = threads >= 1 && cores.len() >= threads;
+    // Cleared by any worker whose request is refused (it then stays where it is).
+    let all_pinned = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(want_pin));
+    let flag = all_pinned.clone();
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .start_handler(move |i| {
-            if pinned {
-                if let Some(&core) = cores.get(i) {
-                    // Best effort: a refused request leaves the thread where it is.
-                    core_affinity::set_for_current(core);
-                }
+            if want_pin
+                && !cores
+                    .get(i)
+                    .is_some_and(|&c| core_affinity::set_for_current(c))
+            {
+                flag.store(false, std::sync::atomic::Ordering::Relaxed);
             }
         })
         .build()
         .map_err(|e| e.to_string())?;
+    // Every worker has run its start handler once this returns, so the flag is final.
+    pool.broadcast(|_| ());
     let threads = pool.current_num_threads();
     let ntris = tris.len();
     let t0 = Instant::now();
@@ -210,7 +216,7 @@ pub fn run(
     let trace_s = times[times.len() / 2];
     let trace_s_min = times[0];
     Ok(TraceReport {
-        pinned,
+        pinned: all_pinned.load(std::sync::atomic::Ordering::Relaxed),
         tris: ntris,
         rays: rays.len(),
         build_s,
@@ -233,15 +239,9 @@ const RAY_PREFETCH_AHEAD: usize = 8;
 /// ray's fields among the hottest instructions of the loop.
 #[inline(always)]
 fn prefetch_ray(batch: &[BatchRay], i: usize) {
-    #[cfg(target_arch = "x86_64")]
     if let Some(r) = batch.get(i) {
-        use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
-        // SAFETY: a prefetch only hints the cache and never faults; SSE is part of every
-        // x86-64 target.
-        unsafe { _mm_prefetch::<_MM_HINT_T0>((r as *const BatchRay).cast()) };
+        crate::accel::cache::prefetch(r);
     }
-    #[cfg(not(target_arch = "x86_64"))]
-    let _ = (batch, i);
 }
 
 #[inline]

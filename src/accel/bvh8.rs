@@ -365,13 +365,6 @@ struct NodeRay {
     far: [usize; 3],
 }
 
-/// Far distances are inflated so no box a ray touches is missed (see `far_inflation`);
-/// node pruning against the closest hit is loosened by the same factor, which also covers
-/// the short node test's folding of it into 1/d.
-fn far_scale() -> f32 {
-    far_inflation()
-}
-
 impl Bvh8 {
     /// Builds over every triangle that can be hit (degenerate and non-finite ones are left
     /// out, as the kd-tree does). Triangle i keeps index i in the hits.
@@ -557,8 +550,10 @@ impl Bvh8 {
         // for the first leaf.
         let kr = K::prepare(&node_ray(ray), tmin);
         let mut leaf_ray: Option<LeafState<K>> = None;
-        let scale = far_scale();
-        // Boxes entered after `box_limit` cannot hold a hit at or before the best t.
+        let scale = far_inflation();
+        // Boxes entered after `box_limit` cannot hold a hit at or before the best t (the
+        // far inflation also covers this product and its folding into 1/d in the short
+        // node test).
         let mut limit = tmax;
         let mut box_limit = tmax * scale;
         let mut stack = Stack::new(stack, self.stack_capacity());
@@ -636,7 +631,7 @@ impl Bvh8 {
         // for the first leaf.
         let kr = K::prepare(&node_ray(ray), tmin);
         let mut leaf_ray: Option<LeafState<K>> = None;
-        let box_limit = tmax * far_scale();
+        let box_limit = tmax * far_inflation();
         let mut stack = Stack::new(stack, self.stack_capacity());
         let mut cur = 0u32;
         loop {
@@ -741,25 +736,17 @@ impl Bvh8 {
     /// no-op off x86-64): nodes and leaves are visited in random order, so they miss.
     #[inline(always)]
     fn prefetch(&self, child: u32) {
-        #[cfg(target_arch = "x86_64")]
-        {
-            use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
-            // Both addresses are formed and one chosen by a select (a branch on the child
-            // kind mispredicted); `wrapping_add` never dereferences, and an address past an
-            // array (`NO_CHILD` is never pushed) would only be a useless hint.
-            let idx = (child & !LEAF) as usize;
-            let node = self.nodes.as_ptr().wrapping_add(idx).cast::<i8>();
-            let packet = self.packets.as_ptr().wrapping_add(idx).cast::<i8>();
-            let ptr = if child & LEAF == 0 { node } else { packet };
-            for k in 0..5 {
-                // SAFETY: a prefetch only hints the cache and never faults, and SSE (which it
-                // needs) is part of every x86-64 target. (Five lines: a packet's size; for a
-                // node the fifth is its neighbour's first.)
-                unsafe { _mm_prefetch::<_MM_HINT_T0>(ptr.wrapping_add(64 * k)) };
-            }
+        // Both addresses are formed and one chosen by a select (a branch on the child kind
+        // mispredicted); `wrapping_add` never dereferences, and an address past an array
+        // (`NO_CHILD` is never pushed) would only be a useless hint.
+        let idx = (child & !LEAF) as usize;
+        let node = self.nodes.as_ptr().wrapping_add(idx).cast::<u8>();
+        let packet = self.packets.as_ptr().wrapping_add(idx).cast::<u8>();
+        let ptr = if child & LEAF == 0 { node } else { packet };
+        // Five lines: a packet's size; for a node the fifth is its neighbour's first.
+        for k in 0..5 {
+            super::cache::prefetch(ptr.wrapping_add(64 * k));
         }
-        #[cfg(not(target_arch = "x86_64"))]
-        let _ = child;
     }
 }
 
@@ -849,7 +836,7 @@ impl Kernel for Portable {
     #[inline(always)]
     fn node(n: &Node, (r, tmin): &Self::Ray, tmax: f32) -> (u32, [f32; WIDTH]) {
         let (r, tmin) = (r, *tmin);
-        let scale = far_scale();
+        let scale = far_inflation();
         let mut tn = [tmin; WIDTH];
         let mut tf = [tmax; WIDTH];
         for a in 0..3 {
@@ -900,7 +887,7 @@ mod simd {
     pub(super) struct AvxRay {
         o: [__m256; 3],
         inv: [__m256; 3],
-        /// `inv` times the folded far scale (the short test only).
+        /// `inv` times the far inflation (the short test only).
         inv_far: [__m256; 3],
         near: [usize; 3],
         far: [usize; 3],
@@ -963,7 +950,7 @@ mod simd {
                 _mm256_set1_ps(inv[2]),
             ],
             inv_far: if SHORT {
-                let s = far_scale();
+                let s = far_inflation();
                 [
                     _mm256_set1_ps(inv[0] * s),
                     _mm256_set1_ps(inv[1] * s),
@@ -975,7 +962,7 @@ mod simd {
             near: r.near,
             far: r.far,
             tmin: _mm256_set1_ps(tmin),
-            scale: _mm256_set1_ps(far_scale()),
+            scale: _mm256_set1_ps(far_inflation()),
         }
     }
 

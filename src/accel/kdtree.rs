@@ -431,15 +431,9 @@ impl KdTree {
     /// Hints the cache to load node `i` (no effect on results; a no-op off x86-64).
     #[inline(always)]
     fn prefetch(&self, i: u32) {
-        #[cfg(target_arch = "x86_64")]
         if let Some(n) = self.nodes.get(i as usize) {
-            use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
-            // SAFETY: a prefetch only hints the cache and never faults, and SSE (which it
-            // needs) is part of every x86-64 target; `n` is a live node anyway.
-            unsafe { _mm_prefetch::<_MM_HINT_T0>((n as *const Node).cast()) };
+            super::cache::prefetch(n);
         }
-        #[cfg(not(target_arch = "x86_64"))]
-        let _ = i;
     }
 
     #[inline]
