@@ -193,15 +193,40 @@ pub fn run(
                 .zip(rays.par_chunks(CHUNK))
                 .for_each(|(out, batch)| {
                     let mut stack = BvhStack::default();
-                    for (i, (o, r)) in out
-                        .chunks_exact_mut(HIT_RECORD_BYTES)
-                        .zip(batch)
-                        .enumerate()
-                    {
-                        prefetch_ray(batch, i + RAY_PREFETCH_AHEAD);
-                        let (t, prim) = trace_one(&built, r, occlusion, &mut stack);
+                    let mut put = |i: usize, t: f32, prim: u32| {
+                        let o = &mut out[i * HIT_RECORD_BYTES..][..HIT_RECORD_BYTES];
                         o[..4].copy_from_slice(&t.to_le_bytes());
                         o[4..].copy_from_slice(&prim.to_le_bytes());
+                    };
+                    let query = |i: usize| {
+                        prefetch_ray(batch, i + RAY_PREFETCH_AHEAD);
+                        query_of(&batch[i])
+                    };
+                    match (&built, occlusion) {
+                        (Built::Bvh(b), false) => b.closest_each(
+                            batch.len(),
+                            query,
+                            |i, hit| match hit {
+                                Some(h) => put(i, h.t, h.prim),
+                                None => put(i, f32::INFINITY, u32::MAX),
+                            },
+                            &mut stack,
+                        ),
+                        (Built::Bvh(b), true) => b.occluded_each(
+                            batch.len(),
+                            query,
+                            |i, blocked| {
+                                put(i, if blocked { 0.0 } else { f32::INFINITY }, u32::MAX)
+                            },
+                            &mut stack,
+                        ),
+                        (Built::Kd(g), _) => {
+                            for (i, r) in batch.iter().enumerate() {
+                                prefetch_ray(batch, i + RAY_PREFETCH_AHEAD);
+                                let (t, prim) = trace_kd(g, r, occlusion);
+                                put(i, t, prim);
+                            }
+                        }
                     }
                 })
         });
@@ -244,34 +269,37 @@ fn prefetch_ray(batch: &[BatchRay], i: usize) {
     }
 }
 
-#[inline]
-fn trace_one(built: &Built, r: &BatchRay, occlusion: bool, stack: &mut BvhStack) -> (f32, u32) {
+/// A batch ray as a query (ray, tmin, tmax), or `None` when it has a NaN or infinite
+/// component or an empty interval (a miss). The file's interval is closed [tmin, tmax];
+/// queries are half-open, so tmax is lifted one ulp.
+#[inline(always)]
+fn query_of(r: &BatchRay) -> Option<(&Ray, f32, f32)> {
     let valid = r.ray.d.is_finite()
         && r.ray.o.is_finite()
         && !(r.tmin > r.tmax)
         && !r.tmin.is_nan()
         && !r.tmax.is_nan();
-    if !valid {
+    valid.then(|| {
+        (
+            &r.ray,
+            r.tmin,
+            crate::geometry::robust::next_float_up(r.tmax),
+        )
+    })
+}
+
+/// One ray against the kd-tree: (t, prim) of the closest hit, or (0 or +inf, no prim) for
+/// occlusion.
+fn trace_kd(g: &StaticGeometry, r: &BatchRay, occlusion: bool) -> (f32, u32) {
+    let Some((ray, tmin, tmax)) = query_of(r) else {
         return (f32::INFINITY, u32::MAX);
-    }
-    // The file's interval is closed [tmin, tmax]; queries are half-open, so lift tmax one ulp.
-    let tmax = crate::geometry::robust::next_float_up(r.tmax);
+    };
+    let rp = RayPrecomp::new(*ray);
     if occlusion {
-        let blocked = match built {
-            Built::Bvh(b) => b.occluded(&r.ray, r.tmin, tmax, u32::MAX, stack),
-            Built::Kd(g) => g.occluded(&RayPrecomp::new(r.ray), r.tmin, tmax),
-        };
-        if blocked {
-            (0.0, u32::MAX)
-        } else {
-            (f32::INFINITY, u32::MAX)
-        }
+        let blocked = g.occluded(&rp, tmin, tmax);
+        (if blocked { 0.0 } else { f32::INFINITY }, u32::MAX)
     } else {
-        let hit = match built {
-            Built::Bvh(b) => b.closest(&r.ray, r.tmin, tmax, stack),
-            Built::Kd(g) => g.closest(&RayPrecomp::new(r.ray), r.tmin, tmax),
-        };
-        match hit {
+        match g.closest(&rp, tmin, tmax) {
             Some(h) => (h.t, h.prim),
             None => (f32::INFINITY, u32::MAX),
         }

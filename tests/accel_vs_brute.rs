@@ -81,6 +81,46 @@ fn compare_bvh(tris: &[TriVerts], rays: &[Ray]) {
         tris.is_empty() || hits > 0,
         "no ray hits a triangle: the comparison would be empty"
     );
+    // The stream queries answer as the single ones, in order; every third query is
+    // absent and must come back a miss, and the others take different intervals.
+    let interval = |i: usize| (0.0, [f32::INFINITY, 1.0, 4.0][i % 3]);
+    for bvh in [&simd, &portable] {
+        let query = |i: usize| (i % 3 != 2).then(|| (&rays[i], interval(i).0, interval(i).1));
+        let mut seen = 0;
+        bvh.closest_each(
+            rays.len(),
+            query,
+            |i, got| {
+                assert_eq!(i, seen, "stream answers out of order");
+                seen += 1;
+                let want = query(i)
+                    .and_then(|(r, t0, t1)| bvh.closest(r, t0, t1, &mut BvhStack::default()));
+                assert_eq!(got, want, "closest_each (simd {}) ray {i}", bvh.uses_simd());
+            },
+            &mut stack,
+        );
+        assert_eq!(seen, rays.len());
+        let mut seen = 0;
+        bvh.occluded_each(
+            rays.len(),
+            query,
+            |i, got| {
+                assert_eq!(i, seen, "stream answers out of order");
+                seen += 1;
+                let want = query(i).is_some_and(|(r, t0, t1)| {
+                    bvh.occluded(r, t0, t1, u32::MAX, &mut BvhStack::default())
+                });
+                assert_eq!(
+                    got,
+                    want,
+                    "occluded_each (simd {}) ray {i}",
+                    bvh.uses_simd()
+                );
+            },
+            &mut stack,
+        );
+        assert_eq!(seen, rays.len());
+    }
 }
 
 fn random_rays(rng: &mut Rng, n: usize, lo: f32, hi: f32) -> Vec<Ray> {

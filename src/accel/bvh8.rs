@@ -529,6 +529,50 @@ impl Bvh8 {
         self.occluded_with::<Portable>(r, tmin, tmax, skip, stack)
     }
 
+    /// `closest` for each of `n` queries in order: `query(i)` gives ray i with its
+    /// interval, or `None` for no query (reported as a miss), and `out(i, hit)` takes the
+    /// answer. The answers are `closest`'s; the loop runs inside the SIMD code so the
+    /// traversal inlines into it (no call and no argument spills per ray).
+    pub fn closest_each<'q>(
+        &self,
+        n: usize,
+        query: impl Fn(usize) -> Option<(&'q Ray, f32, f32)>,
+        mut out: impl FnMut(usize, Option<Hit>),
+        stack: &mut BvhStack,
+    ) {
+        #[cfg(target_arch = "x86_64")]
+        if self.simd {
+            // SAFETY: as in `closest`.
+            return unsafe { simd::closest_each(self, n, &query, &mut out, stack) };
+        }
+        for i in 0..n {
+            let hit =
+                query(i).and_then(|(r, t0, t1)| self.closest_with::<Portable>(r, t0, t1, stack));
+            out(i, hit);
+        }
+    }
+
+    /// `occluded` (skipping no triangle) for each of `n` queries, as `closest_each`.
+    pub fn occluded_each<'q>(
+        &self,
+        n: usize,
+        query: impl Fn(usize) -> Option<(&'q Ray, f32, f32)>,
+        mut out: impl FnMut(usize, bool),
+        stack: &mut BvhStack,
+    ) {
+        #[cfg(target_arch = "x86_64")]
+        if self.simd {
+            // SAFETY: as in `closest`.
+            return unsafe { simd::occluded_each(self, n, &query, &mut out, stack) };
+        }
+        for i in 0..n {
+            let blocked = query(i).is_some_and(|(r, t0, t1)| {
+                self.occluded_with::<Portable>(r, t0, t1, u32::MAX, stack)
+            });
+            out(i, blocked);
+        }
+    }
+
     #[inline(always)]
     fn closest_with<K: Kernel>(
         &self,
@@ -1013,6 +1057,46 @@ mod simd {
             bvh.occluded_with::<Avx2<true>>(r, tmin, tmax, skip, stack)
         } else {
             bvh.occluded_with::<Avx2<false>>(r, tmin, tmax, skip, stack)
+        }
+    }
+
+    #[target_feature(enable = "avx2")]
+    pub(super) fn closest_each<'q>(
+        bvh: &Bvh8,
+        n: usize,
+        query: &impl Fn(usize) -> Option<(&'q Ray, f32, f32)>,
+        out: &mut impl FnMut(usize, Option<Hit>),
+        stack: &mut BvhStack,
+    ) {
+        for i in 0..n {
+            let hit = query(i).and_then(|(r, tmin, tmax)| {
+                if short_test_applies(r.d) {
+                    bvh.closest_with::<Avx2<true>>(r, tmin, tmax, stack)
+                } else {
+                    bvh.closest_with::<Avx2<false>>(r, tmin, tmax, stack)
+                }
+            });
+            out(i, hit);
+        }
+    }
+
+    #[target_feature(enable = "avx2")]
+    pub(super) fn occluded_each<'q>(
+        bvh: &Bvh8,
+        n: usize,
+        query: &impl Fn(usize) -> Option<(&'q Ray, f32, f32)>,
+        out: &mut impl FnMut(usize, bool),
+        stack: &mut BvhStack,
+    ) {
+        for i in 0..n {
+            let blocked = query(i).is_some_and(|(r, tmin, tmax)| {
+                if short_test_applies(r.d) {
+                    bvh.occluded_with::<Avx2<true>>(r, tmin, tmax, u32::MAX, stack)
+                } else {
+                    bvh.occluded_with::<Avx2<false>>(r, tmin, tmax, u32::MAX, stack)
+                }
+            });
+            out(i, blocked);
         }
     }
 
