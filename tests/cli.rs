@@ -176,11 +176,15 @@ fn trace_kernel_round_trip() {
     let rays = tmp("q.rays");
     let mut bytes = Vec::new();
     // ox oy oz tmin dx dy dz tmax
-    let recs: [[f32; 8]; 4] = [
+    let recs: [[f32; 8]; 8] = [
         [0.75, 0.25, 1.0, 0.0, 0.0, 0.0, -2.0, 10.0], // hits triangle 0 at t = 0.5 (d not unit)
         [0.25, 0.75, 1.0, 0.0, 0.0, 0.0, -1.0, 10.0], // triangle 1 at t = 1
         [2.0, 2.0, 1.0, 0.0, 0.0, 0.0, -1.0, 10.0],   // miss
         [0.25, 0.75, 1.0, 0.0, 0.0, 0.0, -1.0, 0.5],  // beyond tmax: miss
+        [0.25, 0.75, 1.0, 0.0, 0.0, 0.0, -1.0, 1.0],  // at tmax (the interval is closed): hit
+        [0.25, 0.75, 1.0, 0.0, f32::NAN, 0.0, -1.0, 10.0], // NaN direction: miss
+        [f32::INFINITY, 0.75, 1.0, 0.0, 0.0, 0.0, -1.0, 10.0], // infinite origin: miss
+        [0.25, 0.75, 1.0, 2.0, 0.0, 0.0, -1.0, 1.0],  // tmin > tmax: miss
     ];
     for r in recs {
         for v in r {
@@ -202,7 +206,7 @@ fn trace_kernel_round_trip() {
         let line = String::from_utf8_lossy(&o.stdout);
         let j: serde_json::Value = serde_json::from_str(line.trim()).unwrap();
         assert_eq!(j["tris"], 2);
-        assert_eq!(j["rays"], 4);
+        assert_eq!(j["rays"], 8);
         assert_eq!(j["accel"], accel);
         for k in [
             "build_s",
@@ -224,6 +228,10 @@ fn trace_kernel_round_trip() {
         assert_eq!(rec(1), (1.0, 1), "{accel}");
         assert_eq!(rec(2), (f32::INFINITY, u32::MAX), "{accel}");
         assert_eq!(rec(3), (f32::INFINITY, u32::MAX), "{accel}");
+        assert_eq!(rec(4), (1.0, 1), "{accel}");
+        for i in 5..8 {
+            assert_eq!(rec(i), (f32::INFINITY, u32::MAX), "{accel} ray {i}");
+        }
         // Unpinned threads give the same hits and say so.
         assert!(j["pinned"].is_boolean(), "{accel}");
         let first = h.clone();
@@ -252,9 +260,10 @@ fn trace_kernel_round_trip() {
         assert!(o.status.success());
         let h = std::fs::read(&hits).unwrap();
         let t = |i: usize| f32::from_le_bytes(h[8 * i..8 * i + 4].try_into().unwrap());
+        let inf = f32::INFINITY;
         assert_eq!(
-            (t(0), t(1), t(2), t(3)),
-            (0.0, 0.0, f32::INFINITY, f32::INFINITY),
+            (0..8).map(t).collect::<Vec<_>>(),
+            [0.0, 0.0, inf, inf, 0.0, inf, inf, inf],
             "{accel}"
         );
     }
