@@ -807,7 +807,7 @@ fn node_ray(ray: &Ray) -> NodeRay {
 fn simd_available() -> bool {
     #[cfg(target_arch = "x86_64")]
     {
-        std::arch::is_x86_feature_detected!("avx2")
+        std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
     }
     #[cfg(not(target_arch = "x86_64"))]
     {
@@ -912,18 +912,39 @@ mod simd {
     use super::*;
     use std::arch::x86_64::*;
 
-    /// `SHORT`: the node test with the shorter dependency chain (the far inflation folded
-    /// into the reciprocal, as many roundings as multiplying by it; the min/max reduced as
-    /// trees), valid when no slab distance can
-    /// be NaN: every 1/d component finite and normal (a NaN needs 0 · ∞). Other rays, axis
-    /// parallel ones for instance, take the sequential test, which ignores NaN distances.
+    /// `SHORT`: the node test with the shorter dependency chain: one fused multiply-add per
+    /// distance, p·inv − o·inv, with the per-ray addend o·inv moved past the exact product
+    /// in the safe direction (`padded_product`), so each distance has one rounding where the
+    /// sequential test has two or three; the far inflation folded into the reciprocal; the
+    /// min/max reduced as trees. Valid when no slab distance can be NaN and no addend
+    /// overflows (`short_test_applies`). Other rays, axis parallel ones for instance, take
+    /// the sequential test, which ignores NaN distances. On hitting primary rays the chain
+    /// per node is what the time goes to (no cache misses to hide it behind).
     struct Avx2<const SHORT: bool>;
 
-    /// True when the short node test applies to a ray with this direction.
+    /// True when the short node test applies to a ray: 1/d finite and normal, and
+    /// o·(1/d) finite even with the far inflation (so no addend is infinite before its
+    /// padding, and no distance NaN).
     #[inline(always)]
-    pub(super) fn short_test_applies(d: Vec3) -> bool {
-        let inv = (glam::Vec3A::ONE / glam::Vec3A::from(d)).abs();
-        inv.cmpge(glam::Vec3A::splat(f32::MIN_POSITIVE)).all() && inv.is_finite()
+    pub(super) fn short_test_applies(r: &Ray) -> bool {
+        let inv = glam::Vec3A::ONE / glam::Vec3A::from(r.d);
+        let far = glam::Vec3A::from(r.o) * (inv * far_inflation());
+        inv.abs().cmpge(glam::Vec3A::splat(f32::MIN_POSITIVE)).all()
+            && inv.is_finite()
+            && far.is_finite()
+    }
+
+    /// Per axis, o·(inv·k) rounded up (k = 1: the near addend) or, with k < 0, the negated
+    /// far addend o·(inv·|k|) rounded down: the rounded product is moved by at least one ulp
+    /// (|p|·2⁻²² plus the smallest normal, for zero and subnormal products), so the exact
+    /// product is passed. A plane's distance p·inv − addend in one fused multiply-add then
+    /// errs only by its one rounding, and the addend's error in the safe direction.
+    #[inline(always)]
+    pub(super) fn padded_product(o: [f32; 3], inv: [f32; 3], k: f32) -> [f32; 3] {
+        let scale = glam::Vec3A::from_array(inv) * k.abs();
+        let p = glam::Vec3A::from_array(o) * scale * k.signum();
+        let pad = p.abs() * (2.0f32).powi(-22) + glam::Vec3A::splat(f32::MIN_POSITIVE);
+        (p + pad).to_array()
     }
 
     /// The ray's constants in broadcast form, built once: broadcasting them per node from
@@ -933,6 +954,10 @@ mod simd {
         inv: [__m256; 3],
         /// `inv` times the far inflation (the short test only).
         inv_far: [__m256; 3],
+        /// o·inv rounded up and o·inv_far rounded down (the short test only): subtracted in
+        /// one fused multiply-add, they move each distance the safe way.
+        o_inv_near: [__m256; 3],
+        o_inv_far: [__m256; 3],
         near: [usize; 3],
         far: [usize; 3],
         tmin: __m256,
@@ -976,7 +1001,7 @@ mod simd {
         }
     }
 
-    #[target_feature(enable = "avx2")]
+    #[target_feature(enable = "avx2,fma")]
     #[inline]
     fn prepare_avx2<const SHORT: bool>(r: &NodeRay, tmin: f32) -> AvxRay {
         // Element by element: arrays built with `map` went through the stack and were read
@@ -1003,6 +1028,26 @@ mod simd {
             } else {
                 [_mm256_setzero_ps(); 3]
             },
+            o_inv_near: if SHORT {
+                let v = padded_product(o, inv, 1.0);
+                [
+                    _mm256_set1_ps(v[0]),
+                    _mm256_set1_ps(v[1]),
+                    _mm256_set1_ps(v[2]),
+                ]
+            } else {
+                [_mm256_setzero_ps(); 3]
+            },
+            o_inv_far: if SHORT {
+                let v = padded_product(o, inv, -far_inflation());
+                [
+                    _mm256_set1_ps(-v[0]),
+                    _mm256_set1_ps(-v[1]),
+                    _mm256_set1_ps(-v[2]),
+                ]
+            } else {
+                [_mm256_setzero_ps(); 3]
+            },
             near: r.near,
             far: r.far,
             tmin: _mm256_set1_ps(tmin),
@@ -1010,7 +1055,7 @@ mod simd {
         }
     }
 
-    #[target_feature(enable = "avx2")]
+    #[target_feature(enable = "avx2,fma")]
     #[inline]
     fn prepare_leaf_avx2(r: &RayPrecomp) -> AvxLeafRay {
         let o = r.ray.o;
@@ -1029,7 +1074,7 @@ mod simd {
         }
     }
 
-    #[target_feature(enable = "avx2")]
+    #[target_feature(enable = "avx2,fma")]
     pub(super) fn closest(
         bvh: &Bvh8,
         r: &Ray,
@@ -1037,14 +1082,14 @@ mod simd {
         tmax: f32,
         stack: &mut BvhStack,
     ) -> Option<Hit> {
-        if short_test_applies(r.d) {
+        if short_test_applies(r) {
             bvh.closest_with::<Avx2<true>>(r, tmin, tmax, stack)
         } else {
             bvh.closest_with::<Avx2<false>>(r, tmin, tmax, stack)
         }
     }
 
-    #[target_feature(enable = "avx2")]
+    #[target_feature(enable = "avx2,fma")]
     pub(super) fn occluded(
         bvh: &Bvh8,
         r: &Ray,
@@ -1053,14 +1098,14 @@ mod simd {
         skip: u32,
         stack: &mut BvhStack,
     ) -> bool {
-        if short_test_applies(r.d) {
+        if short_test_applies(r) {
             bvh.occluded_with::<Avx2<true>>(r, tmin, tmax, skip, stack)
         } else {
             bvh.occluded_with::<Avx2<false>>(r, tmin, tmax, skip, stack)
         }
     }
 
-    #[target_feature(enable = "avx2")]
+    #[target_feature(enable = "avx2,fma")]
     pub(super) fn closest_each<'q>(
         bvh: &Bvh8,
         n: usize,
@@ -1070,7 +1115,7 @@ mod simd {
     ) {
         for i in 0..n {
             let hit = query(i).and_then(|(r, tmin, tmax)| {
-                if short_test_applies(r.d) {
+                if short_test_applies(r) {
                     bvh.closest_with::<Avx2<true>>(r, tmin, tmax, stack)
                 } else {
                     bvh.closest_with::<Avx2<false>>(r, tmin, tmax, stack)
@@ -1080,7 +1125,7 @@ mod simd {
         }
     }
 
-    #[target_feature(enable = "avx2")]
+    #[target_feature(enable = "avx2,fma")]
     pub(super) fn occluded_each<'q>(
         bvh: &Bvh8,
         n: usize,
@@ -1090,7 +1135,7 @@ mod simd {
     ) {
         for i in 0..n {
             let blocked = query(i).is_some_and(|(r, tmin, tmax)| {
-                if short_test_applies(r.d) {
+                if short_test_applies(r) {
                     bvh.occluded_with::<Avx2<true>>(r, tmin, tmax, u32::MAX, stack)
                 } else {
                     bvh.occluded_with::<Avx2<false>>(r, tmin, tmax, u32::MAX, stack)
@@ -1122,10 +1167,9 @@ mod simd {
                 macro_rules! slab {
                     ($a:expr) => {{
                         let (near, far) = (&n.planes[r.near[$a]], &n.planes[r.far[$a]]);
-                        let o = r.o[$a];
                         (
-                            _mm256_mul_ps(_mm256_sub_ps(load8(near), o), r.inv[$a]),
-                            _mm256_mul_ps(_mm256_sub_ps(load8(far), o), r.inv_far[$a]),
+                            _mm256_fmsub_ps(load8(near), r.inv[$a], r.o_inv_near[$a]),
+                            _mm256_fmsub_ps(load8(far), r.inv_far[$a], r.o_inv_far[$a]),
                         )
                     }};
                 }
@@ -1338,9 +1382,9 @@ mod tests {
     #[cfg(target_arch = "x86_64")]
     #[test]
     fn the_short_node_test_is_kept_for_rays_without_nan_distances() {
-        use super::simd::short_test_applies;
-        assert!(short_test_applies(Vec3::new(0.3, -1.0, 2.0)));
-        assert!(short_test_applies(Vec3::new(1e-30, -1e30, 1.0)));
+        let applies = |o: Vec3, d: Vec3| super::simd::short_test_applies(&Ray::new(o, d, 0.0));
+        assert!(applies(Vec3::ZERO, Vec3::new(0.3, -1.0, 2.0)));
+        assert!(applies(Vec3::splat(1e20), Vec3::new(1e-10, -1e30, 1.0)));
         // 1/d infinite (zero or tiny components) or subnormal (huge ones).
         for d in [
             Vec3::new(0.0, 1.0, 1.0),
@@ -1348,7 +1392,69 @@ mod tests {
             Vec3::new(1.0, 1.0, 1e-40),
             Vec3::new(1.0, f32::MAX, 1.0),
         ] {
-            assert!(!short_test_applies(d), "{d:?}");
+            assert!(!applies(Vec3::ZERO, d), "{d:?}");
+        }
+        // o·(1/d) overflows (with the far inflation too, just below f32::MAX).
+        assert!(!applies(
+            Vec3::new(1e30, 0.0, 0.0),
+            Vec3::new(1e-10, 1.0, 1.0)
+        ));
+        assert!(!applies(Vec3::new(f32::MAX, 0.0, 0.0), Vec3::ONE));
+    }
+
+    /// The fused node test's addends pass the exact products (f64 holds a product of two
+    /// f32 exactly) in the safe direction, by a few ulps at most.
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn node_test_addends_pass_the_exact_product_the_safe_way() {
+        use super::simd::padded_product;
+        let mut state = 0x2545f4914f6cdd1du64;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        let s = far_inflation();
+        for i in 0..200_000 {
+            // Log-uniform magnitudes over the whole range, both signs, and some zeros.
+            let mut f = || {
+                let r = next();
+                let m = f32::from_bits(((r >> 9) as u32 & 0x007f_ffff) | 0x3f80_0000);
+                let e = (r % 250) as i32 - 125;
+                let v = m * 2f32.powi(e) * if r & 1 == 0 { 1.0 } else { -1.0 };
+                if i % 97 == 0 {
+                    0.0
+                } else {
+                    v
+                }
+            };
+            let (o, inv) = ([f(), f(), f()], [f(), f(), f()]);
+            let near = padded_product(o, inv, 1.0);
+            let far = padded_product(o, inv, -s);
+            for a in 0..3 {
+                let exact = f64::from(o[a]) * f64::from(inv[a]);
+                let exact_far = f64::from(o[a]) * f64::from(inv[a] * s);
+                if !exact_far.is_finite() || exact_far.abs() > f64::from(f32::MAX) {
+                    continue;
+                }
+                assert!(
+                    f64::from(near[a]) >= exact,
+                    "{} {} -> {}",
+                    o[a],
+                    inv[a],
+                    near[a]
+                );
+                assert!(
+                    f64::from(-far[a]) <= exact_far,
+                    "{} {} -> {}",
+                    o[a],
+                    inv[a],
+                    -far[a]
+                );
+                let slack = exact.abs() * 2f64.powi(-20) + 2.0 * f64::from(f32::MIN_POSITIVE);
+                assert!(f64::from(near[a]) - exact <= slack, "{} {}", o[a], inv[a]);
+            }
         }
     }
 
