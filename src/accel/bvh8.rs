@@ -612,11 +612,8 @@ impl Bvh8 {
                 }
             } else {
                 let p = &self.packets[(cur & !LEAF) as usize];
-                let LeafState {
-                    rp: r,
-                    ray: lr,
-                    out,
-                } = leaf_ray.get_or_insert_with(|| LeafState::new(ray));
+                let LeafState { rp, ray: lr, out } =
+                    leaf_ray.get_or_insert_with(|| LeafState::new(ray, K::inv(&kr)));
                 let (mut hit, scalar) = K::leaf(p, lr, tmin, limit, out);
                 while hit != 0 {
                     let l = hit.trailing_zeros() as usize;
@@ -634,6 +631,7 @@ impl Bvh8 {
                     let l = cand.trailing_zeros() as usize;
                     cand &= cand - 1;
                     let prim = p.prim[l];
+                    let r = rp.get_or_insert_with(|| scalar_constants(ray));
                     if let Some(h) = p.tri(l).intersect(r, tmin, limit) {
                         if h.t < best.t || (h.t == best.t && prim < best.prim) {
                             best = Hit {
@@ -693,11 +691,8 @@ impl Bvh8 {
                 }
             } else {
                 let p = &self.packets[(cur & !LEAF) as usize];
-                let LeafState {
-                    rp: r,
-                    ray: lr,
-                    out,
-                } = leaf_ray.get_or_insert_with(|| LeafState::new(ray));
+                let LeafState { rp, ray: lr, out } =
+                    leaf_ray.get_or_insert_with(|| LeafState::new(ray, K::inv(&kr)));
                 let (mut hit, scalar) = K::leaf(p, lr, tmin, tmax, out);
                 while hit != 0 {
                     let l = hit.trailing_zeros() as usize;
@@ -710,6 +705,7 @@ impl Bvh8 {
                 while cand != 0 {
                     let l = cand.trailing_zeros() as usize;
                     cand &= cand - 1;
+                    let r = rp.get_or_insert_with(|| scalar_constants(ray));
                     if p.prim[l] != skip && p.tri(l).intersect(r, tmin, tmax).is_some() {
                         return true;
                     }
@@ -822,7 +818,11 @@ trait Kernel {
     /// What the leaf test needs, built at a ray's first leaf (most primary rays reach none).
     type LeafRay;
     fn prepare(r: &NodeRay, tmin: f32) -> Self::Ray;
-    fn prepare_leaf(r: &RayPrecomp) -> Self::LeafRay;
+    /// The ray's 1/d, read back from its prepared form (keeping `NodeRay` alive across
+    /// the traversal for this cost registers on the node path).
+    fn inv(r: &Self::Ray) -> [f32; 3];
+    /// From the ray and its 1/d (as in `NodeRay`).
+    fn prepare_leaf(r: &Ray, inv: [f32; 3]) -> Self::LeafRay;
     /// Lanes whose box the ray meets within `[tmin, tmax]`, and each lane's entry t.
     fn node(n: &Node, r: &Self::Ray, tmax: f32) -> (u32, [f32; WIDTH]);
     /// The watertight test on a packet's lanes for t in `[tmin, tmax)`, with the scalar
@@ -832,28 +832,30 @@ trait Kernel {
 }
 
 /// What a ray's leaf tests need, built at its first leaf (most primary rays reach none):
-/// the scalar test's constants, the kernel's broadcast form of them, and the lane results.
+/// the kernel's constants, the lane results, and the scalar test's constants, built only
+/// when a lane needs that test.
 struct LeafState<K: Kernel> {
-    rp: RayPrecomp,
+    rp: Option<RayPrecomp>,
     ray: K::LeafRay,
     out: LeafOut,
 }
 
 impl<K: Kernel> LeafState<K> {
-    /// Built out of line: inlined, its set-up was hoisted before the traversal loop and
-    /// held registers across every node (bunny rays, cachegrind: primary 619 -> 574
-    /// instructions per ray, incoherent 1692 -> 1642; best of 5 Mrays/s 16.07 -> 17.07 and
-    /// 2.81 -> 3.00; shadow rays within noise).
-    #[inline(never)]
-    fn new(ray: &Ray) -> Self {
-        let rp = RayPrecomp::new(*ray);
-        let ray = K::prepare_leaf(&rp);
+    #[inline(always)]
+    fn new(ray: &Ray, inv: [f32; 3]) -> Self {
         LeafState {
-            rp,
-            ray,
+            rp: None,
+            ray: K::prepare_leaf(ray, inv),
             out: LeafOut::default(),
         }
     }
+}
+
+/// The scalar test's constants, out of line: only lanes with an exactly zero edge function
+/// (and every lane of the portable kernel) need them.
+#[inline(never)]
+fn scalar_constants(ray: &Ray) -> RayPrecomp {
+    RayPrecomp::new(*ray)
 }
 
 /// Per-lane results of a leaf test.
@@ -875,7 +877,12 @@ impl Kernel for Portable {
     }
 
     #[inline(always)]
-    fn prepare_leaf(_r: &RayPrecomp) {}
+    fn inv(r: &Self::Ray) -> [f32; 3] {
+        r.0.inv
+    }
+
+    #[inline(always)]
+    fn prepare_leaf(_r: &Ray, _inv: [f32; 3]) {}
 
     #[inline(always)]
     fn node(n: &Node, (r, tmin): &Self::Ray, tmax: f32) -> (u32, [f32; WIDTH]) {
@@ -983,9 +990,15 @@ mod simd {
         }
 
         #[inline(always)]
-        fn prepare_leaf(r: &RayPrecomp) -> AvxLeafRay {
+        fn inv(r: &AvxRay) -> [f32; 3] {
             // SAFETY: as for `prepare`.
-            unsafe { prepare_leaf_avx2(r) }
+            unsafe { r.inv.map(|v| _mm256_cvtss_f32(v)) }
+        }
+
+        #[inline(always)]
+        fn prepare_leaf(r: &Ray, inv: [f32; 3]) -> AvxLeafRay {
+            // SAFETY: as for `prepare`.
+            unsafe { prepare_leaf_avx2(r, inv) }
         }
 
         #[inline(always)]
@@ -1055,22 +1068,24 @@ mod simd {
         }
     }
 
+    /// The watertight constants of `RayPrecomp` (the same function builds both), from the
+    /// 1/d the node test already has. Out of line: inlined, LLVM hoisted the set-up before
+    /// the traversal loop, where it held registers across every node (cachegrind, bunny:
+    /// primary 619 -> 574 instructions per ray, incoherent 1692 -> 1642).
     #[target_feature(enable = "avx2,fma")]
-    #[inline]
-    fn prepare_leaf_avx2(r: &RayPrecomp) -> AvxLeafRay {
-        let o = r.ray.o;
+    #[inline(never)]
+    fn prepare_leaf_avx2(r: &Ray, inv: [f32; 3]) -> AvxLeafRay {
+        let ([kx, ky, kz], [sx, sy, sz]) =
+            crate::geometry::ray::shear_constants(r.d, Vec3::from_array(inv));
+        let o = r.o.to_array();
         AvxLeafRay {
             ok: [
-                _mm256_set1_ps(o[r.kx]),
-                _mm256_set1_ps(o[r.ky]),
-                _mm256_set1_ps(o[r.kz]),
+                _mm256_set1_ps(o[kx]),
+                _mm256_set1_ps(o[ky]),
+                _mm256_set1_ps(o[kz]),
             ],
-            axes: [r.kx, r.ky, r.kz],
-            shear: [
-                _mm256_set1_ps(r.sx),
-                _mm256_set1_ps(r.sy),
-                _mm256_set1_ps(r.sz),
-            ],
+            axes: [kx, ky, kz],
+            shear: [_mm256_set1_ps(sx), _mm256_set1_ps(sy), _mm256_set1_ps(sz)],
         }
     }
 
