@@ -110,8 +110,18 @@ fn main() {
                 .into_iter()
                 .enumerate()
             {
-                let r = kernel::run(tris.clone(), &rays, occlusion, threads, accel, 5, true)
-                    .expect("kernel run");
+                let r = kernel::run(
+                    tris.clone(),
+                    &rays,
+                    occlusion,
+                    threads,
+                    accel,
+                    kernel::Timing {
+                        repeat: 5,
+                        ..Default::default()
+                    },
+                )
+                .expect("kernel run");
                 mrays[k] = r.mrays_per_s();
             }
             println!(

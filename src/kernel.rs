@@ -77,6 +77,12 @@ pub struct TraceReport {
     pub trace_s: f64,
     pub trace_s_min: f64,
     pub repeat: usize,
+    /// Process CPU seconds / (wall seconds × threads) over the reported timed passes
+    /// (with `repeat` > 1, where it can be read).
+    pub cpu_util: Option<f64>,
+    /// Attempts at the timed passes, and which one is reported.
+    pub tries: usize,
+    pub kept_try: usize,
     pub threads: usize,
     pub accel: KernelAccel,
     pub nodes: usize,
@@ -106,6 +112,9 @@ impl TraceReport {
             "trace_s": self.trace_s,
             "trace_s_min": self.trace_s_min,
             "repeat": self.repeat,
+            "cpu_util": self.cpu_util,
+            "tries": self.tries,
+            "kept_try": self.kept_try,
             "mrays_per_s": self.mrays_per_s(),
             "threads": self.threads,
             "pinned": self.pinned,
@@ -123,20 +132,67 @@ enum Built {
     Kd(StaticGeometry),
 }
 
-/// Builds the chosen structure over `tris` and traces every ray (closest hit or occlusion).
-/// With `repeat` > 1 the batch is traced once untimed (warm caches), then `repeat` timed
-/// times, and the median pass is reported, as `../shared/bench-embree/embree_bench.py`
-/// times Embree. With `pin`, worker i runs on the i-th CPU the process may use (as that
-/// script pins Embree), when there are at least `threads` of them.
+/// How a kernel run is timed, as `../shared/bench-embree/embree_bench.py` times Embree.
+#[derive(Clone, Copy, Debug)]
+pub struct Timing {
+    /// With K > 1: one untimed warm-up pass (warm caches), then K timed passes; the median
+    /// pass is reported.
+    pub repeat: usize,
+    /// Worker i runs on the i-th CPU the process may use (when there are enough of them).
+    pub pin: bool,
+    /// With K > 1: when the process got less CPU than this fraction of wall time × threads
+    /// over the timed passes (another process took a CPU), they are timed again after a
+    /// pause, at most `retries` times, and the attempt with the most CPU is reported.
+    pub min_util: f64,
+    pub retries: usize,
+}
+
+impl Default for Timing {
+    /// One pass, pinned; the script's 0.9 and 3 retries (used only with `repeat` > 1).
+    fn default() -> Self {
+        Timing {
+            repeat: 1,
+            pin: true,
+            min_util: 0.9,
+            retries: 3,
+        }
+    }
+}
+
+/// CPU seconds used by the whole process so far (None where it cannot be read).
+fn process_cpu_seconds() -> Option<f64> {
+    #[cfg(unix)]
+    {
+        let mut ts = libc::timespec {
+            tv_sec: 0,
+            tv_nsec: 0,
+        };
+        // SAFETY: `ts` is a valid, writable timespec; the call only writes it.
+        let rc = unsafe { libc::clock_gettime(libc::CLOCK_PROCESS_CPUTIME_ID, &mut ts) };
+        (rc == 0).then_some(ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9)
+    }
+    #[cfg(not(unix))]
+    {
+        None
+    }
+}
+
+/// Builds the chosen structure over `tris` and traces every ray (closest hit or occlusion),
+/// timed as `timing` says.
 pub fn run(
     tris: Vec<TriVerts>,
     rays: &[BatchRay],
     occlusion: bool,
     threads: usize,
     accel: KernelAccel,
-    repeat: usize,
-    pin: bool,
+    timing: Timing,
 ) -> Result<TraceReport, String> {
+    let Timing {
+        repeat,
+        pin,
+        min_util,
+        retries,
+    } = timing;
     let cores = if pin {
         core_affinity::get_core_ids().unwrap_or_default()
     } else {
@@ -237,10 +293,31 @@ pub fn run(
         t1.elapsed().as_secs_f64()
     };
     let repeat = repeat.max(1);
-    if repeat > 1 {
+    let mut times = Vec::new();
+    let (mut cpu_util, mut tries, mut kept_try) = (None, 1, 1);
+    if repeat == 1 {
+        times.push(pass());
+    } else {
         pass();
+        let mut best_util = f64::NEG_INFINITY;
+        for attempt in 1..=retries + 1 {
+            tries = attempt;
+            let (c0, w0) = (process_cpu_seconds(), Instant::now());
+            let attempt_times: Vec<f64> = (0..repeat).map(|_| pass()).collect();
+            let wall = w0.elapsed().as_secs_f64();
+            let util = process_cpu_seconds()
+                .zip(c0)
+                .map(|(c1, c0)| (c1 - c0) / (wall * threads as f64).max(1e-12));
+            let u = util.unwrap_or(f64::INFINITY);
+            if u > best_util {
+                (best_util, cpu_util, kept_try, times) = (u, util, attempt, attempt_times);
+            }
+            if u >= min_util || attempt > retries {
+                break;
+            }
+            std::thread::sleep(std::time::Duration::from_secs(3 * attempt as u64));
+        }
     }
-    let mut times: Vec<f64> = (0..repeat).map(|_| pass()).collect();
     times.sort_by(f64::total_cmp);
     let trace_s = times[times.len() / 2];
     let trace_s_min = times[0];
@@ -252,6 +329,9 @@ pub fn run(
         trace_s,
         trace_s_min,
         repeat,
+        cpu_util,
+        tries,
+        kept_try,
         threads,
         accel,
         nodes,

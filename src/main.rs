@@ -60,6 +60,13 @@ enum Command {
         /// (unpinned, a thread moved between CPUs varied one-thread runs by ±10 %).
         #[arg(long)]
         no_pin: bool,
+        /// With --repeat K > 1: time the K passes again (after a pause, at most --retries
+        /// times) when the process got less CPU than this fraction of wall time × threads,
+        /// and report the attempt with the most CPU, as the Embree script does.
+        #[arg(long, default_value_t = 0.9)]
+        min_util: f64,
+        #[arg(long, default_value_t = 3)]
+        retries: usize,
     },
     /// The terminal render studio: live preview of a RAY file, effect hotkeys, a render queue.
     Studio {
@@ -242,8 +249,7 @@ struct TraceOptions {
     occlusion: bool,
     threads: usize,
     accel: turboray::kernel::KernelAccel,
-    repeat: usize,
-    pin: bool,
+    timing: turboray::kernel::Timing,
 }
 
 fn run_trace(mesh: &Path, rays: &Path, output: &Path, o: TraceOptions) -> Result<(), Failure> {
@@ -258,8 +264,7 @@ fn run_trace(mesh: &Path, rays: &Path, output: &Path, o: TraceOptions) -> Result
         o.occlusion,
         o.threads,
         o.accel,
-        o.repeat,
-        o.pin,
+        o.timing,
     )
     .map_err(other)?;
     turboray::film::output::write_atomic(output, &report.hits)
@@ -296,6 +301,8 @@ fn main() -> ExitCode {
             accel,
             repeat,
             no_pin,
+            min_util,
+            retries,
         } => run_trace(
             mesh,
             rays,
@@ -304,8 +311,12 @@ fn main() -> ExitCode {
                 occlusion: *occlusion,
                 threads: *threads,
                 accel: *accel,
-                repeat: *repeat,
-                pin: !*no_pin,
+                timing: turboray::kernel::Timing {
+                    repeat: *repeat,
+                    pin: !*no_pin,
+                    min_util: *min_util,
+                    retries: *retries,
+                },
             },
         ),
         Command::Studio {

@@ -232,6 +232,33 @@ fn trace_kernel_round_trip() {
         for i in 5..8 {
             assert_eq!(rec(i), (f32::INFINITY, u32::MAX), "{accel} ray {i}");
         }
+        // One pass: no CPU share measured. Timed passes that got less CPU than asked are
+        // timed again (here always: no process gets 5 CPU seconds per wall second per thread).
+        assert!(j["cpu_util"].is_null(), "{accel}");
+        assert_eq!(j["tries"], 1, "{accel}");
+        let o = bin()
+            .arg("trace")
+            .arg(&mesh)
+            .arg(&rays)
+            .arg(&hits)
+            .args([
+                "--accel",
+                accel,
+                "--repeat",
+                "2",
+                "--min-util",
+                "5",
+                "--retries",
+                "1",
+            ])
+            .output()
+            .unwrap();
+        assert!(o.status.success());
+        let jr: serde_json::Value =
+            serde_json::from_str(String::from_utf8_lossy(&o.stdout).trim()).unwrap();
+        assert_eq!(jr["tries"], 2, "{accel}");
+        assert!(jr["kept_try"] == 1 || jr["kept_try"] == 2, "{accel}");
+        assert!(jr["cpu_util"].as_f64().is_some_and(|u| u >= 0.0), "{accel}");
         // Unpinned threads give the same hits and say so.
         assert!(j["pinned"].is_boolean(), "{accel}");
         let first = h.clone();
