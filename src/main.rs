@@ -63,9 +63,9 @@ enum Command {
         /// With --repeat K > 1: time the K passes again (after a pause, at most --retries
         /// times) when the process got less CPU than this fraction of wall time × threads,
         /// and report the attempt with the most CPU, as the Embree script does.
-        #[arg(long, default_value_t = 0.9)]
+        #[arg(long, default_value_t = turboray::kernel::Timing::default().min_util)]
         min_util: f64,
-        #[arg(long, default_value_t = 3)]
+        #[arg(long, default_value_t = turboray::kernel::Timing::default().retries)]
         retries: usize,
     },
     /// The terminal render studio: live preview of a RAY file, effect hotkeys, a render queue.

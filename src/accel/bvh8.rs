@@ -931,7 +931,9 @@ mod simd {
 
     /// True when the short node test applies to a ray: 1/d finite and normal, and
     /// o·(1/d) finite even with the far inflation (so no addend is infinite before its
-    /// padding, and no distance NaN).
+    /// padding, and no distance NaN). It divides again rather than take `NodeRay`'s 1/d:
+    /// sharing that one division measured 45 more instructions per incoherent ray (the
+    /// traversal's code came out differently), for 3 fewer.
     #[inline(always)]
     pub(super) fn short_test_applies(r: &Ray) -> bool {
         let inv = glam::Vec3A::ONE / glam::Vec3A::from(r.d);
@@ -941,17 +943,16 @@ mod simd {
             && far.is_finite()
     }
 
-    /// Per axis, o·(inv·k) rounded up (k = 1: the near addend) or, with k < 0, the negated
-    /// far addend o·(inv·|k|) rounded down: the rounded product is moved by at least one ulp
-    /// (|p|·2⁻²² plus the smallest normal, for zero and subnormal products), so the exact
-    /// product is passed. A plane's distance p·inv − addend in one fused multiply-add then
-    /// errs only by its one rounding, and the addend's error in the safe direction.
+    /// Per axis, o·m rounded up and rounded down: the rounded product moved by at least
+    /// one ulp each way (|p|·2⁻²² plus the smallest normal, for zero and subnormal
+    /// products), so the exact product lies between them. A plane's distance
+    /// p·m − addend in one fused multiply-add then errs only by its one rounding, and by the
+    /// addend's error in the safe direction (up for entry planes, down for exit planes).
     #[inline(always)]
-    pub(super) fn padded_product(o: [f32; 3], inv: [f32; 3], k: f32) -> [f32; 3] {
-        let scale = glam::Vec3A::from_array(inv) * k.abs();
-        let p = glam::Vec3A::from_array(o) * scale * k.signum();
+    pub(super) fn product_bounds(o: [f32; 3], m: [f32; 3]) -> ([f32; 3], [f32; 3]) {
+        let p = glam::Vec3A::from_array(o) * glam::Vec3A::from_array(m);
         let pad = p.abs() * (2.0f32).powi(-22) + glam::Vec3A::splat(f32::MIN_POSITIVE);
-        (p + pad).to_array()
+        ((p + pad).to_array(), (p - pad).to_array())
     }
 
     /// The ray's constants in broadcast form, built once: broadcasting them per node from
@@ -1020,6 +1021,20 @@ mod simd {
         // Element by element: arrays built with `map` went through the stack and were read
         // back wider than written (a store-forwarding stall per ray).
         let (o, inv) = (r.o, r.inv);
+        // The short test's constants (unused, and left out by the optimiser, otherwise).
+        let bcast = |v: [f32; 3]| {
+            if SHORT {
+                [
+                    _mm256_set1_ps(v[0]),
+                    _mm256_set1_ps(v[1]),
+                    _mm256_set1_ps(v[2]),
+                ]
+            } else {
+                [_mm256_setzero_ps(); 3]
+            }
+        };
+        let s = far_inflation();
+        let inv_far = [inv[0] * s, inv[1] * s, inv[2] * s];
         AvxRay {
             o: [
                 _mm256_set1_ps(o[0]),
@@ -1031,36 +1046,9 @@ mod simd {
                 _mm256_set1_ps(inv[1]),
                 _mm256_set1_ps(inv[2]),
             ],
-            inv_far: if SHORT {
-                let s = far_inflation();
-                [
-                    _mm256_set1_ps(inv[0] * s),
-                    _mm256_set1_ps(inv[1] * s),
-                    _mm256_set1_ps(inv[2] * s),
-                ]
-            } else {
-                [_mm256_setzero_ps(); 3]
-            },
-            o_inv_near: if SHORT {
-                let v = padded_product(o, inv, 1.0);
-                [
-                    _mm256_set1_ps(v[0]),
-                    _mm256_set1_ps(v[1]),
-                    _mm256_set1_ps(v[2]),
-                ]
-            } else {
-                [_mm256_setzero_ps(); 3]
-            },
-            o_inv_far: if SHORT {
-                let v = padded_product(o, inv, -far_inflation());
-                [
-                    _mm256_set1_ps(-v[0]),
-                    _mm256_set1_ps(-v[1]),
-                    _mm256_set1_ps(-v[2]),
-                ]
-            } else {
-                [_mm256_setzero_ps(); 3]
-            },
+            inv_far: bcast(inv_far),
+            o_inv_near: bcast(product_bounds(o, inv).0),
+            o_inv_far: bcast(product_bounds(o, inv_far).1),
             near: r.near,
             far: r.far,
             tmin: _mm256_set1_ps(tmin),
@@ -1089,14 +1077,9 @@ mod simd {
         }
     }
 
-    #[target_feature(enable = "avx2,fma")]
-    pub(super) fn closest(
-        bvh: &Bvh8,
-        r: &Ray,
-        tmin: f32,
-        tmax: f32,
-        stack: &mut BvhStack,
-    ) -> Option<Hit> {
+    /// One ray with the node test it can take.
+    #[inline(always)]
+    fn closest_one(bvh: &Bvh8, r: &Ray, tmin: f32, tmax: f32, stack: &mut BvhStack) -> Option<Hit> {
         if short_test_applies(r) {
             bvh.closest_with::<Avx2<true>>(r, tmin, tmax, stack)
         } else {
@@ -1104,8 +1087,8 @@ mod simd {
         }
     }
 
-    #[target_feature(enable = "avx2,fma")]
-    pub(super) fn occluded(
+    #[inline(always)]
+    fn occluded_one(
         bvh: &Bvh8,
         r: &Ray,
         tmin: f32,
@@ -1121,6 +1104,29 @@ mod simd {
     }
 
     #[target_feature(enable = "avx2,fma")]
+    pub(super) fn closest(
+        bvh: &Bvh8,
+        r: &Ray,
+        tmin: f32,
+        tmax: f32,
+        stack: &mut BvhStack,
+    ) -> Option<Hit> {
+        closest_one(bvh, r, tmin, tmax, stack)
+    }
+
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) fn occluded(
+        bvh: &Bvh8,
+        r: &Ray,
+        tmin: f32,
+        tmax: f32,
+        skip: u32,
+        stack: &mut BvhStack,
+    ) -> bool {
+        occluded_one(bvh, r, tmin, tmax, skip, stack)
+    }
+
+    #[target_feature(enable = "avx2,fma")]
     pub(super) fn closest_each<'q>(
         bvh: &Bvh8,
         n: usize,
@@ -1129,13 +1135,7 @@ mod simd {
         stack: &mut BvhStack,
     ) {
         for i in 0..n {
-            let hit = query(i).and_then(|(r, tmin, tmax)| {
-                if short_test_applies(r) {
-                    bvh.closest_with::<Avx2<true>>(r, tmin, tmax, stack)
-                } else {
-                    bvh.closest_with::<Avx2<false>>(r, tmin, tmax, stack)
-                }
-            });
+            let hit = query(i).and_then(|(r, tmin, tmax)| closest_one(bvh, r, tmin, tmax, stack));
             out(i, hit);
         }
     }
@@ -1149,13 +1149,8 @@ mod simd {
         stack: &mut BvhStack,
     ) {
         for i in 0..n {
-            let blocked = query(i).is_some_and(|(r, tmin, tmax)| {
-                if short_test_applies(r) {
-                    bvh.occluded_with::<Avx2<true>>(r, tmin, tmax, u32::MAX, stack)
-                } else {
-                    bvh.occluded_with::<Avx2<false>>(r, tmin, tmax, u32::MAX, stack)
-                }
-            });
+            let blocked = query(i)
+                .is_some_and(|(r, tmin, tmax)| occluded_one(bvh, r, tmin, tmax, u32::MAX, stack));
             out(i, blocked);
         }
     }
@@ -1422,7 +1417,7 @@ mod tests {
     #[cfg(target_arch = "x86_64")]
     #[test]
     fn node_test_addends_pass_the_exact_product_the_safe_way() {
-        use super::simd::padded_product;
+        use super::simd::product_bounds;
         let mut state = 0x2545f4914f6cdd1du64;
         let mut next = || {
             state ^= state << 13;
@@ -1445,8 +1440,8 @@ mod tests {
                 }
             };
             let (o, inv) = ([f(), f(), f()], [f(), f(), f()]);
-            let near = padded_product(o, inv, 1.0);
-            let far = padded_product(o, inv, -s);
+            let near = product_bounds(o, inv).0;
+            let far = product_bounds(o, [inv[0] * s, inv[1] * s, inv[2] * s]).1;
             for a in 0..3 {
                 let exact = f64::from(o[a]) * f64::from(inv[a]);
                 let exact_far = f64::from(o[a]) * f64::from(inv[a] * s);
@@ -1461,14 +1456,28 @@ mod tests {
                     near[a]
                 );
                 assert!(
-                    f64::from(-far[a]) <= exact_far,
+                    f64::from(far[a]) <= exact_far,
                     "{} {} -> {}",
                     o[a],
                     inv[a],
-                    -far[a]
+                    far[a]
                 );
-                let slack = exact.abs() * 2f64.powi(-20) + 2.0 * f64::from(f32::MIN_POSITIVE);
-                assert!(f64::from(near[a]) - exact <= slack, "{} {}", o[a], inv[a]);
+                // Not looser than needed: the product's rounding (ulp/2 ≤ |p|·2⁻²⁴), the pad
+                // (|p|·2⁻²² + the smallest normal, rounded) and the sum's rounding
+                // (≤ |p|·2⁻²³) add up to under |p|·2⁻²¹ plus twice the smallest normal.
+                let slack = |e: f64| e.abs() * 2f64.powi(-21) + 2.0 * f64::from(f32::MIN_POSITIVE);
+                assert!(
+                    f64::from(near[a]) - exact <= slack(exact),
+                    "{} {}",
+                    o[a],
+                    inv[a]
+                );
+                assert!(
+                    exact_far - f64::from(far[a]) <= slack(exact_far),
+                    "{} {}",
+                    o[a],
+                    inv[a]
+                );
             }
         }
     }
