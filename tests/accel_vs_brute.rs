@@ -235,12 +235,12 @@ fn oblique_rays_through_box_corners_and_shared_edges() {
 
 #[test]
 fn real_mesh_bunny() {
-    let mesh = turboray::kernel::load_mesh(std::path::Path::new(concat!(
+    let mesh = turboray::scene::Mesh::load_obj(std::path::Path::new(concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/tests/data/bunny.obj"
     )))
     .unwrap();
-    let tris = turboray::kernel::mesh_triangles(&mesh);
+    let tris = mesh.triangles();
     assert_eq!(tris.len(), 69451);
     let mut rng = Rng(3);
     let lo = Vec3::new(-0.095, 0.03, -0.062);
@@ -376,7 +376,7 @@ fn occluder_lists_hold_every_primitive_that_blocks_a_segment_to_the_light() {
 #[test]
 fn the_parallel_build_gives_the_same_tree_on_any_thread_count() {
     let prims = PrimSet {
-        tris: turboray::bench::icosphere(5),
+        tris: turboray::scene::Mesh::icosphere(5).triangles(),
         spheres: Vec::new(),
     };
     let build = |threads| {

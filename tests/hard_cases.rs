@@ -32,7 +32,7 @@ fn background_pixels(f: &turboray::film::Film, bg: Vec3) -> usize {
 fn closed_mesh_and_fine_grid_never_leak() {
     // Camera inside a closed icosphere: every ray must hit a triangle (shared edges and
     // vertices included), so no pixel shows the (red) background.
-    let tris = turboray::bench::icosphere(4);
+    let tris = turboray::scene::Mesh::icosphere(4).triangles();
     let scene: String = tris.iter().map(|t| tri_xml(t, "w")).collect();
     let bg = r#"<Background r="1" g="0" b="0"/>"#;
     let text = doc(
@@ -414,7 +414,7 @@ fn extreme_sizes_are_refused_or_rendered_never_nan() {
 #[test]
 fn rays_starting_exactly_on_split_planes_match_brute_force() {
     let mut rng = Rng(31);
-    let mut tris = turboray::bench::icosphere(3);
+    let mut tris = turboray::scene::Mesh::icosphere(3).triangles();
     for _ in 0..400 {
         let c = rng.v(-2.0, 2.0);
         tris.push(TriVerts([c, c + rng.v(-0.3, 0.3), c + rng.v(-0.3, 0.3)]));

@@ -125,49 +125,6 @@ fn broken_obj_files_are_refused() {
     assert_eq!(d.shapes.len(), 1);
 }
 
-#[test]
-fn cli_exits_2_on_hostile_files() {
-    let bin = env!("CARGO_BIN_EXE_turboray");
-    let cases: Vec<(&str, Vec<u8>)> = vec![
-        ("trunc.ray", b"<TurboRAY><Materials>".to_vec()),
-        ("utf8.ray", b"<TurboRAY>\xff\xfe</TurboRAY>".to_vec()),
-        (
-            "nan.ray",
-            br#"<TurboRAY><Materials/><Scene/><Render width="nan" height="4"/></TurboRAY>"#
-                .to_vec(),
-        ),
-        (
-            "big.ray",
-            br#"<TurboRAY><Materials/><Scene/><Render width="100000" height="100000"/></TurboRAY>"#
-                .to_vec(),
-        ),
-        ("empty.ray", Vec::new()),
-    ];
-    for (name, bytes) in cases {
-        let p = tmp(name);
-        std::fs::write(&p, &bytes).unwrap();
-        let o = std::process::Command::new(bin)
-            .arg("render")
-            .arg(&p)
-            .arg("-o")
-            .arg(tmp("x.png"))
-            .output()
-            .unwrap();
-        assert_eq!(
-            o.status.code(),
-            Some(2),
-            "{name}: {}",
-            String::from_utf8_lossy(&o.stderr)
-        );
-        let err = String::from_utf8_lossy(&o.stderr);
-        assert!(
-            err.starts_with(&format!("error: {}:", p.display())),
-            "{name}: {err}"
-        );
-        assert_eq!(err.lines().count(), 1, "one line: {err}");
-    }
-}
-
 /// A byte-level mutation: (position fraction, operation, byte).
 fn mutate(mut bytes: Vec<u8>, edits: &[(f64, u8, u8)]) -> Vec<u8> {
     for &(at, op, b) in edits {

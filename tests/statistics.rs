@@ -234,29 +234,6 @@ fn glossy_lobe_has_the_dispersion_of_the_format() {
     }
 }
 
-fn camera_effects_scene(extra_render: &str, body: &str) -> String {
-    format!(
-        r#"<TurboRAY>
-  <Materials>
-    <Material name="f"><Ambient r="0.05" g="0.05" b="0.05"/><Diffuse r="0.7" g="0.7" b="0.7"/>
-      <Checker scale="6"><Color r="1" g="1" b="1"/><Color r="0.2" g="0.3" b="0.5"/></Checker></Material>
-    <Material name="b"><Ambient r="0.1" g="0.0" b="0.0"/><Diffuse r="0.8" g="0.2" b="0.1"/></Material>
-  </Materials>
-  <Scene>
-    <Triangle material="f"><Vertex x="-20" y="0" z="-20" u="0" v="0"/><Vertex x="-20" y="0" z="20" u="0" v="1"/><Vertex x="20" y="0" z="20" u="1" v="1"/></Triangle>
-    <Triangle material="f"><Vertex x="-20" y="0" z="-20" u="0" v="0"/><Vertex x="20" y="0" z="20" u="1" v="1"/><Vertex x="20" y="0" z="-20" u="1" v="0"/></Triangle>
-    <Sphere radius="1.2" material="b"><Motion><Key time="0"><Translate x="-2" y="1.2" z="1"/></Key><Key time="1"><Translate x="1.5" y="1.2" z="0"/></Key></Motion></Sphere>
-    <Sphere radius="0.8" material="b"><Translate x="2.5" y="0.8" z="3"/></Sphere>
-    <SphereLight radius="2" samples="4"><Color r="0.9" g="0.9" b="0.9"/><Translate x="-6" y="10" z="-6"/></SphereLight>
-  </Scene>
-  <Render width="24" height="18" depth="1" {extra_render}>
-    <Camera fov="45"><Position x="0" y="4" z="-9"/><LookAt x="0" y="1" z="1"/></Camera>
-    {body}
-  </Render>
-</TurboRAY>"#
-    )
-}
-
 /// Per-pixel mean luminance and the variance of that mean, from independent seeds.
 fn seeded_mean(render_attrs: &str, body: &str, seeds: u64) -> Vec<(f64, f64)> {
     let films: Vec<_> = (0..seeds)
@@ -398,40 +375,5 @@ fn sobol_spreads_a_pixels_shadow_samples_over_the_light_across_its_camera_sample
     assert!(
         var_sobol < var_random / 3.0,
         "sobol variance {var_sobol:.3e}, random {var_random:.3e}"
-    );
-}
-
-#[test]
-fn the_noise_benchmark_sees_independent_noise_fall_as_one_over_root_n() {
-    // Random sampling: the variance of a pixel's mean is σ²/n, so 16 against 64 samples
-    // per pixel must measure a variance ratio of 4, within 4 standard errors of the ratio
-    // (propagated from the spread of the per-pixel squared differences).
-    let text = |n: u32| {
-        camera_effects_scene(
-            &format!(r#"aa="1" raytrace5d="1" samples="{n}" sampler="random""#),
-            r#"<DepthOfField distance="12" samples="1" fnumber="1.2"/>"#,
-        )
-        .replace(r#"width="24" height="18""#, r#"width="96" height="72""#)
-    };
-    let stats = |n: u32| {
-        let m = turboray::bench::measure_noise(&parse(&text(n)), 0, 1, 2).unwrap();
-        let terms: Vec<f64> =
-            m.a.iter()
-                .zip(&m.b)
-                .map(|(a, b)| (*a - *b).as_dvec3().length_squared() / 6.0)
-                .collect();
-        let k = terms.len() as f64;
-        let mean = terms.iter().sum::<f64>() / k;
-        let var = terms.iter().map(|t| (t - mean).powi(2)).sum::<f64>() / (k - 1.0);
-        assert!((mean.sqrt() - m.noise).abs() < 1e-12 * m.noise.max(1.0));
-        (mean, (var / k).sqrt())
-    };
-    let (v16, se16) = stats(16);
-    let (v64, se64) = stats(64);
-    let ratio = v16 / v64;
-    let se = ratio * ((se16 / v16).powi(2) + (se64 / v64).powi(2)).sqrt();
-    assert!(
-        (ratio - 4.0).abs() < 4.0 * se && se < 0.25,
-        "variance ratio {ratio:.3} ± {se:.3}"
     );
 }

@@ -1,5 +1,6 @@
 //! Triangle meshes from Wavefront OBJ files (tobj), triangulated on load.
 
+use crate::geometry::TriVerts;
 use glam::Vec3;
 use std::path::Path;
 
@@ -103,5 +104,75 @@ impl Mesh {
             mesh.uvs = Some(uvs);
         }
         Ok(mesh)
+    }
+
+    /// The triangles in face order (face i is triangle i).
+    pub fn triangles(&self) -> Vec<TriVerts> {
+        self.faces
+            .iter()
+            .map(|f| TriVerts(f.map(|i| self.positions[i as usize])))
+            .collect()
+    }
+
+    /// A unit icosphere subdivided `level` times (20·4^level triangles).
+    pub fn icosphere(level: u32) -> Mesh {
+        let t = (1.0 + 5f32.sqrt()) / 2.0;
+        let v = [
+            (-1.0, t, 0.0),
+            (1.0, t, 0.0),
+            (-1.0, -t, 0.0),
+            (1.0, -t, 0.0),
+            (0.0, -1.0, t),
+            (0.0, 1.0, t),
+            (0.0, -1.0, -t),
+            (0.0, 1.0, -t),
+            (t, 0.0, -1.0),
+            (t, 0.0, 1.0),
+            (-t, 0.0, -1.0),
+            (-t, 0.0, 1.0),
+        ]
+        .map(|(x, y, z)| Vec3::new(x, y, z).normalize());
+        let f = [
+            [0, 11, 5],
+            [0, 5, 1],
+            [0, 1, 7],
+            [0, 7, 10],
+            [0, 10, 11],
+            [1, 5, 9],
+            [5, 11, 4],
+            [11, 10, 2],
+            [10, 7, 6],
+            [7, 1, 8],
+            [3, 9, 4],
+            [3, 4, 2],
+            [3, 2, 6],
+            [3, 6, 8],
+            [3, 8, 9],
+            [4, 9, 5],
+            [2, 4, 11],
+            [6, 2, 10],
+            [8, 6, 7],
+            [9, 8, 1],
+        ];
+        let mut tris: Vec<[Vec3; 3]> = f.iter().map(|k| k.map(|i| v[i])).collect();
+        for _ in 0..level {
+            let mut next = Vec::with_capacity(tris.len() * 4);
+            for [a, b, c] in tris {
+                let (ab, bc, ca) = (
+                    (a + b).normalize(),
+                    (b + c).normalize(),
+                    (c + a).normalize(),
+                );
+                next.extend([[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]]);
+            }
+            tris = next;
+        }
+        let mut mesh = Mesh::default();
+        for t in tris {
+            let base = mesh.positions.len() as u32;
+            mesh.positions.extend(t);
+            mesh.faces.push([base, base + 1, base + 2]);
+        }
+        mesh
     }
 }

@@ -44,3 +44,28 @@ impl Rng {
         )
     }
 }
+
+/// A small scene with a checker floor, a moving and a still sphere and a sphere light;
+/// `extra_render` goes into `<Render>`, `body` inside it (effect elements).
+pub fn camera_effects_scene(extra_render: &str, body: &str) -> String {
+    format!(
+        r#"<TurboRAY>
+  <Materials>
+    <Material name="f"><Ambient r="0.05" g="0.05" b="0.05"/><Diffuse r="0.7" g="0.7" b="0.7"/>
+      <Checker scale="6"><Color r="1" g="1" b="1"/><Color r="0.2" g="0.3" b="0.5"/></Checker></Material>
+    <Material name="b"><Ambient r="0.1" g="0.0" b="0.0"/><Diffuse r="0.8" g="0.2" b="0.1"/></Material>
+  </Materials>
+  <Scene>
+    <Triangle material="f"><Vertex x="-20" y="0" z="-20" u="0" v="0"/><Vertex x="-20" y="0" z="20" u="0" v="1"/><Vertex x="20" y="0" z="20" u="1" v="1"/></Triangle>
+    <Triangle material="f"><Vertex x="-20" y="0" z="-20" u="0" v="0"/><Vertex x="20" y="0" z="20" u="1" v="1"/><Vertex x="20" y="0" z="-20" u="1" v="0"/></Triangle>
+    <Sphere radius="1.2" material="b"><Motion><Key time="0"><Translate x="-2" y="1.2" z="1"/></Key><Key time="1"><Translate x="1.5" y="1.2" z="0"/></Key></Motion></Sphere>
+    <Sphere radius="0.8" material="b"><Translate x="2.5" y="0.8" z="3"/></Sphere>
+    <SphereLight radius="2" samples="4"><Color r="0.9" g="0.9" b="0.9"/><Translate x="-6" y="10" z="-6"/></SphereLight>
+  </Scene>
+  <Render width="24" height="18" depth="1" {extra_render}>
+    <Camera fov="45"><Position x="0" y="4" z="-9"/><LookAt x="0" y="1" z="1"/></Camera>
+    {body}
+  </Render>
+</TurboRAY>"#
+    )
+}

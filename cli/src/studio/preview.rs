@@ -38,7 +38,7 @@ pub struct PreviewImage {
 }
 
 impl PreviewImage {
-    pub fn from_film(f: &crate::film::Film) -> Self {
+    pub fn from_film(f: &turboray::film::Film) -> Self {
         PreviewImage {
             width: f.width,
             height: f.height,

@@ -1,20 +1,21 @@
 //! The studio without a terminal: its state machine, the toggles, and the layout drawn on
 //! ratatui's TestBackend.
 
+#[path = "../../tests/common/mod.rs"]
 mod common;
 use common::parse;
 use ratatui::backend::TestBackend;
 use ratatui::style::Color;
 use ratatui::Terminal;
 use std::sync::Arc;
-use turboray::studio::app::{Action, App, JobState, KeyInput};
-use turboray::studio::preview::{ColorMode, Preview, PreviewImage};
-use turboray::studio::toggles::{Effect, Toggles};
+use turboray_cli::studio::app::{Action, App, JobState, KeyInput};
+use turboray_cli::studio::preview::{ColorMode, Preview, PreviewImage};
+use turboray_cli::studio::toggles::{Effect, Toggles};
 
 fn scene_text() -> String {
     std::fs::read_to_string(concat!(
         env!("CARGO_MANIFEST_DIR"),
-        "/scenes/motion-mask.ray"
+        "/../scenes/motion-mask.ray"
     ))
     .unwrap()
 }
@@ -229,11 +230,11 @@ fn capped_preview_keeps_glossy_and_translucent_lobes_distributed() {
     for name in ["glossy.ray", "matte-glass.ray"] {
         let desc = turboray::format::load(
             &std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-                .join("scenes")
+                .join("../scenes")
                 .join(name),
         )
         .unwrap();
-        let (d, o) = turboray::studio::worker::preview_desc(&desc, &Toggles::default(), 64, 48);
+        let (d, o) = turboray_cli::studio::worker::preview_desc(&desc, &Toggles::default(), 64, 48);
         let scene = RenderScene::build(&d, &o);
         let pass = |pass| {
             let job = RenderJob {

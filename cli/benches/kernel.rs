@@ -5,13 +5,13 @@
 //! batch, structure and thread count: one warm-up pass, then the median of five. The figures against
 //! Embree itself come from the side-by-side script (README).
 
-#[path = "../tests/common/mod.rs"]
+#[path = "../../tests/common/mod.rs"]
 mod common;
 
 use common::Rng;
 use glam::Vec3;
 use turboray::geometry::{Ray, TriVerts};
-use turboray::kernel::{self, BatchRay, KernelAccel};
+use turboray_cli::trace::{self as kernel, BatchRay, KernelAccel};
 
 /// A point uniformly distributed on the surface, with its triangle's unit normal.
 fn surface_point(tris: &[TriVerts], cdf: &[f32], rng: &mut Rng) -> (Vec3, Vec3) {
@@ -93,9 +93,9 @@ fn batches(tris: &[TriVerts], n: usize) -> Vec<(&'static str, bool, Vec<BatchRay
 }
 
 fn main() {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/bunny.obj");
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../tests/data/bunny.obj");
     let mesh = kernel::load_mesh(std::path::Path::new(path)).expect("bundled bunny");
-    let tris = kernel::mesh_triangles(&mesh);
+    let tris = mesh.triangles();
     let n = 1_000_000;
     println!(
         "bunny, {} triangles, {n} rays per batch, warm-up pass then median of 5 (Mrays/s)",

@@ -58,7 +58,7 @@ impl Drop for Session {
 fn scene(color: &str) -> String {
     std::fs::read_to_string(concat!(
         env!("CARGO_MANIFEST_DIR"),
-        "/scenes/sharp-shadows.ray"
+        "/../scenes/sharp-shadows.ray"
     ))
     .unwrap()
     .replace(

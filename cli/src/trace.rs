@@ -2,14 +2,14 @@
 //! other kernels on identical work (records of 8 little-endian f32: ox oy oz tmin dx dy dz
 //! tmax; hits are (f32 t, u32 prim)).
 
-use crate::accel::bvh8::{Bvh8, BvhStack};
-use crate::accel::{PrimSet, StaticGeometry};
-use crate::geometry::{Ray, RayPrecomp, TriVerts};
-use crate::scene::Mesh;
 use glam::Vec3;
 use rayon::prelude::*;
 use std::path::Path;
 use std::time::Instant;
+use turboray::accel::bvh8::{Bvh8, BvhStack};
+use turboray::accel::{PrimSet, StaticGeometry};
+use turboray::geometry::{Ray, RayPrecomp, TriVerts};
+use turboray::scene::Mesh;
 
 pub const RAY_RECORD_BYTES: usize = 32;
 pub const HIT_RECORD_BYTES: usize = 8;
@@ -46,14 +46,6 @@ pub fn decode_rays(bytes: &[u8]) -> Result<Vec<BatchRay>, String> {
             }
         })
         .collect())
-}
-
-/// Triangles of a mesh in face order (face i is triangle i).
-pub fn mesh_triangles(mesh: &Mesh) -> Vec<TriVerts> {
-    mesh.faces
-        .iter()
-        .map(|f| TriVerts(f.map(|i| mesh.positions[i as usize])))
-        .collect()
 }
 
 /// Which structure the kernel searches.
@@ -349,7 +341,7 @@ const RAY_PREFETCH_AHEAD: usize = 8;
 #[inline(always)]
 fn prefetch_ray(batch: &[BatchRay], i: usize) {
     if let Some(r) = batch.get(i) {
-        crate::accel::cache::prefetch(r);
+        turboray::accel::cache::prefetch(r);
     }
 }
 
@@ -364,7 +356,7 @@ fn query_of(r: &BatchRay) -> BatchRay {
         && !r.tmax.is_nan();
     if valid {
         BatchRay {
-            tmax: crate::geometry::robust::next_float_up(r.tmax),
+            tmax: turboray::geometry::robust::next_float_up(r.tmax),
             ..*r
         }
     } else {

@@ -3,9 +3,6 @@
 
 use super::preview::{ColorMode, Preview, PreviewImage};
 use super::toggles::{Effect, Toggles};
-use crate::accel::KdStats;
-use crate::render::Counters;
-use crate::scene::SceneDesc;
 use ratatui::layout::{Constraint, Direction, Layout, Rect};
 use ratatui::style::{Color, Modifier, Style};
 use ratatui::text::{Line, Span};
@@ -13,6 +10,9 @@ use ratatui::widgets::{Block, Borders, Clear, Paragraph, Wrap};
 use ratatui::Frame;
 use std::path::PathBuf;
 use std::sync::Arc;
+use turboray::accel::KdStats;
+use turboray::render::Counters;
+use turboray::scene::SceneDesc;
 
 /// What the latest preview frame measured.
 #[derive(Clone, Debug, Default, PartialEq)]

@@ -4,14 +4,14 @@
 use super::app::{JobState, PreviewStats};
 use super::preview::PreviewImage;
 use super::toggles::Toggles;
-use crate::film::Film;
-use crate::render::{self, Counters, RenderJob, RenderOverrides, RenderScene};
-use crate::scene::SceneDesc;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::mpsc::{Receiver, Sender};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
+use turboray::film::Film;
+use turboray::render::{self, Counters, RenderJob, RenderOverrides, RenderScene};
+use turboray::scene::SceneDesc;
 
 /// A preview to render: the toggled description at the preview's size.
 pub struct PreviewRequest {
@@ -221,7 +221,7 @@ fn run_job(job: &JobRequest, events: &Sender<WorkerEvent>) -> JobState {
     match render::render(&scene, &rj) {
         Err(e) => JobState::Failed(e),
         Ok(out) if out.cancelled => JobState::Cancelled,
-        Ok(out) => match crate::film::output::save(&out.film, &job.output) {
+        Ok(out) => match turboray::film::output::save(&out.film, &job.output) {
             Ok(()) => JobState::Done {
                 path: job.output.clone(),
                 seconds: start.elapsed().as_secs_f64(),

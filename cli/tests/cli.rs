@@ -1,5 +1,6 @@
 //! The `turboray` binary as a user runs it: outputs, exit codes and messages.
 
+#[path = "../../tests/common/mod.rs"]
 mod common;
 
 use std::path::{Path, PathBuf};
@@ -17,7 +18,7 @@ fn tmp(name: &str) -> PathBuf {
 
 fn scene(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("scenes")
+        .join("../scenes")
         .join(name)
 }
 
@@ -311,7 +312,7 @@ fn trace_kernel_round_trip() {
 /// two, for closest hits and occlusion (random rays from around and inside the bunny).
 #[test]
 fn trace_bvh8_and_kdtree_write_the_same_hits() {
-    let mesh = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/bunny.obj");
+    let mesh = concat!(env!("CARGO_MANIFEST_DIR"), "/../tests/data/bunny.obj");
     let mut rng = common::Rng(0x9e3779b97f4a7c15);
     let mut f = || rng.f();
     let mut bytes = Vec::new();
@@ -350,5 +351,47 @@ fn trace_bvh8_and_kdtree_write_the_same_hits() {
         for o in &outputs[1..] {
             assert!(o == &outputs[0], "occlusion {occlusion}: hit files differ");
         }
+    }
+}
+
+#[test]
+fn cli_exits_2_on_hostile_files() {
+    let cases: Vec<(&str, Vec<u8>)> = vec![
+        ("trunc.ray", b"<TurboRAY><Materials>".to_vec()),
+        ("utf8.ray", b"<TurboRAY>\xff\xfe</TurboRAY>".to_vec()),
+        (
+            "nan.ray",
+            br#"<TurboRAY><Materials/><Scene/><Render width="nan" height="4"/></TurboRAY>"#
+                .to_vec(),
+        ),
+        (
+            "big.ray",
+            br#"<TurboRAY><Materials/><Scene/><Render width="100000" height="100000"/></TurboRAY>"#
+                .to_vec(),
+        ),
+        ("empty.ray", Vec::new()),
+    ];
+    for (name, bytes) in cases {
+        let p = tmp(name);
+        std::fs::write(&p, &bytes).unwrap();
+        let o = bin()
+            .arg("render")
+            .arg(&p)
+            .arg("-o")
+            .arg(tmp("hostile-x.png"))
+            .output()
+            .unwrap();
+        assert_eq!(
+            o.status.code(),
+            Some(2),
+            "{name}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            err.starts_with(&format!("error: {}:", p.display())),
+            "{name}: {err}"
+        );
+        assert_eq!(err.lines().count(), 1, "one line: {err}");
     }
 }

@@ -1,11 +1,12 @@
 //! `turboray bench`: render times and ray counts of scenes, kd-tree build cost against
 //! size, and kernel throughput. Speed is measured here, never in tests.
 
-use crate::geometry::TriVerts;
-use crate::render::{self, RenderJob, RenderOverrides, RenderScene};
 use glam::Vec3;
 use std::path::Path;
 use std::time::Instant;
+use turboray::geometry::TriVerts;
+use turboray::render::{self, RenderJob, RenderOverrides, RenderScene};
+use turboray::scene::Mesh;
 
 /// The files of `dir` with extension `ext`, sorted.
 fn files_with_ext(dir: &Path, ext: &str) -> Result<Vec<std::path::PathBuf>, String> {
@@ -33,7 +34,7 @@ pub fn scenes(dir: &Path, threads: usize, only: Option<&str>) -> Result<String, 
         "| scene | size | build s | render s | primary | shadow | probe | reflected | refracted | mask | total | Mrays/s |\n|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
     );
     for f in files {
-        let desc = crate::format::load(&f).map_err(|e| e.to_string())?;
+        let desc = turboray::format::load(&f).map_err(|e| e.to_string())?;
         let scene = RenderScene::build(&desc, &RenderOverrides::default());
         let job = RenderJob {
             threads,
@@ -63,62 +64,6 @@ pub fn scenes(dir: &Path, threads: usize, only: Option<&str>) -> Result<String, 
     Ok(out)
 }
 
-/// A unit icosphere subdivided `level` times (20·4^level triangles).
-pub fn icosphere(level: u32) -> Vec<TriVerts> {
-    let t = (1.0 + 5f32.sqrt()) / 2.0;
-    let v = [
-        (-1.0, t, 0.0),
-        (1.0, t, 0.0),
-        (-1.0, -t, 0.0),
-        (1.0, -t, 0.0),
-        (0.0, -1.0, t),
-        (0.0, 1.0, t),
-        (0.0, -1.0, -t),
-        (0.0, 1.0, -t),
-        (t, 0.0, -1.0),
-        (t, 0.0, 1.0),
-        (-t, 0.0, -1.0),
-        (-t, 0.0, 1.0),
-    ]
-    .map(|(x, y, z)| Vec3::new(x, y, z).normalize());
-    let f = [
-        [0, 11, 5],
-        [0, 5, 1],
-        [0, 1, 7],
-        [0, 7, 10],
-        [0, 10, 11],
-        [1, 5, 9],
-        [5, 11, 4],
-        [11, 10, 2],
-        [10, 7, 6],
-        [7, 1, 8],
-        [3, 9, 4],
-        [3, 4, 2],
-        [3, 2, 6],
-        [3, 6, 8],
-        [3, 8, 9],
-        [4, 9, 5],
-        [2, 4, 11],
-        [6, 2, 10],
-        [8, 6, 7],
-        [9, 8, 1],
-    ];
-    let mut tris: Vec<[Vec3; 3]> = f.iter().map(|k| k.map(|i| v[i])).collect();
-    for _ in 0..level {
-        let mut next = Vec::with_capacity(tris.len() * 4);
-        for [a, b, c] in tris {
-            let (ab, bc, ca) = (
-                (a + b).normalize(),
-                (b + c).normalize(),
-                (c + a).normalize(),
-            );
-            next.extend([[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]]);
-        }
-        tris = next;
-    }
-    tris.into_iter().map(TriVerts).collect()
-}
-
 /// kd-tree and wide-BVH build time and memory per triangle, on icospheres of growing size and on
 /// every `.obj` of `models` (if given).
 pub fn build(models: Option<&Path>, threads: usize) -> Result<String, String> {
@@ -130,28 +75,28 @@ pub fn build(models: Option<&Path>, threads: usize) -> Result<String, String> {
         "| mesh | triangles | structure | build s | µs / triangle | nodes | refs / triangle | bytes / triangle (all data traversal reads) |\n|---|---:|---|---:|---:|---:|---:|---:|\n",
     );
     let mut meshes: Vec<(String, Vec<TriVerts>)> = (5..=8)
-        .map(|l| (format!("icosphere-{l}"), icosphere(l)))
+        .map(|l| (format!("icosphere-{l}"), Mesh::icosphere(l).triangles()))
         .collect();
     if let Some(dir) = models {
         for f in files_with_ext(dir, "obj")? {
-            let m = crate::kernel::load_mesh(&f)?;
+            let m = crate::trace::load_mesh(&f)?;
             meshes.push((
                 f.file_name()
                     .unwrap_or_default()
                     .to_string_lossy()
                     .into_owned(),
-                crate::kernel::mesh_triangles(&m),
+                m.triangles(),
             ));
         }
     }
     for (name, tris) in meshes {
         let n = tris.len();
-        let prims = crate::accel::PrimSet {
+        let prims = turboray::accel::PrimSet {
             tris,
             spheres: Vec::new(),
         };
         let t = Instant::now();
-        let tree = pool.install(|| crate::accel::KdTree::build(&prims));
+        let tree = pool.install(|| turboray::accel::KdTree::build(&prims));
         let s = t.elapsed().as_secs_f64();
         let k = tree.stats();
         let mut row = format!(
@@ -163,7 +108,7 @@ pub fn build(models: Option<&Path>, threads: usize) -> Result<String, String> {
         );
         drop(tree);
         let t = Instant::now();
-        let bvh = pool.install(|| crate::accel::bvh8::Bvh8::build(&prims.tris));
+        let bvh = pool.install(|| turboray::accel::bvh8::Bvh8::build(&prims.tris));
         let s = t.elapsed().as_secs_f64();
         let b = bvh.stats();
         row += &format!(
@@ -220,7 +165,7 @@ pub fn studio(dir: &Path, width: u32, height: u32, threads: usize) -> Result<Str
         let (mut pb, mut fp) = (0.0, 0.0);
         for _ in 0..5 {
             let t = Instant::now();
-            let desc = crate::format::load(&f).map_err(|e| e.to_string())?;
+            let desc = turboray::format::load(&f).map_err(|e| e.to_string())?;
             let (d, o) = preview_desc(&desc, &Toggles::default(), width, height);
             let scene = RenderScene::build(&d, &o);
             pb = t.elapsed().as_secs_f64() * 1e3;
@@ -234,10 +179,10 @@ pub fn studio(dir: &Path, width: u32, height: u32, threads: usize) -> Result<Str
             firsts.push(total + watch_median);
         }
         firsts.sort_by(|a, b| a.total_cmp(b));
-        let desc = crate::format::load(&f).map_err(|e| e.to_string())?;
+        let desc = turboray::format::load(&f).map_err(|e| e.to_string())?;
         let (d, o) = preview_desc(&desc, &Toggles::default(), width, height);
         let scene = RenderScene::build(&d, &o);
-        let mut film: Option<crate::film::Film> = None;
+        let mut film: Option<turboray::film::Film> = None;
         let t = Instant::now();
         let mut curve = Vec::new();
         for pass in 0..64u32 {
@@ -287,7 +232,7 @@ pub struct NoiseMeasure {
 /// Renders `desc` twice (seeds `seed + first_seed` and the next) on the pixels whose x and
 /// y are multiples of `stride`, and measures its noise.
 pub fn measure_noise(
-    desc: &crate::scene::SceneDesc,
+    desc: &turboray::scene::SceneDesc,
     first_seed: u64,
     stride: u32,
     threads: usize,
@@ -341,7 +286,7 @@ pub fn noise(
     stride: u32,
     threads: usize,
 ) -> Result<String, String> {
-    let load = |p: &Path| crate::format::load(p).map_err(|e| e.to_string());
+    let load = |p: &Path| turboray::format::load(p).map_err(|e| e.to_string());
     let rdesc = load(reference)?;
     let r = measure_noise(&rdesc, 0, stride, threads)?;
     let mut out = format!(

@@ -1,7 +1,7 @@
 //! The `--stats` JSON of a render (format of the engine issue).
 
-use crate::render::{RenderOutput, RenderScene};
 use serde_json::json;
+use turboray::render::{RenderOutput, RenderScene};
 
 pub fn stats_json(scene: &RenderScene, out: &RenderOutput) -> serde_json::Value {
     let c = &out.counters;

@@ -50,7 +50,7 @@ enum Command {
         threads: usize,
         /// The structure searched: the wide BVH (fastest) or the renderer's kd-tree.
         #[arg(long, value_enum, default_value = "bvh8")]
-        accel: turboray::kernel::KernelAccel,
+        accel: turboray_cli::trace::KernelAccel,
         /// Timed passes: with K > 1, one untimed warm-up pass, then K timed, the median
         /// reported (how the Embree side-by-side script times Embree).
         #[arg(long, default_value_t = 1)]
@@ -63,9 +63,9 @@ enum Command {
         /// With --repeat K > 1: time the K passes again (after a pause, at most --retries
         /// times) when the process got less CPU than this fraction of wall time × threads,
         /// and report the attempt with the most CPU, as the Embree script does.
-        #[arg(long, default_value_t = turboray::kernel::Timing::default().min_util)]
+        #[arg(long, default_value_t = turboray_cli::trace::Timing::default().min_util)]
         min_util: f64,
-        #[arg(long, default_value_t = turboray::kernel::Timing::default().retries)]
+        #[arg(long, default_value_t = turboray_cli::trace::Timing::default().retries)]
         retries: usize,
     },
     /// The terminal render studio: live preview of a RAY file, effect hotkeys, a render queue.
@@ -220,7 +220,7 @@ fn run_render(
     }
     turboray::film::output::save(&out.film, output).map_err(other)?;
     if let Some(path) = stats {
-        let json = turboray::report::stats_json(&scene, &out);
+        let json = turboray_cli::stats::stats_json(&scene, &out);
         let text = serde_json::to_string_pretty(&json).map_err(|e| other(e.to_string()))?;
         turboray::film::output::write_atomic(path, text.as_bytes())
             .map_err(|e| other(format!("cannot write {}: {e}", path.display())))?;
@@ -248,18 +248,18 @@ fn run_render(
 struct TraceOptions {
     occlusion: bool,
     threads: usize,
-    accel: turboray::kernel::KernelAccel,
-    timing: turboray::kernel::Timing,
+    accel: turboray_cli::trace::KernelAccel,
+    timing: turboray_cli::trace::Timing,
 }
 
 fn run_trace(mesh: &Path, rays: &Path, output: &Path, o: TraceOptions) -> Result<(), Failure> {
-    let m = turboray::kernel::load_mesh(mesh).map_err(bad_input)?;
+    let m = turboray_cli::trace::load_mesh(mesh).map_err(bad_input)?;
     let bytes = std::fs::read(rays)
         .map_err(|e| bad_input(format!("{}: cannot read: {e}", rays.display())))?;
-    let batch = turboray::kernel::decode_rays(&bytes)
+    let batch = turboray_cli::trace::decode_rays(&bytes)
         .map_err(|e| bad_input(format!("{}: {e}", rays.display())))?;
-    let report = turboray::kernel::run(
-        turboray::kernel::mesh_triangles(&m),
+    let report = turboray_cli::trace::run(
+        m.triangles(),
         &batch,
         o.occlusion,
         o.threads,
@@ -311,7 +311,7 @@ fn main() -> ExitCode {
                 occlusion: *occlusion,
                 threads: *threads,
                 accel: *accel,
-                timing: turboray::kernel::Timing {
+                timing: turboray_cli::trace::Timing {
                     repeat: *repeat,
                     pin: !*no_pin,
                     min_util: *min_util,
@@ -327,15 +327,15 @@ fn main() -> ExitCode {
         } => {
             let color = match color.as_str() {
                 "auto" => None,
-                "truecolor" | "24bit" => Some(turboray::studio::preview::ColorMode::TrueColor),
-                "256" => Some(turboray::studio::preview::ColorMode::Ansi256),
+                "truecolor" | "24bit" => Some(turboray_cli::studio::preview::ColorMode::TrueColor),
+                "256" => Some(turboray_cli::studio::preview::ColorMode::Ansi256),
                 other => {
                     return Err(bad_input(format!(
                         "--color {other}: use auto, truecolor or 256"
                     )))
                 }
             };
-            turboray::studio::run(turboray::studio::StudioOptions {
+            turboray_cli::studio::run(turboray_cli::studio::StudioOptions {
                 scene: scene.clone(),
                 out_dir: out_dir.clone(),
                 color,
@@ -346,24 +346,24 @@ fn main() -> ExitCode {
         Command::Bench { what } => {
             let table = match what {
                 BenchWhat::Scenes { dir, threads, only } => {
-                    turboray::bench::scenes(dir, *threads, only.as_deref()).map_err(bad_input)
+                    turboray_cli::bench::scenes(dir, *threads, only.as_deref()).map_err(bad_input)
                 }
                 BenchWhat::Build { models, threads } => {
-                    turboray::bench::build(models.as_deref(), *threads).map_err(bad_input)
+                    turboray_cli::bench::build(models.as_deref(), *threads).map_err(bad_input)
                 }
                 BenchWhat::Noise {
                     reference,
                     candidates,
                     stride,
                     threads,
-                } => turboray::bench::noise(reference, candidates, *stride, *threads)
+                } => turboray_cli::bench::noise(reference, candidates, *stride, *threads)
                     .map_err(bad_input),
                 BenchWhat::Studio {
                     dir,
                     width,
                     height,
                     threads,
-                } => turboray::bench::studio(dir, *width, *height, *threads).map_err(bad_input),
+                } => turboray_cli::bench::studio(dir, *width, *height, *threads).map_err(bad_input),
             };
             table.map(|t| print!("{t}"))
         }

@@ -51,7 +51,7 @@ impl Loader {
             return false;
         }
         self.last = Some(fp);
-        match crate::format::load(&app.scene_path) {
+        match turboray::format::load(&app.scene_path) {
             Ok(desc) => {
                 let mut files = vec![app.scene_path.clone()];
                 files.extend(desc.referenced_files());

@@ -1,8 +1,8 @@
 //! Effect switches of the studio. They change a copy of the scene description, never the
 //! file; an effect the file does not use cannot be switched on.
 
-use crate::render::RenderOverrides;
-use crate::scene::SceneDesc;
+use turboray::render::RenderOverrides;
+use turboray::scene::SceneDesc;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Effect {
