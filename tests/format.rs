@@ -4,6 +4,7 @@
 use glam::Vec3;
 use std::path::Path;
 use turboray::format::{parse_str, LoadError};
+use turboray::sampling::SamplerKind;
 use turboray::scene::*;
 
 const MATS: &str =

@@ -6,7 +6,7 @@ use glam::Vec3;
 use std::path::Path;
 use turboray::accel::{PrimSet, StaticGeometry};
 use turboray::geometry::{Ray, RayPrecomp, TriVerts};
-use turboray::render::{render, RenderJob, RenderOverrides, RenderScene};
+use turboray::render::{render, RenderJob, RenderOptions, RenderScene};
 
 fn tri_xml(t: &TriVerts, mat: &str) -> String {
     let v = |p: Vec3| format!(r#"<Vertex x="{}" y="{}" z="{}"/>"#, p.x, p.y, p.z);
@@ -360,9 +360,9 @@ fn no_nan_reaches_the_film_in_any_bundled_scene() {
         desc.render.height = 48;
         let scene = RenderScene::build(
             &desc,
-            &RenderOverrides {
+            &RenderOptions {
                 sample_cap: Some(2),
-                ..RenderOverrides::default()
+                ..RenderOptions::default()
             },
         );
         let out = render(

@@ -6,8 +6,8 @@ use common::*;
 use glam::Vec3;
 use turboray::render::integrator::perturb;
 use turboray::sampling::warp::ShutterCurve;
+use turboray::sampling::SamplerKind;
 use turboray::sampling::{unit, Pattern};
-use turboray::scene::SamplerKind;
 
 /// Quadrature over the unit disc in polar coordinates (midpoint rule, f64).
 fn disc_integral(f: impl Fn(f64, f64) -> f64, n: usize) -> f64 {

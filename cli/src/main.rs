@@ -4,7 +4,7 @@ use clap::{Parser, Subcommand};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
-use turboray::render::{self, RenderJob, RenderOverrides, RenderScene};
+use turboray::render::{self, RenderJob, RenderOptions, RenderScene};
 
 #[derive(Parser)]
 #[command(
@@ -191,7 +191,7 @@ fn run_render(
     if let Some(t) = threads {
         desc.render.threads = t;
     }
-    let scene = RenderScene::build(&desc, &RenderOverrides::default());
+    let scene = RenderScene::build(&desc, &RenderOptions::default());
     let bar = (!quiet && std::io::IsTerminal::is_terminal(&std::io::stderr())).then(|| {
         let b = indicatif::ProgressBar::new(1);
         b.set_style(

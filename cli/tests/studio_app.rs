@@ -66,7 +66,7 @@ fn toggles_change_a_copy_of_the_description() {
     let mut t = Toggles::default();
     let (same, o) = t.apply(&desc);
     assert_eq!(same, desc);
-    assert_eq!(o, turboray::render::RenderOverrides::default());
+    assert_eq!(o, turboray::render::RenderOptions::default());
     for e in [
         Effect::Antialiasing,
         Effect::MotionMask,

@@ -5,6 +5,7 @@
 pub mod error;
 pub mod xml;
 
+use crate::sampling::SamplerKind;
 use crate::scene::transform::Transform;
 use crate::scene::*;
 pub use error::LoadError;

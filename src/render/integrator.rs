@@ -8,8 +8,9 @@ use super::world::{HitKind, Interaction, RenderScene};
 use crate::geometry::robust::offset_ray_origin;
 use crate::geometry::Ray;
 use crate::sampling::warp::orthonormal_basis;
+use crate::sampling::SamplerKind;
 use crate::sampling::{hash2, unit, Pattern};
-use crate::scene::{Color, Lobe, MaterialDesc, SamplerKind, TextureDesc};
+use crate::scene::{Color, Lobe, MaterialDesc, TextureDesc};
 use glam::Vec3;
 
 const TAG_LIGHT: u64 = 0x4c49_4748;

@@ -11,14 +11,14 @@ pub mod world;
 
 use crate::film::{Film, PixelAccumulator};
 use crate::sampling::warp::concentric_disc;
+use crate::sampling::SamplerKind;
 use crate::sampling::{hash2, Pattern};
-use crate::scene::SamplerKind;
 pub use counters::Counters;
 use integrator::Tracer;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 use std::time::Instant;
-pub use world::{RenderOverrides, RenderScene};
+pub use world::{RenderOptions, RenderScene};
 
 pub const TILE: u32 = 32;
 

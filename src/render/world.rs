@@ -290,18 +290,19 @@ pub struct RenderScene {
     pub build_s: f64,
 }
 
-/// Studio-only switches that the format cannot express.
+/// How a render departs from its file in ways the format cannot express (the studio's
+/// toggles and quick passes; the default changes nothing).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct RenderOverrides {
+pub struct RenderOptions {
     /// false: area lights cast one shadow ray to their centre.
     pub soft_shadows: bool,
     /// Cap on every effect's sample count (the studio's quick first frames).
     pub sample_cap: Option<u32>,
 }
 
-impl Default for RenderOverrides {
+impl Default for RenderOptions {
     fn default() -> Self {
-        RenderOverrides {
+        RenderOptions {
             soft_shadows: true,
             sample_cap: None,
         }
@@ -376,10 +377,10 @@ fn cap(samples: u32, cap: Option<u32>) -> u32 {
 
 impl RenderScene {
     /// Builds the render-time scene. Never fails on a parsed description.
-    pub fn build(desc: &SceneDesc, overrides: &RenderOverrides) -> RenderScene {
+    pub fn build(desc: &SceneDesc, options: &RenderOptions) -> RenderScene {
         let t0 = std::time::Instant::now();
         let mut settings = desc.render.clone();
-        let c = overrides.sample_cap;
+        let c = options.sample_cap;
         settings.samples = cap(settings.samples, c);
         if let Some(d) = &mut settings.depth_of_field {
             d.samples = cap(d.samples, c);
@@ -498,7 +499,7 @@ impl RenderScene {
             lights,
             shutter,
             static_time,
-            soft_shadows: overrides.soft_shadows,
+            soft_shadows: options.soft_shadows,
             aa_samples: cap(16, c),
             distributed,
             dropped_triangles: dropped,

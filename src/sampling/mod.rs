@@ -5,7 +5,25 @@
 
 pub mod warp;
 
-use crate::scene::SamplerKind;
+/// How the sample points of every effect are drawn (the `Render` element's `sampler`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SamplerKind {
+    Random,
+    Stratified,
+    Sobol,
+}
+
+impl SamplerKind {
+    pub const NAMES: [&'static str; 3] = ["random", "stratified", "sobol"];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            SamplerKind::Random => "random",
+            SamplerKind::Stratified => "stratified",
+            SamplerKind::Sobol => "sobol",
+        }
+    }
+}
 
 /// A 64-bit mixer (splitmix64 finaliser).
 #[inline]

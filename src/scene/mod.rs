@@ -4,6 +4,7 @@
 pub mod mesh;
 pub mod transform;
 
+use crate::sampling::SamplerKind;
 use glam::Vec3;
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -220,25 +221,6 @@ pub struct MotionBlurDesc {
 pub struct SoftShadowsDesc {
     pub prediction: f32,
     pub loc: Loc,
-}
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum SamplerKind {
-    Random,
-    Stratified,
-    Sobol,
-}
-
-impl SamplerKind {
-    pub const NAMES: [&'static str; 3] = ["random", "stratified", "sobol"];
-
-    pub fn name(self) -> &'static str {
-        match self {
-            SamplerKind::Random => "random",
-            SamplerKind::Stratified => "stratified",
-            SamplerKind::Sobol => "sobol",
-        }
-    }
 }
 
 #[derive(Clone, Debug, PartialEq)]

@@ -2,7 +2,7 @@
 #![allow(dead_code)]
 
 use std::path::Path;
-use turboray::render::{self, RenderJob, RenderOutput, RenderOverrides, RenderScene};
+use turboray::render::{self, RenderJob, RenderOptions, RenderOutput, RenderScene};
 use turboray::scene::SceneDesc;
 
 pub fn parse(text: &str) -> SceneDesc {
@@ -10,7 +10,7 @@ pub fn parse(text: &str) -> SceneDesc {
 }
 
 pub fn render_desc(desc: &SceneDesc, threads: usize) -> (RenderScene, RenderOutput) {
-    let scene = RenderScene::build(desc, &RenderOverrides::default());
+    let scene = RenderScene::build(desc, &RenderOptions::default());
     let job = RenderJob {
         threads,
         ..RenderJob::default()

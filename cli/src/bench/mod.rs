@@ -5,7 +5,7 @@ use glam::Vec3;
 use std::path::Path;
 use std::time::Instant;
 use turboray::geometry::TriVerts;
-use turboray::render::{self, RenderJob, RenderOverrides, RenderScene};
+use turboray::render::{self, RenderJob, RenderOptions, RenderScene};
 use turboray::scene::Mesh;
 
 /// The files of `dir` with extension `ext`, sorted.
@@ -35,7 +35,7 @@ pub fn scenes(dir: &Path, threads: usize, only: Option<&str>) -> Result<String, 
     );
     for f in files {
         let desc = turboray::format::load(&f).map_err(|e| e.to_string())?;
-        let scene = RenderScene::build(&desc, &RenderOverrides::default());
+        let scene = RenderScene::build(&desc, &RenderOptions::default());
         let job = RenderJob {
             threads,
             ..RenderJob::default()
@@ -242,7 +242,7 @@ pub fn measure_noise(
     for k in 0..2u64 {
         let mut d = desc.clone();
         d.render.seed = desc.render.seed.wrapping_add(first_seed + k);
-        let scene = RenderScene::build(&d, &RenderOverrides::default());
+        let scene = RenderScene::build(&d, &RenderOptions::default());
         let job = RenderJob {
             threads,
             pixel_stride: stride,
@@ -318,7 +318,7 @@ pub fn noise(
                 c.display()
             ));
         }
-        let scene = RenderScene::build(&desc, &RenderOverrides::default());
+        let scene = RenderScene::build(&desc, &RenderOptions::default());
         let full = render::render(
             &scene,
             &RenderJob {

@@ -1,7 +1,7 @@
 //! Effect switches of the studio. They change a copy of the scene description, never the
 //! file; an effect the file does not use cannot be switched on.
 
-use turboray::render::RenderOverrides;
+use turboray::render::RenderOptions;
 use turboray::scene::SceneDesc;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -117,9 +117,9 @@ impl Toggles {
     }
 
     /// The description as rendered with these switches, and the overrides it needs.
-    pub fn apply(&self, desc: &SceneDesc) -> (SceneDesc, RenderOverrides) {
+    pub fn apply(&self, desc: &SceneDesc) -> (SceneDesc, RenderOptions) {
         let mut d = desc.clone();
-        let mut o = RenderOverrides::default();
+        let mut o = RenderOptions::default();
         let r = &mut d.render;
         if !self.is_on(Effect::Antialiasing) {
             r.aa = false;

@@ -10,7 +10,7 @@ use std::sync::mpsc::{Receiver, Sender};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 use turboray::film::Film;
-use turboray::render::{self, Counters, RenderJob, RenderOverrides, RenderScene};
+use turboray::render::{self, Counters, RenderJob, RenderOptions, RenderScene};
 use turboray::scene::SceneDesc;
 
 /// A preview to render: the toggled description at the preview's size.
@@ -47,7 +47,7 @@ pub fn preview_desc(
     toggles: &Toggles,
     width: u32,
     height: u32,
-) -> (SceneDesc, RenderOverrides) {
+) -> (SceneDesc, RenderOptions) {
     let (mut d, mut o) = toggles.apply(desc);
     d.render.width = width.max(1);
     d.render.height = height.max(1);
@@ -80,8 +80,8 @@ pub fn preview_loop(
         }
         let gen = req.generation;
         let stale = || current.load(Ordering::Relaxed) != gen;
-        let (desc, overrides) = preview_desc(&req.desc, &req.toggles, req.width, req.height);
-        let scene = RenderScene::build(&desc, &overrides);
+        let (desc, options) = preview_desc(&req.desc, &req.toggles, req.width, req.height);
+        let scene = RenderScene::build(&desc, &options);
         let mut film: Option<Film> = None;
         let mut counters = Counters::default();
         let mut render_s = 0.0;
@@ -193,8 +193,8 @@ pub fn job_loop(
 
 fn run_job(job: &JobRequest, events: &Sender<WorkerEvent>) -> JobState {
     let start = Instant::now();
-    let (desc, overrides) = job.toggles.apply(&job.desc);
-    let scene = RenderScene::build(&desc, &overrides);
+    let (desc, options) = job.toggles.apply(&job.desc);
+    let scene = RenderScene::build(&desc, &options);
     let last = std::sync::Mutex::new(Instant::now() - Duration::from_secs(1));
     let progress = |done: usize, all: usize| {
         let mut l = last.lock().unwrap_or_else(|e| e.into_inner());
