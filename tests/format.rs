@@ -1,9 +1,12 @@
-//! The RAY format: every element parses to the right data, every error kind is refused
-//! with the right line and column.
+//! The RAY format: every element parses to the right data; every rule of the schema is
+//! checked on every element of a document that uses them all (each error kind at its
+//! line and column); the parser reads no files, the loader does.
 
 use glam::Vec3;
 use std::path::Path;
-use turboray::format::{parse_str, LoadError};
+use turboray::format::schema::{self, AttrDefault, ElementSpec, Kind, Range};
+use turboray::format::xml::{parse_tree, Element};
+use turboray::format::{parse_str, ErrorKind, LoadError};
 use turboray::sampling::SamplerKind;
 use turboray::scene::*;
 
@@ -18,26 +21,30 @@ fn ok(text: &str) -> SceneDesc {
     parse_str(Path::new("t.ray"), text).unwrap_or_else(|e| panic!("{e}"))
 }
 
+/// Parsed and its files read (models and textures relative to the test's folder).
 fn err(text: &str) -> LoadError {
-    parse_str(Path::new("t.ray"), text).expect_err("should be refused")
+    turboray::format::load_str(Path::new("t.ray"), text).expect_err("should be refused")
 }
 
-/// The error must be at (line, col) and mention `needle`.
-fn assert_err(text: &str, line: usize, col: usize, needle: &str) {
-    let e = err(text);
-    assert_eq!(e.line_col(), Some((line, col)), "{e}");
-    assert!(e.message().contains(needle), "`{needle}` not in: {e}");
-    assert!(
-        e.to_string().starts_with(&format!("t.ray:{line}:{col}: ")),
-        "{e}"
-    );
+/// Refused at (line, col) with an error of the given kind, and shown as `t.ray:LINE:COL: `.
+macro_rules! refused {
+    ($text:expr, ($line:expr, $col:expr), $pat:pat $(if $guard:expr)?) => {{
+        let e = err(&$text);
+        assert_eq!(e.line_col(), Some(($line, $col)), "{e}");
+        assert!(matches!(e.kind(), $pat $(if $guard)?), "unexpected kind: {e:?}");
+        assert!(
+            e.to_string().starts_with(&format!("t.ray:{}:{}: ", $line, $col)),
+            "{e}"
+        );
+        e
+    }};
 }
 
 const RENDER: &str = r#"<Render width="8" height="6"/>"#;
 
-#[test]
-fn full_example_parses_every_element() {
-    let text = r#"<?xml version="1.0"?>
+/// A document that uses every element of the schema (the format page's example, with a
+/// texture and a model, which the parser only refers to).
+const FULL: &str = r#"<?xml version="1.0"?>
 <TurboRAY>
   <Materials>
     <Material name="ball">
@@ -49,6 +56,7 @@ fn full_example_parses_every_element() {
       <Checker scale="4"><Color r="1" g="0" b="0"/><Color r="0" g="0" b="1"/></Checker>
     </Material>
     <Material name="plain"/>
+    <Material name="textured"><Diffuse r="1" g="1" b="1"/><Texture file="felt.png"/></Material>
   </Materials>
   <Scene>
     <Sphere radius="5.3" material="ball"> <Translate x="86.3" y="5" z="9"/> <Scale s="2"/> </Sphere>
@@ -65,6 +73,7 @@ fn full_example_parses_every_element() {
       <Vertex x="10"  y="100" z="10"/>  <Vertex x="-10" y="100" z="10"/>
       <Color r="1" g="1" b="1"/>
     </RectangleLight>
+    <Model file="room.obj" material="plain"> <RotateY angle="90"/> </Model>
     <Sphere radius="2.85" material="ball">
       <Motion>
         <Key time="0.0"> <Translate x="0"  y="2.85" z="0"/> </Key>
@@ -84,8 +93,12 @@ fn full_example_parses_every_element() {
     <SoftShadows prediction="0.5"/>
   </Render>
 </TurboRAY>"#;
+
+#[test]
+fn full_example_parses_every_element() {
+    let text = FULL;
     let d = ok(text);
-    assert_eq!(d.materials.len(), 2);
+    assert_eq!(d.materials.len(), 3);
     let m = &d.materials[0];
     assert_eq!(m.name, "ball");
     assert_eq!(m.ambient, Vec3::splat(0.2));
@@ -112,7 +125,7 @@ fn full_example_parses_every_element() {
         ),
         (32.0, 1, 1.0, 1.0)
     );
-    assert_eq!(d.shapes.len(), 3);
+    assert_eq!(d.shapes.len(), 4);
     assert!(matches!(d.shapes[0].kind, ShapeKind::Sphere { radius } if radius == 5.3));
     assert_eq!(
         d.shapes[0].transforms,
@@ -132,7 +145,19 @@ fn full_example_parses_every_element() {
     }
     assert_eq!(d.shapes[1].transforms.len(), 3);
     assert_eq!(d.shapes[1].material, 1);
-    let keys = d.shapes[2].motion.as_ref().unwrap();
+    match &d.shapes[2].kind {
+        ShapeKind::Model { file, mesh } => {
+            assert_eq!(file.written, "room.obj");
+            assert_eq!(file.path, Path::new("room.obj"));
+            assert!(mesh.is_none(), "the parser reads no files");
+        }
+        k => panic!("{k:?}"),
+    }
+    assert!(
+        matches!(&d.materials[2].texture, Some(TextureDesc::Image { file, image: None }) if file.written == "felt.png")
+    );
+    assert!(!d.assets_loaded());
+    let keys = d.shapes[3].motion.as_ref().unwrap();
     assert_eq!(keys.len(), 3);
     assert_eq!(keys[2].transforms[1], Transform::RotateY(40.0));
     assert_eq!(d.lights.len(), 3);
@@ -209,156 +234,443 @@ fn sections_in_any_order() {
     assert_eq!(ok(&t).render.width, 8);
 }
 
+// ---- every rule of the schema, on every element of FULL -------------------------------
+
+/// One element of `FULL`: where it starts and ends, its spec (found through its
+/// parent's), its attributes (name, position) and children (name, start, end).
+struct Occurrence {
+    pos: usize,
+    end: usize,
+    spec: &'static ElementSpec,
+    attrs: Vec<(String, usize)>,
+    kids: Vec<(String, usize, usize)>,
+}
+
+/// Every element of `FULL`, in document order.
+fn occurrences() -> Vec<Occurrence> {
+    fn walk(e: &Element, spec: &'static ElementSpec, out: &mut Vec<Occurrence>) {
+        out.push(Occurrence {
+            pos: e.pos,
+            end: e.end,
+            spec,
+            attrs: e
+                .attrs
+                .iter()
+                .map(|a| (a.name.to_string(), a.pos))
+                .collect(),
+            kids: e
+                .children
+                .iter()
+                .map(|c| (c.name.to_string(), c.pos, c.end))
+                .collect(),
+        });
+        for c in &e.children {
+            let cs = spec
+                .child(c.name)
+                .unwrap_or_else(|| panic!("<{}> in <{}>", c.name, e.name));
+            walk(c, cs.element, out);
+        }
+    }
+    let src = turboray::format::error::SourceText {
+        path: "t.ray".into(),
+        text: FULL.to_string(),
+    };
+    let root = parse_tree(&src).unwrap();
+    let mut out = Vec::new();
+    walk(&root, &schema::TURBORAY, &mut out);
+    out
+}
+
+fn line_col(text: &str, pos: usize) -> (usize, usize) {
+    let before = &text[..pos];
+    let line = before.matches('\n').count() + 1;
+    let start = before.rfind('\n').map_or(0, |i| i + 1);
+    (line, before[start..].chars().count() + 1)
+}
+
+/// Byte range of the value of the attribute whose name starts at `pos`.
+fn value_range(pos: usize) -> (usize, usize) {
+    let q = pos + FULL[pos..].find('"').unwrap() + 1;
+    (q, q + FULL[q..].find('"').unwrap())
+}
+
+fn with_value(pos: usize, value: &str) -> String {
+    let (a, b) = value_range(pos);
+    format!("{}{value}{}", &FULL[..a], &FULL[b..])
+}
+
+fn without_attr(pos: usize) -> String {
+    let (_, b) = value_range(pos);
+    // Also the whitespace before the name.
+    let a = FULL[..pos].trim_end().len();
+    format!("{}{}", &FULL[..a], &FULL[b + 1..])
+}
+
+/// Values outside an attribute's kind, each with the error kind it must give.
+fn bad_values(kind: Kind) -> Vec<(String, &'static str)> {
+    let mut v = vec![];
+    match kind {
+        Kind::Number(r) => {
+            v.push(("nan".to_string(), "number"));
+            v.push(("1e999".to_string(), "number"));
+            let outside = match r {
+                Range::Any => vec![],
+                Range::Positive => vec![0.0, -1.0],
+                Range::NonNegative => vec![-0.5],
+                Range::Open(a, b) => vec![a, b],
+                Range::LeftOpen(a, b) => vec![a, b + 0.5],
+                Range::Closed(a, b) => vec![a - 0.1, b + 0.1],
+            };
+            v.extend(outside.into_iter().map(|x| (x.to_string(), "range")));
+        }
+        Kind::Whole { lo, hi } => {
+            v.push(("2.5".to_string(), "whole"));
+            v.push(("-1".to_string(), "whole"));
+            if lo > 0 {
+                v.push(((lo - 1).to_string(), "range"));
+            }
+            if hi < u64::MAX {
+                v.push(((hi + 1).to_string(), "range"));
+            }
+        }
+        Kind::Flag => v.push(("2".to_string(), "range")),
+        Kind::Choice(_) => v.push(("halton".to_string(), "choice")),
+        Kind::Text => v.push((String::new(), "empty")),
+    }
+    v
+}
+
+#[test]
+fn the_full_example_uses_every_element_of_the_schema() {
+    let seen: Vec<&ElementSpec> = occurrences().iter().map(|o| o.spec).collect();
+    for e in schema::all_elements() {
+        assert!(
+            seen.iter().any(|s| std::ptr::eq(*s, e)),
+            "<{}> is not in FULL",
+            e.name
+        );
+    }
+}
+
+#[test]
+fn every_attribute_value_outside_its_kind_is_refused_where_it_is_written() {
+    let mut checked = 0;
+    for Occurrence { spec, attrs, .. } in occurrences() {
+        for (name, pos) in attrs {
+            let a = spec.attr(&name).unwrap();
+            for (value, want) in bad_values(a.kind) {
+                let text = with_value(pos, &value);
+                let Err(e) = parse_str(Path::new("t.ray"), &text) else {
+                    panic!("`{name}`=\"{value}\" of <{}> accepted", spec.name);
+                };
+                let (line, col) = line_col(&text, pos);
+                assert_eq!(e.line_col(), Some((line, col)), "{e}");
+                let kind_ok = match (want, e.kind()) {
+                    ("number", ErrorKind::NotANumber { attr, .. })
+                    | ("whole", ErrorKind::NotWhole { attr, .. })
+                    | ("range", ErrorKind::OutOfRange { attr, .. })
+                    | ("choice", ErrorKind::UnknownChoice { attr, .. })
+                    | ("empty", ErrorKind::Empty { attr, .. }) => *attr == name,
+                    _ => false,
+                };
+                assert!(kind_ok, "`{name}`=\"{value}\" of <{}>: {e:?}", spec.name);
+                checked += 1;
+            }
+        }
+    }
+    assert!(checked > 150, "{checked}");
+}
+
+#[test]
+fn every_unknown_attribute_and_child_is_refused_with_the_nearest_name() {
+    for Occurrence {
+        pos,
+        end,
+        spec,
+        kids,
+        ..
+    } in occurrences()
+    {
+        let name_end = pos + 1 + spec.name.len();
+        // An attribute close to the first declared one, or any name when none is declared.
+        let (bad, near) = match spec.attrs.first() {
+            Some(a) => (format!("{}q", a.name), Some(a.name.to_string())),
+            None => ("qq".to_string(), None),
+        };
+        let text = format!("{} {bad}=\"1\"{}", &FULL[..name_end], &FULL[name_end..]);
+        let e = parse_str(Path::new("t.ray"), &text).unwrap_err();
+        assert_eq!(e.line_col(), Some(line_col(&text, name_end + 1)), "{e}");
+        assert!(
+            matches!(e.kind(), ErrorKind::UnknownAttribute { name, nearest, .. } if *name == bad && *nearest == near),
+            "{e:?}"
+        );
+        // An unknown child, as the first child (an empty element gets a body).
+        let (text, at) = match kids.first() {
+            Some((_, cpos, _)) => (format!("{}<Qqq/>{}", &FULL[..*cpos], &FULL[*cpos..]), *cpos),
+            None if FULL[..end].ends_with("/>") => {
+                let open = end - 2;
+                (
+                    format!("{}><Qqq/></{}>{}", &FULL[..open], spec.name, &FULL[end..]),
+                    open + 1,
+                )
+            }
+            None => {
+                let close = pos + FULL[pos..end].rfind("</").unwrap();
+                (format!("{}<Qqq/>{}", &FULL[..close], &FULL[close..]), close)
+            }
+        };
+        let e = parse_str(Path::new("t.ray"), &text).unwrap_err();
+        assert_eq!(
+            e.line_col(),
+            Some(line_col(&text, at)),
+            "<{}>: {e}",
+            spec.name
+        );
+        assert!(
+            matches!(e.kind(), ErrorKind::UnknownElement { name, parent, nearest }
+                if name == "Qqq" && parent == spec.name && nearest.is_some() != spec.children.is_empty()),
+            "{e:?}"
+        );
+    }
+}
+
+#[test]
+fn every_required_attribute_and_counted_child_is_enforced() {
+    for Occurrence {
+        pos,
+        spec,
+        attrs,
+        kids,
+        ..
+    } in occurrences()
+    {
+        for (name, apos) in &attrs {
+            if spec.attr(name).unwrap().default != AttrDefault::Required {
+                continue;
+            }
+            let text = without_attr(*apos);
+            let e = parse_str(Path::new("t.ray"), &text).unwrap_err();
+            assert_eq!(e.line_col(), Some(line_col(&text, pos)), "{e}");
+            assert!(
+                matches!(e.kind(), ErrorKind::MissingAttribute { element, attr } if element == spec.name && attr == name),
+                "{e:?}"
+            );
+        }
+        for cs in spec.children {
+            let mine: Vec<_> = kids.iter().filter(|k| k.0 == cs.element.name).collect();
+            // One too many of a child allowed once: refused at the second.
+            if cs.max == Some(1) {
+                if let Some((_, a, b)) = mine.first() {
+                    let text = format!("{}{}{}", &FULL[..*b], &FULL[*a..*b], &FULL[*b..]);
+                    let e = parse_str(Path::new("t.ray"), &text).unwrap_err();
+                    assert_eq!(e.line_col(), Some(line_col(&text, *b)), "{e}");
+                    assert!(matches!(e.kind(), ErrorKind::TooMany { .. }), "{e:?}");
+                }
+            }
+            // One fewer than the least of a required child: refused at the parent.
+            if cs.min > 0 {
+                let keep = cs.min as usize - 1;
+                let mut text = FULL.to_string();
+                for (_, a, b) in mine[keep..].iter().rev() {
+                    text.replace_range(*a..*b, "");
+                }
+                let e = parse_str(Path::new("t.ray"), &text).unwrap_err();
+                assert_eq!(e.line_col(), Some(line_col(&text, pos)), "{e}");
+                let counted =
+                    matches!(e.kind(), ErrorKind::WrongCount { found, .. } if *found == keep);
+                let missing = matches!(e.kind(), ErrorKind::MissingChild { child, .. } if child == cs.element.name);
+                assert!(counted || missing, "{e:?}");
+            }
+        }
+    }
+}
+
+/// The description with every recorded position cleared (edits move later columns).
+fn without_locs(mut d: SceneDesc) -> SceneDesc {
+    let z = Loc::default();
+    for m in &mut d.materials {
+        m.loc = z;
+        if let Some(TextureDesc::Image { file, .. }) = &mut m.texture {
+            file.loc = z;
+        }
+    }
+    for s in &mut d.shapes {
+        s.loc = z;
+        if let ShapeKind::Model { file, .. } = &mut s.kind {
+            file.loc = z;
+        }
+    }
+    for l in &mut d.lights {
+        l.loc = z;
+    }
+    let r = &mut d.render;
+    r.loc = z;
+    r.camera.loc = z;
+    if let Some(x) = &mut r.depth_of_field {
+        x.loc = z;
+    }
+    if let Some(x) = &mut r.motion_blur {
+        x.loc = z;
+    }
+    if let Some(x) = &mut r.soft_shadows {
+        x.loc = z;
+    }
+    d
+}
+
+#[test]
+fn every_absent_attribute_takes_the_schemas_default() {
+    let mut checked = 0;
+    for Occurrence { spec, attrs, .. } in occurrences() {
+        for (name, pos) in attrs {
+            let written = match spec.attr(&name).unwrap().default {
+                AttrDefault::Number(v) => v.to_string(),
+                AttrDefault::Whole(v) => v.to_string(),
+                AttrDefault::Flag(v) => (v as u8).to_string(),
+                AttrDefault::Word(w) => w.to_string(),
+                AttrDefault::Required | AttrDefault::Optional => continue,
+            };
+            // (Where the default breaks a rule across attributes, both are refused alike.)
+            let parse = |t: &str| {
+                parse_str(Path::new("t.ray"), t)
+                    .map(without_locs)
+                    .map_err(|e| e.kind().clone())
+            };
+            let absent = parse(&without_attr(pos));
+            let explicit = parse(&with_value(pos, &written));
+            assert_eq!(absent, explicit, "`{name}` of <{}>", spec.name);
+            checked += 1;
+        }
+    }
+    assert!(checked > 30, "{checked}");
+}
+
+#[test]
+fn the_generated_reference_lists_every_attribute_and_default() {
+    let r = schema::reference();
+    for e in schema::all_elements() {
+        assert!(r.contains(&format!("### `<{}>`", e.name)));
+        for a in e.attrs {
+            assert!(r.contains(&format!("| `{}` |", a.name)));
+        }
+    }
+    assert!(r.contains("| `depth` | whole number 0–64 | 5 |"), "{r}");
+    assert!(r.contains("| `sampler` | random \\| stratified \\| sobol | stratified |"));
+}
+
+// ---- rules beyond the table ------------------------------------------------------------
+
 #[test]
 fn malformed_xml_is_refused_with_position() {
-    assert_err("<TurboRAY>\n  <Scene>\n</TurboRAY>", 3, 1, "malformed XML");
-    assert_err("<TurboRAY>\n  <Materials>\n", 2, 3, "never closed");
-    assert_err("<TurboRAY a=\"1\" a=\"2\"/>", 1, 1, "malformed XML");
-    assert_err("", 1, 1, "empty");
-}
-
-#[test]
-fn unknown_element_names_the_nearest() {
-    let t = doc(r#"<Sphree radius="1" material="m"/>"#, RENDER);
-    assert_err(
-        &t,
-        4,
-        1,
-        "unknown element <Sphree> in <Scene> (did you mean <Sphere>?)",
+    refused!("<TurboRAY>\n  <Scene>\n</TurboRAY>", (3, 1), ErrorKind::Xml(m) if m.contains("malformed XML"));
+    refused!("<TurboRAY>\n  <Materials>\n", (2, 3), ErrorKind::Xml(m) if m.contains("never closed"));
+    refused!("<TurboRAY a=\"1\" a=\"2\"/>", (1, 1), ErrorKind::Xml(_));
+    refused!("", (1, 1), ErrorKind::Xml(m) if m.contains("empty"));
+    refused!(
+        "<TurboRay/>",
+        (1, 1),
+        ErrorKind::WrongRoot { close: true, .. }
     );
-    let t = doc("", r#"<Render width="8" height="6"><Camra/></Render>"#);
-    assert_err(&t, 6, 30, "did you mean <Camera>?");
-    assert_err("<TurboRay/>", 1, 1, "did you mean <TurboRAY>?");
-}
-
-#[test]
-fn unknown_attribute_names_the_nearest() {
-    let t = doc(r#"<Sphere radiuss="1" material="m"/>"#, RENDER);
-    assert_err(
-        &t,
-        4,
-        9,
-        "unknown attribute `radiuss` on <Sphere> (did you mean `radius`?)",
+    refused!(doc("hello", RENDER), (4, 1), ErrorKind::Xml(m) if m.contains("unexpected text"));
+    refused!("<!DOCTYPE x [<!ENTITY a \"b\">]><TurboRAY/>", (1, 1), ErrorKind::Xml(m) if m.contains("DOCTYPE"));
+    refused!(
+        doc(r#"<Sphere radius="1" material="&foo;"/>"#, RENDER),
+        (4, 20),
+        ErrorKind::Xml(_)
     );
-    let t = doc("", r#"<Render width="8" heigth="6"/>"#);
-    assert_err(&t, 6, 19, "did you mean `height`?");
 }
 
 #[test]
-fn missing_required_attribute() {
-    let t = doc(r#"<Sphere material="m"/>"#, RENDER);
-    assert_err(&t, 4, 1, "missing the required attribute `radius`");
-    let t = doc("", r#"<Render height="6"/>"#);
-    assert_err(&t, 6, 1, "`width`");
-    let t = doc(
-        "",
-        r#"<Render width="8" height="6"><DepthOfField distance="5"/></Render>"#,
+fn messages_name_the_nearest_valid_name() {
+    let e = refused!(
+        doc(r#"<Sphree radius="1" material="m"/>"#, RENDER),
+        (4, 1),
+        ErrorKind::UnknownElement { .. }
     );
-    assert_err(&t, 6, 30, "`fnumber`");
-    let t = doc(
-        "",
-        r#"<Render width="8" height="6"><SoftShadows/></Render>"#,
+    assert_eq!(
+        e.message(),
+        "unknown element <Sphree> in <Scene> (did you mean <Sphere>?)"
     );
-    assert_err(&t, 6, 30, "`prediction`");
-}
-
-#[test]
-fn values_must_be_finite_numbers() {
-    for bad in ["nan", "inf", "-inf", "1e999", "abc", "", "infinity", "NaN"] {
-        let t = doc(&format!(r#"<Sphere radius="{bad}" material="m"/>"#), RENDER);
-        assert_err(&t, 4, 9, "must be a finite number");
-    }
-}
-
-#[test]
-fn values_out_of_range() {
-    let cases = [
-        (r#"<Sphere radius="-1" material="m"/>"#, "`radius`"),
-        (r#"<Sphere radius="0" material="m"/>"#, "`radius`"),
-        (
-            r#"<SphereLight radius="1" samples="0"><Color r="1" g="1" b="1"/></SphereLight>"#,
-            "between 1 and 65536",
-        ),
-        (
-            r#"<SphereLight radius="1" samples="65537"><Color r="1" g="1" b="1"/></SphereLight>"#,
-            "between 1 and 65536",
-        ),
-        (
-            r#"<SphereLight radius="1" samples="2.5"><Color r="1" g="1" b="1"/></SphereLight>"#,
-            "whole number",
-        ),
-    ];
-    for (shape, needle) in cases {
-        let e = err(&doc(shape, RENDER));
-        assert_eq!(e.line_col().unwrap().0, 4, "{e}");
-        assert!(e.message().contains(needle), "{e}");
-    }
-    let renders = [
-        (r#"<Render width="0" height="6"/>"#, "`width`"),
-        (r#"<Render width="16385" height="6"/>"#, "`width`"),
-        (
-            r#"<Render width="8" height="6"><DepthOfField distance="5" fnumber="0"/></Render>"#,
-            "`fnumber`",
-        ),
-        (
-            r#"<Render width="8" height="6"><DepthOfField distance="5" fnumber="-2"/></Render>"#,
-            "`fnumber`",
-        ),
-        (
-            r#"<Render width="8" height="6"><MotionBlur ramp="0.6"/></Render>"#,
-            "`ramp`",
-        ),
-        (
-            r#"<Render width="8" height="6"><MotionBlur ramp="-0.1"/></Render>"#,
-            "`ramp`",
-        ),
-        (
-            r#"<Render width="8" height="6"><SoftShadows prediction="0"/></Render>"#,
-            "`prediction`",
-        ),
-        (
-            r#"<Render width="8" height="6"><SoftShadows prediction="1.5"/></Render>"#,
-            "`prediction`",
-        ),
-        (r#"<Render width="8" height="6" samples="0"/>"#, "`samples`"),
-        (r#"<Render width="8" height="6" aa="2"/>"#, "0 or 1"),
-        (
-            r#"<Render width="8" height="6" sampler="halton"/>"#,
-            "unknown sampler",
-        ),
-        (r#"<Render width="8" height="6" depth="1000"/>"#, "`depth`"),
-    ];
-    for (render, needle) in renders {
-        let e = err(&doc("", render));
-        assert_eq!(e.line_col().unwrap().0, 6, "{e}");
-        assert!(e.message().contains(needle), "{needle}: {e}");
-    }
-    let m = r#"<TurboRAY><Materials><Material name="g"><Refraction r="1" g="1" b="1" index="0"/></Material></Materials><Scene/><Render width="8" height="6"/></TurboRAY>"#;
-    assert!(err(m).message().contains("`index`"));
+    let e = refused!(
+        doc(r#"<Sphere radiuss="1" material="m"/>"#, RENDER),
+        (4, 9),
+        ErrorKind::UnknownAttribute { .. }
+    );
+    assert_eq!(
+        e.message(),
+        "unknown attribute `radiuss` on <Sphere> (did you mean `radius`?)"
+    );
+    let e = refused!(
+        doc("", r#"<Render width="8" height="6" sampler="sobl"/>"#),
+        (6, 30),
+        ErrorKind::UnknownChoice { .. }
+    );
+    assert!(e.message().contains("(did you mean `sobol`?)"), "{e}");
+    let e = refused!(
+        doc("<PointLight/>", RENDER),
+        (4, 1),
+        ErrorKind::MissingChild { .. }
+    );
+    assert_eq!(e.message(), "<PointLight> is missing its <Color>");
+    let no_scene = format!("<TurboRAY>{MATS}{RENDER}</TurboRAY>");
+    let e = refused!(no_scene, (1, 1), ErrorKind::MissingChild { .. });
+    assert_eq!(e.message(), "<TurboRAY> is missing its <Scene> section");
+    let three = doc(
+        r#"<Triangle material="m"><Vertex x="0" y="0" z="0"/></Triangle>"#,
+        RENDER,
+    );
+    let e = refused!(three, (4, 1), ErrorKind::WrongCount { found: 1, .. });
+    assert_eq!(
+        e.message(),
+        "<Triangle> needs exactly three <Vertex> elements, found 1"
+    );
 }
 
 #[test]
 fn undefined_and_duplicate_materials() {
-    let t = doc(r#"<Sphere radius="1" material="mm"/>"#, RENDER);
-    assert_err(&t, 4, 20, "undefined material `mm` (did you mean `m`?)");
+    let e = refused!(doc(r#"<Sphere radius="1" material="mm"/>"#, RENDER), (4, 20), ErrorKind::UndefinedMaterial { name, nearest: Some(n) } if name == "mm" && n == "m");
+    assert_eq!(e.message(), "undefined material `mm` (did you mean `m`?)");
     let t = "<TurboRAY>\n<Materials>\n<Material name=\"a\"/>\n<Material name=\"a\"/>\n</Materials><Scene/><Render width=\"1\" height=\"1\"/></TurboRAY>";
-    assert_err(
-        t,
-        4,
-        11,
-        "duplicate material `a` (first defined at line 3, column 1)",
-    );
+    refused!(t, (4, 11), ErrorKind::DuplicateMaterial { name, first: (3, 1) } if name == "a");
 }
 
 #[test]
-fn missing_or_unreadable_files() {
-    let t = doc(r#"<Model file="nope.obj" material="m"/>"#, RENDER);
-    assert_err(&t, 4, 8, "model `nope.obj`: cannot read");
+fn the_parser_reads_no_files_and_the_loader_names_a_bad_one() {
+    let model = doc(r#"<Model file="nope.obj" material="m"/>"#, RENDER);
+    assert!(parse_str(Path::new("t.ray"), &model).is_ok());
+    let e = refused!(model, (4, 8), ErrorKind::Model { file, reason } if file == "nope.obj" && reason.starts_with("cannot read"));
+    assert!(
+        e.message().starts_with("model `nope.obj`: cannot read"),
+        "{e}"
+    );
     let t = "<TurboRAY><Materials><Material name=\"t\"><Texture file=\"nope.png\"/></Material></Materials><Scene/><Render width=\"1\" height=\"1\"/></TurboRAY>";
-    assert_err(t, 1, 50, "texture `nope.png`: cannot read");
+    refused!(t, (1, 50), ErrorKind::Texture { file, .. } if file == "nope.png");
     // A directory is not a model.
-    let t = doc(r#"<Model file="." material="m"/>"#, RENDER);
-    assert_err(&t, 4, 8, "is a directory");
+    refused!(doc(r#"<Model file="." material="m"/>"#, RENDER), (4, 8), ErrorKind::Model { reason, .. } if reason.contains("is a directory"));
+}
+
+#[test]
+fn the_loader_reads_a_file_used_twice_once() {
+    let dir = std::env::temp_dir().join(format!("turboray-format-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("t.obj"), "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
+    let t = doc(
+        r#"<Model file="t.obj" material="m"/><Model file="t.obj" material="m"/>"#,
+        RENDER,
+    );
+    let d = turboray::format::load_str(&dir.join("s.ray"), &t).unwrap();
+    assert!(d.assets_loaded());
+    let meshes: Vec<_> = d
+        .shapes
+        .iter()
+        .map(|s| match &s.kind {
+            ShapeKind::Model { mesh: Some(m), .. } => m.clone(),
+            k => panic!("{k:?}"),
+        })
+        .collect();
+    assert!(std::sync::Arc::ptr_eq(&meshes[0], &meshes[1]));
+    assert_eq!(d.referenced_files(), vec![dir.join("t.obj")]);
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
@@ -367,17 +679,19 @@ fn motion_keys_must_increase_and_be_rigid() {
         "<Sphere radius=\"1\" material=\"m\"><Motion>\n<Key time=\"0.5\"/>\n<Key time=\"0.5\"/></Motion></Sphere>",
         RENDER,
     );
-    assert_err(&t, 6, 6, "out of time order");
+    refused!(t, (6, 6), ErrorKind::KeysOutOfOrder { time, previous } if *time == 0.5 && *previous == 0.5);
     let t = doc(
         "<Sphere radius=\"1\" material=\"m\"><Motion><Key time=\"0\"/>\n<Key time=\"1\"><Scale s=\"2\"/></Key></Motion></Sphere>",
         RENDER,
     );
-    assert_err(&t, 5, 15, "rigid");
+    let e = refused!(t, (5, 15), ErrorKind::ForbiddenElement { name, .. } if name == "Scale");
+    assert!(e.message().contains("rigid"), "{e}");
     let t = doc(
         "<Sphere radius=\"1\" material=\"m\"><Motion><Key time=\"0\"/></Motion></Sphere>",
         RENDER,
     );
-    assert!(err(&t).message().contains("two or more"));
+    let e = refused!(t, (4, 33), ErrorKind::WrongCount { found: 1, .. });
+    assert!(e.message().contains("two or more"), "{e}");
 }
 
 #[test]
@@ -386,42 +700,49 @@ fn rectangle_light_must_be_a_parallelogram() {
       <Vertex x="0" y="0" z="0"/> <Vertex x="1" y="0" z="0"/>
       <Vertex x="1" y="0" z="1.1"/> <Vertex x="0" y="0" z="1"/>
       <Color r="1" g="1" b="1"/></RectangleLight>"#;
-    assert_err(&doc(bad, RENDER), 4, 1, "not a parallelogram");
+    refused!(doc(bad, RENDER), (4, 1), ErrorKind::NotParallelogram(_));
     let good = bad.replace("1.1", "1.00001");
     assert_eq!(ok(&doc(&good, RENDER)).lights.len(), 1);
-    let three = r#"<RectangleLight><Vertex x="0" y="0" z="0"/><Vertex x="1" y="0" z="0"/><Vertex x="1" y="0" z="1"/><Color r="1" g="1" b="1"/></RectangleLight>"#;
-    assert!(err(&doc(three, RENDER)).message().contains("four <Vertex>"));
+    let flat = bad
+        .replace(r#"z="1.1""#, r#"z="0""#)
+        .replace(r#"x="0" y="0" z="1""#, r#"x="0" y="0" z="0""#);
+    refused!(doc(&flat, RENDER), (4, 1), ErrorKind::NotParallelogram(m) if m.contains("no area"));
 }
 
 #[test]
-fn structure_rules() {
-    let no_scene = format!("<TurboRAY>{MATS}{RENDER}</TurboRAY>");
-    assert!(err(&no_scene).message().contains("missing its <Scene>"));
-    let two = format!("<TurboRAY>{MATS}<Scene/><Scene/>{RENDER}</TurboRAY>");
-    assert!(err(&two).message().contains("only one <Scene>"));
-    let t = doc(
-        r#"<Triangle material="m"><Vertex x="0" y="0" z="0"/></Triangle>"#,
-        RENDER,
-    );
-    assert!(err(&t).message().contains("exactly three"));
-    let t = doc("<PointLight/>", RENDER);
-    assert!(err(&t).message().contains("missing its <Color>"));
-    let t = doc("hello", RENDER);
-    assert!(err(&t).message().contains("unexpected text"));
-    let t = "<!DOCTYPE x [<!ENTITY a \"b\">]><TurboRAY/>";
-    assert!(err(t).message().contains("DOCTYPE"));
-    let t = doc(r#"<Sphere radius="1" material="&foo;"/>"#, RENDER);
-    assert!(err(&t).message().contains("malformed XML"));
+fn cross_attribute_rules() {
     let cam = doc(
         "",
         r#"<Render width="8" height="6"><Camera><Position x="1" y="1" z="1"/><LookAt x="1" y="1" z="1"/></Camera></Render>"#,
     );
-    assert!(err(&cam).message().contains("must differ"));
+    refused!(cam, (6, 30), ErrorKind::Invalid(m) if m.contains("must differ"));
     let cam = doc(
         "",
         r#"<Render width="8" height="6"><Camera><LookAt x="0" y="5" z="0"/></Camera></Render>"#,
     );
-    assert!(err(&cam).message().contains("parallel"));
+    refused!(cam, (6, 30), ErrorKind::Invalid(m) if m.contains("parallel"));
+    let mb = doc(
+        "",
+        r#"<Render width="8" height="6"><MotionBlur open="1" close="1"/></Render>"#,
+    );
+    refused!(mb, (6, 51), ErrorKind::Invalid(m) if m.contains("close > open"));
+    let both = "<TurboRAY><Materials><Material name=\"t\"><Texture file=\"a.png\"/><Checker><Color r=\"1\" g=\"1\" b=\"1\"/><Color r=\"0\" g=\"0\" b=\"0\"/></Checker></Material></Materials><Scene/><Render width=\"1\" height=\"1\"/></TurboRAY>";
+    refused!(both, (1, 64), ErrorKind::Conflict(_));
+    let half_normal = doc(
+        r#"<Triangle material="m"><Vertex x="0" y="0" z="0" nx="1"/><Vertex x="1" y="0" z="0"/><Vertex x="0" y="1" z="0"/></Triangle>"#,
+        RENDER,
+    );
+    refused!(half_normal, (4, 24), ErrorKind::MissingAttribute { attr, .. } if attr == "ny");
+    let zero_normal = doc(
+        r#"<Triangle material="m"><Vertex x="0" y="0" z="0" nx="0" ny="0" nz="0"/><Vertex x="1" y="0" z="0"/><Vertex x="0" y="1" z="0"/></Triangle>"#,
+        RENDER,
+    );
+    refused!(zero_normal, (4, 50), ErrorKind::Invalid(m) if m.contains("normal"));
+    let half_uv = doc(
+        r#"<Triangle material="m"><Vertex x="0" y="0" z="0" v="1"/><Vertex x="1" y="0" z="0"/><Vertex x="0" y="1" z="0"/></Triangle>"#,
+        RENDER,
+    );
+    refused!(half_uv, (4, 24), ErrorKind::MissingAttribute { attr, .. } if attr == "u");
 }
 
 #[test]
@@ -438,11 +759,11 @@ fn invalid_utf8_names_its_position() {
     bytes.extend_from_slice(b"</Materials></TurboRAY>");
     let e = turboray::format::parse_bytes(Path::new("t.ray"), bytes).unwrap_err();
     assert_eq!(e.line_col(), Some((2, 12)));
-    assert!(e.message().contains("UTF-8"));
+    assert_eq!(e.kind(), &ErrorKind::InvalidUtf8);
 }
 
 #[test]
 fn columns_count_characters_not_bytes() {
     let t = format!("<TurboRAY>\n<!-- é --> <Bad/>{MATS}<Scene/>{RENDER}</TurboRAY>");
-    assert_err(&t, 2, 12, "unknown element <Bad>");
+    refused!(t, (2, 12), ErrorKind::UnknownElement { name, .. } if name == "Bad");
 }

@@ -3,7 +3,7 @@
 
 use proptest::prelude::*;
 use std::path::{Path, PathBuf};
-use turboray::format::{load, parse_bytes, parse_str};
+use turboray::format::{load, load_str, parse_bytes, parse_str};
 
 fn scenes() -> Vec<(PathBuf, Vec<u8>)> {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
@@ -95,11 +95,13 @@ fn broken_obj_files_are_refused() {
         ("v 1e999 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", ""),
         ("\u{0}\u{1}\u{2}garbage", ""),
     ] {
-        match parse_str(&tmp("s.ray"), &with_model(obj)) {
+        match load_str(&tmp("s.ray"), &with_model(obj)) {
             Err(e) => {
                 assert!(e.line_col().is_some(), "{e}");
-                assert!(e.message().contains("model"), "{e}");
-                assert!(e.message().contains(needle), "{e}");
+                assert!(
+                    matches!(e.kind(), turboray::format::ErrorKind::Model { reason, .. } if reason.contains(needle)),
+                    "{e}"
+                );
             }
             // tobj may accept some of these as an empty or partial mesh: then it must be
             // a finite, in-range mesh that renders.
@@ -117,12 +119,13 @@ fn broken_obj_files_are_refused() {
         }
     }
     // A good OBJ with relative (negative) indices loads.
-    let d = parse_str(
+    let d = load_str(
         &tmp("s.ray"),
         &with_model("v 0 0 0\nv 1 0 0\nv 0 1 0\nf -3 -2 -1\n"),
     )
     .unwrap();
     assert_eq!(d.shapes.len(), 1);
+    assert!(d.assets_loaded());
 }
 
 /// A byte-level mutation: (position fraction, operation, byte).

@@ -81,6 +81,9 @@ enum Command {
         #[arg(long, default_value_t = 0)]
         threads: usize,
     },
+    /// Print the reference of the RAY format: every element, its attributes with their
+    /// values and defaults, and its children (markdown, generated from the schema).
+    Schema,
     /// Benchmarks: `scenes` renders a folder of RAY files, `build` measures kd-tree builds.
     Bench {
         #[command(subcommand)]
@@ -153,7 +156,7 @@ fn other(message: impl Into<String>) -> Failure {
 
 /// `turboray SCENE.ray OUT.png` is the thesis's own form of `render`.
 fn rewrite_thesis_form(args: Vec<String>) -> Vec<String> {
-    let known = ["render", "trace", "bench", "studio", "help"];
+    let known = ["render", "trace", "bench", "studio", "schema", "help"];
     if args.len() == 3 && !args[1].starts_with('-') && !known.contains(&args[1].as_str()) {
         return vec![
             args[0].clone(),
@@ -342,6 +345,10 @@ fn main() -> ExitCode {
                 threads: *threads,
             })
             .map_err(bad_input)
+        }
+        Command::Schema => {
+            print!("{}", turboray::format::schema::reference());
+            Ok(())
         }
         Command::Bench { what } => {
             let table = match what {

@@ -1,4 +1,5 @@
-//! Load errors that name file, line and column.
+//! Load errors: a kind (what is wrong, as data tests can match) and where (file, and line
+//! and column when the error has a position). Display gives `FILE:LINE:COL: message`.
 
 use std::fmt;
 use std::path::{Path, PathBuf};
@@ -24,62 +25,165 @@ impl SourceText {
         (line, col)
     }
 
-    pub fn error_at(&self, offset: usize, message: impl Into<String>) -> LoadError {
+    pub fn error_at(&self, offset: usize, kind: ErrorKind) -> LoadError {
         let (line, col) = self.line_col(offset);
-        LoadError::At {
+        LoadError {
             file: self.path.clone(),
-            line,
-            col,
-            message: message.into(),
+            at: Some((line, col)),
+            kind: Box::new(kind),
         }
     }
 }
 
-/// Why a scene could not be loaded. Display gives `FILE:LINE:COL: message`.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub enum LoadError {
-    At {
-        file: PathBuf,
-        line: usize,
-        col: usize,
-        message: String,
+/// " (did you mean `x`?)" or the given fallback.
+fn hint(nearest: &Option<String>, quote: (&str, &str), none: &str) -> String {
+    match nearest {
+        Some(n) => format!(" (did you mean {}{n}{}?)", quote.0, quote.1),
+        None if none.is_empty() => String::new(),
+        None => format!(" ({none})"),
+    }
+}
+
+/// What is wrong with a scene file.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum ErrorKind {
+    #[error("cannot read: {0}")]
+    Unreadable(String),
+    #[error("is a directory, not a RAY file")]
+    IsDirectory,
+    #[error("file is {size} bytes; the limit is {limit} bytes")]
+    TooLarge { size: u64, limit: u64 },
+    #[error("invalid UTF-8 in the file")]
+    InvalidUtf8,
+    #[error("{0}")]
+    Xml(String),
+    #[error("the root element must be <TurboRAY>, not <{found}>{}", if *.close { " (did you mean <TurboRAY>?)" } else { "" })]
+    WrongRoot { found: String, close: bool },
+    #[error("unknown element <{name}> in <{parent}>{}", hint(.nearest, ("<", ">"), &format!("<{parent}> has no child elements")))]
+    UnknownElement {
+        name: String,
+        parent: String,
+        nearest: Option<String>,
     },
-    /// The file itself could not be read (no position to name).
-    File { file: PathBuf, message: String },
+    #[error("<{name}> is not allowed in <{parent}> ({reason})")]
+    ForbiddenElement {
+        name: String,
+        parent: String,
+        reason: String,
+    },
+    #[error("unknown attribute `{name}` on <{element}>{}", hint(.nearest, ("`", "`"), &format!("<{element}> takes no attributes")))]
+    UnknownAttribute {
+        name: String,
+        element: String,
+        nearest: Option<String>,
+    },
+    #[error("<{element}> is missing the required attribute `{attr}`")]
+    MissingAttribute { element: String, attr: String },
+    #[error("<{element}> is missing its <{child}>{}", if element == "TurboRAY" { " section" } else { "" })]
+    MissingChild { element: String, child: String },
+    #[error("<{element}> may hold only one <{child}>")]
+    TooMany { element: String, child: String },
+    #[error("<{element}> needs {expected} <{child}> elements, found {found}")]
+    WrongCount {
+        element: String,
+        child: String,
+        expected: String,
+        found: usize,
+    },
+    #[error("`{attr}` of <{element}> must be a finite number, not `{value}`")]
+    NotANumber {
+        element: String,
+        attr: String,
+        value: String,
+    },
+    #[error("`{attr}` of <{element}> must be a whole number, not `{value}`")]
+    NotWhole {
+        element: String,
+        attr: String,
+        value: String,
+    },
+    #[error("`{attr}` of <{element}> must be {expected}, not {value}")]
+    OutOfRange {
+        element: String,
+        attr: String,
+        value: String,
+        expected: String,
+    },
+    #[error("`{attr}` of <{element}> must be one of {}, not `{value}`{}", .choices.join(", "), hint(.nearest, ("`", "`"), ""))]
+    UnknownChoice {
+        element: String,
+        attr: String,
+        value: String,
+        choices: Vec<String>,
+        nearest: Option<String>,
+    },
+    #[error("`{attr}` of <{element}> may not be empty")]
+    Empty { element: String, attr: String },
+    #[error("undefined material `{name}`{}", hint(.nearest, ("`", "`"), "no materials are defined"))]
+    UndefinedMaterial {
+        name: String,
+        nearest: Option<String>,
+    },
+    #[error("duplicate material `{name}` (first defined at line {}, column {})", .first.0, .first.1)]
+    DuplicateMaterial { name: String, first: (usize, usize) },
+    #[error("{0}")]
+    Conflict(String),
+    #[error("{0}")]
+    Invalid(String),
+    #[error("motion keys out of time order: time {time} does not come after {previous}")]
+    KeysOutOfOrder { time: f32, previous: f32 },
+    #[error("<RectangleLight> is not a parallelogram: {0}")]
+    NotParallelogram(String),
+    #[error("model `{file}`: {reason}")]
+    Model { file: String, reason: String },
+    #[error("texture `{file}`: {reason}")]
+    Texture { file: String, reason: String },
+}
+
+/// Why a scene could not be loaded.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LoadError {
+    pub file: PathBuf,
+    /// 1-based line and column, when the error has a position.
+    pub at: Option<(usize, usize)>,
+    /// Boxed: kinds carry names and values, and errors travel through every parse result.
+    pub kind: Box<ErrorKind>,
 }
 
 impl LoadError {
-    pub fn message(&self) -> &str {
-        match self {
-            LoadError::At { message, .. } | LoadError::File { message, .. } => message,
+    /// An error of the file as a whole (no position to name).
+    pub fn of_file(file: &Path, kind: ErrorKind) -> LoadError {
+        LoadError {
+            file: file.to_path_buf(),
+            at: None,
+            kind: Box::new(kind),
         }
+    }
+
+    pub fn kind(&self) -> &ErrorKind {
+        &self.kind
+    }
+
+    /// The message without file and position.
+    pub fn message(&self) -> String {
+        self.kind.to_string()
     }
 
     /// Line and column, when the error has them.
     pub fn line_col(&self) -> Option<(usize, usize)> {
-        match self {
-            LoadError::At { line, col, .. } => Some((*line, *col)),
-            LoadError::File { .. } => None,
-        }
+        self.at
     }
 
     pub fn file(&self) -> &Path {
-        match self {
-            LoadError::At { file, .. } | LoadError::File { file, .. } => file,
-        }
+        &self.file
     }
 }
 
 impl fmt::Display for LoadError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            LoadError::At {
-                file,
-                line,
-                col,
-                message,
-            } => write!(f, "{}:{}:{}: {}", file.display(), line, col, message),
-            LoadError::File { file, message } => write!(f, "{}: {}", file.display(), message),
+        match self.at {
+            Some((line, col)) => write!(f, "{}:{line}:{col}: {}", self.file.display(), self.kind),
+            None => write!(f, "{}: {}", self.file.display(), self.kind),
         }
     }
 }

@@ -21,6 +21,8 @@ pub struct Element<'a> {
     pub name: &'a str,
     /// Byte offset of the `<` that opens the element.
     pub pos: usize,
+    /// Byte offset just past the element (its `/>` or its end tag).
+    pub end: usize,
     pub attrs: Vec<Attr<'a>>,
     pub children: Vec<Element<'a>>,
 }
@@ -92,6 +94,7 @@ pub fn parse_tree(src: &SourceText) -> Result<Element<'_>, (usize, String)> {
                 let el = Element {
                     name,
                     pos: start,
+                    end: reader.buffer_position() as usize,
                     attrs,
                     children: Vec::new(),
                 };
@@ -111,9 +114,10 @@ pub fn parse_tree(src: &SourceText) -> Result<Element<'_>, (usize, String)> {
                 }
             }
             Event::End(_) => {
-                let el = stack
+                let mut el = stack
                     .pop()
                     .ok_or((start, "malformed XML: unmatched end tag".to_string()))?;
+                el.end = reader.buffer_position() as usize;
                 match stack.last_mut() {
                     Some(parent) => parent.children.push(el),
                     None => root = Some(el),

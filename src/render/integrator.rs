@@ -76,7 +76,11 @@ pub fn texture_at(tex: &Option<TextureDesc>, uv: [f32; 2]) -> Color {
             let k = (uv[0] * scale).floor() as i64 + (uv[1] * scale).floor() as i64;
             colors[k.rem_euclid(2) as usize]
         }
-        Some(TextureDesc::Image { image, .. }) => {
+        // An unread image (the loader was not run) leaves the colours as they are.
+        Some(TextureDesc::Image { image: None, .. }) => Color::ONE,
+        Some(TextureDesc::Image {
+            image: Some(image), ..
+        }) => {
             let (w, h) = (image.width as i64, image.height as i64);
             if w == 0 || h == 0 {
                 return Color::ONE;

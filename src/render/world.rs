@@ -97,7 +97,11 @@ impl SurfaceBuilder {
                 };
                 self.push_tri(TriVerts(p), n, uv, material);
             }
-            ShapeKind::Model { mesh, .. } => {
+            // An unread model (the loader was not run) has no triangles to add.
+            ShapeKind::Model { mesh: None, .. } => {}
+            ShapeKind::Model {
+                mesh: Some(mesh), ..
+            } => {
                 let base = self.normals.len() as u32;
                 if let Some(ns) = &mesh.normals {
                     for n in ns {
@@ -376,8 +380,11 @@ fn cap(samples: u32, cap: Option<u32>) -> u32 {
 }
 
 impl RenderScene {
-    /// Builds the render-time scene. Never fails on a parsed description.
+    /// Builds the render-time scene. Never fails on a parsed description; models and
+    /// textures must have been read ([`crate::scene::loader::load_assets`]), or they are
+    /// left out.
     pub fn build(desc: &SceneDesc, options: &RenderOptions) -> RenderScene {
+        debug_assert!(desc.assets_loaded(), "models and textures are not read");
         let t0 = std::time::Instant::now();
         let mut settings = desc.render.clone();
         let c = options.sample_cap;

@@ -1,6 +1,7 @@
 //! The scene description: a RAY file as plain data (what the parser returns, what the
 //! studio overrides, what tests build by hand). No render-time structures here.
 
+pub mod loader;
 pub mod mesh;
 pub mod transform;
 
@@ -31,17 +32,6 @@ pub struct Lobe {
     pub highlight: f32,
 }
 
-impl Default for Lobe {
-    fn default() -> Self {
-        Lobe {
-            color: Color::ZERO,
-            samples: 1,
-            dispersion: 0.0,
-            highlight: 1.0,
-        }
-    }
-}
-
 impl Lobe {
     /// Distributed (glossy or translucent) when it casts several perturbed rays.
     pub fn is_distributed(&self) -> bool {
@@ -57,12 +47,22 @@ pub struct TextureImage {
     pub texels: Vec<Color>,
 }
 
+/// A file the scene refers to: its path resolved against the RAY file's folder, the text
+/// as written, and where (the `file` attribute), for messages.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FileRef {
+    pub path: PathBuf,
+    pub written: String,
+    pub loc: Loc,
+}
+
 /// What multiplies Ambient and Diffuse.
 #[derive(Clone, Debug, PartialEq)]
 pub enum TextureDesc {
+    /// `image` is None until the loader has read the file (`format::load` does).
     Image {
-        file: PathBuf,
-        image: Arc<TextureImage>,
+        file: FileRef,
+        image: Option<Arc<TextureImage>>,
     },
     Checker {
         scale: f32,
@@ -84,23 +84,6 @@ pub struct MaterialDesc {
     pub loc: Loc,
 }
 
-impl MaterialDesc {
-    pub fn new(name: &str) -> Self {
-        MaterialDesc {
-            name: name.to_string(),
-            ambient: Color::ZERO,
-            diffuse: Color::ZERO,
-            specular: Color::ZERO,
-            exponent: 32.0,
-            reflection: Lobe::default(),
-            refraction: Lobe::default(),
-            index: 1.0,
-            texture: None,
-            loc: Loc::default(),
-        }
-    }
-}
-
 /// A triangle vertex as written: position, optional normal and (u, v).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct VertexDesc {
@@ -118,9 +101,17 @@ pub struct MotionKey {
 
 #[derive(Clone, Debug, PartialEq)]
 pub enum ShapeKind {
-    Sphere { radius: f32 },
-    Triangle { vertices: [VertexDesc; 3] },
-    Model { file: PathBuf, mesh: Arc<Mesh> },
+    Sphere {
+        radius: f32,
+    },
+    Triangle {
+        vertices: [VertexDesc; 3],
+    },
+    /// `mesh` is None until the loader has read the file (`format::load` does).
+    Model {
+        file: FileRef,
+        mesh: Option<Arc<Mesh>>,
+    },
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -179,19 +170,6 @@ pub struct CameraDesc {
     pub loc: Loc,
 }
 
-impl Default for CameraDesc {
-    fn default() -> Self {
-        CameraDesc {
-            position: Vec3::ZERO,
-            look_at: Vec3::Z,
-            up: Vec3::Y,
-            fov: 60.0,
-            focal: None,
-            loc: Loc::default(),
-        }
-    }
-}
-
 impl CameraDesc {
     pub fn focal_length(&self) -> f32 {
         self.focal
@@ -244,30 +222,6 @@ pub struct RenderSettings {
     pub loc: Loc,
 }
 
-impl RenderSettings {
-    pub fn new(width: u32, height: u32) -> Self {
-        RenderSettings {
-            width,
-            height,
-            aa: false,
-            raytrace5d: false,
-            samples: 16,
-            threads: 0,
-            depth: 5,
-            branching: 1,
-            kdtree: true,
-            sampler: SamplerKind::Stratified,
-            seed: 0,
-            camera: CameraDesc::default(),
-            background: Color::ZERO,
-            depth_of_field: None,
-            motion_blur: None,
-            soft_shadows: None,
-            loc: Loc::default(),
-        }
-    }
-}
-
 /// A whole RAY file as data.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SceneDesc {
@@ -282,20 +236,36 @@ pub struct SceneDesc {
 impl SceneDesc {
     /// Every file the scene reads besides itself (models, textures), for the studio's watcher.
     pub fn referenced_files(&self) -> Vec<PathBuf> {
-        let mut out = Vec::new();
-        for s in &self.shapes {
-            if let ShapeKind::Model { file, .. } = &s.kind {
-                out.push(file.clone());
-            }
-        }
-        for m in &self.materials {
-            if let Some(TextureDesc::Image { file, .. }) = &m.texture {
-                out.push(file.clone());
-            }
-        }
+        let mut out: Vec<PathBuf> = self.file_refs().map(|f| f.path.clone()).collect();
         out.sort();
         out.dedup();
         out
+    }
+
+    /// The references to models and textures, in document order (models first).
+    pub fn file_refs(&self) -> impl Iterator<Item = &FileRef> {
+        let models = self.shapes.iter().filter_map(|s| match &s.kind {
+            ShapeKind::Model { file, .. } => Some(file),
+            _ => None,
+        });
+        let textures = self.materials.iter().filter_map(|m| match &m.texture {
+            Some(TextureDesc::Image { file, .. }) => Some(file),
+            _ => None,
+        });
+        models.chain(textures)
+    }
+
+    /// True when every model and texture has been read.
+    pub fn assets_loaded(&self) -> bool {
+        let models = self.shapes.iter().all(|s| match &s.kind {
+            ShapeKind::Model { mesh, .. } => mesh.is_some(),
+            _ => true,
+        });
+        let textures = self.materials.iter().all(|m| match &m.texture {
+            Some(TextureDesc::Image { image, .. }) => image.is_some(),
+            _ => true,
+        });
+        models && textures
     }
 
     /// True when some shape or light has a `<Motion>`.
