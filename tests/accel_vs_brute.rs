@@ -4,7 +4,7 @@
 mod common;
 use common::Rng;
 use glam::Vec3;
-use turboray::accel::bvh8::{Bvh8, BvhStack};
+use turboray::accel::bvh::{Bvh8, BvhStack};
 use turboray::accel::{PrimSet, StaticGeometry};
 use turboray::geometry::{Ray, RayPrecomp, SphereGeom, TriVerts};
 
@@ -49,6 +49,13 @@ fn compare_bvh(tris: &[TriVerts], rays: &[Ray]) {
     );
     let simd = Bvh8::build(tris);
     let portable = simd.clone().without_simd();
+    // Where the CPU has AVX2 and FMA the first structure must take the SIMD path, or this
+    // would compare the portable path with itself.
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+        assert!(simd.uses_simd(), "AVX2 is here but the BVH does not use it");
+    }
+    assert!(!portable.uses_simd());
     let mut stack = BvhStack::default();
     let mut hits = 0;
     for (i, r) in rays.iter().enumerate() {

@@ -6,7 +6,7 @@ use glam::Vec3;
 use rayon::prelude::*;
 use std::path::Path;
 use std::time::Instant;
-use turboray::accel::bvh8::{Bvh8, BvhStack};
+use turboray::accel::bvh::{Bvh8, BvhStack};
 use turboray::accel::{PrimSet, StaticGeometry};
 use turboray::geometry::{Ray, RayPrecomp, TriVerts};
 use turboray::scene::Mesh;

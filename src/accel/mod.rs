@@ -1,6 +1,6 @@
 //! Acceleration: the kd-tree and the brute-force reference it must agree with.
 
-pub mod bvh8;
+pub mod bvh;
 pub mod cache;
 pub mod kdtree;
 pub mod prims;

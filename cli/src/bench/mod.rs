@@ -108,7 +108,7 @@ pub fn build(models: Option<&Path>, threads: usize) -> Result<String, String> {
         );
         drop(tree);
         let t = Instant::now();
-        let bvh = pool.install(|| turboray::accel::bvh8::Bvh8::build(&prims.tris));
+        let bvh = pool.install(|| turboray::accel::bvh::Bvh8::build(&prims.tris));
         let s = t.elapsed().as_secs_f64();
         let b = bvh.stats();
         row += &format!(

@@ -1,0 +1,547 @@
+//! The AVX2 node and leaf tests and the entry points compiled for AVX2 and FMA. Every
+//! `unsafe` block and SIMD intrinsic of the wide BVH is in this file. The entry points
+//! take an [`Avx2`] token, which only [`Avx2::detect`] makes, after the CPU reported both
+//! features: that is what makes calling them safe.
+
+use super::layout::{Node, Packet};
+use super::traverse::{Kernel, LeafOut, NodeRay};
+use super::{Bvh8, BvhStack, Hit, WIDTH};
+use crate::geometry::robust::{far_inflation, gamma};
+use crate::geometry::Ray;
+use glam::Vec3;
+use std::arch::x86_64::*;
+
+/// Proof that this CPU runs AVX2 and FMA instructions: only [`Avx2::detect`] makes one.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Avx2(());
+
+impl Avx2 {
+    /// The token, when the CPU reports AVX2 and FMA.
+    pub fn detect() -> Option<Avx2> {
+        (is_x86_feature_detected!("avx2") && is_x86_feature_detected!("fma")).then_some(Avx2(()))
+    }
+}
+
+/// `SHORT`: the node test with the shorter dependency chain: one fused multiply-add per
+/// distance, p·inv − o·inv, with the per-ray addend o·inv moved past the exact product
+/// in the safe direction (`padded_product`), so each distance has one rounding where the
+/// sequential test has two or three; the far inflation folded into the reciprocal; the
+/// min/max reduced as trees. Valid when no slab distance can be NaN and no addend
+/// overflows (`short_test_applies`). Other rays, axis parallel ones for instance, take
+/// the sequential test, which ignores NaN distances. On hitting primary rays the chain
+/// per node is what the time goes to (no cache misses to hide it behind).
+#[derive(Clone, Copy)]
+struct Kern<const SHORT: bool>(Avx2);
+
+/// True when the short node test applies to a ray: 1/d finite and normal, and
+/// o·(1/d) finite even with the far inflation (so no addend is infinite before its
+/// padding, and no distance NaN). It divides again rather than take `NodeRay`'s 1/d:
+/// sharing that one division measured 45 more instructions per incoherent ray (the
+/// traversal's code came out differently), for 3 fewer.
+#[inline(always)]
+pub(super) fn short_test_applies(r: &Ray) -> bool {
+    let inv = glam::Vec3A::ONE / glam::Vec3A::from(r.d);
+    let far = glam::Vec3A::from(r.o) * (inv * far_inflation());
+    inv.abs().cmpge(glam::Vec3A::splat(f32::MIN_POSITIVE)).all()
+        && inv.is_finite()
+        && far.is_finite()
+}
+
+/// Per axis, o·m rounded up and rounded down: the rounded product moved by at least
+/// one ulp each way (|p|·2⁻²² plus the smallest normal, for zero and subnormal
+/// products), so the exact product lies between them. A plane's distance
+/// p·m − addend in one fused multiply-add then errs only by its one rounding, and by the
+/// addend's error in the safe direction (up for entry planes, down for exit planes).
+#[inline(always)]
+pub(super) fn product_bounds(o: [f32; 3], m: [f32; 3]) -> ([f32; 3], [f32; 3]) {
+    let p = glam::Vec3A::from_array(o) * glam::Vec3A::from_array(m);
+    let pad = p.abs() * (2.0f32).powi(-22) + glam::Vec3A::splat(f32::MIN_POSITIVE);
+    ((p + pad).to_array(), (p - pad).to_array())
+}
+
+/// The ray's constants in broadcast form, built once: broadcasting them per node from
+/// a struct just written on the stack stalled on store forwarding.
+pub(super) struct AvxRay {
+    o: [__m256; 3],
+    inv: [__m256; 3],
+    /// `inv` times the far inflation (the short test only).
+    inv_far: [__m256; 3],
+    /// o·inv rounded up and o·inv_far rounded down (the short test only): subtracted in
+    /// one fused multiply-add, they move each distance the safe way.
+    o_inv_near: [__m256; 3],
+    o_inv_far: [__m256; 3],
+    near: [usize; 3],
+    far: [usize; 3],
+    tmin: __m256,
+    scale: __m256,
+}
+
+/// Watertight test: origin in sheared axis order and the shear constants.
+pub(super) struct AvxLeafRay {
+    ok: [__m256; 3],
+    axes: [usize; 3],
+    shear: [__m256; 3],
+}
+
+impl<const SHORT: bool> Kernel for Kern<SHORT> {
+    type Ray = AvxRay;
+    type LeafRay = AvxLeafRay;
+
+    #[inline(always)]
+    fn prepare(self, r: &NodeRay, tmin: f32) -> AvxRay {
+        // SAFETY: the kernel holds the token, so the CPU has AVX2 and FMA.
+        unsafe { prepare_avx2::<SHORT>(r, tmin) }
+    }
+
+    #[inline(always)]
+    fn inv(self, r: &AvxRay) -> [f32; 3] {
+        // SAFETY: as for `prepare`.
+        unsafe { r.inv.map(|v| _mm256_cvtss_f32(v)) }
+    }
+
+    #[inline(always)]
+    fn prepare_leaf(self, r: &Ray, inv: [f32; 3]) -> AvxLeafRay {
+        // SAFETY: as for `prepare`.
+        unsafe { prepare_leaf_avx2(r, inv) }
+    }
+
+    #[inline(always)]
+    fn node(self, n: &Node, r: &AvxRay, tmax: f32) -> (u32, [f32; WIDTH]) {
+        // SAFETY: as for `prepare`.
+        unsafe { node_avx2::<SHORT>(n, r, tmax) }
+    }
+
+    #[inline(always)]
+    fn leaf(
+        self,
+        p: &Packet,
+        r: &AvxLeafRay,
+        tmin: f32,
+        tmax: f32,
+        out: &mut LeafOut,
+    ) -> (u32, u32) {
+        // SAFETY: as for `prepare`.
+        unsafe { leaf_avx2(p, r, tmin, tmax, out) }
+    }
+}
+
+#[target_feature(enable = "avx2,fma")]
+#[inline]
+fn prepare_avx2<const SHORT: bool>(r: &NodeRay, tmin: f32) -> AvxRay {
+    // Element by element: arrays built with `map` went through the stack and were read
+    // back wider than written (a store-forwarding stall per ray).
+    let (o, inv) = (r.o, r.inv);
+    // The short test's constants (unused, and left out by the optimiser, otherwise).
+    let bcast = |v: [f32; 3]| {
+        if SHORT {
+            [
+                _mm256_set1_ps(v[0]),
+                _mm256_set1_ps(v[1]),
+                _mm256_set1_ps(v[2]),
+            ]
+        } else {
+            [_mm256_setzero_ps(); 3]
+        }
+    };
+    let s = far_inflation();
+    let inv_far = [inv[0] * s, inv[1] * s, inv[2] * s];
+    AvxRay {
+        o: [
+            _mm256_set1_ps(o[0]),
+            _mm256_set1_ps(o[1]),
+            _mm256_set1_ps(o[2]),
+        ],
+        inv: [
+            _mm256_set1_ps(inv[0]),
+            _mm256_set1_ps(inv[1]),
+            _mm256_set1_ps(inv[2]),
+        ],
+        inv_far: bcast(inv_far),
+        o_inv_near: bcast(product_bounds(o, inv).0),
+        o_inv_far: bcast(product_bounds(o, inv_far).1),
+        near: r.near,
+        far: r.far,
+        tmin: _mm256_set1_ps(tmin),
+        scale: _mm256_set1_ps(far_inflation()),
+    }
+}
+
+/// The watertight constants of `RayPrecomp` (the same function builds both), from the
+/// 1/d the node test already has. Out of line: inlined, LLVM hoisted the set-up before
+/// the traversal loop, where it held registers across every node (cachegrind, bunny:
+/// primary 619 -> 574 instructions per ray, incoherent 1692 -> 1642).
+#[target_feature(enable = "avx2,fma")]
+#[inline(never)]
+fn prepare_leaf_avx2(r: &Ray, inv: [f32; 3]) -> AvxLeafRay {
+    let ([kx, ky, kz], [sx, sy, sz]) =
+        crate::geometry::ray::shear_constants(r.d, Vec3::from_array(inv));
+    let o = r.o.to_array();
+    AvxLeafRay {
+        ok: [
+            _mm256_set1_ps(o[kx]),
+            _mm256_set1_ps(o[ky]),
+            _mm256_set1_ps(o[kz]),
+        ],
+        axes: [kx, ky, kz],
+        shear: [_mm256_set1_ps(sx), _mm256_set1_ps(sy), _mm256_set1_ps(sz)],
+    }
+}
+
+/// One ray with the node test it can take.
+#[inline(always)]
+fn closest_one(
+    t: Avx2,
+    bvh: &Bvh8,
+    r: &Ray,
+    tmin: f32,
+    tmax: f32,
+    stack: &mut BvhStack,
+) -> Option<Hit> {
+    if short_test_applies(r) {
+        bvh.closest_with(Kern::<true>(t), r, tmin, tmax, stack)
+    } else {
+        bvh.closest_with(Kern::<false>(t), r, tmin, tmax, stack)
+    }
+}
+
+#[inline(always)]
+fn occluded_one(
+    t: Avx2,
+    bvh: &Bvh8,
+    r: &Ray,
+    tmin: f32,
+    tmax: f32,
+    skip: u32,
+    stack: &mut BvhStack,
+) -> bool {
+    if short_test_applies(r) {
+        bvh.occluded_with(Kern::<true>(t), r, tmin, tmax, skip, stack)
+    } else {
+        bvh.occluded_with(Kern::<false>(t), r, tmin, tmax, skip, stack)
+    }
+}
+
+/// Closest hit of one ray (see [`Bvh8::closest`]).
+pub(super) fn closest(
+    t: Avx2,
+    bvh: &Bvh8,
+    r: &Ray,
+    tmin: f32,
+    tmax: f32,
+    stack: &mut BvhStack,
+) -> Option<Hit> {
+    // SAFETY: the token proves the CPU has AVX2 and FMA, which the function is compiled for.
+    unsafe { closest_compiled(t, bvh, r, tmin, tmax, stack) }
+}
+
+#[target_feature(enable = "avx2,fma")]
+fn closest_compiled(
+    t: Avx2,
+    bvh: &Bvh8,
+    r: &Ray,
+    tmin: f32,
+    tmax: f32,
+    stack: &mut BvhStack,
+) -> Option<Hit> {
+    closest_one(t, bvh, r, tmin, tmax, stack)
+}
+
+/// Any hit of one ray, not counting triangle `skip` (see [`Bvh8::occluded`]).
+pub(super) fn occluded(
+    t: Avx2,
+    bvh: &Bvh8,
+    r: &Ray,
+    tmin: f32,
+    tmax: f32,
+    skip: u32,
+    stack: &mut BvhStack,
+) -> bool {
+    // SAFETY: as in `closest`.
+    unsafe { occluded_compiled(t, bvh, r, tmin, tmax, skip, stack) }
+}
+
+#[target_feature(enable = "avx2,fma")]
+fn occluded_compiled(
+    t: Avx2,
+    bvh: &Bvh8,
+    r: &Ray,
+    tmin: f32,
+    tmax: f32,
+    skip: u32,
+    stack: &mut BvhStack,
+) -> bool {
+    occluded_one(t, bvh, r, tmin, tmax, skip, stack)
+}
+
+/// A stream of closest-hit queries, the loop inside the AVX2 code (see
+/// [`Bvh8::closest_each`]).
+pub(super) fn closest_each<'q>(
+    t: Avx2,
+    bvh: &Bvh8,
+    n: usize,
+    query: &impl Fn(usize) -> Option<(&'q Ray, f32, f32)>,
+    out: &mut impl FnMut(usize, Option<Hit>),
+    stack: &mut BvhStack,
+) {
+    // SAFETY: as in `closest`.
+    unsafe { closest_each_compiled(t, bvh, n, query, out, stack) }
+}
+
+#[target_feature(enable = "avx2,fma")]
+fn closest_each_compiled<'q>(
+    t: Avx2,
+    bvh: &Bvh8,
+    n: usize,
+    query: &impl Fn(usize) -> Option<(&'q Ray, f32, f32)>,
+    out: &mut impl FnMut(usize, Option<Hit>),
+    stack: &mut BvhStack,
+) {
+    for i in 0..n {
+        let hit = query(i).and_then(|(r, tmin, tmax)| closest_one(t, bvh, r, tmin, tmax, stack));
+        out(i, hit);
+    }
+}
+
+/// A stream of any-hit queries (see [`Bvh8::occluded_each`]).
+pub(super) fn occluded_each<'q>(
+    t: Avx2,
+    bvh: &Bvh8,
+    n: usize,
+    query: &impl Fn(usize) -> Option<(&'q Ray, f32, f32)>,
+    out: &mut impl FnMut(usize, bool),
+    stack: &mut BvhStack,
+) {
+    // SAFETY: as in `closest`.
+    unsafe { occluded_each_compiled(t, bvh, n, query, out, stack) }
+}
+
+#[target_feature(enable = "avx2,fma")]
+fn occluded_each_compiled<'q>(
+    t: Avx2,
+    bvh: &Bvh8,
+    n: usize,
+    query: &impl Fn(usize) -> Option<(&'q Ray, f32, f32)>,
+    out: &mut impl FnMut(usize, bool),
+    stack: &mut BvhStack,
+) {
+    for i in 0..n {
+        let blocked = query(i)
+            .is_some_and(|(r, tmin, tmax)| occluded_one(t, bvh, r, tmin, tmax, u32::MAX, stack));
+        out(i, blocked);
+    }
+}
+
+#[inline(always)]
+fn load8(a: &[f32; WIDTH]) -> __m256 {
+    // SAFETY: `a` is a reference to eight f32, so the unaligned 32-byte load is in bounds.
+    unsafe { _mm256_loadu_ps(a.as_ptr()) }
+}
+
+/// Forced inline, without a `target_feature` attribute, for the reason given at
+/// `leaf_avx2` (with two traversal instantiations LLVM stopped inlining it).
+///
+/// # Safety
+/// The CPU must have AVX2 (a kernel holding the token calls it), and for speed the caller
+/// should be compiled with AVX2 enabled (the entry points above are).
+#[inline(always)]
+unsafe fn node_avx2<const SHORT: bool>(n: &Node, r: &AvxRay, tmax: f32) -> (u32, [f32; WIDTH]) {
+    // SAFETY: the caller guarantees AVX2 (see above).
+    unsafe {
+        let tmax = _mm256_set1_ps(tmax);
+        if SHORT {
+            // No NaN here (see `Avx2`), so the reductions may be trees: two steps of latency
+            // each instead of three, and one multiply fewer on the far side.
+            macro_rules! slab {
+                ($a:expr) => {{
+                    let (near, far) = (&n.planes[r.near[$a]], &n.planes[r.far[$a]]);
+                    (
+                        _mm256_fmsub_ps(load8(near), r.inv[$a], r.o_inv_near[$a]),
+                        _mm256_fmsub_ps(load8(far), r.inv_far[$a], r.o_inv_far[$a]),
+                    )
+                }};
+            }
+            let ((nx, fx), (ny, fy), (nz, fz)) = (slab!(0), slab!(1), slab!(2));
+            let tn = _mm256_max_ps(_mm256_max_ps(nx, ny), _mm256_max_ps(nz, r.tmin));
+            let tf = _mm256_min_ps(_mm256_min_ps(fx, fy), _mm256_min_ps(fz, tmax));
+            let mask = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(tn, tf)) as u32;
+            let mut out = [0.0f32; WIDTH];
+            // (`out` holds eight f32, the size of the unaligned store.)
+            _mm256_storeu_ps(out.as_mut_ptr(), tn);
+            return (mask, out);
+        }
+        let scale = r.scale;
+        let mut tn = r.tmin;
+        let mut tf = tmax;
+        for a in 0..3 {
+            let (near, far) = (&n.planes[r.near[a]], &n.planes[r.far[a]]);
+            let (o, inv) = (r.o[a], r.inv[a]);
+            let t0 = _mm256_mul_ps(_mm256_sub_ps(load8(near), o), inv);
+            let t1 = _mm256_mul_ps(_mm256_mul_ps(_mm256_sub_ps(load8(far), o), inv), scale);
+            // max/min return the second operand when the first is NaN, so a NaN distance
+            // constrains nothing (same as the portable test).
+            tn = _mm256_max_ps(t0, tn);
+            tf = _mm256_min_ps(t1, tf);
+        }
+        let mask = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(tn, tf)) as u32;
+        let mut out = [0.0f32; WIDTH];
+        // (`out` holds eight f32, the size of the unaligned store.)
+        _mm256_storeu_ps(out.as_mut_ptr(), tn);
+        (mask, out)
+    }
+}
+
+/// The scalar watertight test on eight triangles at once, with the same operations in
+/// the same order (no fused multiply-adds), so every value it compares is bit-identical
+/// to the scalar test's.
+///
+/// No `target_feature` attribute: stable Rust cannot force such a function inline, and
+/// LLVM judged this one too big to inline by itself (a call per leaf with the ray's
+/// constants spilled around it). Forced inline into the AVX2 traversal, its intrinsics
+/// inline there.
+///
+/// # Safety
+/// The CPU must have AVX2 (a kernel holding the token calls it), and for speed the caller
+/// should be compiled with AVX2 enabled (the entry points above are).
+#[inline(always)]
+unsafe fn leaf_avx2(
+    p: &Packet,
+    r: &AvxLeafRay,
+    tmin: f32,
+    tmax: f32,
+    out: &mut LeafOut,
+) -> (u32, u32) {
+    // SAFETY: the caller guarantees AVX2 (see above).
+    unsafe {
+        let [kx, ky, kz] = r.axes;
+        let [ox, oy, oz] = r.ok;
+        let [sx, sy, sz] = r.shear;
+        // A macro, not a closure: the closure was not inlined.
+        macro_rules! vert {
+            ($k:expr) => {{
+                let x = _mm256_sub_ps(load8(&p.v[$k][kx]), ox);
+                let y = _mm256_sub_ps(load8(&p.v[$k][ky]), oy);
+                let z = _mm256_sub_ps(load8(&p.v[$k][kz]), oz);
+                (
+                    _mm256_add_ps(x, _mm256_mul_ps(sx, z)),
+                    _mm256_add_ps(y, _mm256_mul_ps(sy, z)),
+                    _mm256_mul_ps(z, sz),
+                )
+            }};
+        }
+        let (p0x, p0y, p0z) = vert!(0);
+        let (p1x, p1y, p1z) = vert!(1);
+        let (p2x, p2y, p2z) = vert!(2);
+        let e0 = _mm256_sub_ps(_mm256_mul_ps(p1x, p2y), _mm256_mul_ps(p1y, p2x));
+        let e1 = _mm256_sub_ps(_mm256_mul_ps(p2x, p0y), _mm256_mul_ps(p2y, p0x));
+        let e2 = _mm256_sub_ps(_mm256_mul_ps(p0x, p1y), _mm256_mul_ps(p0y, p1x));
+        let zero = _mm256_setzero_ps();
+        let or3 = |a, b, c| _mm256_or_ps(_mm256_or_ps(a, b), c);
+        // A zero edge function sends the scalar test to its f64 fallback: keep the lane.
+        let any_zero = or3(
+            _mm256_cmp_ps::<_CMP_EQ_OQ>(e0, zero),
+            _mm256_cmp_ps::<_CMP_EQ_OQ>(e1, zero),
+            _mm256_cmp_ps::<_CMP_EQ_OQ>(e2, zero),
+        );
+        let any_neg = or3(
+            _mm256_cmp_ps::<_CMP_LT_OQ>(e0, zero),
+            _mm256_cmp_ps::<_CMP_LT_OQ>(e1, zero),
+            _mm256_cmp_ps::<_CMP_LT_OQ>(e2, zero),
+        );
+        let any_pos = or3(
+            _mm256_cmp_ps::<_CMP_GT_OQ>(e0, zero),
+            _mm256_cmp_ps::<_CMP_GT_OQ>(e1, zero),
+            _mm256_cmp_ps::<_CMP_GT_OQ>(e2, zero),
+        );
+        let det = _mm256_add_ps(_mm256_add_ps(e0, e1), e2);
+        let ts = _mm256_add_ps(
+            _mm256_add_ps(_mm256_mul_ps(e0, p0z), _mm256_mul_ps(e1, p1z)),
+            _mm256_mul_ps(e2, p2z),
+        );
+        let tdet = _mm256_mul_ps(_mm256_set1_ps(tmax), det);
+        let behind_or_beyond_neg = _mm256_and_ps(
+            _mm256_cmp_ps::<_CMP_LT_OQ>(det, zero),
+            _mm256_or_ps(
+                _mm256_cmp_ps::<_CMP_GE_OQ>(ts, zero),
+                _mm256_cmp_ps::<_CMP_LT_OQ>(ts, tdet),
+            ),
+        );
+        let behind_or_beyond_pos = _mm256_and_ps(
+            _mm256_cmp_ps::<_CMP_GT_OQ>(det, zero),
+            _mm256_or_ps(
+                _mm256_cmp_ps::<_CMP_LE_OQ>(ts, zero),
+                _mm256_cmp_ps::<_CMP_GT_OQ>(ts, tdet),
+            ),
+        );
+        // (A NaN det is rejected by the scalar test too; unused lanes are NaN.)
+        let reject = or3(
+            _mm256_and_ps(any_neg, any_pos),
+            _mm256_or_ps(
+                _mm256_cmp_ps::<_CMP_EQ_OQ>(det, zero),
+                _mm256_cmp_ps::<_CMP_UNORD_Q>(det, det),
+            ),
+            _mm256_or_ps(behind_or_beyond_neg, behind_or_beyond_pos),
+        );
+        let scalar = _mm256_movemask_ps(any_zero) as u32;
+        let keep = !(_mm256_movemask_ps(_mm256_or_ps(reject, any_zero)) as u32) & 0xFF;
+        if keep == 0 {
+            return (0, scalar);
+        }
+        // The rest of the scalar test: t, its range, and the conservative t > δt bound.
+        let inv_det = _mm256_div_ps(_mm256_set1_ps(1.0), det);
+        let t = _mm256_mul_ps(ts, inv_det);
+        let abs = |v| _mm256_andnot_ps(_mm256_set1_ps(-0.0), v);
+        let max3 = |a, b, c| _mm256_max_ps(_mm256_max_ps(abs(a), abs(b)), abs(c));
+        let max_zt = max3(p0z, p1z, p2z);
+        let max_xt = max3(p0x, p1x, p2x);
+        let max_yt = max3(p0y, p1y, p2y);
+        let (g2, g3, g5) = (
+            _mm256_set1_ps(gamma(2)),
+            _mm256_set1_ps(gamma(3)),
+            _mm256_set1_ps(gamma(5)),
+        );
+        let delta_z = _mm256_mul_ps(g3, max_zt);
+        let delta_x = _mm256_mul_ps(g5, _mm256_add_ps(max_xt, max_zt));
+        let delta_y = _mm256_mul_ps(g5, _mm256_add_ps(max_yt, max_zt));
+        let delta_e = _mm256_mul_ps(
+            _mm256_set1_ps(2.0),
+            _mm256_add_ps(
+                _mm256_add_ps(
+                    _mm256_mul_ps(_mm256_mul_ps(g2, max_xt), max_yt),
+                    _mm256_mul_ps(delta_y, max_xt),
+                ),
+                _mm256_mul_ps(delta_x, max_yt),
+            ),
+        );
+        let max_e = max3(e0, e1, e2);
+        let delta_t = _mm256_mul_ps(
+            _mm256_mul_ps(
+                _mm256_set1_ps(3.0),
+                _mm256_add_ps(
+                    _mm256_add_ps(
+                        _mm256_mul_ps(_mm256_mul_ps(g3, max_e), max_zt),
+                        _mm256_mul_ps(delta_e, max_zt),
+                    ),
+                    _mm256_mul_ps(delta_z, max_e),
+                ),
+            ),
+            abs(inv_det),
+        );
+        let miss = or3(
+            _mm256_cmp_ps::<_CMP_NLT_UQ>(abs(det), _mm256_set1_ps(f32::INFINITY)),
+            _mm256_or_ps(
+                _mm256_cmp_ps::<_CMP_LT_OQ>(t, _mm256_set1_ps(tmin)),
+                _mm256_cmp_ps::<_CMP_GE_OQ>(t, _mm256_set1_ps(tmax)),
+            ),
+            _mm256_cmp_ps::<_CMP_LE_OQ>(t, delta_t),
+        );
+        let hit = keep & !(_mm256_movemask_ps(miss) as u32);
+        if hit != 0 {
+            // (Each destination holds eight f32, the size of the unaligned store.)
+            _mm256_storeu_ps(out.t.as_mut_ptr(), t);
+            _mm256_storeu_ps(out.b[0].as_mut_ptr(), _mm256_mul_ps(e0, inv_det));
+            _mm256_storeu_ps(out.b[1].as_mut_ptr(), _mm256_mul_ps(e1, inv_det));
+            _mm256_storeu_ps(out.b[2].as_mut_ptr(), _mm256_mul_ps(e2, inv_det));
+        }
+        (hit, scalar)
+    }
+}
