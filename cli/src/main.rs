@@ -80,6 +80,10 @@ enum Command {
         /// Preview render threads (0 = one per core).
         #[arg(long, default_value_t = 0)]
         threads: usize,
+        /// Rely on file-system notifications alone (by default sizes and modification
+        /// times are also polled every second, for file systems that do not notify).
+        #[arg(long)]
+        no_poll: bool,
     },
     /// Print the reference of the RAY format: every element, its attributes with their
     /// values and defaults, and its children (markdown, generated from the schema).
@@ -327,6 +331,7 @@ fn main() -> ExitCode {
             out_dir,
             color,
             threads,
+            no_poll,
         } => {
             let color = match color.as_str() {
                 "auto" => None,
@@ -343,8 +348,12 @@ fn main() -> ExitCode {
                 out_dir: out_dir.clone(),
                 color,
                 threads: *threads,
+                poll: !*no_poll,
             })
-            .map_err(bad_input)
+            .map_err(|e| match e {
+                turboray_cli::studio::StudioError::NoScene(m) => bad_input(m),
+                turboray_cli::studio::StudioError::Failed(m) => other(m),
+            })
         }
         Command::Schema => {
             print!("{}", turboray::format::schema::reference());

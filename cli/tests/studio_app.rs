@@ -1,5 +1,5 @@
-//! The studio without a terminal: its state machine, the toggles, and the layout drawn on
-//! ratatui's TestBackend.
+//! The studio without a terminal: its state machine (events in, effects out), the
+//! toggles, the job naming rule, and the screens drawn on ratatui's TestBackend (snapshots).
 
 #[path = "../../tests/common/mod.rs"]
 mod common;
@@ -7,10 +7,13 @@ use common::parse;
 use ratatui::backend::TestBackend;
 use ratatui::style::Color;
 use ratatui::Terminal;
+use std::path::PathBuf;
 use std::sync::Arc;
-use turboray_cli::studio::app::{Action, App, JobState, KeyInput};
+use std::time::{Duration, Instant};
+use turboray_cli::studio::app::{App, Watching, RETRY_AFTER};
+use turboray_cli::studio::event::{Effect, Event, JobState, KeyInput, PreviewStats};
 use turboray_cli::studio::preview::{ColorMode, Preview, PreviewImage};
-use turboray_cli::studio::toggles::{Effect, Toggles};
+use turboray_cli::studio::toggles::{Effect as Toggle, Toggles};
 
 fn scene_text() -> String {
     std::fs::read_to_string(concat!(
@@ -20,44 +23,151 @@ fn scene_text() -> String {
     .unwrap()
 }
 
-fn app_with_scene(dir: &std::path::Path) -> App {
+const WATCHING: Watching = Watching {
+    notifications: true,
+    poll: Some(Duration::from_secs(1)),
+};
+
+/// An app that has loaded motion-mask.ray, with the effects of doing so.
+fn loaded(t0: Instant) -> (App, Vec<Effect>) {
     let mut app = App::new(
-        dir.join("scene.ray"),
-        dir.to_path_buf(),
+        PathBuf::from("/s/scene.ray"),
         ColorMode::TrueColor,
+        WATCHING,
     );
-    app.desc = Some(Arc::new(parse(&scene_text())));
-    app
+    assert_eq!(
+        app.update(Event::Started, t0),
+        vec![Effect::CheckFiles { contents: true }]
+    );
+    let fx = app.update(Event::Loaded(Ok(Arc::new(parse(&scene_text())))), t0);
+    (app, fx)
 }
 
-fn tmpdir(name: &str) -> std::path::PathBuf {
-    let d = std::env::temp_dir().join(format!("turboray-studio-{name}-{}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d
+fn is_preview(e: &Effect) -> bool {
+    matches!(e, Effect::RenderPreview { .. })
+}
+
+#[test]
+fn loading_restarts_the_preview_and_an_error_keeps_the_last_scene() {
+    let t0 = Instant::now();
+    let (mut app, fx) = loaded(t0);
+    assert_eq!(fx.len(), 1);
+    let Effect::RenderPreview {
+        generation,
+        width,
+        height,
+        ..
+    } = &fx[0]
+    else {
+        panic!("{fx:?}")
+    };
+    assert_eq!(*generation, 1);
+    // The 640×480 scene fitted into the default 80×24 terminal's preview pane.
+    assert_eq!((*width, *height), (46, 34));
+    let fx = app.update(Event::Loaded(Err("s.ray:3:7: bad".into())), t0);
+    assert!(fx.is_empty());
+    assert_eq!(app.error(), Some("error: s.ray:3:7: bad"));
+    assert!(app.desc().is_some(), "the last good scene stays");
+    // The refused read is tried once more a moment later (a save may have been half done).
+    assert!(app.update(Event::Tick, t0 + RETRY_AFTER / 2).is_empty());
+    assert_eq!(
+        app.update(Event::Tick, t0 + RETRY_AFTER),
+        vec![Effect::CheckFiles { contents: true }]
+    );
+    // Polling: sizes and times every second, contents only after a notification.
+    assert_eq!(
+        app.update(Event::Tick, t0 + Duration::from_secs(1)),
+        vec![Effect::CheckFiles { contents: false }]
+    );
+    assert_eq!(
+        app.update(Event::FileChanged, t0),
+        vec![Effect::CheckFiles { contents: true }]
+    );
+}
+
+#[test]
+fn previews_of_older_generations_are_ignored() {
+    let t0 = Instant::now();
+    let (mut app, _) = loaded(t0);
+    let fx = app.update(Event::Key(KeyInput::Char('a')), t0);
+    assert!(fx.iter().any(is_preview));
+    assert_eq!(app.generation(), 2);
+    let image = PreviewImage {
+        width: 1,
+        height: 1,
+        rgb: vec![9, 9, 9],
+    };
+    app.update(
+        Event::Preview {
+            generation: 1,
+            image: image.clone(),
+            stats: PreviewStats::default(),
+        },
+        t0,
+    );
+    assert_eq!(app.image(), &PreviewImage::default());
+    app.update(
+        Event::Preview {
+            generation: 2,
+            image: image.clone(),
+            stats: PreviewStats::default(),
+        },
+        t0,
+    );
+    assert_eq!(app.image(), &image);
+}
+
+#[test]
+fn a_resize_restarts_the_preview_once_it_settles() {
+    let t0 = Instant::now();
+    let (mut app, _) = loaded(t0);
+    let resize = Event::Resize {
+        width: 120,
+        height: 40,
+    };
+    assert!(app.update(resize.clone(), t0).is_empty());
+    assert!(app
+        .update(resize, t0 + Duration::from_millis(50))
+        .is_empty());
+    assert!(app
+        .update(Event::Tick, t0 + Duration::from_millis(120))
+        .is_empty());
+    let fx = app.update(Event::Tick, t0 + Duration::from_millis(150));
+    assert!(
+        matches!(
+            fx.as_slice(),
+            [Effect::RenderPreview {
+                width: 86,
+                height: 64,
+                ..
+            }]
+        ),
+        "{fx:?}"
+    );
 }
 
 #[test]
 fn effect_keys_toggle_only_what_the_scene_uses() {
-    let d = tmpdir("keys");
-    let mut app = app_with_scene(&d);
+    let t0 = Instant::now();
+    let (mut app, _) = loaded(t0);
     // motion-mask.ray uses AA, soft shadows, motion blur and the mask, but no DOF.
-    assert_eq!(
-        app.on_key(KeyInput::Char('a')),
-        vec![Action::RestartPreview]
-    );
-    assert!(!app.toggles.is_on(Effect::Antialiasing));
-    assert_eq!(app.on_key(KeyInput::Char('d')), vec![]);
-    assert!(app.toggles.is_on(Effect::DepthOfField));
-    assert_eq!(
-        app.on_key(KeyInput::Char('f')),
-        vec![Action::RestartPreview]
-    );
-    assert_eq!(
-        app.on_key(KeyInput::Char('a')),
-        vec![Action::RestartPreview]
-    );
-    assert!(app.toggles.is_on(Effect::Antialiasing));
-    assert_eq!(app.on_key(KeyInput::Char('z')), vec![]);
+    assert!(app
+        .update(Event::Key(KeyInput::Char('a')), t0)
+        .iter()
+        .any(is_preview));
+    assert!(!app.toggles().is_on(Toggle::Antialiasing));
+    assert!(app.update(Event::Key(KeyInput::Char('d')), t0).is_empty());
+    assert!(app.toggles().is_on(Toggle::DepthOfField));
+    assert!(app
+        .update(Event::Key(KeyInput::Char('f')), t0)
+        .iter()
+        .any(is_preview));
+    assert!(app
+        .update(Event::Key(KeyInput::Char('a')), t0)
+        .iter()
+        .any(is_preview));
+    assert!(app.toggles().is_on(Toggle::Antialiasing));
+    assert!(app.update(Event::Key(KeyInput::Char('z')), t0).is_empty());
 }
 
 #[test]
@@ -68,11 +178,11 @@ fn toggles_change_a_copy_of_the_description() {
     assert_eq!(same, desc);
     assert_eq!(o, turboray::render::RenderOptions::default());
     for e in [
-        Effect::Antialiasing,
-        Effect::MotionMask,
-        Effect::FiveD,
-        Effect::KdTree,
-        Effect::SoftShadows,
+        Toggle::Antialiasing,
+        Toggle::MotionMask,
+        Toggle::FiveD,
+        Toggle::KdTree,
+        Toggle::SoftShadows,
     ] {
         t.toggle(e);
     }
@@ -80,99 +190,150 @@ fn toggles_change_a_copy_of_the_description() {
     assert!(!d.render.aa && d.render.raytrace5d && !d.render.kdtree);
     assert!(!d.render.motion_blur.as_ref().unwrap().fast);
     assert!(!o.soft_shadows);
-    t.toggle(Effect::MotionBlur);
+    t.toggle(Toggle::MotionBlur);
     assert!(t.apply(&desc).0.render.motion_blur.is_none());
     // The original is untouched.
     assert!(desc.render.aa && desc.render.motion_blur.as_ref().unwrap().fast);
 }
 
 #[test]
-fn queue_names_never_overwrite_and_cancel_marks_the_job() {
-    let d = tmpdir("queue");
+fn queued_jobs_get_names_that_never_overwrite_and_cancel_marks_them() {
+    let d = std::env::temp_dir().join(format!("turboray-studio-queue-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
     std::fs::write(d.join("scene-001.png"), b"earlier").unwrap();
-    let mut app = app_with_scene(&d);
-    let a = app.on_key(KeyInput::Enter);
-    let b = app.on_key(KeyInput::Enter);
-    let out = |v: &[Action]| match &v[0] {
-        Action::QueueJob { output, .. } => output.clone(),
-        other => panic!("{other:?}"),
-    };
-    assert_eq!(out(&a), d.join("scene-002.png"));
-    assert_eq!(out(&b), d.join("scene-003.png"));
-    assert_eq!(app.selected, 1);
-    assert_eq!(app.on_key(KeyInput::Char('x')), vec![Action::CancelJob(2)]);
-    assert_eq!(app.jobs[1].state, JobState::Cancelled);
-    // A late report from the worker does not revive a cancelled job.
-    app.set_job_state(
-        2,
-        JobState::Running {
-            done: 0.5,
-            eta_s: None,
-        },
+    let first = turboray_cli::studio::worker::free_output(&d, "scene", &[]);
+    assert_eq!(first, d.join("scene-002.png"));
+    let second =
+        turboray_cli::studio::worker::free_output(&d, "scene", std::slice::from_ref(&first));
+    assert_eq!(second, d.join("scene-003.png"));
+    let _ = std::fs::remove_dir_all(&d);
+
+    let t0 = Instant::now();
+    let (mut app, _) = loaded(t0);
+    let a = app.update(Event::Key(KeyInput::Enter), t0);
+    let b = app.update(Event::Key(KeyInput::Enter), t0);
+    assert!(
+        matches!(a.as_slice(), [Effect::QueueJob { id: 1, .. }]),
+        "{a:?}"
     );
-    assert_eq!(app.jobs[1].state, JobState::Cancelled);
-    assert_eq!(app.on_key(KeyInput::Up), vec![]);
-    assert_eq!(app.selected, 0);
+    assert!(
+        matches!(b.as_slice(), [Effect::QueueJob { id: 2, .. }]),
+        "{b:?}"
+    );
+    app.update(
+        Event::JobNamed {
+            id: 2,
+            output: second.clone(),
+        },
+        t0,
+    );
+    assert_eq!(app.jobs()[1].output.as_ref(), Some(&second));
+    assert_eq!(app.selected(), 1);
+    assert_eq!(
+        app.update(Event::Key(KeyInput::Char('x')), t0),
+        vec![Effect::CancelJob(2)]
+    );
+    assert_eq!(app.jobs()[1].state, JobState::Cancelled);
+    // A late report from the worker does not revive a cancelled job.
+    app.update(
+        Event::Job {
+            id: 2,
+            state: JobState::Running {
+                done: 0.5,
+                eta_s: None,
+            },
+        },
+        t0,
+    );
+    assert_eq!(app.jobs()[1].state, JobState::Cancelled);
+    assert!(app.update(Event::Key(KeyInput::Up), t0).is_empty());
+    assert_eq!(app.selected(), 0);
 }
 
 #[test]
 fn quitting_with_unfinished_jobs_asks_first() {
-    let d = tmpdir("quit");
-    let mut app = app_with_scene(&d);
-    app.on_key(KeyInput::Enter);
-    assert_eq!(app.on_key(KeyInput::Char('q')), vec![]);
-    assert!(app.confirm_quit);
-    assert_eq!(app.on_key(KeyInput::Char('n')), vec![]);
-    assert!(!app.confirm_quit);
-    app.on_key(KeyInput::Char('q'));
-    assert_eq!(app.on_key(KeyInput::Char('q')), vec![Action::Quit]);
-    let mut idle = app_with_scene(&d);
-    assert_eq!(idle.on_key(KeyInput::Char('q')), vec![Action::Quit]);
-}
-
-fn screen(app: &App, w: u16, h: u16) -> (Vec<String>, ratatui::buffer::Buffer) {
-    let mut t = Terminal::new(TestBackend::new(w, h)).unwrap();
-    t.draw(|f| app.draw(f)).unwrap();
-    let buf = t.backend().buffer().clone();
-    let lines = (0..h)
-        .map(|y| {
-            (0..w)
-                .map(|x| buf[(x, y)].symbol().to_string())
-                .collect::<String>()
-        })
-        .collect();
-    (lines, buf)
+    let t0 = Instant::now();
+    let (mut app, _) = loaded(t0);
+    app.update(Event::Key(KeyInput::Enter), t0);
+    assert!(app.update(Event::Key(KeyInput::Char('q')), t0).is_empty());
+    assert!(app.confirming_quit());
+    assert!(app.update(Event::Key(KeyInput::Char('n')), t0).is_empty());
+    assert!(!app.confirming_quit());
+    app.update(Event::Key(KeyInput::Char('q')), t0);
+    assert_eq!(
+        app.update(Event::Key(KeyInput::Char('q')), t0),
+        vec![Effect::Quit]
+    );
+    let (mut idle, _) = loaded(t0);
+    assert_eq!(
+        idle.update(Event::Key(KeyInput::Char('q')), t0),
+        vec![Effect::Quit]
+    );
 }
 
 #[test]
-fn layout_at_80x24_shows_preview_stats_effects_and_status() {
-    let d = tmpdir("layout");
-    let mut app = app_with_scene(&d);
-    app.image = PreviewImage {
-        width: 4,
-        height: 2,
-        rgb: vec![
-            255, 0, 0, 0, 255, 0, 0, 0, 255, 255, 255, 255, 10, 20, 30, 40, 50, 60, 70, 80, 90, 1,
-            2, 3,
-        ],
+fn help_closes_on_any_key_without_acting() {
+    let t0 = Instant::now();
+    let (mut app, _) = loaded(t0);
+    app.update(Event::Key(KeyInput::Char('?')), t0);
+    assert!(app.help_shown());
+    assert!(app.update(Event::Key(KeyInput::Char('a')), t0).is_empty());
+    assert!(!app.help_shown());
+    assert!(app.toggles().is_on(Toggle::Antialiasing));
+}
+
+// ---- screens -------------------------------------------------------------------------
+
+fn draw(app: &App, w: u16, h: u16) -> Terminal<TestBackend> {
+    let mut t = Terminal::new(TestBackend::new(w, h)).unwrap();
+    t.draw(|f| app.draw(f)).unwrap();
+    t
+}
+
+/// A loaded app with a small image and round figures in the stats, as a frame shows them.
+fn shown(t0: Instant) -> App {
+    let (mut app, _) = loaded(t0);
+    let mut stats = PreviewStats {
+        spp: 16.0,
+        error: 0.0123,
+        render_s: 0.5,
+        build_s: 0.002,
+        pixels: 1564,
+        dynamic_pixels: 188,
+        passes: 16,
+        ..PreviewStats::default()
     };
-    app.stats.counters.primary = 1234;
-    app.stats.spp = 16.0;
-    let (lines, buf) = screen(&app, 80, 24);
-    assert!(lines[0].starts_with("┌ scene.ray "), "{}", lines[0]);
-    assert!(lines[0].contains("┌ stats "));
-    assert!(lines
-        .iter()
-        .any(|l| l.contains("primary") && l.contains("1234")));
-    assert!(lines
-        .iter()
-        .any(|l| l.contains("a antialiasing") && l.contains("on")));
-    assert!(lines
-        .iter()
-        .any(|l| l.contains("d depth of field") && l.contains("n/a")));
-    assert!(lines[23].starts_with("watching · 16 spp"), "{}", lines[23]);
-    // The 4×2 image is one row of half-blocks, centred in the preview pane: top pixels
-    // in the foreground, bottom pixels in the background.
+    stats.counters.primary = 1234;
+    stats.counters.shadow = 45678;
+    stats.counters.saved = 321;
+    stats.kd.nodes = 77;
+    stats.kd.bytes = 2048;
+    app.update(
+        Event::Preview {
+            generation: app.generation(),
+            image: PreviewImage {
+                width: 4,
+                height: 2,
+                rgb: vec![
+                    255, 0, 0, 0, 255, 0, 0, 0, 255, 255, 255, 255, 10, 20, 30, 40, 50, 60, 70, 80,
+                    90, 1, 2, 3,
+                ],
+            },
+            stats,
+        },
+        t0,
+    );
+    app
+}
+
+#[test]
+fn screen_preview_with_stats_at_80x24() {
+    let app = shown(Instant::now());
+    let t = draw(&app, 80, 24);
+    insta::assert_snapshot!(t.backend());
+    // The 4×2 image is one row of half-blocks, centred in the preview pane: top pixels in
+    // the foreground, bottom pixels in the background.
+    let buf = t.backend().buffer();
     let row: Vec<(u16, u16)> = (0..80)
         .flat_map(|x| (0..24).map(move |y| (x, y)))
         .filter(|&(x, y)| buf[(x, y)].symbol() == "▀")
@@ -185,21 +346,61 @@ fn layout_at_80x24_shows_preview_stats_effects_and_status() {
 }
 
 #[test]
-fn errors_and_help_are_shown() {
-    let d = tmpdir("err");
-    let mut app = app_with_scene(&d);
-    app.error = Some("error: scene.ray:3:7: unknown element <Sphree>".into());
-    let (lines, _) = screen(&app, 80, 24);
-    assert!(lines[23].starts_with("error: scene.ray:3:7:"));
-    app.on_key(KeyInput::Char('?'));
-    let (lines, _) = screen(&app, 100, 30);
-    assert!(lines
-        .iter()
-        .any(|l| l.contains("Enter  queue a full render")));
-    assert!(lines.iter().any(|l| l.contains("5  toggle 5D")));
-    // Any key closes the help without acting.
-    assert_eq!(app.on_key(KeyInput::Char('a')), vec![]);
-    assert!(!app.help);
+fn screen_help() {
+    let t0 = Instant::now();
+    let mut app = shown(t0);
+    app.update(Event::Key(KeyInput::Char('?')), t0);
+    insta::assert_snapshot!(draw(&app, 80, 24).backend());
+}
+
+#[test]
+fn screen_job_queue() {
+    let t0 = Instant::now();
+    let mut app = shown(t0);
+    let states = [
+        JobState::Done {
+            path: "/s/scene-001.png".into(),
+            seconds: 12.5,
+        },
+        JobState::Running {
+            done: 0.42,
+            eta_s: Some(31.0),
+        },
+        JobState::Queued,
+        JobState::Failed("disk full".into()),
+    ];
+    for (k, state) in states.into_iter().enumerate() {
+        let id = k as u64 + 1;
+        app.update(Event::Key(KeyInput::Enter), t0);
+        app.update(
+            Event::JobNamed {
+                id,
+                output: format!("/s/scene-{id:03}.png").into(),
+            },
+            t0,
+        );
+        app.update(Event::Job { id, state }, t0);
+    }
+    app.update(Event::Key(KeyInput::Enter), t0);
+    app.update(Event::Key(KeyInput::Char('x')), t0);
+    app.update(Event::Key(KeyInput::Up), t0);
+    insta::assert_snapshot!(draw(&app, 80, 30).backend());
+}
+
+#[test]
+fn screen_error_line_and_quit_question() {
+    let t0 = Instant::now();
+    let mut app = shown(t0);
+    app.update(
+        Event::Loaded(Err(
+            "scene.ray:3:7: unknown element <Sphree> in <Scene> (did you mean <Sphere>?)".into(),
+        )),
+        t0,
+    );
+    insta::assert_snapshot!("error_line", draw(&app, 80, 24).backend());
+    app.update(Event::Key(KeyInput::Enter), t0);
+    app.update(Event::Key(KeyInput::Char('q')), t0);
+    insta::assert_snapshot!("quit_question", draw(&app, 80, 24).backend());
 }
 
 #[test]

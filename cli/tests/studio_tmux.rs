@@ -68,6 +68,21 @@ fn scene(color: &str) -> String {
     .replace(r#"width="640" height="480""#, r#"width="320" height="240""#)
 }
 
+/// soft-shadows.ray with antialiasing and depth of field, small: every pixel is a Monte
+/// Carlo estimate, so a queued render equals the CLI's only if both use the same samples.
+fn stochastic_scene() -> String {
+    std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../scenes/soft-shadows.ray"
+    ))
+    .unwrap()
+    .replace(
+        r#"<Render width="640" height="480" depth="3">"#,
+        r#"<Render width="96" height="72" depth="3" aa="1">
+    <DepthOfField distance="62" samples="4" fnumber="2"/>"#,
+    )
+}
+
 /// Sums of the red, green and blue components of every truecolor escape in the preview.
 fn channel_sums(colors: &str) -> [u64; 3] {
     let mut sums = [0u64; 3];
@@ -110,7 +125,8 @@ fn studio_in_tmux() {
         name: format!("turboray-{}", std::process::id()),
     };
     let cmd = format!(
-        "cd {} && COLORTERM=truecolor {} studio s.ray --threads 1",
+        // No polling: every change below must come through the file-system watcher.
+        "cd {} && COLORTERM=truecolor {} studio s.ray --threads 1 --no-poll",
         dir.display(),
         bin
     );
@@ -216,9 +232,16 @@ fn studio_in_tmux() {
     s.keys("5");
     s.wait("5D off", 10, |t| !five_d_on(t));
 
-    // A queued render writes a PNG equal to the CLI's.
+    // A queued render writes a PNG equal to the CLI's, on a scene where every pixel is a
+    // Monte Carlo estimate (soft shadows, antialiasing, depth of field).
+    std::fs::write(&file, stochastic_scene()).unwrap();
+    s.wait("the stochastic scene", 20, |t| {
+        t.lines()
+            .find(|l| l.contains("d depth of field"))
+            .is_some_and(|l| l.contains(" on "))
+    });
     s.keys("Enter");
-    s.wait("the job to finish", 60, |t| t.contains("s-001.png done"));
+    s.wait("the job to finish", 120, |t| t.contains("s-001.png done"));
     let cli = dir.join("cli.png");
     let o = Command::new(bin)
         .arg("render")
@@ -229,10 +252,11 @@ fn studio_in_tmux() {
         .output()
         .unwrap();
     assert!(o.status.success());
-    assert_eq!(
+    let (job, cli) = (
         std::fs::read(dir.join("s-001.png")).unwrap(),
-        std::fs::read(&cli).unwrap()
+        std::fs::read(&cli).unwrap(),
     );
+    assert!(job == cli, "the studio's render differs from the CLI's");
 
     // Quit restores the terminal and ends the program.
     s.keys("q");

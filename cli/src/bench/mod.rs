@@ -136,7 +136,10 @@ pub fn studio(dir: &Path, width: u32, height: u32, threads: usize) -> Result<Str
     let probe = tmp.join("probe.ray");
     std::fs::write(&probe, b"x").map_err(|e| e.to_string())?;
     let (tx, rx) = std::sync::mpsc::channel();
-    let mut w = crate::studio::watch::SceneWatcher::new(tx).map_err(|e| e.to_string())?;
+    let mut w = crate::studio::watch::SceneWatcher::new(move || {
+        let _ = tx.send(());
+    })
+    .map_err(|e| e.to_string())?;
     w.set_files(std::slice::from_ref(&probe));
     std::thread::sleep(std::time::Duration::from_millis(200));
     while rx.try_recv().is_ok() {}

@@ -2,26 +2,30 @@
 //! a half-block preview on every save (first at one sample per effect, then refining),
 //! shows ray counts and savings, toggles effects by key and queues full renders.
 //!
-//! Plain threads and channels: an input thread, the watcher's callback, a preview thread
-//! and a job thread send events to the UI thread, which redraws only when something
-//! changed and wraps each frame in a synchronized update.
+//! The state is a pure machine ([`app::App`]: events in, effects out). `run` is the loop
+//! around it: plain threads (terminal input, the watcher's callback, a preview worker and
+//! a job worker) send [`event::Event`]s into one channel; the loop hands them to the app,
+//! carries out the effects (reading files, starting renders), draws when something
+//! changed (each frame a synchronized update) and, on quit, stops and joins every thread.
 
 pub mod app;
+pub mod event;
 pub mod preview;
+mod terminal;
 pub mod toggles;
 pub mod watch;
 pub mod worker;
 
-use app::{Action, App, JobState, KeyInput};
+use app::{App, Watching};
+use event::{Effect, Event};
 use preview::ColorMode;
-use ratatui::crossterm::event::{self, Event, KeyCode, KeyEventKind};
-use std::collections::HashMap;
+use std::collections::{HashMap, VecDeque};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::mpsc;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
-use worker::{JobRequest, PreviewRequest, WorkerEvent};
+use worker::{JobRequest, PreviewRequest};
 
 pub struct StudioOptions {
     pub scene: PathBuf,
@@ -29,304 +33,233 @@ pub struct StudioOptions {
     pub color: Option<ColorMode>,
     /// Preview threads (0 = one per core).
     pub threads: usize,
+    /// Poll sizes and modification times as well as listening to notifications.
+    pub poll: bool,
 }
 
-enum Ev {
-    Key(KeyInput),
-    Resize,
-    FileChanged,
-    Worker(Box<WorkerEvent>),
+/// How often the clock ticks (timers are checked on ticks).
+const TICK: Duration = Duration::from_millis(50);
+
+/// Why the studio stopped early.
+#[derive(Debug)]
+pub enum StudioError {
+    /// The scene file is not there (bad input, exit code 2).
+    NoScene(String),
+    /// The terminal or a thread failed (exit code 1).
+    Failed(String),
 }
 
-/// Reloads the scene if its files changed. Returns true when a new description parsed.
-struct Loader {
-    last: Option<u64>,
-    files: Vec<PathBuf>,
+/// The threads the loop started, stopped and joined on the way out.
+struct Workers {
+    generation: Arc<AtomicU64>,
+    preview: Option<(mpsc::Sender<PreviewRequest>, std::thread::JoinHandle<()>)>,
+    jobs: Option<(mpsc::Sender<JobRequest>, std::thread::JoinHandle<()>)>,
+    cancels: HashMap<u64, Arc<AtomicBool>>,
 }
 
-impl Loader {
-    fn reload(&mut self, app: &mut App, watcher: &mut Option<watch::SceneWatcher>) -> bool {
-        let fp = watch::fingerprint(&self.files);
-        if self.last == Some(fp) {
-            return false;
+impl Workers {
+    fn stop(&mut self) {
+        // A running preview stops at its next tile; a running job at its next tile too.
+        self.generation.fetch_add(1, Ordering::Relaxed);
+        for c in self.cancels.values() {
+            c.store(true, Ordering::Relaxed);
         }
-        self.last = Some(fp);
-        match turboray::format::load(&app.scene_path) {
-            Ok(desc) => {
-                let mut files = vec![app.scene_path.clone()];
-                files.extend(desc.referenced_files());
-                if files != self.files {
-                    self.files = files;
-                    self.last = Some(watch::fingerprint(&self.files));
-                    if let Some(w) = watcher {
-                        w.set_files(&self.files);
-                    }
-                }
-                app.error = None;
-                app.desc = Some(Arc::new(desc));
-                true
-            }
-            Err(e) => {
-                app.error = Some(format!("error: {e}"));
-                false
-            }
+        // Closing a request channel ends its worker's loop.
+        if let Some((tx, handle)) = self.preview.take() {
+            drop(tx);
+            let _ = handle.join();
+        }
+        if let Some((tx, handle)) = self.jobs.take() {
+            drop(tx);
+            let _ = handle.join();
         }
     }
 }
 
-pub fn run(opts: StudioOptions) -> Result<(), String> {
+impl Drop for Workers {
+    fn drop(&mut self) {
+        self.stop();
+    }
+}
+
+fn spawn<F: FnOnce() + Send + 'static>(
+    name: &str,
+    f: F,
+) -> Result<std::thread::JoinHandle<()>, StudioError> {
+    std::thread::Builder::new()
+        .name(name.into())
+        .spawn(f)
+        .map_err(|e| StudioError::Failed(format!("cannot start a thread: {e}")))
+}
+
+pub fn run(opts: StudioOptions) -> Result<(), StudioError> {
     let scene_path = watch::absolute(&opts.scene);
     if !scene_path.is_file() {
-        return Err(format!(
+        return Err(StudioError::NoScene(format!(
             "{}: cannot read: no such file",
             opts.scene.display()
-        ));
+        )));
     }
     let out_dir = opts
         .out_dir
         .clone()
         .unwrap_or_else(|| scene_path.parent().map(PathBuf::from).unwrap_or_default());
-    let mut app = App::new(
-        scene_path.clone(),
-        out_dir,
-        opts.color.unwrap_or_else(ColorMode::detect),
-    );
-    let (tx, rx) = mpsc::channel::<Ev>();
+    let stem = scene_path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "render".into());
+    let (tx, rx) = mpsc::channel::<Event>();
 
-    let (ftx, frx) = mpsc::channel::<()>();
-    let mut watcher = watch::SceneWatcher::new(ftx).ok();
+    let mut watcher = {
+        let tx = tx.clone();
+        watch::SceneWatcher::new(move || {
+            let _ = tx.send(Event::FileChanged);
+        })
+        .ok()
+    };
+    let notifications = watcher.is_some();
+    // Polling backs the notifications up (every second), or replaces them (4 per second).
+    let poll = (opts.poll || !notifications)
+        .then(|| Duration::from_millis(if notifications { 1000 } else { 250 }));
+    let mut detector = watch::ChangeDetector::new(std::slice::from_ref(&scene_path));
     if let Some(w) = &mut watcher {
         w.set_files(std::slice::from_ref(&scene_path));
     }
-    app.notifications = watcher.is_some();
-    // Polling backs the notifications up (every second), or replaces them (4 per second).
-    let poll_every = Duration::from_millis(if watcher.is_some() { 1000 } else { 250 });
-    {
-        let tx = tx.clone();
-        std::thread::spawn(move || {
-            while frx.recv().is_ok() {
-                if tx.send(Ev::FileChanged).is_err() {
-                    return;
-                }
-            }
-        });
-    }
-    let mut loader = Loader {
-        last: None,
-        files: vec![scene_path.clone()],
-    };
-    loader.reload(&mut app, &mut watcher);
+    let mut app = App::new(
+        scene_path.clone(),
+        opts.color.unwrap_or_else(ColorMode::detect),
+        Watching {
+            notifications,
+            poll,
+        },
+    );
 
     let generation = Arc::new(AtomicU64::new(0));
     let jobs_busy = Arc::new(AtomicBool::new(false));
-    let (wtx, wrx) = mpsc::channel::<WorkerEvent>();
+    let mut workers = Workers {
+        generation: generation.clone(),
+        preview: None,
+        jobs: None,
+        cancels: HashMap::new(),
+    };
     {
-        let tx = tx.clone();
-        std::thread::spawn(move || {
-            while let Ok(e) = wrx.recv() {
-                if tx.send(Ev::Worker(Box::new(e))).is_err() {
-                    return;
-                }
-            }
-        });
-    }
-    let (ptx, prx) = mpsc::channel::<PreviewRequest>();
-    {
-        let (g, b, w) = (generation.clone(), jobs_busy.clone(), wtx.clone());
-        let threads = opts.threads;
-        std::thread::Builder::new()
-            .name("preview".into())
-            .spawn(move || worker::preview_loop(prx, g, b, threads, w))
-            .map_err(|e| e.to_string())?;
-    }
-    let (jtx, jrx) = mpsc::channel::<JobRequest>();
-    {
-        let (b, w) = (jobs_busy.clone(), wtx.clone());
-        std::thread::Builder::new()
-            .name("jobs".into())
-            .spawn(move || worker::job_loop(jrx, b, w))
-            .map_err(|e| e.to_string())?;
-    }
-    let stop_input = Arc::new(AtomicBool::new(false));
-    {
-        let (tx, stop) = (tx.clone(), stop_input.clone());
-        std::thread::spawn(move || {
-            while !stop.load(Ordering::Relaxed) {
-                if !event::poll(Duration::from_millis(50)).unwrap_or(false) {
-                    continue;
-                }
-                let ev = match event::read() {
-                    Ok(Event::Key(k)) if k.kind == KeyEventKind::Press => match k.code {
-                        KeyCode::Char(c) => Some(Ev::Key(KeyInput::Char(c))),
-                        KeyCode::Enter => Some(Ev::Key(KeyInput::Enter)),
-                        KeyCode::Esc => Some(Ev::Key(KeyInput::Esc)),
-                        KeyCode::Up => Some(Ev::Key(KeyInput::Up)),
-                        KeyCode::Down => Some(Ev::Key(KeyInput::Down)),
-                        _ => None,
-                    },
-                    Ok(Event::Resize(_, _)) => Some(Ev::Resize),
-                    _ => None,
-                };
-                if let Some(ev) = ev {
-                    if tx.send(ev).is_err() {
-                        return;
-                    }
-                }
-            }
-        });
+        let (ptx, prx) = mpsc::channel::<PreviewRequest>();
+        let (g, b, w, threads) = (
+            generation.clone(),
+            jobs_busy.clone(),
+            tx.clone(),
+            opts.threads,
+        );
+        let h = spawn("preview", move || {
+            worker::preview_loop(prx, g, b, threads, w)
+        })?;
+        workers.preview = Some((ptx, h));
+        let (jtx, jrx) = mpsc::channel::<JobRequest>();
+        let (b, w) = (jobs_busy.clone(), tx.clone());
+        let h = spawn("jobs", move || worker::job_loop(jrx, b, w))?;
+        workers.jobs = Some((jtx, h));
     }
 
-    let mut terminal = ratatui::init();
-    let mut cancels: HashMap<u64, Arc<AtomicBool>> = HashMap::new();
-    let restart = |app: &App, size: ratatui::layout::Rect| {
-        let Some(desc) = &app.desc else { return };
-        let g = generation.fetch_add(1, Ordering::Relaxed) + 1;
-        let (cols, rows) = App::preview_area(size);
-        let (w, h) = preview::fit(desc.render.width, desc.render.height, cols, rows);
-        let _ = ptx.send(PreviewRequest {
-            generation: g,
-            desc: desc.clone(),
-            toggles: app.toggles,
-            width: w,
-            height: h,
-        });
-    };
-    let size = terminal
-        .size()
-        .map(|s| ratatui::layout::Rect::new(0, 0, s.width, s.height))
-        .unwrap_or_default();
-    restart(&app, size);
-    let mut dirty = true;
-    let mut retry_at: Option<Instant> = None;
-    let mut resize_at: Option<Instant> = None;
-    let mut poll_at = Instant::now() + poll_every;
-    let mut stamp = watch::stamp(&loader.files);
-    let result = loop {
-        if dirty {
-            let _ = ratatui::crossterm::execute!(
-                std::io::stdout(),
-                ratatui::crossterm::terminal::BeginSynchronizedUpdate
-            );
-            let drawn = terminal.draw(|f| app.draw(f));
-            let _ = ratatui::crossterm::execute!(
-                std::io::stdout(),
-                ratatui::crossterm::terminal::EndSynchronizedUpdate
-            );
-            if let Err(e) = drawn {
-                break Err(e.to_string());
-            }
-            dirty = false;
-        }
-        let ev = match rx.recv_timeout(Duration::from_millis(100)) {
-            Ok(ev) => Some(ev),
-            Err(mpsc::RecvTimeoutError::Timeout) => None,
-            Err(_) => break Ok(()),
-        };
+    let mut term = terminal::Terminal::start(tx.clone())
+        .map_err(|e| StudioError::Failed(format!("cannot set up the terminal: {e}")))?;
+    drop(tx);
+    let size = term.size();
+    let mut queue = VecDeque::from([
+        Event::Resize {
+            width: size.0,
+            height: size.1,
+        },
+        Event::Started,
+    ]);
+    let mut outputs: Vec<PathBuf> = Vec::new();
+    let mut last_tick = Instant::now();
+    let result = 'run: loop {
         let now = Instant::now();
-        let size = terminal
-            .size()
-            .map(|s| ratatui::layout::Rect::new(0, 0, s.width, s.height))
-            .unwrap_or_default();
-        if retry_at.is_some_and(|t| now >= t) {
-            // A save can leave a half-written file for a moment: look once more.
-            retry_at = None;
-            loader.last = None;
-            if loader.reload(&mut app, &mut watcher) {
-                restart(&app, size);
-            }
-            dirty = true;
+        if now >= last_tick + TICK {
+            last_tick = now;
+            queue.push_back(Event::Tick);
         }
-        if resize_at.is_some_and(|t| now >= t) {
-            resize_at = None;
-            restart(&app, size);
-        }
-        let ev = if now >= poll_at {
-            poll_at = now + poll_every;
-            let s = watch::stamp(&loader.files);
-            if s != stamp && ev.is_none() {
-                stamp = s;
-                Some(Ev::FileChanged)
-            } else {
-                ev
-            }
-        } else {
-            ev
-        };
-        let Some(ev) = ev else { continue };
-        match ev {
-            Ev::Key(k) => {
-                for a in app.on_key(k) {
-                    match a {
-                        Action::Quit => {
-                            for c in cancels.values() {
-                                c.store(true, Ordering::Relaxed);
-                            }
-                            stop_input.store(true, Ordering::Relaxed);
-                            ratatui::restore();
-                            return Ok(());
+        while let Some(ev) = queue.pop_front() {
+            for effect in app.update(ev, Instant::now()) {
+                match effect {
+                    Effect::Quit => break 'run Ok(()),
+                    Effect::CheckFiles { contents } => {
+                        if detector.changed(contents) {
+                            let loaded = turboray::format::load(&scene_path)
+                                .map(Arc::new)
+                                .map_err(|e| e.to_string());
+                            queue.push_back(Event::Loaded(loaded));
                         }
-                        Action::RestartPreview => restart(&app, size),
-                        Action::QueueJob {
-                            id,
-                            desc,
-                            toggles,
-                            output,
-                        } => {
-                            let cancel = Arc::new(AtomicBool::new(false));
-                            cancels.insert(id, cancel.clone());
+                    }
+                    Effect::Watch(files) => {
+                        detector.set_files(&files);
+                        if let Some(w) = &mut watcher {
+                            w.set_files(&files);
+                        }
+                    }
+                    Effect::RenderPreview {
+                        generation: g,
+                        desc,
+                        toggles,
+                        width,
+                        height,
+                    } => {
+                        generation.store(g, Ordering::Relaxed);
+                        if let Some((ptx, _)) = &workers.preview {
+                            let _ = ptx.send(PreviewRequest {
+                                generation: g,
+                                desc,
+                                toggles,
+                                width,
+                                height,
+                            });
+                        }
+                    }
+                    Effect::QueueJob { id, desc, toggles } => {
+                        let output = worker::free_output(&out_dir, &stem, &outputs);
+                        outputs.push(output.clone());
+                        let cancel = Arc::new(AtomicBool::new(false));
+                        workers.cancels.insert(id, cancel.clone());
+                        if let Some((jtx, _)) = &workers.jobs {
                             let _ = jtx.send(JobRequest {
                                 id,
                                 desc,
                                 toggles,
-                                output,
+                                output: output.clone(),
                                 cancel,
                             });
                         }
-                        Action::CancelJob(id) => {
-                            if let Some(c) = cancels.get(&id) {
-                                c.store(true, Ordering::Relaxed);
-                            }
+                        queue.push_back(Event::JobNamed { id, output });
+                    }
+                    Effect::CancelJob(id) => {
+                        if let Some(c) = workers.cancels.get(&id) {
+                            c.store(true, Ordering::Relaxed);
                         }
                     }
                 }
-                dirty = true;
             }
-            Ev::Resize => {
-                let _ = terminal.autoresize();
-                resize_at = Some(now + Duration::from_millis(100));
-                dirty = true;
+        }
+        if app.take_dirty() {
+            if let Err(e) = term.draw(&app) {
+                break Err(StudioError::Failed(format!("cannot draw: {e}")));
             }
-            Ev::FileChanged => {
-                if loader.reload(&mut app, &mut watcher) {
-                    restart(&app, size);
-                } else if app.error.is_some() {
-                    retry_at = Some(now + Duration::from_millis(150));
-                }
-                dirty = true;
-            }
-            Ev::Worker(w) => match *w {
-                WorkerEvent::Preview {
-                    generation: g,
-                    image,
-                    stats,
-                } => {
-                    if g == generation.load(Ordering::Relaxed) {
-                        app.image = image;
-                        app.stats = stats;
-                        dirty = true;
+        }
+        match rx.recv_timeout(TICK) {
+            Ok(ev) => {
+                if let Event::Job { id, state } = &ev {
+                    if !matches!(state, event::JobState::Running { .. }) {
+                        workers.cancels.remove(id);
                     }
                 }
-                WorkerEvent::Job { id, state } => {
-                    if !matches!(state, JobState::Running { .. }) {
-                        cancels.remove(&id);
-                    }
-                    app.set_job_state(id, state);
-                    dirty = true;
-                }
-            },
+                queue.push_back(ev);
+            }
+            Err(mpsc::RecvTimeoutError::Timeout) => {}
+            // Every sender is gone: nothing can happen any more.
+            Err(mpsc::RecvTimeoutError::Disconnected) => break Ok(()),
         }
     };
-    stop_input.store(true, Ordering::Relaxed);
-    ratatui::restore();
+    drop(watcher);
+    workers.stop();
+    term.stop();
     result
 }

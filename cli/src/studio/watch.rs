@@ -7,7 +7,6 @@ use notify::RecursiveMode;
 use notify_debouncer_full::{new_debouncer, DebounceEventResult, Debouncer, RecommendedCache};
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
-use std::sync::mpsc::Sender;
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
@@ -35,14 +34,14 @@ pub struct SceneWatcher {
 }
 
 impl SceneWatcher {
-    /// Calls `notify()` (via `tx`) whenever one of the watched files may have changed.
-    pub fn new(tx: Sender<()>) -> notify::Result<SceneWatcher> {
+    /// Calls `notify` whenever one of the watched files may have changed.
+    pub fn new(notify: impl Fn() + Send + 'static) -> notify::Result<SceneWatcher> {
         let files: Arc<Mutex<BTreeSet<PathBuf>>> = Arc::default();
         let f2 = files.clone();
         let debouncer = new_debouncer(DEBOUNCE, None, move |res: DebounceEventResult| {
             let Ok(events) = res else {
                 // Errors (e.g. a watch lost): re-check anyway.
-                let _ = tx.send(());
+                notify();
                 return;
             };
             let watched = f2.lock().unwrap_or_else(|e| e.into_inner());
@@ -50,7 +49,7 @@ impl SceneWatcher {
                 .iter()
                 .any(|ev| ev.paths.iter().any(|p| watched.contains(&absolute(p))));
             if hit {
-                let _ = tx.send(());
+                notify();
             }
         })?;
         Ok(SceneWatcher {
@@ -78,49 +77,84 @@ impl SceneWatcher {
     }
 }
 
-/// A fingerprint of the files' contents (FNV-1a over bytes; a missing file hashes as such).
-pub fn fingerprint(files: &[PathBuf]) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    let mut eat = |b: &[u8]| {
-        for &x in b {
-            h ^= x as u64;
-            h = h.wrapping_mul(0x100_0000_01b3);
-        }
-    };
-    for f in files {
-        eat(f.to_string_lossy().as_bytes());
-        match std::fs::read(f) {
-            Ok(bytes) => eat(&bytes),
-            Err(_) => eat(b"\0missing"),
-        }
-    }
-    h
+/// What a file looked like when last read: its size and modification time (cheap to
+/// poll) and a hash of its contents (`None`: the file could not be read).
+#[derive(Clone, Debug, PartialEq, Eq)]
+struct Seen {
+    stamp: Option<(u64, std::time::SystemTime)>,
+    contents: Option<u64>,
 }
 
-/// A cheap stamp of the files' sizes and modification times, polled as a safety net:
-/// notifications can be lost (or never come, on network file systems such as NFS or sshfs),
-/// and a changed stamp sends the studio to compare contents.
-pub fn stamp(files: &[PathBuf]) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    let mut eat = |x: u64| {
-        h ^= x;
-        h = h.wrapping_mul(0x100_0000_01b3);
-    };
-    for f in files {
-        match std::fs::metadata(f) {
-            Ok(m) => {
-                eat(m.len());
-                let t = m
-                    .modified()
-                    .ok()
-                    .and_then(|t| t.duration_since(std::time::UNIX_EPOCH).ok())
-                    .map_or(0, |d| d.as_nanos() as u64);
-                eat(t);
-            }
-            Err(_) => eat(u64::MAX),
+fn stamp(f: &Path) -> Option<(u64, std::time::SystemTime)> {
+    let m = std::fs::metadata(f).ok()?;
+    Some((m.len(), m.modified().ok()?))
+}
+
+fn contents_hash(f: &Path) -> Option<u64> {
+    use std::hash::{Hash, Hasher};
+    let bytes = std::fs::read(f).ok()?;
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    bytes.hash(&mut h);
+    Some(h.finish())
+}
+
+/// The one place that decides whether the watched files changed. Polling compares sizes
+/// and modification times (notifications can be lost, and never come on network file
+/// systems such as NFS or sshfs) and reads contents only when those moved; after a
+/// notification the contents are compared anyway (a quick save can keep size and time).
+/// Only a change of contents counts, so an editor that rewrites a file unchanged does not
+/// restart the preview.
+pub struct ChangeDetector {
+    files: Vec<PathBuf>,
+    /// `None`: not read yet.
+    seen: Vec<Option<Seen>>,
+}
+
+impl ChangeDetector {
+    /// A detector for which every file has changed (the first check reads them).
+    pub fn new(files: &[PathBuf]) -> ChangeDetector {
+        ChangeDetector {
+            files: files.to_vec(),
+            seen: vec![None; files.len()],
         }
     }
-    h
+
+    /// Watches these files from now on, as they are now.
+    pub fn set_files(&mut self, files: &[PathBuf]) {
+        self.files = files.to_vec();
+        self.seen = files
+            .iter()
+            .map(|f| {
+                Some(Seen {
+                    stamp: stamp(f),
+                    contents: contents_hash(f),
+                })
+            })
+            .collect();
+    }
+
+    /// True when some file's contents differ from the last check's. `contents`: compare
+    /// contents even where size and modification time are unchanged.
+    pub fn changed(&mut self, contents: bool) -> bool {
+        let mut changed = false;
+        for (f, seen) in self.files.iter().zip(&mut self.seen) {
+            let st = stamp(f);
+            if let Some(s) = seen {
+                if !contents && st == s.stamp && st.is_some() {
+                    continue;
+                }
+            }
+            let now = Seen {
+                stamp: st,
+                contents: contents_hash(f),
+            };
+            if seen.as_ref().is_none_or(|s| s.contents != now.contents) {
+                changed = true;
+            }
+            *seen = Some(now);
+        }
+        changed
+    }
 }
 
 #[cfg(test)]
@@ -128,19 +162,27 @@ mod tests {
     use super::*;
 
     #[test]
-    fn the_stamp_changes_with_size_and_presence() {
-        let dir = std::env::temp_dir().join(format!("turboray-stamp-{}", std::process::id()));
+    fn only_changed_contents_count() {
+        let dir = std::env::temp_dir().join(format!("turboray-detect-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let f = dir.join("s.ray");
         std::fs::write(&f, "a").unwrap();
-        let files = [f.clone()];
-        let a = stamp(&files);
-        assert_eq!(a, stamp(&files));
+        let mut d = ChangeDetector::new(std::slice::from_ref(&f));
+        assert!(d.changed(false), "the first check reads the file");
+        assert!(!d.changed(false) && !d.changed(true));
+        // Rewritten unchanged: size and time may move, the contents did not.
+        std::fs::write(&f, "a").unwrap();
+        assert!(!d.changed(true));
         std::fs::write(&f, "ab").unwrap();
-        let b = stamp(&files);
-        assert_ne!(a, b);
+        assert!(d.changed(false), "a new size is seen by polling");
+        // Same size, new contents: a notification's check compares contents.
+        std::fs::write(&f, "cd").unwrap();
+        assert!(d.changed(true));
         std::fs::remove_file(&f).unwrap();
-        assert_ne!(b, stamp(&files));
+        assert!(d.changed(false), "a vanished file is a change");
+        assert!(!d.changed(false));
+        std::fs::write(&f, "cd").unwrap();
+        assert!(d.changed(false), "and so is its return");
         let _ = std::fs::remove_dir_all(&dir);
     }
 }

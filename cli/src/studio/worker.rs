@@ -1,10 +1,10 @@
 //! Background work of the studio: the preview renderer (progressive passes, restarted
 //! by a generation counter checked at every tile) and the full-render job queue.
 
-use super::app::{JobState, PreviewStats};
+use super::event::{Event, JobState, PreviewStats};
 use super::preview::PreviewImage;
 use super::toggles::Toggles;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::mpsc::{Receiver, Sender};
 use std::sync::Arc;
@@ -20,18 +20,6 @@ pub struct PreviewRequest {
     pub toggles: Toggles,
     pub width: u32,
     pub height: u32,
-}
-
-pub enum WorkerEvent {
-    Preview {
-        generation: u64,
-        image: PreviewImage,
-        stats: PreviewStats,
-    },
-    Job {
-        id: u64,
-        state: JobState,
-    },
 }
 
 /// Every effect's samples are cut to this for preview passes; passes then accumulate.
@@ -62,7 +50,7 @@ pub fn preview_loop(
     current: Arc<AtomicU64>,
     jobs_busy: Arc<AtomicBool>,
     threads: usize,
-    events: Sender<WorkerEvent>,
+    events: Sender<Event>,
 ) {
     let mut pending: Option<PreviewRequest> = None;
     loop {
@@ -145,7 +133,7 @@ pub fn preview_loop(
                 pixels: f.pixels.len() as u64,
                 passes: pass,
             };
-            let ev = WorkerEvent::Preview {
+            let ev = Event::Preview {
                 generation: gen,
                 image: PreviewImage::from_film(f),
                 stats,
@@ -163,6 +151,14 @@ pub fn preview_loop(
     }
 }
 
+/// The first `STEM-NNN.png` in `dir` that is neither on disk nor in `taken`.
+pub fn free_output(dir: &Path, stem: &str, taken: &[PathBuf]) -> PathBuf {
+    (1u32..)
+        .map(|k| dir.join(format!("{stem}-{k:03}.png")))
+        .find(|p| !p.exists() && !taken.contains(p))
+        .unwrap_or_else(|| dir.join(format!("{stem}.png")))
+}
+
 /// A full-quality render to run.
 pub struct JobRequest {
     pub id: u64,
@@ -173,11 +169,7 @@ pub struct JobRequest {
 }
 
 /// Runs queued jobs in order until the channel closes.
-pub fn job_loop(
-    requests: Receiver<JobRequest>,
-    busy: Arc<AtomicBool>,
-    events: Sender<WorkerEvent>,
-) {
+pub fn job_loop(requests: Receiver<JobRequest>, busy: Arc<AtomicBool>, events: Sender<Event>) {
     while let Ok(job) = requests.recv() {
         if job.cancel.load(Ordering::Relaxed) {
             continue;
@@ -185,13 +177,13 @@ pub fn job_loop(
         busy.store(true, Ordering::Relaxed);
         let state = run_job(&job, &events);
         busy.store(false, Ordering::Relaxed);
-        if events.send(WorkerEvent::Job { id: job.id, state }).is_err() {
+        if events.send(Event::Job { id: job.id, state }).is_err() {
             return;
         }
     }
 }
 
-fn run_job(job: &JobRequest, events: &Sender<WorkerEvent>) -> JobState {
+fn run_job(job: &JobRequest, events: &Sender<Event>) -> JobState {
     let start = Instant::now();
     let (desc, options) = job.toggles.apply(&job.desc);
     let scene = RenderScene::build(&desc, &options);
@@ -205,7 +197,7 @@ fn run_job(job: &JobRequest, events: &Sender<WorkerEvent>) -> JobState {
         let frac = done as f64 / all.max(1) as f64;
         let el = start.elapsed().as_secs_f64();
         let eta_s = (frac > 0.0).then(|| el * (1.0 - frac) / frac);
-        let _ = events.send(WorkerEvent::Job {
+        let _ = events.send(Event::Job {
             id: job.id,
             state: JobState::Running { done: frac, eta_s },
         });

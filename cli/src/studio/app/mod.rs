@@ -1,0 +1,339 @@
+//! The studio's state: a pure state machine. [`App::update`] takes an event and the time
+//! and returns the effects to carry out; it reads no file and starts no thread, so tests
+//! drive it without a terminal. Drawing is in [`view`].
+
+pub mod view;
+
+use super::event::{Effect, Event, JobState, KeyInput, PreviewStats};
+use super::preview::{fit, ColorMode, PreviewImage};
+use super::toggles::{Effect as Toggle, Toggles};
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+use turboray::scene::SceneDesc;
+
+/// A save can leave a half-written file for a moment: a refused read is tried once more
+/// after this.
+pub const RETRY_AFTER: Duration = Duration::from_millis(150);
+/// A resize restarts the preview once the size has settled this long.
+pub const RESIZE_SETTLE: Duration = Duration::from_millis(100);
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Job {
+    pub id: u64,
+    /// Known once the loop has chosen a free name.
+    pub output: Option<PathBuf>,
+    pub state: JobState,
+}
+
+impl Job {
+    pub fn unfinished(&self) -> bool {
+        matches!(self.state, JobState::Queued | JobState::Running { .. })
+    }
+}
+
+/// How the studio looks for changed files.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Watching {
+    /// File-system notifications are set up.
+    pub notifications: bool,
+    /// How often sizes and modification times are polled as well (`None`: never).
+    pub poll: Option<Duration>,
+}
+
+pub struct App {
+    scene_path: PathBuf,
+    color: ColorMode,
+    watching: Watching,
+    /// The last file that parsed; previews and jobs use it.
+    desc: Option<Arc<SceneDesc>>,
+    /// The files watched: the scene and what it refers to.
+    files: Vec<PathBuf>,
+    toggles: Toggles,
+    error: Option<String>,
+    image: PreviewImage,
+    stats: PreviewStats,
+    generation: u64,
+    jobs: Vec<Job>,
+    selected: usize,
+    help: bool,
+    confirm_quit: bool,
+    next_job: u64,
+    size: (u16, u16),
+    now: Option<Instant>,
+    next_poll: Option<Instant>,
+    retry_at: Option<Instant>,
+    resize_at: Option<Instant>,
+    dirty: bool,
+}
+
+impl App {
+    pub fn new(scene_path: PathBuf, color: ColorMode, watching: Watching) -> App {
+        App {
+            files: vec![scene_path.clone()],
+            scene_path,
+            color,
+            watching,
+            desc: None,
+            toggles: Toggles::default(),
+            error: None,
+            image: PreviewImage::default(),
+            stats: PreviewStats::default(),
+            generation: 0,
+            jobs: Vec::new(),
+            selected: 0,
+            help: false,
+            confirm_quit: false,
+            next_job: 1,
+            size: (80, 24),
+            now: None,
+            next_poll: None,
+            retry_at: None,
+            resize_at: None,
+            dirty: true,
+        }
+    }
+
+    pub fn scene_path(&self) -> &std::path::Path {
+        &self.scene_path
+    }
+
+    pub fn desc(&self) -> Option<&Arc<SceneDesc>> {
+        self.desc.as_ref()
+    }
+
+    pub fn toggles(&self) -> Toggles {
+        self.toggles
+    }
+
+    pub fn error(&self) -> Option<&str> {
+        self.error.as_deref()
+    }
+
+    pub fn image(&self) -> &PreviewImage {
+        &self.image
+    }
+
+    pub fn stats(&self) -> &PreviewStats {
+        &self.stats
+    }
+
+    pub fn jobs(&self) -> &[Job] {
+        &self.jobs
+    }
+
+    pub fn selected(&self) -> usize {
+        self.selected
+    }
+
+    pub fn help_shown(&self) -> bool {
+        self.help
+    }
+
+    pub fn confirming_quit(&self) -> bool {
+        self.confirm_quit
+    }
+
+    pub fn generation(&self) -> u64 {
+        self.generation
+    }
+
+    pub fn unfinished_jobs(&self) -> usize {
+        self.jobs.iter().filter(|j| j.unfinished()).count()
+    }
+
+    /// True once after anything visible changed (the loop then draws).
+    pub fn take_dirty(&mut self) -> bool {
+        std::mem::replace(&mut self.dirty, false)
+    }
+
+    /// Preview size in cells for a terminal of `width` × `height` (what `view` shows).
+    pub fn preview_cells(width: u16, height: u16) -> (u16, u16) {
+        let w = width.saturating_sub(view::SIDE_WIDTH).saturating_sub(2);
+        let h = height.saturating_sub(1).saturating_sub(2);
+        (w.max(1), h.max(1))
+    }
+
+    /// The next preview request for the current description, toggles and size.
+    fn render_preview(&mut self) -> Vec<Effect> {
+        let Some(desc) = &self.desc else {
+            return Vec::new();
+        };
+        self.generation += 1;
+        let (cols, rows) = App::preview_cells(self.size.0, self.size.1);
+        let (width, height) = fit(desc.render.width, desc.render.height, cols, rows);
+        vec![Effect::RenderPreview {
+            generation: self.generation,
+            desc: desc.clone(),
+            toggles: self.toggles,
+            width,
+            height,
+        }]
+    }
+
+    pub fn update(&mut self, event: Event, now: Instant) -> Vec<Effect> {
+        self.now = Some(now);
+        match event {
+            Event::Started => {
+                self.next_poll = self.watching.poll.map(|p| now + p);
+                self.dirty = true;
+                vec![Effect::CheckFiles { contents: true }]
+            }
+            Event::Key(k) => {
+                self.dirty = true;
+                self.on_key(k)
+            }
+            Event::Resize { width, height } => {
+                self.size = (width, height);
+                self.resize_at = Some(now + RESIZE_SETTLE);
+                self.dirty = true;
+                Vec::new()
+            }
+            Event::FileChanged => vec![Effect::CheckFiles { contents: true }],
+            Event::Tick => self.on_tick(now),
+            Event::Loaded(result) => {
+                self.dirty = true;
+                match result {
+                    Ok(desc) => {
+                        self.error = None;
+                        self.retry_at = None;
+                        let mut files = vec![self.scene_path.clone()];
+                        files.extend(desc.referenced_files());
+                        self.desc = Some(desc);
+                        let mut out = Vec::new();
+                        if files != self.files {
+                            self.files = files.clone();
+                            out.push(Effect::Watch(files));
+                        }
+                        out.extend(self.render_preview());
+                        out
+                    }
+                    Err(message) => {
+                        self.error = Some(format!("error: {message}"));
+                        self.retry_at = Some(now + RETRY_AFTER);
+                        Vec::new()
+                    }
+                }
+            }
+            Event::Preview {
+                generation,
+                image,
+                stats,
+            } => {
+                if generation == self.generation {
+                    self.image = image;
+                    self.stats = stats;
+                    self.dirty = true;
+                }
+                Vec::new()
+            }
+            Event::JobNamed { id, output } => {
+                if let Some(j) = self.jobs.iter_mut().find(|j| j.id == id) {
+                    j.output = Some(output);
+                    self.dirty = true;
+                }
+                Vec::new()
+            }
+            Event::Job { id, state } => {
+                if let Some(j) = self.jobs.iter_mut().find(|j| j.id == id) {
+                    // A cancelled job stays cancelled whatever its worker reports afterwards.
+                    if j.state != JobState::Cancelled {
+                        j.state = state;
+                        self.dirty = true;
+                    }
+                }
+                Vec::new()
+            }
+        }
+    }
+
+    fn on_tick(&mut self, now: Instant) -> Vec<Effect> {
+        let mut out = Vec::new();
+        let due = |t: Option<Instant>| t.is_some_and(|t| now >= t);
+        if due(self.retry_at) {
+            self.retry_at = None;
+            out.push(Effect::CheckFiles { contents: true });
+        } else if due(self.next_poll) {
+            out.push(Effect::CheckFiles { contents: false });
+        }
+        if due(self.next_poll) {
+            self.next_poll = self.watching.poll.map(|p| now + p);
+        }
+        if due(self.resize_at) {
+            self.resize_at = None;
+            out.extend(self.render_preview());
+        }
+        out
+    }
+
+    fn on_key(&mut self, c: KeyInput) -> Vec<Effect> {
+        if self.confirm_quit {
+            self.confirm_quit = false;
+            return if matches!(c, KeyInput::Char('q') | KeyInput::Char('y')) {
+                vec![Effect::Quit]
+            } else {
+                Vec::new()
+            };
+        }
+        if self.help && !matches!(c, KeyInput::Char('q')) {
+            self.help = false;
+            return Vec::new();
+        }
+        match c {
+            KeyInput::Char('q') | KeyInput::Esc => {
+                if self.unfinished_jobs() > 0 {
+                    self.confirm_quit = true;
+                    Vec::new()
+                } else {
+                    vec![Effect::Quit]
+                }
+            }
+            KeyInput::Char('?') => {
+                self.help = true;
+                Vec::new()
+            }
+            KeyInput::Enter => {
+                let Some(desc) = &self.desc else {
+                    return Vec::new();
+                };
+                let id = self.next_job;
+                self.next_job += 1;
+                self.jobs.push(Job {
+                    id,
+                    output: None,
+                    state: JobState::Queued,
+                });
+                self.selected = self.jobs.len() - 1;
+                vec![Effect::QueueJob {
+                    id,
+                    desc: desc.clone(),
+                    toggles: self.toggles,
+                }]
+            }
+            KeyInput::Char('x') => match self.jobs.get_mut(self.selected) {
+                Some(j) if j.unfinished() => {
+                    j.state = JobState::Cancelled;
+                    vec![Effect::CancelJob(j.id)]
+                }
+                _ => Vec::new(),
+            },
+            KeyInput::Up => {
+                self.selected = self.selected.saturating_sub(1);
+                Vec::new()
+            }
+            KeyInput::Down => {
+                if self.selected + 1 < self.jobs.len() {
+                    self.selected += 1;
+                }
+                Vec::new()
+            }
+            KeyInput::Char(ch) => match Toggle::from_key(ch) {
+                Some(e) if self.desc.as_ref().is_some_and(|d| Toggles::available(d, e)) => {
+                    self.toggles.toggle(e);
+                    self.render_preview()
+                }
+                _ => Vec::new(),
+            },
+        }
+    }
+}

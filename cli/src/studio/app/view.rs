@@ -1,0 +1,203 @@
+//! The studio's screen: the preview pane, the stats and effects pane, the job list, the
+//! status line and the help overlay, drawn from the state alone.
+
+use super::super::event::JobState;
+use super::super::preview::Preview;
+use super::super::toggles::Effect;
+use super::App;
+use ratatui::layout::{Constraint, Direction, Layout, Rect};
+use ratatui::style::{Color, Modifier, Style};
+use ratatui::text::{Line, Span};
+use ratatui::widgets::{Block, Borders, Clear, Paragraph, Wrap};
+use ratatui::Frame;
+
+/// Width of the stats pane, in cells.
+pub const SIDE_WIDTH: u16 = 32;
+
+impl App {
+    /// Draws the whole screen.
+    pub fn draw(&self, f: &mut Frame) {
+        let area = f.area();
+        let status = self.status_line();
+        // An error may need more than one row; everything else fits one.
+        let status_rows = if self.error.is_some() && !self.confirm_quit {
+            let w = area.width.max(1) as usize;
+            (status.width().div_ceil(w)).clamp(1, 3) as u16
+        } else {
+            1
+        };
+        let rows = Layout::default()
+            .direction(Direction::Vertical)
+            .constraints([Constraint::Min(3), Constraint::Length(status_rows)])
+            .split(area);
+        let cols = Layout::default()
+            .direction(Direction::Horizontal)
+            .constraints([Constraint::Min(20), Constraint::Length(SIDE_WIDTH)])
+            .split(rows[0]);
+        let title = format!(
+            " {} ",
+            self.scene_path
+                .file_name()
+                .unwrap_or_default()
+                .to_string_lossy()
+        );
+        let block = Block::default().borders(Borders::ALL).title(title);
+        let inner = block.inner(cols[0]);
+        f.render_widget(block, cols[0]);
+        f.render_widget(
+            Preview {
+                image: &self.image,
+                mode: self.color,
+            },
+            inner,
+        );
+        self.draw_side(f, cols[1]);
+        f.render_widget(Paragraph::new(status).wrap(Wrap { trim: false }), rows[1]);
+        if self.help {
+            self.draw_help(f, area);
+        }
+    }
+
+    fn status_line(&self) -> Line<'static> {
+        match (&self.error, self.confirm_quit) {
+            (_, true) => Line::from(Span::styled(
+                format!(
+                    "{} job(s) unfinished: press q again to quit, any other key to stay",
+                    self.unfinished_jobs()
+                ),
+                Style::default()
+                    .fg(Color::Yellow)
+                    .add_modifier(Modifier::BOLD),
+            )),
+            (Some(e), _) => Line::from(Span::styled(e.clone(), Style::default().fg(Color::Red))),
+            (None, _) => Line::from(format!(
+                "{} · {:.0} spp · error {:.4} · {} · ? help",
+                if self.watching.notifications {
+                    "watching"
+                } else {
+                    "polling"
+                },
+                self.stats.spp,
+                self.stats.error,
+                self.color.name()
+            )),
+        }
+    }
+
+    /// The figures of the latest preview frame, seven rows.
+    fn stat_lines(&self) -> Vec<Line<'static>> {
+        let st = &self.stats;
+        let c = &st.counters;
+        let pct = |a: u64, b: u64| {
+            if b > 0 {
+                100.0 * a as f64 / b as f64
+            } else {
+                0.0
+            }
+        };
+        let mrays = if st.render_s > 0.0 {
+            c.total() as f64 / st.render_s / 1e6
+        } else {
+            0.0
+        };
+        vec![
+            Line::from(format!(" primary {:>20}", c.primary)),
+            Line::from(format!(" shadow {:>21}", c.shadow)),
+            Line::from(format!(
+                " probe {} · saved {:.1}%",
+                c.probe,
+                pct(c.saved, c.saved + c.shadow)
+            )),
+            Line::from(format!(
+                " refl {} · refr {} · mask {}",
+                c.reflected, c.refracted, c.mask
+            )),
+            Line::from(format!(" {mrays:.1} Mrays/s · {:.2} s", st.render_s)),
+            Line::from(format!(" {:.0} spp · err {:.4}", st.spp, st.error)),
+            Line::from(format!(
+                " mask {:.1}% · kd {} · {:.0} ms",
+                pct(st.dynamic_pixels, st.pixels),
+                st.kd.nodes,
+                st.build_s * 1e3
+            )),
+        ]
+    }
+
+    fn draw_side(&self, f: &mut Frame, area: Rect) {
+        let bold = Style::default().add_modifier(Modifier::BOLD);
+        let mut lines = self.stat_lines();
+        lines.push(Line::from(Span::styled("effects", bold)));
+        if let Some(d) = &self.desc {
+            for e in Effect::ALL {
+                let st = self.toggles.state(d, e);
+                let style = match st {
+                    "on" => Style::default().fg(Color::Green),
+                    "off" => Style::default().fg(Color::Red),
+                    _ => Style::default().fg(Color::DarkGray),
+                };
+                lines.push(Line::from(vec![
+                    Span::raw(format!(" {} {:<15}", e.key(), e.name())),
+                    Span::styled(st, style),
+                ]));
+            }
+        }
+        lines.push(Line::from(Span::styled(
+            format!("jobs ({}; Enter queues)", self.jobs.len()),
+            bold,
+        )));
+        // The rows left show a window of the jobs that holds the selected one.
+        let room = (area.height.saturating_sub(2) as usize).saturating_sub(lines.len());
+        let first = (self.selected + 1).saturating_sub(room.max(1));
+        for (i, j) in self.jobs.iter().enumerate().skip(first).take(room) {
+            let name = j.output.as_ref().map_or("…".into(), |o| {
+                o.file_name()
+                    .unwrap_or_default()
+                    .to_string_lossy()
+                    .into_owned()
+            });
+            let st = match &j.state {
+                JobState::Queued => "queued".to_string(),
+                JobState::Running { done, eta_s } => match eta_s {
+                    Some(e) => format!("{:.0}% eta {:.0}s", done * 100.0, e),
+                    None => format!("{:.0}%", done * 100.0),
+                },
+                JobState::Done { seconds, .. } => format!("done {seconds:.1}s"),
+                JobState::Failed(_) => "failed".to_string(),
+                JobState::Cancelled => "cancelled".to_string(),
+            };
+            let marker = if i == self.selected { '>' } else { ' ' };
+            lines.push(Line::from(format!("{marker}{name} {st}")));
+        }
+        let block = Block::default().borders(Borders::ALL).title(" stats ");
+        f.render_widget(Paragraph::new(lines).block(block), area);
+    }
+
+    fn draw_help(&self, f: &mut Frame, area: Rect) {
+        let w = 44.min(area.width);
+        let h = 20.min(area.height);
+        let r = Rect::new(
+            area.x + (area.width - w) / 2,
+            area.y + (area.height - h) / 2,
+            w,
+            h,
+        );
+        let mut lines: Vec<Line> = Effect::ALL
+            .iter()
+            .map(|e| Line::from(format!(" {}  toggle {}", e.key(), e.name())))
+            .collect();
+        lines.extend([
+            Line::from(" Enter  queue a full render"),
+            Line::from(" x  cancel the selected job"),
+            Line::from(" ↑ ↓  select a job"),
+            Line::from(" ?  this help (any key closes)"),
+            Line::from(" q  quit"),
+        ]);
+        f.render_widget(Clear, r);
+        f.render_widget(
+            Paragraph::new(lines)
+                .block(Block::default().borders(Borders::ALL).title(" keys "))
+                .wrap(Wrap { trim: false }),
+            r,
+        );
+    }
+}

@@ -1,0 +1,106 @@
+//! What goes into the studio's state machine ([`Event`]) and what comes out ([`Effect`]):
+//! the loop in `studio::run` turns terminal input, file notifications, the clock and the
+//! workers' reports into events, and carries out the effects.
+
+use super::preview::PreviewImage;
+use super::toggles::Toggles;
+use std::path::PathBuf;
+use std::sync::Arc;
+use turboray::accel::KdStats;
+use turboray::render::Counters;
+use turboray::scene::SceneDesc;
+
+/// The keys the studio understands, independent of the terminal library.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum KeyInput {
+    Char(char),
+    Enter,
+    Esc,
+    Up,
+    Down,
+}
+
+/// What the latest preview frame measured.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct PreviewStats {
+    pub counters: Counters,
+    pub spp: f64,
+    pub error: f64,
+    pub render_s: f64,
+    pub build_s: f64,
+    pub kd: KdStats,
+    pub dynamic_pixels: u64,
+    pub pixels: u64,
+    pub passes: u32,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum JobState {
+    Queued,
+    Running { done: f64, eta_s: Option<f64> },
+    Done { path: PathBuf, seconds: f64 },
+    Failed(String),
+    Cancelled,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum Event {
+    /// The loop has started: look at the files for the first time.
+    Started,
+    Key(KeyInput),
+    /// The terminal's size in cells.
+    Resize {
+        width: u16,
+        height: u16,
+    },
+    /// A file-system notification about one of the watched files.
+    FileChanged,
+    /// The clock: timers (polling, retries, resize debounce) fire on ticks.
+    Tick,
+    /// The watched files' contents changed and the scene was read again.
+    Loaded(Result<Arc<SceneDesc>, String>),
+    /// A preview pass of a request (stale generations are ignored).
+    Preview {
+        generation: u64,
+        image: PreviewImage,
+        stats: PreviewStats,
+    },
+    /// The file a queued job will write.
+    JobNamed {
+        id: u64,
+        output: PathBuf,
+    },
+    Job {
+        id: u64,
+        state: JobState,
+    },
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum Effect {
+    /// Compare the watched files with what was last read and, if they changed, read the
+    /// scene again and report `Event::Loaded`. `contents`: compare contents even when
+    /// sizes and modification times are unchanged (after a notification).
+    CheckFiles {
+        contents: bool,
+    },
+    /// Watch (and compare) exactly these files from now on.
+    Watch(Vec<PathBuf>),
+    /// Render the preview of this description (cancels any older generation).
+    RenderPreview {
+        generation: u64,
+        desc: Arc<SceneDesc>,
+        toggles: Toggles,
+        width: u32,
+        height: u32,
+    },
+    /// Render this snapshot at full quality, to a new file next to the scene (or in
+    /// `--out-dir`), reported by `Event::JobNamed` and then `Event::Job`.
+    QueueJob {
+        id: u64,
+        desc: Arc<SceneDesc>,
+        toggles: Toggles,
+    },
+    CancelJob(u64),
+    Quit,
+}

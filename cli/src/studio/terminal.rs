@@ -1,0 +1,109 @@
+//! The terminal: raw mode and the alternate screen for as long as the studio runs (undone
+//! in one place, `Drop`, whichever way the studio ends), the input thread, and drawing.
+
+use super::app::App;
+use super::event::{Event, KeyInput};
+use ratatui::crossterm::event::{self, Event as TermEvent, KeyCode, KeyEventKind};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::Sender;
+use std::sync::Arc;
+use std::time::Duration;
+
+pub struct Terminal {
+    inner: ratatui::DefaultTerminal,
+    stop: Arc<AtomicBool>,
+    input: Option<std::thread::JoinHandle<()>>,
+    restored: bool,
+}
+
+fn key(code: KeyCode) -> Option<KeyInput> {
+    Some(match code {
+        KeyCode::Char(c) => KeyInput::Char(c),
+        KeyCode::Enter => KeyInput::Enter,
+        KeyCode::Esc => KeyInput::Esc,
+        KeyCode::Up => KeyInput::Up,
+        KeyCode::Down => KeyInput::Down,
+        _ => return None,
+    })
+}
+
+impl Terminal {
+    /// Takes over the terminal and starts sending its keys and resizes to `events`.
+    pub fn start(events: Sender<Event>) -> std::io::Result<Terminal> {
+        let inner = ratatui::try_init()?;
+        let stop = Arc::new(AtomicBool::new(false));
+        let flag = stop.clone();
+        let input = std::thread::Builder::new()
+            .name("input".into())
+            .spawn(move || {
+                while !flag.load(Ordering::Relaxed) {
+                    if !event::poll(Duration::from_millis(50)).unwrap_or(false) {
+                        continue;
+                    }
+                    let ev = match event::read() {
+                        Ok(TermEvent::Key(k)) if k.kind == KeyEventKind::Press => {
+                            key(k.code).map(Event::Key)
+                        }
+                        Ok(TermEvent::Resize(width, height)) => {
+                            Some(Event::Resize { width, height })
+                        }
+                        _ => None,
+                    };
+                    if let Some(ev) = ev {
+                        if events.send(ev).is_err() {
+                            return;
+                        }
+                    }
+                }
+            });
+        let mut t = Terminal {
+            inner,
+            stop,
+            input: None,
+            restored: false,
+        };
+        match input {
+            Ok(h) => t.input = Some(h),
+            Err(e) => {
+                t.stop();
+                return Err(e);
+            }
+        }
+        Ok(t)
+    }
+
+    /// The size in cells.
+    pub fn size(&self) -> (u16, u16) {
+        self.inner
+            .size()
+            .map(|s| (s.width, s.height))
+            .unwrap_or((80, 24))
+    }
+
+    /// Draws the whole screen as one synchronized update (no tearing over slow links).
+    pub fn draw(&mut self, app: &App) -> std::io::Result<()> {
+        use ratatui::crossterm::{execute, terminal};
+        let _ = execute!(std::io::stdout(), terminal::BeginSynchronizedUpdate);
+        let drawn = self.inner.draw(|f| app.draw(f)).map(|_| ());
+        let _ = execute!(std::io::stdout(), terminal::EndSynchronizedUpdate);
+        drawn
+    }
+
+    /// Stops the input thread and gives the terminal back.
+    pub fn stop(&mut self) {
+        self.stop.store(true, Ordering::Relaxed);
+        if let Some(h) = self.input.take() {
+            let _ = h.join();
+        }
+        if !self.restored {
+            self.restored = true;
+            ratatui::restore();
+        }
+    }
+}
+
+impl Drop for Terminal {
+    fn drop(&mut self) {
+        self.stop();
+    }
+}
