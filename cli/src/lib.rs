@@ -4,6 +4,9 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod bench;
+mod failure;
 pub mod stats;
 pub mod studio;
 pub mod trace;
+
+pub use failure::Failure;

@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 use turboray::render::{self, RenderJob, RenderOptions, RenderScene};
+use turboray_cli::Failure;
 
 #[derive(Parser)]
 #[command(
@@ -138,24 +139,12 @@ enum BenchWhat {
     },
 }
 
-/// Failure with its exit code: 2 for bad input, 1 for anything else.
-struct Failure {
-    code: u8,
-    message: String,
-}
-
 fn bad_input(message: impl Into<String>) -> Failure {
-    Failure {
-        code: 2,
-        message: message.into(),
-    }
+    Failure::bad_input(message)
 }
 
 fn other(message: impl Into<String>) -> Failure {
-    Failure {
-        code: 1,
-        message: message.into(),
-    }
+    Failure::failed(message)
 }
 
 /// `turboray SCENE.ray OUT.png` is the thesis's own form of `render`.
@@ -362,24 +351,23 @@ fn main() -> ExitCode {
         Command::Bench { what } => {
             let table = match what {
                 BenchWhat::Scenes { dir, threads, only } => {
-                    turboray_cli::bench::scenes(dir, *threads, only.as_deref()).map_err(bad_input)
+                    turboray_cli::bench::scenes(dir, *threads, only.as_deref())
                 }
                 BenchWhat::Build { models, threads } => {
-                    turboray_cli::bench::build(models.as_deref(), *threads).map_err(bad_input)
+                    turboray_cli::bench::build(models.as_deref(), *threads)
                 }
                 BenchWhat::Noise {
                     reference,
                     candidates,
                     stride,
                     threads,
-                } => turboray_cli::bench::noise(reference, candidates, *stride, *threads)
-                    .map_err(bad_input),
+                } => turboray_cli::bench::noise(reference, candidates, *stride, *threads),
                 BenchWhat::Studio {
                     dir,
                     width,
                     height,
                     threads,
-                } => turboray_cli::bench::studio(dir, *width, *height, *threads).map_err(bad_input),
+                } => turboray_cli::bench::studio(dir, *width, *height, *threads),
             };
             table.map(|t| print!("{t}"))
         }

@@ -395,3 +395,50 @@ fn cli_exits_2_on_hostile_files() {
         assert_eq!(err.lines().count(), 1, "one line: {err}");
     }
 }
+
+#[test]
+fn failures_that_are_not_bad_input_exit_1_with_their_cause() {
+    // The studio without a terminal (stdin, stdout and stderr not a tty).
+    let o = bin()
+        .arg("studio")
+        .arg(scene("sharp-shadows.ray"))
+        .stdin(std::process::Stdio::null())
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1), "{o:?}");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.starts_with("error: cannot set up the terminal: "),
+        "{err}"
+    );
+    assert_eq!(err.lines().count(), 1, "{err}");
+    // An output that cannot be written.
+    let o = bin()
+        .arg("render")
+        .arg(scene("sharp-shadows.ray"))
+        .arg("-o")
+        .arg("/nonexistent-dir/x.png")
+        .arg("--quiet")
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1), "{o:?}");
+    assert!(String::from_utf8_lossy(&o.stderr).contains("cannot write /nonexistent-dir/x.png"));
+}
+
+#[test]
+fn bad_input_to_the_studio_and_the_benchmarks_exits_2() {
+    let o = bin().args(["studio", "/nonexistent.ray"]).output().unwrap();
+    assert_eq!(o.status.code(), Some(2), "{o:?}");
+    let o = bin()
+        .args(["bench", "scenes", "/nonexistent-dir"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2), "{o:?}");
+    let dir = tmp("bench-bad");
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("b.ray"), "<TurboRAY>\n<Scene/>").unwrap();
+    let o = bin().args(["bench", "scenes"]).arg(&dir).output().unwrap();
+    assert_eq!(o.status.code(), Some(2), "{o:?}");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("b.ray:"), "{err}");
+}

@@ -1,6 +1,7 @@
 //! `turboray bench`: render times and ray counts of scenes, kd-tree build cost against
 //! size, and kernel throughput. Speed is measured here, never in tests.
 
+use crate::Failure;
 use glam::Vec3;
 use std::path::Path;
 use std::time::Instant;
@@ -9,9 +10,9 @@ use turboray::render::{self, RenderJob, RenderOptions, RenderScene};
 use turboray::scene::Mesh;
 
 /// The files of `dir` with extension `ext`, sorted.
-fn files_with_ext(dir: &Path, ext: &str) -> Result<Vec<std::path::PathBuf>, String> {
+fn files_with_ext(dir: &Path, ext: &str) -> Result<Vec<std::path::PathBuf>, Failure> {
     let mut files: Vec<_> = std::fs::read_dir(dir)
-        .map_err(|e| format!("{}: {e}", dir.display()))?
+        .map_err(|e| Failure::bad_input(format!("{}: {e}", dir.display())))?
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| p.extension().is_some_and(|e| e == ext))
         .collect();
@@ -20,7 +21,7 @@ fn files_with_ext(dir: &Path, ext: &str) -> Result<Vec<std::path::PathBuf>, Stri
 }
 
 /// Renders every `.ray` file of `dir` (sorted) and returns a markdown table.
-pub fn scenes(dir: &Path, threads: usize, only: Option<&str>) -> Result<String, String> {
+pub fn scenes(dir: &Path, threads: usize, only: Option<&str>) -> Result<String, Failure> {
     let files: Vec<_> = files_with_ext(dir, "ray")?
         .into_iter()
         .filter(|p| {
@@ -34,13 +35,13 @@ pub fn scenes(dir: &Path, threads: usize, only: Option<&str>) -> Result<String, 
         "| scene | size | build s | render s | primary | shadow | probe | reflected | refracted | mask | total | Mrays/s |\n|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
     );
     for f in files {
-        let desc = turboray::format::load(&f).map_err(|e| e.to_string())?;
+        let desc = turboray::format::load(&f)?;
         let scene = RenderScene::build(&desc, &RenderOptions::default());
         let job = RenderJob {
             threads,
             ..RenderJob::default()
         };
-        let r = render::render(&scene, &job)?;
+        let r = render::render(&scene, &job).map_err(Failure::failed)?;
         let c = r.counters;
         let row = format!(
             "| {} | {}×{} | {:.3} | {:.2} | {} | {} | {} | {} | {} | {} | {} | {:.1} |\n",
@@ -66,11 +67,11 @@ pub fn scenes(dir: &Path, threads: usize, only: Option<&str>) -> Result<String, 
 
 /// kd-tree and wide-BVH build time and memory per triangle, on icospheres of growing size and on
 /// every `.obj` of `models` (if given).
-pub fn build(models: Option<&Path>, threads: usize) -> Result<String, String> {
+pub fn build(models: Option<&Path>, threads: usize) -> Result<String, Failure> {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
-        .map_err(|e| e.to_string())?;
+        .map_err(|e| Failure::failed(e.to_string()))?;
     let mut out = String::from(
         "| mesh | triangles | structure | build s | µs / triangle | nodes | refs / triangle | bytes / triangle (all data traversal reads) |\n|---|---:|---|---:|---:|---:|---:|---:|\n",
     );
@@ -79,7 +80,7 @@ pub fn build(models: Option<&Path>, threads: usize) -> Result<String, String> {
         .collect();
     if let Some(dir) = models {
         for f in files_with_ext(dir, "obj")? {
-            let m = crate::trace::load_mesh(&f)?;
+            let m = crate::trace::load_mesh(&f).map_err(Failure::bad_input)?;
             meshes.push((
                 f.file_name()
                     .unwrap_or_default()
@@ -126,27 +127,27 @@ pub fn build(models: Option<&Path>, threads: usize) -> Result<String, String> {
 /// Studio latency: for each scene, the time from a save to the first preview frame at
 /// `width`×`height` (watcher notification + parse + build + first one-sample pass), and
 /// the estimated error after each doubling of passes (refinement).
-pub fn studio(dir: &Path, width: u32, height: u32, threads: usize) -> Result<String, String> {
+pub fn studio(dir: &Path, width: u32, height: u32, threads: usize) -> Result<String, Failure> {
     use crate::studio::toggles::Toggles;
     use crate::studio::worker::preview_desc;
     let files = files_with_ext(dir, "ray")?;
     // Watcher latency, measured on a scratch file in the same folder kind (a temp dir).
     let tmp = std::env::temp_dir().join(format!("turboray-bench-{}", std::process::id()));
-    std::fs::create_dir_all(&tmp).map_err(|e| e.to_string())?;
+    std::fs::create_dir_all(&tmp).map_err(|e| Failure::failed(e.to_string()))?;
     let probe = tmp.join("probe.ray");
-    std::fs::write(&probe, b"x").map_err(|e| e.to_string())?;
+    std::fs::write(&probe, b"x").map_err(|e| Failure::failed(e.to_string()))?;
     let (tx, rx) = std::sync::mpsc::channel();
     let mut w = crate::studio::watch::SceneWatcher::new(move || {
         let _ = tx.send(());
     })
-    .map_err(|e| e.to_string())?;
+    .map_err(|e| Failure::failed(e.to_string()))?;
     w.set_files(std::slice::from_ref(&probe));
     std::thread::sleep(std::time::Duration::from_millis(200));
     while rx.try_recv().is_ok() {}
     let mut watch_ms = Vec::new();
     for k in 0..9 {
         let t = Instant::now();
-        std::fs::write(&probe, format!("{k}")).map_err(|e| e.to_string())?;
+        std::fs::write(&probe, format!("{k}")).map_err(|e| Failure::failed(e.to_string()))?;
         if rx.recv_timeout(std::time::Duration::from_secs(2)).is_ok() {
             watch_ms.push(t.elapsed().as_secs_f64() * 1e3);
         }
@@ -168,7 +169,7 @@ pub fn studio(dir: &Path, width: u32, height: u32, threads: usize) -> Result<Str
         let (mut pb, mut fp) = (0.0, 0.0);
         for _ in 0..5 {
             let t = Instant::now();
-            let desc = turboray::format::load(&f).map_err(|e| e.to_string())?;
+            let desc = turboray::format::load(&f)?;
             let (d, o) = preview_desc(&desc, &Toggles::default(), width, height);
             let scene = RenderScene::build(&d, &o);
             pb = t.elapsed().as_secs_f64() * 1e3;
@@ -176,13 +177,13 @@ pub fn studio(dir: &Path, width: u32, height: u32, threads: usize) -> Result<Str
                 threads,
                 ..RenderJob::default()
             };
-            render::render(&scene, &job)?;
+            render::render(&scene, &job).map_err(Failure::failed)?;
             let total = t.elapsed().as_secs_f64() * 1e3;
             fp = total - pb;
             firsts.push(total + watch_median);
         }
         firsts.sort_by(|a, b| a.total_cmp(b));
-        let desc = turboray::format::load(&f).map_err(|e| e.to_string())?;
+        let desc = turboray::format::load(&f)?;
         let (d, o) = preview_desc(&desc, &Toggles::default(), width, height);
         let scene = RenderScene::build(&d, &o);
         let mut film: Option<turboray::film::Film> = None;
@@ -194,7 +195,7 @@ pub fn studio(dir: &Path, width: u32, height: u32, threads: usize) -> Result<Str
                 pass,
                 ..RenderJob::default()
             };
-            let r = render::render(&scene, &job)?;
+            let r = render::render(&scene, &job).map_err(Failure::failed)?;
             match &mut film {
                 Some(fm) => fm.merge(&r.film),
                 None => film = Some(r.film),
@@ -239,7 +240,7 @@ pub fn measure_noise(
     first_seed: u64,
     stride: u32,
     threads: usize,
-) -> Result<NoiseMeasure, String> {
+) -> Result<NoiseMeasure, Failure> {
     let stride = stride.max(1);
     let mut runs = Vec::new();
     for k in 0..2u64 {
@@ -251,7 +252,7 @@ pub fn measure_noise(
             pixel_stride: stride,
             ..RenderJob::default()
         };
-        let r = render::render(&scene, &job)?;
+        let r = render::render(&scene, &job).map_err(Failure::failed)?;
         let (w, h) = (r.film.width, r.film.height);
         let px: Vec<Vec3> = (0..h)
             .step_by(stride as usize)
@@ -288,8 +289,8 @@ pub fn noise(
     candidates: &[std::path::PathBuf],
     stride: u32,
     threads: usize,
-) -> Result<String, String> {
-    let load = |p: &Path| turboray::format::load(p).map_err(|e| e.to_string());
+) -> Result<String, Failure> {
+    let load = |p: &Path| turboray::format::load(p).map_err(Failure::from);
     let rdesc = load(reference)?;
     let r = measure_noise(&rdesc, 0, stride, threads)?;
     let mut out = format!(
@@ -316,10 +317,10 @@ pub fn noise(
         // Other seeds than the reference's, so no sample stream is shared between them.
         let m = measure_noise(&desc, 2, stride, threads)?;
         if m.a.len() != r.a.len() {
-            return Err(format!(
+            return Err(Failure::bad_input(format!(
                 "{}: image size differs from the reference's",
                 c.display()
-            ));
+            )));
         }
         let scene = RenderScene::build(&desc, &RenderOptions::default());
         let full = render::render(
@@ -328,7 +329,8 @@ pub fn noise(
                 threads,
                 ..RenderJob::default()
             },
-        )?;
+        )
+        .map_err(Failure::failed)?;
         let mut diff = 0.0;
         let mut predicted = 0.0;
         for i in 0..m.a.len() {
