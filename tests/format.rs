@@ -271,10 +271,7 @@ fn occurrences() -> Vec<Occurrence> {
             walk(c, cs.element, out);
         }
     }
-    let src = turboray::format::error::SourceText {
-        path: "t.ray".into(),
-        text: FULL.to_string(),
-    };
+    let src = turboray::format::error::SourceText::new(Path::new("t.ray"), FULL.to_string());
     let root = parse_tree(&src).unwrap();
     let mut out = Vec::new();
     walk(&root, &schema::TURBORAY, &mut out);

@@ -4,24 +4,64 @@
 use std::fmt;
 use std::path::{Path, PathBuf};
 
-/// The text of a RAY file and its name, for turning byte offsets into line:column.
+/// Bytes per block of the index that makes `line_col` cheap on long lines.
+const BLOCK: usize = 4096;
+
+/// The text of a RAY file and its name, for turning byte offsets into line:column. Lines
+/// and characters are indexed once, so a position costs a binary search and at most one
+/// block of character counting (a one-line file of a million elements stays linear).
 pub struct SourceText {
     pub path: PathBuf,
     pub text: String,
+    /// Byte offset of each line's start.
+    line_starts: Vec<usize>,
+    /// Characters before each block boundary (the boundary moved back to a character
+    /// boundary: `block_starts`).
+    block_chars: Vec<usize>,
+    block_starts: Vec<usize>,
 }
 
 impl SourceText {
+    pub fn new(path: &Path, text: String) -> SourceText {
+        let mut line_starts = vec![0];
+        line_starts.extend(text.match_indices('\n').map(|(i, _)| i + 1));
+        let (mut block_chars, mut block_starts) = (vec![0], vec![0]);
+        let mut pos = 0;
+        let mut chars = 0;
+        while pos + BLOCK < text.len() {
+            let mut next = pos + BLOCK;
+            while !text.is_char_boundary(next) {
+                next -= 1;
+            }
+            chars += text[pos..next].chars().count();
+            block_chars.push(chars);
+            block_starts.push(next);
+            pos = next;
+        }
+        SourceText {
+            path: path.to_path_buf(),
+            text,
+            line_starts,
+            block_chars,
+            block_starts,
+        }
+    }
+
+    /// Characters before byte `off` (a character boundary).
+    fn chars_before(&self, off: usize) -> usize {
+        let k = self.block_starts.partition_point(|&s| s <= off) - 1;
+        self.block_chars[k] + self.text[self.block_starts[k]..off].chars().count()
+    }
+
     /// 1-based line and column (in characters) of a byte offset.
     pub fn line_col(&self, offset: usize) -> (usize, usize) {
-        let offset = offset.min(self.text.len());
-        let mut off = offset;
+        let mut off = offset.min(self.text.len());
         while !self.text.is_char_boundary(off) {
             off -= 1;
         }
-        let before = &self.text[..off];
-        let line = before.matches('\n').count() + 1;
-        let line_start = before.rfind('\n').map_or(0, |i| i + 1);
-        let col = before[line_start..].chars().count() + 1;
+        let line = self.line_starts.partition_point(|&s| s <= off);
+        let start = self.line_starts[line - 1];
+        let col = self.chars_before(off) - self.chars_before(start) + 1;
         (line, col)
     }
 
@@ -32,6 +72,38 @@ impl SourceText {
             at: Some((line, col)),
             kind: Box::new(kind),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn line_col_counts_characters_across_blocks_and_lines() {
+        // Multi-byte characters straddling block boundaries, long lines and short ones.
+        let mut text = String::new();
+        for k in 0..3000 {
+            text.push(if k % 7 == 0 { 'é' } else { 'a' });
+            if k % 1000 == 999 {
+                text.push('\n');
+            }
+        }
+        text.push_str(&"ü".repeat(5000));
+        let src = SourceText::new(Path::new("t"), text.clone());
+        let slow = |off: usize| {
+            let before = &text[..off];
+            let line = before.matches('\n').count() + 1;
+            let start = before.rfind('\n').map_or(0, |i| i + 1);
+            (line, before[start..].chars().count() + 1)
+        };
+        for off in (0..=text.len())
+            .filter(|&o| text.is_char_boundary(o))
+            .step_by(7)
+        {
+            assert_eq!(src.line_col(off), slow(off), "{off}");
+        }
+        assert_eq!(src.line_col(text.len() + 5), slow(text.len()));
     }
 }
 

@@ -58,17 +58,11 @@ pub fn parse_bytes(path: &Path, bytes: Vec<u8>) -> Result<SceneDesc, LoadError> 
             let valid = e.utf8_error().valid_up_to();
             let bytes = e.into_bytes();
             let prefix = String::from_utf8_lossy(&bytes[..valid]).into_owned();
-            let src = SourceText {
-                path: path.to_path_buf(),
-                text: prefix,
-            };
+            let src = SourceText::new(path, prefix);
             return Err(src.error_at(valid, ErrorKind::InvalidUtf8));
         }
     };
-    let src = SourceText {
-        path: path.to_path_buf(),
-        text,
-    };
+    let src = SourceText::new(path, text);
     let root =
         xml::parse_tree(&src).map_err(|(pos, msg)| src.error_at(pos, ErrorKind::Xml(msg)))?;
     if root.name != schema::TURBORAY.name {
