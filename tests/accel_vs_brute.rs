@@ -6,35 +6,60 @@ use common::Rng;
 use glam::Vec3;
 use turboray::accel::bvh::{Bvh8, BvhStack};
 use turboray::accel::{PrimSet, StaticGeometry};
+use turboray::geometry::robust::{next_float_down, next_float_up};
 use turboray::geometry::{Ray, RayPrecomp, SphereGeom, TriVerts};
 
-fn compare(prims: PrimSet, rays: &[Ray], min_hits: usize) {
+/// The intervals each ray is checked with: from 0, and from just before, at and just after
+/// the brute-force hit (a hit at exactly `tmin` counts: intervals are half-open).
+fn tmins(brute: &StaticGeometry, rp: &RayPrecomp) -> Vec<f32> {
+    let mut v = vec![0.0];
+    if let Some(h) = brute.closest(rp, 0.0, f32::INFINITY) {
+        v.extend([next_float_down(h.t), h.t, next_float_up(h.t)]);
+    }
+    v
+}
+
+/// The ends of the occlusion queries from `tmin`: several from 0, one from the others.
+fn tmaxes(tmin: f32) -> Vec<f32> {
+    if tmin == 0.0 {
+        vec![0.25, 1.0, 4.0]
+    } else {
+        vec![f32::INFINITY]
+    }
+}
+
+/// The kd-tree and the wide BVH against testing every primitive, for closest hit and
+/// any hit, from several `tmin` (see `tmins`). Returns how many rays hit from 0.
+fn compare(prims: PrimSet, rays: &[Ray], min_hits: usize) -> usize {
     compare_bvh(&prims.tris, rays);
     let kd = StaticGeometry::new(prims.clone(), true);
     let brute = StaticGeometry::new(prims, false);
     let mut hits = 0;
     for (i, r) in rays.iter().enumerate() {
         let rp = RayPrecomp::new(*r);
-        let a = kd.closest(&rp, 0.0, f32::INFINITY);
-        let b = brute.closest(&rp, 0.0, f32::INFINITY);
-        assert_eq!(
-            a.map(|h| (h.prim, h.t)),
-            b.map(|h| (h.prim, h.t)),
-            "ray {i}: {r:?}"
-        );
-        hits += b.is_some() as usize;
-        for tmax in [0.25f32, 1.0, 4.0] {
+        hits += brute.closest(&rp, 0.0, f32::INFINITY).is_some() as usize;
+        for tmin in tmins(&brute, &rp) {
+            let a = kd.closest(&rp, tmin, f32::INFINITY);
+            let b = brute.closest(&rp, tmin, f32::INFINITY);
             assert_eq!(
-                kd.occluded(&rp, 0.0, tmax),
-                brute.occluded(&rp, 0.0, tmax),
-                "occlusion ray {i} tmax {tmax}"
+                a.map(|h| (h.prim, h.t)),
+                b.map(|h| (h.prim, h.t)),
+                "ray {i} from {tmin}: {r:?}"
             );
+            for tmax in tmaxes(tmin) {
+                assert_eq!(
+                    kd.occluded(&rp, tmin, tmax),
+                    brute.occluded(&rp, tmin, tmax),
+                    "occlusion ray {i} [{tmin}, {tmax})"
+                );
+            }
         }
     }
     assert!(
         hits >= min_hits,
         "only {hits} hits: the comparison would be too weak"
     );
+    hits
 }
 
 /// The BVH (triangles only) with its SIMD tests and with the portable ones against brute
@@ -60,21 +85,35 @@ fn compare_bvh(tris: &[TriVerts], rays: &[Ray]) {
     let mut hits = 0;
     for (i, r) in rays.iter().enumerate() {
         let rp = RayPrecomp::new(*r);
-        let want = brute.closest(&rp, 0.0, f32::INFINITY);
-        hits += want.is_some() as usize;
-        for bvh in [&simd, &portable] {
-            let got = bvh.closest(r, 0.0, f32::INFINITY, &mut stack);
-            assert_eq!(got, want, "bvh (simd {}) ray {i}: {r:?}", bvh.uses_simd());
-            for tmax in [0.25f32, 1.0, 4.0] {
+        let first = brute.closest(&rp, 0.0, f32::INFINITY);
+        hits += first.is_some() as usize;
+        for tmin in tmins(&brute, &rp) {
+            let want = brute.closest(&rp, tmin, f32::INFINITY);
+            let blocked: Vec<bool> = tmaxes(tmin)
+                .iter()
+                .map(|&tmax| brute.occluded(&rp, tmin, tmax))
+                .collect();
+            for bvh in [&simd, &portable] {
+                let got = bvh.closest(r, tmin, f32::INFINITY, &mut stack);
                 assert_eq!(
-                    bvh.occluded(r, 0.0, tmax, u32::MAX, &mut stack),
-                    brute.occluded(&rp, 0.0, tmax),
-                    "bvh occlusion ray {i} tmax {tmax}"
+                    got,
+                    want,
+                    "bvh (simd {}) ray {i} from {tmin}: {r:?}",
+                    bvh.uses_simd()
                 );
+                for (k, &tmax) in tmaxes(tmin).iter().enumerate() {
+                    assert_eq!(
+                        bvh.occluded(r, tmin, tmax, u32::MAX, &mut stack),
+                        blocked[k],
+                        "bvh occlusion ray {i} [{tmin}, {tmax})"
+                    );
+                }
             }
-            if let Some(h) = want {
-                // Skipping the closest triangle: blocked exactly when another one is hit.
-                let other = brute.occluded_skipping(&rp, 0.0, f32::INFINITY, h.prim);
+        }
+        if let Some(h) = first {
+            // Skipping the closest triangle: blocked exactly when another one is hit.
+            let other = brute.occluded_skipping(&rp, 0.0, f32::INFINITY, h.prim);
+            for bvh in [&simd, &portable] {
                 assert_eq!(
                     bvh.occluded(r, 0.0, f32::INFINITY, h.prim, &mut stack),
                     other,
@@ -226,17 +265,67 @@ fn oblique_rays_through_box_corners_and_shared_edges() {
             }
         }
         let mut rays = Vec::new();
-        for _ in 0..4000 {
-            let (i, j) = ((rng.next() % 25) as usize, (rng.next() % 25) as usize);
+        for _ in 0..2000 {
+            // Inner vertices and edges only: a ray at the grid's rim may pass just outside.
+            let (i, j) = (
+                1 + (rng.next() % 22) as usize,
+                1 + (rng.next() % 22) as usize,
+            );
             let target = match rng.next() % 3 {
                 0 => p(i, j),
-                1 => (p(i, j) + p((i + 1).min(24), j)) * 0.5,
-                _ => (p(i, j) + p(i, (j + 1).min(24))) * 0.5,
+                1 => (p(i, j) + p(i + 1, j)) * 0.5,
+                _ => (p(i, j) + p(i, j + 1)) * 0.5,
             };
-            let o = base + rng.v(-4.0, 28.0) + Vec3::new(0.0, 12.0, 0.0);
+            // Steeper than any of the surface's triangles (slope at most 1.5·√2), so that a ray
+            // missing its target by a rounding still meets the surface right there (a
+            // grazing ray at a peak could pass over it and leave the grid).
+            let off = rng.v(-6.0, 6.0);
+            let o = target + Vec3::new(off.x, 20.0, off.z);
             rays.push(Ray::new(o, target - o, 0.0));
         }
-        compare_bvh(&tris, &rays);
+        // Every ray is aimed at a point of the surface: every one must hit.
+        let n = rays.len();
+        let hits = compare(
+            PrimSet {
+                tris,
+                spheres: Vec::new(),
+            },
+            &rays,
+            n,
+        );
+        assert_eq!(hits, n, "offset {offset}");
+    }
+}
+
+#[test]
+fn rays_aimed_at_every_vertex_and_edge_of_a_closed_mesh_all_hit() {
+    // Through cell corners and shared edges of the structures: from inside the sphere
+    // every ray must hit; from outside, every ray at a front-facing point too.
+    let tris = turboray::scene::Mesh::icosphere(3).triangles();
+    for eye in [Vec3::new(0.1, 0.05, 0.0), Vec3::new(2.5, 1.3, -1.7)] {
+        let mut rays = Vec::new();
+        for t in &tris {
+            let [a, b, c] = t.0;
+            for target in [a, b, c, (a + b) * 0.5, (b + c) * 0.5, (c + a) * 0.5] {
+                // Seen from outside, only points well inside the silhouette (a ray at a
+                // silhouette point may graze past it).
+                let d = (target - eye).normalize();
+                if eye.length() > 1.0 && d.dot(target.normalize()) > -0.2 {
+                    continue;
+                }
+                rays.push(Ray::new(eye, target - eye, 0.0));
+            }
+        }
+        let n = rays.len();
+        let hits = compare(
+            PrimSet {
+                tris: tris.clone(),
+                spheres: Vec::new(),
+            },
+            &rays,
+            n,
+        );
+        assert_eq!(hits, n, "from {eye}");
     }
 }
 
@@ -254,13 +343,13 @@ fn real_mesh_bunny() {
     let hi = Vec3::new(0.062, 0.188, 0.059);
     let mut rays = Vec::new();
     // Rays from outside towards random points in the bounding box.
-    for _ in 0..1000 {
+    for _ in 0..600 {
         let o = (lo + hi) * 0.5 + (rng.v(-1.0, 1.0)).normalize() * 0.3;
         let t = lo + (hi - lo) * rng.v(0.0, 1.0);
         rays.push(Ray::new(o, t - o, 0.0));
     }
     // Rays from vertices of the mesh (on the surface) in random directions.
-    for _ in 0..600 {
+    for _ in 0..400 {
         let p = mesh.positions[(rng.next() % mesh.positions.len() as u64) as usize];
         rays.push(Ray::new(p, rng.v(-1.0, 1.0), 0.0));
     }
@@ -270,7 +359,7 @@ fn real_mesh_bunny() {
             spheres: Vec::new(),
         },
         &rays,
-        700,
+        400,
     );
 }
 

@@ -28,27 +28,13 @@ fn background_pixels(f: &turboray::film::Film, bg: Vec3) -> usize {
     f.pixels.iter().filter(|p| p.mean == bg).count()
 }
 
-#[test]
-fn closed_mesh_and_fine_grid_never_leak() {
-    // Camera inside a closed icosphere: every ray must hit a triangle (shared edges and
-    // vertices included), so no pixel shows the (red) background.
-    let tris = turboray::scene::Mesh::icosphere(4).triangles();
-    let scene: String = tris.iter().map(|t| tri_xml(t, "w")).collect();
-    let bg = r#"<Background r="1" g="0" b="0"/>"#;
-    let text = doc(
-        WHITE,
-        &format!("{scene}<PointLight><Color r=\"1\" g=\"1\" b=\"1\"/></PointLight>"),
-        &format!(
-            r#"<Render width="96" height="96" aa="1" depth="0"><Camera fov="120"><Position x="0.1" y="0.05" z="0"/><LookAt x="1" y="0.3" z="0.2"/></Camera>{bg}</Render>"#
-        ),
-    );
-    let out = render_text(&text, 2);
-    assert_eq!(background_pixels(&out.film, Vec3::X), 0);
-    // A 120×120 grid of unit quads filling the view from straight above, rays through
-    // every vertex and edge.
+/// The grid of unit quads (two triangles each, split along the diagonal from (x, z) to
+/// (x+1, z+1)) over [-62, 62]², seen from straight above by a camera whose pixel centres
+/// fall on its inner vertices (`width` odd) or on its diagonals' midpoints (`width` even).
+fn grid_scene(width: u32) -> String {
     let mut grid = String::new();
-    for i in -60..60 {
-        for j in -60..60 {
+    for i in -62..62 {
+        for j in -62..62 {
             let (x, z) = (i as f32, j as f32);
             let q = [
                 Vec3::new(x, 0.0, z),
@@ -60,17 +46,63 @@ fn closed_mesh_and_fine_grid_never_leak() {
             grid += &tri_xml(&TriVerts([q[0], q[2], q[3]]), "w");
         }
     }
-    let text = doc(
+    // Pixel i's centre is at x = h·tan(fov/2)·((2i + 1)/W − 1); with h·tan(fov/2) = W/2
+    // that is i + ½ − W/2: whole for odd W, halves for even W. fov 90° makes tan exact.
+    let h = width as f32 / 2.0;
+    doc(
         WHITE,
         &format!(
             "{grid}<PointLight><Color r=\"1\" g=\"1\" b=\"1\"/><Translate y=\"100\"/></PointLight>"
         ),
         &format!(
-            r#"<Render width="120" height="120" depth="0"><Camera fov="60"><Position x="0" y="50" z="0"/><LookAt x="0" y="0" z="0"/><Up x="0" y="0" z="1"/></Camera>{bg}</Render>"#
+            r#"<Render width="{width}" height="{width}" depth="0"><Camera fov="90"><Position x="0" y="{h}" z="0"/><LookAt x="0" y="0" z="0"/><Up x="0" y="0" z="1"/></Camera><Background r="1" g="0" b="0"/></Render>"#
+        ),
+    )
+}
+
+#[test]
+fn closed_mesh_and_fine_grid_never_leak() {
+    // Camera inside a closed icosphere, one ray per pixel centre: every ray must hit a
+    // triangle, so no pixel shows the (red) background.
+    let tris = turboray::scene::Mesh::icosphere(4).triangles();
+    let scene: String = tris.iter().map(|t| tri_xml(t, "w")).collect();
+    let bg = r#"<Background r="1" g="0" b="0"/>"#;
+    let eye = Vec3::new(0.1, 0.05, 0.0);
+    let text = doc(
+        WHITE,
+        &format!("{scene}<PointLight><Color r=\"1\" g=\"1\" b=\"1\"/></PointLight>"),
+        &format!(
+            r#"<Render width="96" height="96" depth="0"><Camera fov="120"><Position x="{}" y="{}" z="{}"/><LookAt x="1" y="0.3" z="0.2"/></Camera>{bg}</Render>"#,
+            eye.x, eye.y, eye.z
         ),
     );
-    let out = render_text(&text, 2);
+    let (rs, out) = render_desc(&parse(&text), 2);
     assert_eq!(background_pixels(&out.film, Vec3::X), 0);
+    // Rays aimed exactly at every vertex and every edge's midpoint, through the render's
+    // own query: none may slip between the triangles that share them.
+    let mut aimed = 0;
+    for t in &tris {
+        let [a, b, c] = t.0;
+        for target in [a, b, c, (a + b) * 0.5, (b + c) * 0.5, (c + a) * 0.5] {
+            let ray = Ray::new(eye, target - eye, 0.0);
+            assert!(
+                rs.intersect(&ray, false).is_some(),
+                "leak towards {target:?}"
+            );
+            aimed += 1;
+        }
+    }
+    assert_eq!(aimed, 6 * tris.len());
+    // The grid, one ray per pixel centre, every centre on a vertex (121²) or on a shared
+    // diagonal edge (120²).
+    for width in [121, 120] {
+        let out = render_text(&grid_scene(width), 2);
+        assert_eq!(
+            background_pixels(&out.film, Vec3::X),
+            0,
+            "{width}×{width}: rays through shared vertices or edges leak"
+        );
+    }
 }
 
 /// A lit square plane of half-size `s` around `c`, seen from above: every pixel sees the

@@ -462,6 +462,7 @@ impl KdTree {
         let mut idx = 0u32;
         let o = r.ray.o;
         let d = r.ray.d;
+        let slack = crate::geometry::robust::far_inflation();
         loop {
             let node = self.nodes[idx as usize];
             let axis = (node.flags & 3) as usize;
@@ -481,9 +482,9 @@ impl KdTree {
                     stack[sp] = (second, t0, t1);
                     sp += 1;
                     idx = first;
-                } else if t_plane > t1 || t_plane <= 0.0 {
+                } else if t_plane > t1 * slack || t_plane <= 0.0 {
                     idx = first;
-                } else if t_plane < t0 {
+                } else if t_plane * slack < t0 {
                     idx = second;
                 } else {
                     stack[sp] = (second, t_plane, t1);
@@ -516,7 +517,7 @@ impl KdTree {
                 }
                 sp -= 1;
                 let (n, a, b) = stack[sp];
-                if a <= best {
+                if a <= best * slack {
                     idx = n;
                     t0 = a;
                     t1 = b;
