@@ -184,6 +184,49 @@ fn prediction_saves_rays_on_fully_lit_points() {
 }
 
 #[test]
+fn prediction_leaves_fully_lit_and_fully_shadowed_points_exactly_as_they_were() {
+    // Where every sample reaches the light (the pixel equals the render without the
+    // occluder) or none does (black), the probes agree with the truth, and the predicted
+    // pixel must be the unpredicted one bit for bit: the same samples, the same sums.
+    // A floor under a 4×4 light, a square roof at height 1 with an umbra beneath it, and a
+    // camera low enough to see under the roof.
+    let roof = r#"<Triangle material="f"><Vertex x="-2" y="1" z="2"/><Vertex x="2" y="1" z="2"/><Vertex x="2" y="1" z="6"/></Triangle>
+    <Triangle material="f"><Vertex x="-2" y="1" z="2"/><Vertex x="2" y="1" z="6"/><Vertex x="-2" y="1" z="6"/></Triangle>"#;
+    let base = floor_scene(16, "")
+        .replace(
+            r#"<Sphere radius="1" material="f"><Translate x="0" y="2" z="0"/></Sphere>"#,
+            roof,
+        )
+        .replace(
+            r#"<Position x="0" y="9" z="-1"/><LookAt x="0" y="0" z="0"/>"#,
+            r#"<Position x="0" y="0.6" z="-3"/><LookAt x="0" y="0.3" z="4"/>"#,
+        );
+    let open = base.replace(roof, "");
+    let plain = render_text(&base, 2).film;
+    let lit = render_text(&open, 2).film;
+    for fraction in ["0.25", "0.5", "0.75"] {
+        let predicted = render_text(
+            &base.replace(
+                "</Camera>",
+                &format!("</Camera><SoftShadows prediction=\"{fraction}\"/>"),
+            ),
+            2,
+        )
+        .film;
+        let (mut full, mut umbra) = (0, 0);
+        for i in 0..plain.pixels.len() {
+            let (a, c) = (plain.pixels[i].mean, lit.pixels[i].mean);
+            if a == c || a == glam::Vec3::ZERO {
+                assert_eq!(predicted.pixels[i].mean, a, "pixel {i}, prediction {fraction}");
+                full += (a == c) as usize;
+                umbra += (a == glam::Vec3::ZERO) as usize;
+            }
+        }
+        assert!(full > 100 && umbra > 5, "{full} lit, {umbra} shadowed pixels");
+    }
+}
+
+#[test]
 fn kdtree_off_gives_the_same_image() {
     let text = effects_scene().replace("SAMPLER", "");
     let a = render_text(&text, 2);

@@ -377,3 +377,121 @@ fn sobol_spreads_a_pixels_shadow_samples_over_the_light_across_its_camera_sample
         "sobol variance {var_sobol:.3e}, random {var_random:.3e}"
     );
 }
+
+/// A floor point P at the origin (N = +y) under a square rectangle light [−R, R]² at height
+/// H (A→B along x, A→D along z); an occluder at height h hides the samples (x, H, z) with
+/// x < x0. P's pixel value is Kd·C·E[vis·N·L], N·L = H/|L|.
+const RECT: (f64, f64, f64) = (2.0, 10.0, 5.0);
+
+/// E[vis·N·L], E[(vis·N·L)²] and E[N·L] at P, by quadrature over the light's square.
+fn rect_moments(x0: f64) -> (f64, f64, f64) {
+    let (r, hgt, _) = RECT;
+    let n = 2000;
+    let (mut m, mut m2, mut all) = (0.0, 0.0, 0.0);
+    for i in 0..n {
+        let x = -r + 2.0 * r * (i as f64 + 0.5) / n as f64;
+        for j in 0..n {
+            let z = -r + 2.0 * r * (j as f64 + 0.5) / n as f64;
+            let f = hgt / (hgt * hgt + x * x + z * z).sqrt();
+            all += f;
+            if x >= x0 {
+                m += f;
+                m2 += f * f;
+            }
+        }
+    }
+    let k = (n * n) as f64;
+    (m / k, m2 / k, all / k)
+}
+
+/// The rectangle-light scene: its centre pixel (1, 1) sees P. The occluder's edge lies
+/// over x = x0·h/H, so it hides exactly the samples with x < x0.
+fn rect_scene(x0: f64, light_samples: u32, render_attrs: &str) -> String {
+    let (r, hgt, h) = RECT;
+    let e = x0 * h / hgt;
+    format!(
+        r#"<TurboRAY>
+  <Materials><Material name="d"><Diffuse r="1" g="1" b="1"/></Material></Materials>
+  <Scene>
+    <Triangle material="d"><Vertex x="-100" y="0" z="-100"/><Vertex x="-100" y="0" z="100"/><Vertex x="100" y="0" z="100"/></Triangle>
+    <Triangle material="d"><Vertex x="-100" y="0" z="-100"/><Vertex x="100" y="0" z="100"/><Vertex x="100" y="0" z="-100"/></Triangle>
+    <Triangle material="d"><Vertex x="{e}" y="{h}" z="-50"/><Vertex x="-50" y="{h}" z="-50"/><Vertex x="{e}" y="{h}" z="50"/></Triangle>
+    <Triangle material="d"><Vertex x="-50" y="{h}" z="-50"/><Vertex x="-50" y="{h}" z="50"/><Vertex x="{e}" y="{h}" z="50"/></Triangle>
+    <RectangleLight samples="{light_samples}"><Vertex x="-{r}" y="{hgt}" z="-{r}"/><Vertex x="{r}" y="{hgt}" z="-{r}"/><Vertex x="{r}" y="{hgt}" z="{r}"/><Vertex x="-{r}" y="{hgt}" z="{r}"/><Color r="1" g="1" b="1"/></RectangleLight>
+  </Scene>
+  <Render width="3" height="3" depth="0" {render_attrs}>
+    <Camera fov="10"><Position x="0" y="1" z="4"/><LookAt x="0" y="0" z="0"/></Camera>
+  </Render>
+</TurboRAY>"#
+    )
+}
+
+/// Mean and standard error over seeds of the centre pixel of `scene(seed)`.
+fn over_seeds(seeds: u64, scene: impl Fn(u64) -> String) -> (f64, f64) {
+    let v: Vec<f64> = (0..seeds)
+        .map(|s| render_text(&scene(s), 1).film.get(1, 1).x as f64)
+        .collect();
+    let m = v.iter().sum::<f64>() / seeds as f64;
+    let var = v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (seeds - 1) as f64;
+    (m, (var / seeds as f64).sqrt())
+}
+
+#[test]
+fn partly_hidden_rectangle_light_matches_the_analytic_value() {
+    let (mean, mean_sq, unblocked) = rect_moments(0.3);
+    let var = mean_sq - mean * mean;
+    // One render with many independent samples: the binomial-like variance is known.
+    let samples = 65536u32;
+    let got = render_text(&rect_scene(0.3, samples, r#"sampler="random" seed="3""#), 1)
+        .film
+        .get(1, 1)
+        .x as f64;
+    let sigma = (var / samples as f64).sqrt();
+    assert!(
+        (got - mean).abs() < 4.0 * sigma + 1e-5,
+        "estimate {got}, analytic {mean} ± {sigma}"
+    );
+    assert!(mean < 0.8 * unblocked && mean > 0.2 * unblocked);
+    // Stratified and Sobol samples over the rectangle are unbiased too (error bars from
+    // independent seeds).
+    for sampler in ["stratified", "sobol"] {
+        let (m, se) = over_seeds(64, |s| {
+            rect_scene(0.3, 16, &format!(r#"sampler="{sampler}" seed="{s}""#))
+        });
+        assert!(
+            (m - mean).abs() < 4.0 * se + 1e-4,
+            "{sampler}: {m} ± {se}, analytic {mean}"
+        );
+    }
+}
+
+#[test]
+fn shadow_prediction_is_unbiased_where_the_light_is_partly_hidden() {
+    // At P the occluder hides the light's samples with x < x0 (here along the grid's
+    // columns): the probes must straddle that edge, so that the point is found to be in
+    // penumbra and every sample is cast. Probes lined up along the edge would all see
+    // the light (or none), and the point would be taken as fully lit (or shadowed).
+    for x0 in [0.0, 0.3, -1.0, 1.0] {
+        let (mean, _, _) = rect_moments(x0);
+        for (samples, prediction) in [(16u32, 0.25f32), (16, 0.5), (48, 0.25), (48, 0.5), (9, 0.5)]
+        {
+            for sampler in ["stratified", "sobol", "random"] {
+                let (m, se) = over_seeds(48, |s| {
+                    rect_scene(
+                        x0,
+                        samples,
+                        &format!(
+                            r#"sampler="{sampler}" seed="{s}">
+    <SoftShadows prediction="{prediction}"/><X"#
+                        ),
+                    )
+                    .replace("<X>", "")
+                });
+                assert!(
+                (m - mean).abs() < 4.0 * se + 1e-4,
+                "x0 {x0}, {samples} samples, prediction {prediction}, {sampler}: {m} ± {se}, analytic {mean}"
+            );
+            }
+        }
+    }
+}

@@ -384,9 +384,10 @@ impl<'a> Tracer<'a> {
                 }
             }
             let probes = ((fraction * s as f32).round() as u32).clamp(1, s);
+            pattern.spread_indices(probes, &mut cache.probes);
             let (mut lit, mut cast) = (0u32, 0u32);
-            for p in 0..probes {
-                let e = &mut cache.samples[pattern.spread_index(p, probes) as usize];
+            for &p in &cache.probes {
+                let e = &mut cache.samples[p as usize];
                 e.probe = true;
                 if e.valid {
                     self.counters.probe += 1;

@@ -18,6 +18,8 @@ pub struct LightSample {
 #[derive(Default)]
 pub struct SampleCache {
     pub samples: Vec<LightSample>,
+    /// Indices of the probes among `samples`.
+    pub probes: Vec<u32>,
 }
 
 impl SampleCache {

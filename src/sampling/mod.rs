@@ -188,12 +188,53 @@ impl Pattern {
         self.key as u32 ^ (self.key >> 32) as u32
     }
 
-    /// `p` indices out of `n` spread over the pattern: the first `p` of a Sobol sequence,
-    /// otherwise evenly spaced indices (spread over the rows and columns of the grid).
-    pub fn spread_index(&self, k: u32, p: u32) -> u32 {
+    /// `p` distinct indices out of `n` whose points are spread over the square, into `out`
+    /// (shadow prediction's probes): the first `p` of a Sobol sequence (a net); for the
+    /// stratified grid, cells chosen by a Hammersley set, column by (k + ½)/p and row by
+    /// the radical inverse of k, so that the probes cover rows and columns alike (evenly
+    /// spaced indices of a 4×4 grid all fell in one column: an edge along the columns hid
+    /// all of them or none); for Latin-hypercube strata, the samples whose first
+    /// coordinate falls in evenly spaced strata; for independent samples any `p` will do.
+    pub fn spread_indices(&self, p: u32, out: &mut Vec<u32>) {
+        out.clear();
+        let (n, p) = (self.n, p.clamp(1, self.n));
         match self.kind {
-            SamplerKind::Sobol => k,
-            _ => ((k as u64 * self.n as u64 + self.n as u64 / 2) / p.max(1) as u64) as u32,
+            SamplerKind::Sobol => out.extend(0..p),
+            SamplerKind::Random => {
+                out.extend((0..p).map(|k| ((k as u64 * n as u64 + n as u64 / 2) / p as u64) as u32))
+            }
+            SamplerKind::Stratified if self.cols > 1 => {
+                let (a, b) = (self.cols, n / self.cols);
+                for k in 0..p {
+                    let cx = ((2 * k + 1) as u64 * a as u64 / (2 * p as u64)) as u32;
+                    let cy = (radical_inverse(k) * b as f64) as u32;
+                    let mut idx = cy.min(b - 1) * a + cx.min(a - 1);
+                    // Two probes may ask for one cell when p > a or p > b: take the next free.
+                    while out.contains(&idx) {
+                        idx = (idx + 1) % n;
+                    }
+                    out.push(idx);
+                }
+            }
+            SamplerKind::Stratified => {
+                // Sample i's first coordinate lies in stratum permute(i): keep the samples
+                // whose stratum is one of p evenly spaced ones.
+                // (Stratum s is the k-th of them when (2k + 1)·n / 2p falls in [s, s + 1).)
+                let key = hash2(self.key, 0x5157);
+                let (n64, p64) = (n as u64, p as u64);
+                for i in 0..n {
+                    let s = permute(i, n, key) as u64;
+                    let lo = 2 * p64 * s;
+                    let k = if lo <= n64 {
+                        0
+                    } else {
+                        (lo - n64).div_ceil(2 * n64)
+                    };
+                    if k < p64 && (2 * k + 1) * n64 < 2 * p64 * (s + 1) {
+                        out.push(i);
+                    }
+                }
+            }
         }
     }
 }
@@ -209,6 +250,12 @@ pub fn grid_columns(n: u32) -> u32 {
         a -= 1;
     }
     1
+}
+
+/// Van der Corput's radical inverse of `k` in base 2, in [0, 1).
+#[inline]
+pub fn radical_inverse(k: u32) -> f64 {
+    k.reverse_bits() as f64 / 4_294_967_296.0
 }
 
 /// Largest f32 below 1.
@@ -301,19 +348,63 @@ mod tests {
 
     #[test]
     fn spread_indices_are_distinct() {
+        let mut idx = Vec::new();
         for kind in [
             SamplerKind::Random,
             SamplerKind::Stratified,
             SamplerKind::Sobol,
         ] {
-            for (n, p) in [(48u32, 24u32), (48, 6), (9, 9), (32, 1), (5, 4)] {
+            for (n, p) in [
+                (48u32, 24u32),
+                (48, 6),
+                (9, 9),
+                (32, 1),
+                (5, 4),
+                (16, 12),
+                (7, 3),
+            ] {
                 let pat = Pattern::new(kind, 1, n);
-                let mut idx: Vec<u32> = (0..p).map(|k| pat.spread_index(k, p)).collect();
-                idx.sort();
-                idx.dedup();
-                assert_eq!(idx.len(), p as usize);
+                pat.spread_indices(p, &mut idx);
+                let mut u = idx.clone();
+                u.sort();
+                u.dedup();
+                assert_eq!(u.len(), p as usize, "{kind:?} {n} {p}");
                 assert!(idx.iter().all(|&i| i < n));
             }
+        }
+    }
+
+    #[test]
+    fn stratified_probes_cover_rows_and_columns() {
+        // In a 4×4 grid, 4 probes take one cell of every row and every column, 8 take two;
+        // in the 6×8 grid of 48 samples, 8 probes take one row each and one or two columns.
+        let mut idx = Vec::new();
+        for (n, p) in [(16u32, 4u32), (16, 8), (48, 8), (48, 24), (48, 12)] {
+            let pat = Pattern::new(SamplerKind::Stratified, 9, n);
+            pat.spread_indices(p, &mut idx);
+            let a = grid_columns(n);
+            let (cols, rows) = (a as usize, (n / a) as usize);
+            let mut in_col = vec![0usize; cols];
+            let mut in_row = vec![0usize; rows];
+            for &i in &idx {
+                in_col[(i % a) as usize] += 1;
+                in_row[(i / a) as usize] += 1;
+            }
+            for counts in [&in_col, &in_row] {
+                let (lo, hi) = (counts.iter().min().unwrap(), counts.iter().max().unwrap());
+                assert!(hi - lo <= 1, "{n}/{p}: columns {in_col:?}, rows {in_row:?}");
+            }
+        }
+        // Latin-hypercube strata (7 and 5 have no grid): first coordinates evenly spread.
+        for (n, p, want) in [(7u32, 3u32, vec![1u32, 3, 5]), (5, 4, vec![0, 1, 3, 4])] {
+            let pat = Pattern::new(SamplerKind::Stratified, 9, n);
+            pat.spread_indices(p, &mut idx);
+            let mut strata: Vec<u32> = idx
+                .iter()
+                .map(|&i| (pat.get2(i, 0)[0] * n as f32) as u32)
+                .collect();
+            strata.sort();
+            assert_eq!(strata, want);
         }
     }
 }
