@@ -217,12 +217,18 @@ fn prediction_leaves_fully_lit_and_fully_shadowed_points_exactly_as_they_were() 
         for i in 0..plain.pixels.len() {
             let (a, c) = (plain.pixels[i].mean, lit.pixels[i].mean);
             if a == c || a == glam::Vec3::ZERO {
-                assert_eq!(predicted.pixels[i].mean, a, "pixel {i}, prediction {fraction}");
+                assert_eq!(
+                    predicted.pixels[i].mean, a,
+                    "pixel {i}, prediction {fraction}"
+                );
                 full += (a == c) as usize;
                 umbra += (a == glam::Vec3::ZERO) as usize;
             }
         }
-        assert!(full > 100 && umbra > 5, "{full} lit, {umbra} shadowed pixels");
+        assert!(
+            full > 100 && umbra > 5,
+            "{full} lit, {umbra} shadowed pixels"
+        );
     }
 }
 

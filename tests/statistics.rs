@@ -495,3 +495,98 @@ fn shadow_prediction_is_unbiased_where_the_light_is_partly_hidden() {
         }
     }
 }
+
+/// A floor at the origin seen by the centre pixel along d = (0, −1, 4)/√17, with a lobe
+/// (reflection or refraction of index 1) of `n` rays and dispersion `disp`, and a white
+/// wall perpendicular to the lobe's ideal direction P at distance `dist`, covering the
+/// lateral offsets u ≥ `edge` along Lx (the basis the perturbation uses). A lobe ray
+/// normalize(P + disp·(x·Lx + y·Ly)) meets that plane at offsets dist·disp·(x, y), so the
+/// pixel is the fraction of rays with x ≥ edge/(dist·disp): ½ − edge/(dist·disp).
+fn lobe_scene(refraction: bool, n: u32, disp: f32, dist: f32, edge: f32, attrs: &str) -> String {
+    let d = Vec3::new(0.0, -1.0, 4.0).normalize();
+    let p = if refraction {
+        d
+    } else {
+        Vec3::new(d.x, -d.y, d.z)
+    };
+    let (lx, ly) = turboray::sampling::warp::orthonormal_basis(p);
+    let c = p * dist;
+    let corner = |u: f32, v: f32| {
+        let q = c + lx * u + ly * v;
+        format!(r#"<Vertex x="{}" y="{}" z="{}"/>"#, q.x, q.y, q.z)
+    };
+    let (far, side) = (200.0, 200.0);
+    let wall = format!(
+        r#"<Triangle material="w">{}{}{}</Triangle><Triangle material="w">{}{}{}</Triangle>"#,
+        corner(edge, -side),
+        corner(far, -side),
+        corner(far, side),
+        corner(edge, -side),
+        corner(far, side),
+        corner(edge, side)
+    );
+    let lobe = if refraction {
+        format!(r#"<Refraction r="1" g="1" b="1" index="1" samples="{n}" dispersion="{disp}"/>"#)
+    } else {
+        format!(r#"<Reflection r="1" g="1" b="1" samples="{n}" dispersion="{disp}"/>"#)
+    };
+    format!(
+        r#"<TurboRAY>
+  <Materials><Material name="m">{lobe}</Material><Material name="w"><Ambient r="1" g="1" b="1"/></Material></Materials>
+  <Scene>
+    <Triangle material="m"><Vertex x="-500" y="0" z="-500"/><Vertex x="-500" y="0" z="500"/><Vertex x="500" y="0" z="500"/></Triangle>
+    <Triangle material="m"><Vertex x="-500" y="0" z="-500"/><Vertex x="500" y="0" z="500"/><Vertex x="500" y="0" z="-500"/></Triangle>
+    {wall}
+  </Scene>
+  <Render width="3" height="3" depth="1" {attrs}>
+    <Camera fov="10"><Position x="0" y="1" z="-4"/><LookAt x="0" y="0" z="0"/></Camera>
+  </Render>
+</TurboRAY>"#
+    )
+}
+
+#[test]
+fn glossy_and_translucent_lobes_in_a_render_follow_the_format() {
+    let (disp, dist, edge) = (0.3f32, 10.0f32, 0.5f32);
+    let p = 0.5 - (edge / (dist * disp)) as f64;
+    for refraction in [false, true] {
+        // One render, many independent rays: a binomial proportion.
+        let n = 65536u32;
+        let got = render_text(
+            &lobe_scene(
+                refraction,
+                n,
+                disp,
+                dist,
+                edge,
+                r#"sampler="random" seed="4""#,
+            ),
+            1,
+        )
+        .film
+        .get(1, 1)
+        .x as f64;
+        let sigma = (p * (1.0 - p) / n as f64).sqrt();
+        assert!(
+            (got - p).abs() < 4.0 * sigma,
+            "refraction {refraction}: {got}, the format's lobe gives {p} ± {sigma}"
+        );
+        // Stratified and Sobol lobes are unbiased too (error bars from seeds).
+        for sampler in ["stratified", "sobol"] {
+            let (m, se) = over_seeds(48, |s| {
+                lobe_scene(
+                    refraction,
+                    64,
+                    disp,
+                    dist,
+                    edge,
+                    &format!(r#"sampler="{sampler}" seed="{s}""#),
+                )
+            });
+            assert!(
+                (m - p).abs() < 4.0 * se + 1e-4,
+                "refraction {refraction}, {sampler}: {m} ± {se}, expected {p}"
+            );
+        }
+    }
+}

@@ -442,3 +442,93 @@ fn bad_input_to_the_studio_and_the_benchmarks_exits_2() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("b.ray:"), "{err}");
 }
+
+/// soft-shadows.ray, small, with antialiasing, depth of field and a moving ball: every
+/// pixel a Monte Carlo estimate of several effects.
+fn stochastic_scene(name: &str) -> PathBuf {
+    let text = std::fs::read_to_string(scene("soft-shadows.ray"))
+        .unwrap()
+        .replace(
+            r#"<Render width="640" height="480" depth="3">"#,
+            r#"<Render width="32" height="24" depth="3" aa="1">
+    <DepthOfField distance="62" samples="2" fnumber="2"/>
+    <MotionBlur samples="2"/>"#,
+        )
+        .replace(r#"samples="48""#, r#"samples="4""#)
+        .replace(
+            r#"<Sphere radius="2.85" material="red"> <Translate x="2" y="2.85" z="4"/> </Sphere>"#,
+            r#"<Sphere radius="2.85" material="red"> <Motion><Key time="0"><Translate x="0" y="2.85" z="4"/></Key><Key time="1"><Translate x="4" y="2.85" z="4"/></Key></Motion> </Sphere>"#,
+        );
+    assert!(
+        text.contains("<Motion>"),
+        "the scene was edited as intended"
+    );
+    let p = tmp(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+fn render_to(scene: &Path, out: &Path, extra: &[&str]) -> Vec<u8> {
+    let o = bin()
+        .arg("render")
+        .arg(scene)
+        .arg("-o")
+        .arg(out)
+        .arg("--quiet")
+        .args(extra)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    std::fs::read(out).unwrap()
+}
+
+#[test]
+fn exr_holds_linear_unclamped_values_and_png_clamps_them() {
+    // A background above 1 and an ambient-only sphere: every value is known exactly.
+    let s = tmp("values.ray");
+    std::fs::write(
+        &s,
+        r#"<TurboRAY><Materials><Material name="a"><Ambient r="0.3" g="0.7" b="1.5"/></Material></Materials>
+  <Scene><Sphere radius="1" material="a"><Translate z="5"/></Sphere></Scene>
+  <Render width="9" height="9"><Camera fov="40"/><Background r="2.5" g="0.25" b="0"/></Render></TurboRAY>"#,
+    )
+    .unwrap();
+    render_to(&s, &tmp("values.exr"), &[]);
+    render_to(&s, &tmp("values.png"), &[]);
+    let exr = image::open(tmp("values.exr")).unwrap().to_rgb32f();
+    let png = image::open(tmp("values.png")).unwrap().to_rgb8();
+    assert_eq!(
+        exr.get_pixel(0, 0).0,
+        [2.5, 0.25, 0.0],
+        "background, unclamped"
+    );
+    assert_eq!(exr.get_pixel(4, 4).0, [0.3, 0.7, 1.5], "sphere, linear");
+    // 8-bit: clamp(c, 0, 1)·255 rounded, no transfer curve.
+    assert_eq!(png.get_pixel(0, 0).0, [255, 64, 0]);
+    assert_eq!(png.get_pixel(4, 4).0, [77, 179, 255]);
+}
+
+#[test]
+fn the_seed_decides_the_noise_and_repeats_it_on_any_thread_count() {
+    let s = stochastic_scene("seeded.ray");
+    let a = render_to(&s, &tmp("seed-a.exr"), &["--seed", "7", "--threads", "1"]);
+    let b = render_to(&s, &tmp("seed-b.exr"), &["--seed", "7", "--threads", "2"]);
+    let c = render_to(&s, &tmp("seed-c.exr"), &["--seed", "8", "--threads", "2"]);
+    assert!(a == b, "the same seed must give the same image");
+    assert!(a != c, "another seed must give other noise");
+    for threads in ["3", "7"] {
+        let t = render_to(
+            &s,
+            &tmp(&format!("seed-{threads}.exr")),
+            &["--seed", "7", "--threads", threads],
+        );
+        assert!(t == a, "{threads} threads give another image");
+        let png1 = render_to(&s, &tmp("seed-1.png"), &["--seed", "7", "--threads", "1"]);
+        let pngt = render_to(
+            &s,
+            &tmp(&format!("seed-{threads}.png")),
+            &["--seed", "7", "--threads", threads],
+        );
+        assert!(png1 == pngt, "{threads} threads give another PNG");
+    }
+}
