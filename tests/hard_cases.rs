@@ -413,7 +413,8 @@ fn no_nan_reaches_the_film_in_any_bundled_scene() {
         );
         n += 1;
     }
-    assert!(n >= 18);
+    // Every bundled scene, and no fewer: a scene that stopped loading would not be skipped.
+    assert_eq!(n, 20, "bundled scenes rendered");
 }
 
 #[test]
@@ -579,11 +580,22 @@ fn hard_case_scene_files_render_cleanly() {
     // is lit (no acne on the far plane or the Earth-sized floor, no black seen from
     // inside the glass sphere).
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/scenes");
-    for (name, rows) in [
+    let cases = [
         ("far-plane-1e7.ray", 0..48),
         ("huge-floor-sphere.ray", 24..48),
         ("glass-sphere-inside.ray", 0..48),
-    ] {
+    ];
+    // Exactly these: a hard case added to the folder must say here what it checks.
+    let mut files: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".ray"))
+        .collect();
+    files.sort();
+    let mut named: Vec<String> = cases.iter().map(|c| c.0.to_string()).collect();
+    named.sort();
+    assert_eq!(files, named);
+    for (name, rows) in cases {
         let desc = turboray::format::load(&dir.join(name)).unwrap();
         let (_, out) = render_desc(&desc, 2);
         assert_eq!(out.counters.invalid, 0, "{name}");

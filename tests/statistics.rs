@@ -78,67 +78,66 @@ fn partly_hidden_sphere_light_matches_the_analytic_value() {
     assert!(mean < 0.8 * unblocked && mean > 0.2 * unblocked);
 }
 
-/// Intensity-weighted second moment (about the centroid) of a film, in pixels².
-fn spread(film: &turboray::film::Film) -> (f64, f64, f64) {
-    let (mut s, mut sx, mut sy, mut sxx) = (0.0, 0.0, 0.0, 0.0);
-    for y in 0..film.height {
-        for x in 0..film.width {
-            let v = film.get(x, y).x as f64;
-            let (fx, fy) = (x as f64 + 0.5, y as f64 + 0.5);
-            s += v;
-            sx += v * fx;
-            sy += v * fy;
-            sxx += v * (fx * fx + fy * fy);
-        }
-    }
-    let (cx, cy) = (sx / s, sy / s);
-    (sxx / s - cx * cx - cy * cy, cx, cy)
-}
-
 #[test]
-fn depth_of_field_circle_of_confusion() {
-    // A tiny white sphere on the axis at distance Z; focus at F; lens radius R = focal/(2N).
-    // Its image is a disc of radius ρ = R·|1/F − 1/Z|·W/(2·tan(fov/2)) pixels, whose
-    // second moment about the centre is ρ²/2.
-    let (w, fov, focal, fnum, f_dist) = (81u32, 20.0f64, 4.0f64, 1.0f64, 20.0f64);
-    let lens_r = focal / (2.0 * fnum);
-    let sr = 0.15f64;
-    let scene = |z: f64| {
-        format!(
+fn depth_of_field_blurs_an_edge_by_the_thin_lens() {
+    // The centre pixel (no AA) of a thin-lens camera focused at F looks at a white
+    // half-plane at depth z whose edge is offset by e. Its ray from lens point l passes
+    // through the focus point (0, 0, F), so at depth z it is at l·(1 − z/F): it hits the
+    // plane iff l_x·(1 − z/F) > e. With l uniform on the lens disc of radius R the pixel
+    // is the area of the disc segment beyond a = e/(1 − z/F), over πR²: in front of the
+    // focus and behind it (where the image flips), and exactly 0 or 1 in focus.
+    let (focal, fnum, f_dist) = (4.0f64, 1.0f64, 20.0f64);
+    let r = focal / (2.0 * fnum);
+    let segment = |a: f64| {
+        let a = a.clamp(-r, r);
+        (r * r * (a / r).acos() - a * (r * r - a * a).sqrt()) / (std::f64::consts::PI * r * r)
+    };
+    let n = 65536u32;
+    for (z, e) in [
+        (12.0f64, 0.3f64),
+        (12.0, -0.5),
+        (35.0, 0.4),
+        (60.0, -1.0),
+        (20.0, 0.01),
+    ] {
+        let s = 1.0 - z / f_dist;
+        // The camera's right is −x (right = forward × up): the plane covering x < −e lies
+        // at lens offsets l·s > e along the right.
+        let text = format!(
             r#"<TurboRAY>
   <Materials><Material name="w"><Ambient r="1" g="1" b="1"/></Material></Materials>
-  <Scene><Sphere radius="{sr}" material="w"><Translate x="0" y="0" z="{z}"/></Sphere></Scene>
-  <Render width="{w}" height="{w}" aa="1" sampler="sobol" depth="0">
-    <Camera fov="{fov}" focal="{focal}"/>
-    <DepthOfField distance="{f_dist}" samples="256" fnumber="{fnum}"/>
+  <Scene>
+    <Triangle material="w"><Vertex x="{x0}" y="-500" z="{z}"/><Vertex x="-500" y="-500" z="{z}"/><Vertex x="-500" y="500" z="{z}"/></Triangle>
+    <Triangle material="w"><Vertex x="{x0}" y="-500" z="{z}"/><Vertex x="-500" y="500" z="{z}"/><Vertex x="{x0}" y="500" z="{z}"/></Triangle>
+  </Scene>
+  <Render width="3" height="3" depth="0" sampler="random" seed="11">
+    <Camera fov="20" focal="{focal}"/>
+    <DepthOfField distance="{f_dist}" samples="{n}" fnumber="{fnum}"/>
   </Render>
-</TurboRAY>"#
-        )
-    };
-    let px = w as f64 / (2.0 * (fov.to_radians() / 2.0).tan());
-    for z in [f_dist, 14.0, 30.0] {
-        let film = render_text(&scene(z), 2).film;
-        let (m2, cx, cy) = spread(&film);
-        let rho = lens_r * (1.0 / f_dist - 1.0 / z).abs() * px;
-        // The sphere's own image and the pixel footprint add a small known spread.
-        let sphere_px = sr / z * px;
-        let expect = rho * rho / 2.0 + sphere_px * sphere_px / 2.0 + 1.0 / 6.0;
-        assert!(
-            (cx - w as f64 / 2.0).abs() < 0.05 && (cy - w as f64 / 2.0).abs() < 0.05,
-            "centroid {cx},{cy}"
+</TurboRAY>"#,
+            x0 = -e
         );
-        if z == f_dist {
-            assert!(
-                (m2 / expect - 1.0).abs() < 0.1,
-                "in focus: second moment {m2}, expected {expect} px²"
-            );
+        let got = render_text(&text, 1).film.get(1, 1).x as f64;
+        let p = if s.abs() < 1e-9 {
+            if e < 0.0 {
+                1.0
+            } else {
+                0.0
+            }
+        } else if s > 0.0 {
+            segment(e / s)
         } else {
-            assert!(rho > 4.0, "the test needs a visible blur, ρ = {rho}");
-            assert!(
-                (m2 / expect - 1.0).abs() < 0.05,
-                "z={z}: second moment {m2}, thin lens predicts {expect}"
-            );
-        }
+            1.0 - segment(e / s)
+        };
+        let sigma = (p * (1.0 - p) / n as f64).sqrt();
+        assert!(
+            (got - p).abs() < 4.0 * sigma + 1e-6,
+            "z {z}, edge {e}: {got}, the thin lens gives {p} ± {sigma}"
+        );
+        assert!(
+            z == f_dist || (p > 0.05 && p < 0.95),
+            "z {z}: {p} tests too little"
+        );
     }
 }
 
@@ -263,17 +262,26 @@ fn five_d_and_nested_converge_to_the_same_image() {
     // Nested samples of one pixel are correlated (time samples share their AA and lens
     // sample), so error bars come from independent seeds, not from one render's variance.
     let body = r#"<DepthOfField distance="9" samples="4" fnumber="1.2"/><MotionBlur samples="4" ramp="0.2"/>"#;
-    let nested = seeded_mean(r#"aa="1" sampler="stratified""#, body, 16);
+    let seeds = 12;
+    let nested = seeded_mean(r#"aa="1" sampler="stratified""#, body, seeds);
     let five = seeded_mean(
-        r#"aa="1" raytrace5d="1" samples="1024" sampler="sobol""#,
+        r#"aa="1" raytrace5d="1" samples="256" sampler="sobol""#,
         body,
-        4,
+        seeds,
     );
-    let (mut z2, mut k) = (0.0, 0);
+    // Per pixel, t = (a − b)/√(va + vb) has Welch's ν ≥ 11 degrees of freedom, so
+    // E[t²] = ν/(ν − 2) and Var[t²] = 2ν²(ν − 1)/((ν − 2)²(ν − 4)); pixels are independent
+    // (each draws its own samples), so the mean of t² over k pixels is compared with the
+    // mean of those expectations, within 4 standard errors.
+    let n = seeds as f64;
+    let (mut z2, mut expect, mut var, mut k) = (0.0, 0.0, 0.0, 0.0f64);
     for ((a, va), (b, vb)) in nested.iter().zip(&five) {
         if va + vb > 1e-12 {
+            let nu = (va + vb).powi(2) / (va * va / (n - 1.0) + vb * vb / (n - 1.0));
             z2 += (a - b).powi(2) / (va + vb);
-            k += 1;
+            expect += nu / (nu - 2.0);
+            var += 2.0 * nu * nu * (nu - 1.0) / ((nu - 2.0).powi(2) * (nu - 4.0));
+            k += 1.0;
         } else {
             assert!(
                 (a - b).abs() < 1e-4,
@@ -281,62 +289,51 @@ fn five_d_and_nested_converge_to_the_same_image() {
             );
         }
     }
-    let mean_z2 = z2 / k as f64;
-    eprintln!("5D vs nested: mean z² = {mean_z2:.3} over {k} pixels");
-    // Unbiased: E[z²] ≈ 15/13 for a t statistic with 15 degrees of freedom. A bias of a
-    // few standard errors in many pixels would push it far above 1.6.
+    let (mean_z2, expect, se) = (z2 / k, expect / k, var.sqrt() / k);
+    eprintln!(
+        "5D vs nested: mean t² = {mean_z2:.3}, expected {expect:.3} ± {se:.3} over {k} pixels"
+    );
+    // A bias of a few standard errors in many pixels would push the mean far above.
+    assert!(k > 200.0, "{k} pixels");
     assert!(
-        k > 200 && mean_z2 < 1.6,
-        "mean z² = {mean_z2} over {k} pixels"
+        (mean_z2 - expect).abs() < 4.0 * se,
+        "mean t² = {mean_z2}, expected {expect} ± {se}"
     );
 }
 
-fn rmse(a: &turboray::film::Film, b: &turboray::film::Film) -> f64 {
-    let s: f64 = a
-        .pixels
+/// Per-pixel variance of the value across `seeds` renders, pooled over pixels (with the
+/// degrees of freedom of the pool), for one sampler.
+fn pooled_variance(render_attrs: &str, body: &str, seeds: u64) -> (f64, f64) {
+    let px = seeded_mean(render_attrs, body, seeds);
+    let vars: Vec<f64> = px
         .iter()
-        .zip(&b.pixels)
-        .map(|(p, q)| ((p.mean - q.mean).length_squared()) as f64)
-        .sum();
-    (s / a.pixels.len() as f64).sqrt()
+        .map(|(_, v)| v * seeds as f64)
+        .filter(|&v| v > 0.0)
+        .collect();
+    let pooled = vars.iter().sum::<f64>() / vars.len() as f64;
+    (pooled, vars.len() as f64 * (seeds as f64 - 1.0))
 }
 
 #[test]
 fn stratified_and_sobol_beat_random_at_equal_samples() {
+    // The claim is a smaller variance at equal samples. Under equal variances the log of
+    // the ratio of two pooled variances with d₁ and d₂ degrees of freedom is about
+    // normal with variance 2/d₁ + 2/d₂; each better sampler must beat random by more than
+    // 4 of those standard deviations.
     let body = r#"<DepthOfField distance="9" samples="16" fnumber="1.2"/><MotionBlur samples="16" ramp="0.2"/>"#;
-    let reference = render_text(
-        &camera_effects_scene(
-            r#"aa="1" raytrace5d="1" samples="4096" sampler="sobol" seed="99""#,
-            body,
-        ),
-        2,
-    )
-    .film;
-    let err = |sampler: &str| {
-        // Average over seeds so that one lucky seed cannot decide.
-        let mut e = 0.0;
-        for seed in 0..3 {
-            let f = render_text(
-                &camera_effects_scene(
-                    &format!(
-                        r#"aa="1" raytrace5d="1" samples="64" sampler="{sampler}" seed="{seed}""#
-                    ),
-                    body,
-                ),
-                2,
-            )
-            .film;
-            e += rmse(&f, &reference);
-        }
-        e / 3.0
-    };
-    let (random, stratified, sobol) = (err("random"), err("stratified"), err("sobol"));
-    eprintln!("RMSE at 64 spp: random {random:.5}, stratified {stratified:.5}, sobol {sobol:.5}");
-    assert!(
-        stratified < random * 0.9,
-        "stratified {stratified} vs random {random}"
-    );
-    assert!(sobol < random * 0.8, "sobol {sobol} vs random {random}");
+    let attrs = |s: &str| format!(r#"aa="1" raytrace5d="1" samples="64" sampler="{s}""#);
+    let seeds = 4;
+    let (random, d_r) = pooled_variance(&attrs("random"), body, seeds);
+    for sampler in ["stratified", "sobol"] {
+        let (v, d) = pooled_variance(&attrs(sampler), body, seeds);
+        let log_ratio = (v / random).ln();
+        let sd = (2.0 / d + 2.0 / d_r).sqrt();
+        eprintln!("{sampler}: variance {v:.3e} against random {random:.3e} (ratio {:.3}, ±{sd:.3} in log)", v / random);
+        assert!(
+            log_ratio < -4.0 * sd,
+            "{sampler} variance {v:.3e} is not clearly below random's {random:.3e}"
+        );
+    }
 }
 
 #[test]
