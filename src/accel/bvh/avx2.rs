@@ -4,8 +4,8 @@
 //! features: that is what makes calling them safe.
 
 use super::layout::{Node, Packet};
-use super::traverse::{Kernel, LeafOut, NodeRay};
-use super::{Bvh8, BvhStack, Hit, WIDTH};
+use super::traverse::{Kernel, LeafOut, NodeRay, Walk};
+use super::{Bvh8, BvhStack, WIDTH};
 use crate::geometry::robust::{far_inflation, gamma};
 use crate::geometry::Ray;
 use glam::Vec3;
@@ -187,147 +187,40 @@ fn prepare_leaf_avx2(r: &Ray, inv: [f32; 3]) -> AvxLeafRay {
     }
 }
 
-/// One ray with the node test it can take.
-#[inline(always)]
-fn closest_one(
+/// Every query of a stream with the node test its ray can take, the loop inside the code
+/// compiled for AVX2 so that the traversal inlines into it (see [`Bvh8::closest_each`]).
+pub(super) fn each<'q, W: Walk>(
     t: Avx2,
+    walk: W,
     bvh: &Bvh8,
-    r: &Ray,
-    tmin: f32,
-    tmax: f32,
+    n: usize,
+    query: &impl Fn(usize) -> Option<(&'q Ray, f32, f32)>,
+    out: &mut impl FnMut(usize, W::Answer),
     stack: &mut BvhStack,
-) -> Option<Hit> {
-    if short_test_applies(r) {
-        bvh.closest_with(Kern::<true>(t), r, tmin, tmax, stack)
-    } else {
-        bvh.closest_with(Kern::<false>(t), r, tmin, tmax, stack)
-    }
-}
-
-#[inline(always)]
-fn occluded_one(
-    t: Avx2,
-    bvh: &Bvh8,
-    r: &Ray,
-    tmin: f32,
-    tmax: f32,
-    skip: u32,
-    stack: &mut BvhStack,
-) -> bool {
-    if short_test_applies(r) {
-        bvh.occluded_with(Kern::<true>(t), r, tmin, tmax, skip, stack)
-    } else {
-        bvh.occluded_with(Kern::<false>(t), r, tmin, tmax, skip, stack)
-    }
-}
-
-/// Closest hit of one ray (see [`Bvh8::closest`]).
-pub(super) fn closest(
-    t: Avx2,
-    bvh: &Bvh8,
-    r: &Ray,
-    tmin: f32,
-    tmax: f32,
-    stack: &mut BvhStack,
-) -> Option<Hit> {
+) {
     // SAFETY: the token proves the CPU has AVX2 and FMA, which the function is compiled for.
-    unsafe { closest_compiled(t, bvh, r, tmin, tmax, stack) }
+    unsafe { each_compiled(t, walk, bvh, n, query, out, stack) }
 }
 
 #[target_feature(enable = "avx2,fma")]
-fn closest_compiled(
+fn each_compiled<'q, W: Walk>(
     t: Avx2,
-    bvh: &Bvh8,
-    r: &Ray,
-    tmin: f32,
-    tmax: f32,
-    stack: &mut BvhStack,
-) -> Option<Hit> {
-    closest_one(t, bvh, r, tmin, tmax, stack)
-}
-
-/// Any hit of one ray, not counting triangle `skip` (see [`Bvh8::occluded`]).
-pub(super) fn occluded(
-    t: Avx2,
-    bvh: &Bvh8,
-    r: &Ray,
-    tmin: f32,
-    tmax: f32,
-    skip: u32,
-    stack: &mut BvhStack,
-) -> bool {
-    // SAFETY: as in `closest`.
-    unsafe { occluded_compiled(t, bvh, r, tmin, tmax, skip, stack) }
-}
-
-#[target_feature(enable = "avx2,fma")]
-fn occluded_compiled(
-    t: Avx2,
-    bvh: &Bvh8,
-    r: &Ray,
-    tmin: f32,
-    tmax: f32,
-    skip: u32,
-    stack: &mut BvhStack,
-) -> bool {
-    occluded_one(t, bvh, r, tmin, tmax, skip, stack)
-}
-
-/// A stream of closest-hit queries, the loop inside the AVX2 code (see
-/// [`Bvh8::closest_each`]).
-pub(super) fn closest_each<'q>(
-    t: Avx2,
+    walk: W,
     bvh: &Bvh8,
     n: usize,
     query: &impl Fn(usize) -> Option<(&'q Ray, f32, f32)>,
-    out: &mut impl FnMut(usize, Option<Hit>),
-    stack: &mut BvhStack,
-) {
-    // SAFETY: as in `closest`.
-    unsafe { closest_each_compiled(t, bvh, n, query, out, stack) }
-}
-
-#[target_feature(enable = "avx2,fma")]
-fn closest_each_compiled<'q>(
-    t: Avx2,
-    bvh: &Bvh8,
-    n: usize,
-    query: &impl Fn(usize) -> Option<(&'q Ray, f32, f32)>,
-    out: &mut impl FnMut(usize, Option<Hit>),
+    out: &mut impl FnMut(usize, W::Answer),
     stack: &mut BvhStack,
 ) {
     for i in 0..n {
-        let hit = query(i).and_then(|(r, tmin, tmax)| closest_one(t, bvh, r, tmin, tmax, stack));
-        out(i, hit);
-    }
-}
-
-/// A stream of any-hit queries (see [`Bvh8::occluded_each`]).
-pub(super) fn occluded_each<'q>(
-    t: Avx2,
-    bvh: &Bvh8,
-    n: usize,
-    query: &impl Fn(usize) -> Option<(&'q Ray, f32, f32)>,
-    out: &mut impl FnMut(usize, bool),
-    stack: &mut BvhStack,
-) {
-    // SAFETY: as in `closest`.
-    unsafe { occluded_each_compiled(t, bvh, n, query, out, stack) }
-}
-
-#[target_feature(enable = "avx2,fma")]
-fn occluded_each_compiled<'q>(
-    t: Avx2,
-    bvh: &Bvh8,
-    n: usize,
-    query: &impl Fn(usize) -> Option<(&'q Ray, f32, f32)>,
-    out: &mut impl FnMut(usize, bool),
-    stack: &mut BvhStack,
-) {
-    for i in 0..n {
-        let blocked = query(i)
-            .is_some_and(|(r, tmin, tmax)| occluded_one(t, bvh, r, tmin, tmax, u32::MAX, stack));
-        out(i, blocked);
+        let answer = match query(i) {
+            Some((r, tmin, tmax)) if short_test_applies(r) => {
+                walk.walk(bvh, Kern::<true>(t), r, tmin, tmax, stack)
+            }
+            Some((r, tmin, tmax)) => walk.walk(bvh, Kern::<false>(t), r, tmin, tmax, stack),
+            None => walk.nothing(),
+        };
+        out(i, answer);
     }
 }
 

@@ -22,6 +22,7 @@ use super::prims::Hit;
 use crate::geometry::Ray;
 use layout::{Node, Packet};
 use portable::Portable;
+use traverse::{AnyHit, Closest, Walk};
 
 #[cfg(target_arch = "x86_64")]
 pub use avx2::Avx2;
@@ -77,20 +78,23 @@ impl Bvh8 {
 
     /// Closest hit with t in `[tmin, tmax)`; equal t goes to the lower prim index.
     pub fn closest(&self, r: &Ray, tmin: f32, tmax: f32, stack: &mut BvhStack) -> Option<Hit> {
-        #[cfg(target_arch = "x86_64")]
-        if let Some(t) = self.simd {
-            return avx2::closest(t, self, r, tmin, tmax, stack);
-        }
-        self.closest_with(Portable, r, tmin, tmax, stack)
+        let mut answer = None;
+        self.each(
+            Closest,
+            1,
+            |_| Some((r, tmin, tmax)),
+            |_, a| answer = a,
+            stack,
+        );
+        answer
     }
 
     /// True when a triangle other than `skip` is hit with t in `[tmin, tmax)`.
     pub fn occluded(&self, r: &Ray, tmin: f32, tmax: f32, skip: u32, stack: &mut BvhStack) -> bool {
-        #[cfg(target_arch = "x86_64")]
-        if let Some(t) = self.simd {
-            return avx2::occluded(t, self, r, tmin, tmax, skip, stack);
-        }
-        self.occluded_with(Portable, r, tmin, tmax, skip, stack)
+        let mut answer = false;
+        let walk = AnyHit { skip };
+        self.each(walk, 1, |_| Some((r, tmin, tmax)), |_, a| answer = a, stack);
+        answer
     }
 
     /// `closest` for each of `n` queries in order: `query(i)` gives ray i with its
@@ -101,18 +105,10 @@ impl Bvh8 {
         &self,
         n: usize,
         query: impl Fn(usize) -> Option<(&'q Ray, f32, f32)>,
-        mut out: impl FnMut(usize, Option<Hit>),
+        out: impl FnMut(usize, Option<Hit>),
         stack: &mut BvhStack,
     ) {
-        #[cfg(target_arch = "x86_64")]
-        if let Some(t) = self.simd {
-            return avx2::closest_each(t, self, n, &query, &mut out, stack);
-        }
-        for i in 0..n {
-            let hit =
-                query(i).and_then(|(r, t0, t1)| self.closest_with(Portable, r, t0, t1, stack));
-            out(i, hit);
-        }
+        self.each(Closest, n, query, out, stack)
     }
 
     /// `occluded` (skipping no triangle) for each of `n` queries, as `closest_each`.
@@ -120,18 +116,32 @@ impl Bvh8 {
         &self,
         n: usize,
         query: impl Fn(usize) -> Option<(&'q Ray, f32, f32)>,
-        mut out: impl FnMut(usize, bool),
+        out: impl FnMut(usize, bool),
+        stack: &mut BvhStack,
+    ) {
+        self.each(AnyHit { skip: u32::MAX }, n, query, out, stack)
+    }
+
+    /// The stream of queries on the AVX2 kernel when the CPU has it, else on the portable one.
+    #[inline(always)]
+    fn each<'q, W: Walk>(
+        &self,
+        walk: W,
+        n: usize,
+        query: impl Fn(usize) -> Option<(&'q Ray, f32, f32)>,
+        mut out: impl FnMut(usize, W::Answer),
         stack: &mut BvhStack,
     ) {
         #[cfg(target_arch = "x86_64")]
         if let Some(t) = self.simd {
-            return avx2::occluded_each(t, self, n, &query, &mut out, stack);
+            return avx2::each(t, walk, self, n, &query, &mut out, stack);
         }
         for i in 0..n {
-            let blocked = query(i).is_some_and(|(r, t0, t1)| {
-                self.occluded_with(Portable, r, t0, t1, u32::MAX, stack)
-            });
-            out(i, blocked);
+            let answer = match query(i) {
+                Some((r, t0, t1)) => walk.walk(self, Portable, r, t0, t1, stack),
+                None => walk.nothing(),
+            };
+            out(i, answer);
         }
     }
 }

@@ -82,6 +82,74 @@ pub(super) trait Kernel: Copy {
     ) -> (u32, u32);
 }
 
+/// What a traversal looks for and what it answers: the closest hit, or whether anything
+/// but one triangle is hit.
+pub(super) trait Walk: Copy {
+    type Answer;
+    fn walk<K: Kernel>(
+        self,
+        bvh: &Bvh8,
+        k: K,
+        ray: &Ray,
+        tmin: f32,
+        tmax: f32,
+        stack: &mut BvhStack,
+    ) -> Self::Answer;
+    /// The answer to no query at all (a miss).
+    fn nothing(self) -> Self::Answer;
+}
+
+#[derive(Clone, Copy)]
+pub(super) struct Closest;
+
+impl Walk for Closest {
+    type Answer = Option<Hit>;
+
+    #[inline(always)]
+    fn walk<K: Kernel>(
+        self,
+        bvh: &Bvh8,
+        k: K,
+        ray: &Ray,
+        tmin: f32,
+        tmax: f32,
+        stack: &mut BvhStack,
+    ) -> Option<Hit> {
+        bvh.closest_with(k, ray, tmin, tmax, stack)
+    }
+
+    fn nothing(self) -> Option<Hit> {
+        None
+    }
+}
+
+/// Any hit but on triangle `skip`.
+#[derive(Clone, Copy)]
+pub(super) struct AnyHit {
+    pub(super) skip: u32,
+}
+
+impl Walk for AnyHit {
+    type Answer = bool;
+
+    #[inline(always)]
+    fn walk<K: Kernel>(
+        self,
+        bvh: &Bvh8,
+        k: K,
+        ray: &Ray,
+        tmin: f32,
+        tmax: f32,
+        stack: &mut BvhStack,
+    ) -> bool {
+        bvh.occluded_with(k, ray, tmin, tmax, self.skip, stack)
+    }
+
+    fn nothing(self) -> bool {
+        false
+    }
+}
+
 /// What a ray's leaf tests need, built at its first leaf (most primary rays reach none):
 /// the kernel's constants, the lane results, and the scalar test's constants, built only
 /// when a lane needs that test.
