@@ -4,6 +4,7 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod bench;
+pub mod commands;
 mod failure;
 pub mod stats;
 pub mod studio;

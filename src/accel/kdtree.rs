@@ -224,6 +224,75 @@ impl<'p, P: PrimBounds> Builder<'p, P> {
         best
     }
 
+    /// The events of the two children of a split (Wald and Havran 2006, §4.3): each
+    /// primitive is classified left, right or both by one pass over the split axis's
+    /// events; the lists of one-sided ones stay sorted, and only the primitives on both
+    /// sides are clipped to each child (perfect splits), their new events sorted and merged.
+    fn split_events(
+        &self,
+        ev: [Vec<Event>; 3],
+        split: &Split,
+        lbox: &Aabb,
+        rbox: &Aabb,
+        flags: &mut [u8],
+    ) -> ([Vec<Event>; 3], [Vec<Event>; 3]) {
+        let (k, p) = (split.axis, split.pos);
+        for e in &ev[k] {
+            flags[e.prim as usize] = BOTH;
+        }
+        for e in &ev[k] {
+            let f = &mut flags[e.prim as usize];
+            match e.kind {
+                Kind::End if e.pos <= p => *f = LEFT,
+                Kind::Start if e.pos >= p => *f = RIGHT,
+                Kind::Planar => {
+                    *f = if e.pos < p || (e.pos == p && split.planar_left) {
+                        LEFT
+                    } else {
+                        RIGHT
+                    }
+                }
+                _ => {}
+            }
+        }
+        let both: Vec<u32> = ev[k]
+            .iter()
+            .filter(|e| e.kind == Kind::Start && flags[e.prim as usize] == BOTH)
+            .map(|e| e.prim)
+            .collect();
+        let mut new_l: [Vec<Event>; 3] = Default::default();
+        let mut new_r: [Vec<Event>; 3] = Default::default();
+        for &prim in &both {
+            let lb = self.prims.clipped_bounds(prim as usize, lbox);
+            if !lb.is_empty() {
+                push_events(&mut new_l, prim, &lb);
+            }
+            let rb = self.prims.clipped_bounds(prim as usize, rbox);
+            if !rb.is_empty() {
+                push_events(&mut new_r, prim, &rb);
+            }
+        }
+        let [e0, e1, e2] = ev;
+        let mut left: [Vec<Event>; 3] = Default::default();
+        let mut right: [Vec<Event>; 3] = Default::default();
+        for (a, list) in [e0, e1, e2].into_iter().enumerate() {
+            let mut l = Vec::with_capacity(list.len() / 2 + 8);
+            let mut r = Vec::with_capacity(list.len() / 2 + 8);
+            for e in list {
+                match flags[e.prim as usize] {
+                    LEFT => l.push(e),
+                    RIGHT => r.push(e),
+                    _ => {}
+                }
+            }
+            new_l[a].sort_unstable_by(event_order);
+            new_r[a].sort_unstable_by(event_order);
+            left[a] = merge(l, std::mem::take(&mut new_l[a]));
+            right[a] = merge(r, std::mem::take(&mut new_r[a]));
+        }
+        (left, right)
+    }
+
     fn build(
         &self,
         bx: Aabb,
@@ -249,63 +318,11 @@ impl<'p, P: PrimBounds> Builder<'p, P> {
             _ => return leaf(&ev),
         };
         let (k, p) = (split.axis, split.pos);
-        for e in &ev[k] {
-            flags[e.prim as usize] = BOTH;
-        }
-        for e in &ev[k] {
-            let f = &mut flags[e.prim as usize];
-            match e.kind {
-                Kind::End if e.pos <= p => *f = LEFT,
-                Kind::Start if e.pos >= p => *f = RIGHT,
-                Kind::Planar => {
-                    *f = if e.pos < p || (e.pos == p && split.planar_left) {
-                        LEFT
-                    } else {
-                        RIGHT
-                    }
-                }
-                _ => {}
-            }
-        }
         let mut lbox = bx;
         lbox.max[k] = p;
         let mut rbox = bx;
         rbox.min[k] = p;
-        let both: Vec<u32> = ev[k]
-            .iter()
-            .filter(|e| e.kind == Kind::Start && flags[e.prim as usize] == BOTH)
-            .map(|e| e.prim)
-            .collect();
-        let mut new_l: [Vec<Event>; 3] = Default::default();
-        let mut new_r: [Vec<Event>; 3] = Default::default();
-        for &prim in &both {
-            let lb = self.prims.clipped_bounds(prim as usize, &lbox);
-            if !lb.is_empty() {
-                push_events(&mut new_l, prim, &lb);
-            }
-            let rb = self.prims.clipped_bounds(prim as usize, &rbox);
-            if !rb.is_empty() {
-                push_events(&mut new_r, prim, &rb);
-            }
-        }
-        let [e0, e1, e2] = ev;
-        let mut left: [Vec<Event>; 3] = Default::default();
-        let mut right: [Vec<Event>; 3] = Default::default();
-        for (a, list) in [e0, e1, e2].into_iter().enumerate() {
-            let mut l = Vec::with_capacity(list.len() / 2 + 8);
-            let mut r = Vec::with_capacity(list.len() / 2 + 8);
-            for e in list {
-                match flags[e.prim as usize] {
-                    LEFT => l.push(e),
-                    RIGHT => r.push(e),
-                    _ => {}
-                }
-            }
-            new_l[a].sort_unstable_by(event_order);
-            new_r[a].sort_unstable_by(event_order);
-            left[a] = merge(l, std::mem::take(&mut new_l[a]));
-            right[a] = merge(r, std::mem::take(&mut new_r[a]));
-        }
+        let (left, right) = self.split_events(ev, &split, &lbox, &rbox, flags);
         let count = |ev: &[Vec<Event>; 3]| ev[0].iter().filter(|e| e.kind != Kind::End).count();
         let (nl, nr) = (count(&left), count(&right));
         // The subtrees are pure functions of their inputs, so building them in parallel

@@ -41,6 +41,42 @@ fn as_str<'t>(text: &'t str, part: &str) -> &'t str {
         .unwrap_or("?")
 }
 
+/// The attributes of a start tag, each with the byte offset of its name.
+fn attributes<'t>(
+    text: &'t str,
+    e: &quick_xml::events::BytesStart,
+    start: usize,
+) -> Result<Vec<Attr<'t>>, (usize, String)> {
+    let mut attrs = Vec::new();
+    for a in e.attributes().with_checks(true) {
+        let a = a.map_err(|err| (start, format!("malformed XML: {err}")))?;
+        let key = a.key.into_inner();
+        let pos = offset_in(text, key.as_bytes()).unwrap_or(start);
+        let value = a
+            .normalized_value(quick_xml::XmlVersion::Implicit1_0)
+            .map_err(|err| (pos, format!("malformed XML: {err}")))?
+            .into_owned();
+        attrs.push(Attr {
+            name: as_str(text, key),
+            value,
+            pos,
+        });
+    }
+    Ok(attrs)
+}
+
+/// Where the markup read from `before` on starts: past trimmed whitespace, and on a
+/// character boundary (quick-xml skips a byte-order mark byte by byte; found by fuzzing).
+fn markup_start(text: &str, before: usize) -> usize {
+    let mut before = before.min(text.len());
+    while !text.is_char_boundary(before) {
+        before += 1;
+    }
+    text[before..]
+        .find(|c: char| !c.is_whitespace())
+        .map_or(before, |k| before + k)
+}
+
 /// Parses the document into its root element. Errors carry a byte offset.
 pub fn parse_tree(src: &SourceText) -> Result<Element<'_>, (usize, String)> {
     let text = src.text.as_str();
@@ -56,16 +92,7 @@ pub fn parse_tree(src: &SourceText) -> Result<Element<'_>, (usize, String)> {
             let pos = reader.error_position() as usize;
             (pos, format!("malformed XML: {e}"))
         })?;
-        // `before` may sit on whitespace that was trimmed; move to the markup itself. It
-        // may also fall inside a multi-byte character (quick-xml skips a byte-order mark
-        // byte by byte; found by fuzzing), so step to the next character boundary first.
-        let mut before = before.min(text.len());
-        while !text.is_char_boundary(before) {
-            before += 1;
-        }
-        let start = text[before..]
-            .find(|c: char| !c.is_whitespace())
-            .map_or(before, |k| before + k);
+        let start = markup_start(text, before);
         match ev {
             Event::Start(ref e) | Event::Empty(ref e) => {
                 let is_empty = matches!(ev, Event::Empty(_));
@@ -75,27 +102,11 @@ pub fn parse_tree(src: &SourceText) -> Result<Element<'_>, (usize, String)> {
                         "malformed XML: content after the root element".into(),
                     ));
                 }
-                let name = as_str(text, e.name().into_inner());
-                let mut attrs = Vec::new();
-                for a in e.attributes().with_checks(true) {
-                    let a = a.map_err(|err| (start, format!("malformed XML: {err}")))?;
-                    let key = a.key.into_inner();
-                    let pos = offset_in(text, key.as_bytes()).unwrap_or(start);
-                    let value = a
-                        .normalized_value(quick_xml::XmlVersion::Implicit1_0)
-                        .map_err(|err| (pos, format!("malformed XML: {err}")))?
-                        .into_owned();
-                    attrs.push(Attr {
-                        name: as_str(text, key),
-                        value,
-                        pos,
-                    });
-                }
                 let el = Element {
-                    name,
+                    name: as_str(text, e.name().into_inner()),
                     pos: start,
                     end: reader.buffer_position() as usize,
-                    attrs,
+                    attrs: attributes(text, e, start)?,
                     children: Vec::new(),
                 };
                 if is_empty {

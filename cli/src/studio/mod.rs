@@ -58,6 +58,26 @@ struct Workers {
 }
 
 impl Workers {
+    /// The preview worker and the job worker, reporting to `events`.
+    fn start(threads: usize, events: &mpsc::Sender<Event>) -> Result<Workers, StudioError> {
+        let generation = Arc::new(AtomicU64::new(0));
+        let jobs_busy = Arc::new(AtomicBool::new(false));
+        let (ptx, prx) = mpsc::channel::<PreviewRequest>();
+        let (g, b, w) = (generation.clone(), jobs_busy.clone(), events.clone());
+        let preview = spawn("preview", move || {
+            worker::preview_loop(prx, g, b, threads, w)
+        })?;
+        let (jtx, jrx) = mpsc::channel::<JobRequest>();
+        let w = events.clone();
+        let jobs = spawn("jobs", move || worker::job_loop(jrx, jobs_busy, w))?;
+        Ok(Workers {
+            generation,
+            preview: Some((ptx, preview)),
+            jobs: Some((jtx, jobs)),
+            cancels: HashMap::new(),
+        })
+    }
+
     fn stop(&mut self) {
         // A running preview stops at its next tile; a running job at its next tile too.
         self.generation.fetch_add(1, Ordering::Relaxed);
@@ -92,24 +112,91 @@ fn spawn<F: FnOnce() + Send + 'static>(
         .map_err(|e| StudioError::Failed(format!("cannot start a thread: {e}")))
 }
 
+/// What carries out the app's effects: the files, the watcher and the workers.
+struct Shell {
+    scene: PathBuf,
+    out_dir: PathBuf,
+    stem: String,
+    detector: watch::ChangeDetector,
+    watcher: Option<watch::SceneWatcher>,
+    workers: Workers,
+    /// Every output a job was given (a later job must not take one whose file is not
+    /// written yet).
+    outputs: Vec<PathBuf>,
+}
+
+impl Shell {
+    /// Carries out one effect; events it causes go to `queue`. False: quit.
+    fn carry_out(&mut self, effect: Effect, queue: &mut VecDeque<Event>) -> bool {
+        match effect {
+            Effect::Quit => return false,
+            Effect::CheckFiles { contents } => {
+                if self.detector.changed(contents) {
+                    let loaded = turboray::format::load(&self.scene)
+                        .map(Arc::new)
+                        .map_err(|e| e.to_string());
+                    queue.push_back(Event::Loaded(loaded));
+                }
+            }
+            Effect::Watch(files) => {
+                self.detector.set_files(&files);
+                if let Some(w) = &mut self.watcher {
+                    w.set_files(&files);
+                }
+            }
+            Effect::RenderPreview {
+                generation,
+                desc,
+                toggles,
+                width,
+                height,
+            } => {
+                self.workers.generation.store(generation, Ordering::Relaxed);
+                if let Some((tx, _)) = &self.workers.preview {
+                    let _ = tx.send(PreviewRequest {
+                        generation,
+                        desc,
+                        toggles,
+                        width,
+                        height,
+                    });
+                }
+            }
+            Effect::QueueJob { id, desc, toggles } => {
+                let output = worker::free_output(&self.out_dir, &self.stem, &self.outputs);
+                self.outputs.push(output.clone());
+                let cancel = Arc::new(AtomicBool::new(false));
+                self.workers.cancels.insert(id, cancel.clone());
+                if let Some((tx, _)) = &self.workers.jobs {
+                    let _ = tx.send(JobRequest {
+                        id,
+                        desc,
+                        toggles,
+                        output: output.clone(),
+                        cancel,
+                    });
+                }
+                queue.push_back(Event::JobNamed { id, output });
+            }
+            Effect::CancelJob(id) => {
+                if let Some(c) = self.workers.cancels.get(&id) {
+                    c.store(true, Ordering::Relaxed);
+                }
+            }
+        }
+        true
+    }
+}
+
 pub fn run(opts: StudioOptions) -> Result<(), StudioError> {
-    let scene_path = watch::absolute(&opts.scene);
-    if !scene_path.is_file() {
+    let scene = watch::absolute(&opts.scene);
+    if !scene.is_file() {
         return Err(StudioError::NoScene(format!(
             "{}: cannot read: no such file",
             opts.scene.display()
         )));
     }
-    let out_dir = opts
-        .out_dir
-        .clone()
-        .unwrap_or_else(|| scene_path.parent().map(PathBuf::from).unwrap_or_default());
-    let stem = scene_path
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "render".into());
     let (tx, rx) = mpsc::channel::<Event>();
-
     let mut watcher = {
         let tx = tx.clone();
         watch::SceneWatcher::new(move || {
@@ -117,63 +204,57 @@ pub fn run(opts: StudioOptions) -> Result<(), StudioError> {
         })
         .ok()
     };
+    if let Some(w) = &mut watcher {
+        w.set_files(std::slice::from_ref(&scene));
+    }
     let notifications = watcher.is_some();
     // Polling backs the notifications up (every second), or replaces them (4 per second).
     let poll = (opts.poll || !notifications)
         .then(|| Duration::from_millis(if notifications { 1000 } else { 250 }));
-    let mut detector = watch::ChangeDetector::new(std::slice::from_ref(&scene_path));
-    if let Some(w) = &mut watcher {
-        w.set_files(std::slice::from_ref(&scene_path));
-    }
     let mut app = App::new(
-        scene_path.clone(),
+        scene.clone(),
         opts.color.unwrap_or_else(ColorMode::detect),
         Watching {
             notifications,
             poll,
         },
     );
-
-    let generation = Arc::new(AtomicU64::new(0));
-    let jobs_busy = Arc::new(AtomicBool::new(false));
-    let mut workers = Workers {
-        generation: generation.clone(),
-        preview: None,
-        jobs: None,
-        cancels: HashMap::new(),
+    let mut shell = Shell {
+        out_dir: opts
+            .out_dir
+            .clone()
+            .unwrap_or_else(|| scene.parent().map(PathBuf::from).unwrap_or_default()),
+        stem: scene
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "render".into()),
+        detector: watch::ChangeDetector::new(std::slice::from_ref(&scene)),
+        scene,
+        watcher,
+        workers: Workers::start(opts.threads, &tx)?,
+        outputs: Vec::new(),
     };
-    {
-        let (ptx, prx) = mpsc::channel::<PreviewRequest>();
-        let (g, b, w, threads) = (
-            generation.clone(),
-            jobs_busy.clone(),
-            tx.clone(),
-            opts.threads,
-        );
-        let h = spawn("preview", move || {
-            worker::preview_loop(prx, g, b, threads, w)
-        })?;
-        workers.preview = Some((ptx, h));
-        let (jtx, jrx) = mpsc::channel::<JobRequest>();
-        let (b, w) = (jobs_busy.clone(), tx.clone());
-        let h = spawn("jobs", move || worker::job_loop(jrx, b, w))?;
-        workers.jobs = Some((jtx, h));
-    }
-
     let mut term = terminal::Terminal::start(tx.clone())
         .map_err(|e| StudioError::Failed(format!("cannot set up the terminal: {e}")))?;
     drop(tx);
-    let size = term.size();
-    let mut queue = VecDeque::from([
-        Event::Resize {
-            width: size.0,
-            height: size.1,
-        },
-        Event::Started,
-    ]);
-    let mut outputs: Vec<PathBuf> = Vec::new();
+    let result = event_loop(&mut app, &mut shell, &mut term, &rx);
+    drop(shell.watcher.take());
+    shell.workers.stop();
+    term.stop();
+    result
+}
+
+/// Events into the app, its effects carried out, a frame drawn when something changed.
+fn event_loop(
+    app: &mut App,
+    shell: &mut Shell,
+    term: &mut terminal::Terminal,
+    rx: &mpsc::Receiver<Event>,
+) -> Result<(), StudioError> {
+    let (width, height) = term.size();
+    let mut queue = VecDeque::from([Event::Resize { width, height }, Event::Started]);
     let mut last_tick = Instant::now();
-    let result = 'run: loop {
+    loop {
         let now = Instant::now();
         if now >= last_tick + TICK {
             last_tick = now;
@@ -181,85 +262,27 @@ pub fn run(opts: StudioOptions) -> Result<(), StudioError> {
         }
         while let Some(ev) = queue.pop_front() {
             for effect in app.update(ev, Instant::now()) {
-                match effect {
-                    Effect::Quit => break 'run Ok(()),
-                    Effect::CheckFiles { contents } => {
-                        if detector.changed(contents) {
-                            let loaded = turboray::format::load(&scene_path)
-                                .map(Arc::new)
-                                .map_err(|e| e.to_string());
-                            queue.push_back(Event::Loaded(loaded));
-                        }
-                    }
-                    Effect::Watch(files) => {
-                        detector.set_files(&files);
-                        if let Some(w) = &mut watcher {
-                            w.set_files(&files);
-                        }
-                    }
-                    Effect::RenderPreview {
-                        generation: g,
-                        desc,
-                        toggles,
-                        width,
-                        height,
-                    } => {
-                        generation.store(g, Ordering::Relaxed);
-                        if let Some((ptx, _)) = &workers.preview {
-                            let _ = ptx.send(PreviewRequest {
-                                generation: g,
-                                desc,
-                                toggles,
-                                width,
-                                height,
-                            });
-                        }
-                    }
-                    Effect::QueueJob { id, desc, toggles } => {
-                        let output = worker::free_output(&out_dir, &stem, &outputs);
-                        outputs.push(output.clone());
-                        let cancel = Arc::new(AtomicBool::new(false));
-                        workers.cancels.insert(id, cancel.clone());
-                        if let Some((jtx, _)) = &workers.jobs {
-                            let _ = jtx.send(JobRequest {
-                                id,
-                                desc,
-                                toggles,
-                                output: output.clone(),
-                                cancel,
-                            });
-                        }
-                        queue.push_back(Event::JobNamed { id, output });
-                    }
-                    Effect::CancelJob(id) => {
-                        if let Some(c) = workers.cancels.get(&id) {
-                            c.store(true, Ordering::Relaxed);
-                        }
-                    }
+                if !shell.carry_out(effect, &mut queue) {
+                    return Ok(());
                 }
             }
         }
         if app.take_dirty() {
-            if let Err(e) = term.draw(&app) {
-                break Err(StudioError::Failed(format!("cannot draw: {e}")));
-            }
+            term.draw(app)
+                .map_err(|e| StudioError::Failed(format!("cannot draw: {e}")))?;
         }
         match rx.recv_timeout(TICK) {
             Ok(ev) => {
                 if let Event::Job { id, state } = &ev {
                     if !matches!(state, event::JobState::Running { .. }) {
-                        workers.cancels.remove(id);
+                        shell.workers.cancels.remove(id);
                     }
                 }
                 queue.push_back(ev);
             }
             Err(mpsc::RecvTimeoutError::Timeout) => {}
             // Every sender is gone: nothing can happen any more.
-            Err(mpsc::RecvTimeoutError::Disconnected) => break Ok(()),
+            Err(mpsc::RecvTimeoutError::Disconnected) => return Ok(()),
         }
-    };
-    drop(watcher);
-    workers.stop();
-    term.stop();
-    result
+    }
 }

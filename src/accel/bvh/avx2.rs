@@ -287,6 +287,9 @@ unsafe fn node_avx2<const SHORT: bool>(n: &Node, r: &AvxRay, tmax: f32) -> (u32,
 /// the same order (no fused multiply-adds), so every value it compares is bit-identical
 /// to the scalar test's.
 ///
+/// One function of 140 lines because it is one pass over the eight lanes: split, its parts
+/// would pass the lane vectors through memory.
+///
 /// No `target_feature` attribute: stable Rust cannot force such a function inline, and
 /// LLVM judged this one too big to inline by itself (a call per leaf with the ray's
 /// constants spilled around it). Forced inline into the AVX2 traversal, its intrinsics

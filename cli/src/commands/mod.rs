@@ -1,0 +1,55 @@
+//! The subcommands of `turboray`, one module each: its arguments (clap) and what it does.
+
+pub mod bench;
+pub mod render;
+pub mod studio;
+pub mod trace;
+
+use clap::{Parser, Subcommand};
+
+#[derive(Parser)]
+#[command(
+    name = "turboray",
+    version,
+    about = "A distributed ray tracer for RAY scene files"
+)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Subcommand)]
+pub enum Command {
+    /// Render a RAY file to PNG (8-bit) or EXR (linear float).
+    Render(render::RenderArgs),
+    /// Trace a batch of rays against an OBJ mesh with the bare kernel.
+    Trace(trace::TraceArgs),
+    /// The terminal render studio: live preview of a RAY file, effect hotkeys, a render queue.
+    Studio(studio::StudioArgs),
+    /// Print the reference of the RAY format: every element, its attributes with their
+    /// values and defaults, and its children (markdown, generated from the schema).
+    Schema,
+    /// Benchmarks: scene renders, structure builds, noise against time, studio latency.
+    Bench {
+        #[command(subcommand)]
+        what: bench::BenchWhat,
+    },
+}
+
+/// The subcommands' names (`turboray SCENE OUT` is `render` when SCENE is none of them).
+pub const NAMES: [&str; 6] = ["render", "trace", "bench", "studio", "schema", "help"];
+
+impl Command {
+    pub fn run(self) -> Result<(), crate::Failure> {
+        match self {
+            Command::Render(a) => render::run(a),
+            Command::Trace(a) => trace::run(a),
+            Command::Studio(a) => studio::run(a),
+            Command::Schema => {
+                print!("{}", turboray::format::schema::reference());
+                Ok(())
+            }
+            Command::Bench { what } => bench::run(what),
+        }
+    }
+}

@@ -1,0 +1,48 @@
+//! `turboray studio SCENE`: the terminal render studio.
+
+use crate::studio::preview::ColorMode;
+use crate::studio::{StudioError, StudioOptions};
+use crate::Failure;
+use std::path::PathBuf;
+
+#[derive(clap::Args)]
+pub struct StudioArgs {
+    pub scene: PathBuf,
+    /// Where queued renders are written (default: next to the scene).
+    #[arg(long)]
+    pub out_dir: Option<PathBuf>,
+    /// Colour output: auto (from COLORTERM), truecolor or 256.
+    #[arg(long, default_value = "auto")]
+    pub color: String,
+    /// Preview render threads (0 = one per core).
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
+    /// Rely on file-system notifications alone (by default sizes and modification
+    /// times are also polled every second, for file systems that do not notify).
+    #[arg(long)]
+    pub no_poll: bool,
+}
+
+pub fn run(a: StudioArgs) -> Result<(), Failure> {
+    let color = match a.color.as_str() {
+        "auto" => None,
+        "truecolor" | "24bit" => Some(ColorMode::TrueColor),
+        "256" => Some(ColorMode::Ansi256),
+        other => {
+            return Err(Failure::bad_input(format!(
+                "--color {other}: use auto, truecolor or 256"
+            )))
+        }
+    };
+    crate::studio::run(StudioOptions {
+        scene: a.scene,
+        out_dir: a.out_dir,
+        color,
+        threads: a.threads,
+        poll: !a.no_poll,
+    })
+    .map_err(|e| match e {
+        StudioError::NoScene(m) => Failure::bad_input(m),
+        StudioError::Failed(m) => Failure::failed(m),
+    })
+}
