@@ -3,16 +3,17 @@
 #
 #   bash benches/side_by_side_rounds.sh TURBORAY RAYS_DIR [ROUNDS]
 #
-# RAYS_DIR holds MESH.{primary,incoherent,shadow}.rays made by
-# ../shared/bench-embree/make_rays.py for each mesh (default meshes: bunny dragon,
+# BENCH_EMBREE is the folder of the Embree scripts (embree_bench.py, make_rays.py) and
+# MODELS the folder of the meshes (MESH.obj). RAYS_DIR holds
+# MESH.{primary,incoherent,shadow}.rays made by make_rays.py (default meshes: bunny dragon,
 # MESHES=...; threads 1 2, THREADS=...; kinds, KINDS=...). Per row, ROUNDS (3) rounds
 # alternate embree_bench.py and `turboray trace`, each `--repeat 5` (a warm-up pass and
 # 5 timed ones). Prints the best pass of each program over all rounds (interference
 # only adds time) and the ratio of the medians of each run's median pass.
 set -euo pipefail
 BIN=$(realpath "$1"); RAYS=$(realpath "$2"); R=${3:-3}
-BENCH=$(cd "$(dirname "$0")/../../shared/bench-embree" && pwd)
-MODELS=$BENCH/../models
+BENCH=$(realpath "${BENCH_EMBREE:?set BENCH_EMBREE to the folder of embree_bench.py}")
+MODELS=$(realpath "${MODELS:?set MODELS to the folder of the meshes}")
 HITS=$(mktemp); trap 'rm -f "$HITS"' EXIT
 field() { python3 -c "import json,sys; d=json.loads(sys.stdin.read().strip().splitlines()[-1]); print($1)"; }
 for T in ${THREADS:-1 2}; do for M in ${MESHES:-bunny dragon}; do for k in ${KINDS:-primary incoherent shadow}; do

@@ -365,7 +365,8 @@ fn real_mesh_bunny() {
 
 #[test]
 fn straddling_primitive_found_early_is_not_returned_before_a_closer_one() {
-    // numerics.md §5(d): A crosses the ray beyond the first leaf's exit; B is closer.
+    // A crosses the ray beyond the first leaf's exit; B is closer (the classic kd-tree
+    // early-exit bug: a hit outside the current cell may not end the search).
     let a = TriVerts([
         Vec3::new(-0.5, -1.0, -1.0),
         Vec3::new(1.5, -1.0, 1.0),

@@ -211,7 +211,7 @@ fn degenerate_builds_terminate_and_match_brute_force() {
         ]));
     }
     cases.push(("slivers", v));
-    // 1,000 coincident copies plus a few distinct triangles (numerics §9).
+    // 1,000 coincident copies plus a few distinct triangles (a build must stop splitting).
     let mut v = vec![TriVerts([Vec3::ZERO, Vec3::X, Vec3::Y]); 1000];
     for k in 2..12 {
         let x = k as f32;
@@ -313,7 +313,8 @@ fn camera_inside_glass_sees_no_black() {
 
 #[test]
 fn whispering_gallery_stays_inside_until_max_depth() {
-    // numerics §7: from (0.9, 0, 0) going +y inside a glass sphere every bounce is TIR.
+    // From (0.9, 0, 0) going +y inside a glass sphere every bounce is total internal
+    // reflection (the whispering gallery).
     use turboray::render::integrator::{reflect, refract};
     let mut p = glam::DVec3::new(0.9, 0.0, 0.0);
     let mut d = Vec3::Y;

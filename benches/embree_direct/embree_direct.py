@@ -22,7 +22,8 @@ import sys
 import numpy as np
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-BENCH = os.path.join(HERE, "..", "..", "..", "shared", "bench-embree")
+# The folder of the Embree bench scripts (for objio.py, their OBJ reader).
+BENCH = os.environ.get("BENCH_EMBREE") or sys.exit("set BENCH_EMBREE to the folder of objio.py")
 sys.path.insert(0, BENCH)
 import objio  # noqa: E402
 

@@ -4,12 +4,13 @@
 #
 #   bash benches/embree_direct/rounds.sh TURBORAY RAYS_DIR [ROUNDS]
 #
-# RAYS_DIR holds MESH.KIND.rays (../shared/bench-embree/make_rays.py); MESHES (bunny dragon)
+# MODELS is the folder of the meshes (MESH.obj), BENCH_EMBREE that of the Embree scripts
+# (objio.py); RAYS_DIR holds MESH.KIND.rays (make_rays.py there); MESHES (bunny dragon)
 # and KINDS (primary incoherent shadow) choose the rows; shadow rays are occlusion queries.
 set -euo pipefail
 BIN=$(realpath "$1"); RAYS=$(realpath "$2"); R=${3:-3}
 HERE=$(cd "$(dirname "$0")" && pwd)
-MODELS=$HERE/../../../shared/models
+MODELS=$(realpath "${MODELS:?set MODELS to the folder of the meshes}")
 HITS=$(mktemp); trap 'rm -f "$HITS"' EXIT
 mr() { python3 -c "import json,sys; d=json.loads(sys.stdin.read().strip().splitlines()[-1]); print(d['rays']/d['trace_s_min']/1e6)"; }
 for M in ${MESHES:-bunny dragon}; do for k in ${KINDS:-primary incoherent shadow}; do

@@ -1,9 +1,9 @@
 //! `cargo bench --bench kernel`: the bare kernel (`turboray trace`) on the bundled bunny,
-//! with both structures, on three ray batches made the way `../shared/bench-embree/
-//! make_rays.py` makes them (a pinhole camera framing the mesh; random surface points in
+//! with both structures, on three ray batches made the way the Embree side-by-side's
+//! make_rays.py makes them (a pinhole camera framing the mesh; random surface points in
 //! random directions; surface points to a rectangle light above). Prints Mrays/s per
-//! batch, structure and thread count: one warm-up pass, then the median of five. The figures against
-//! Embree itself come from the side-by-side script (README).
+//! batch, structure and thread count: one warm-up pass, then the median of five. The
+//! figures against Embree itself come from `benches/side_by_side_rounds.sh`.
 
 #[path = "../../tests/common/mod.rs"]
 mod common;

@@ -124,7 +124,7 @@ enum Built {
     Kd(StaticGeometry),
 }
 
-/// How a kernel run is timed, as `../shared/bench-embree/embree_bench.py` times Embree.
+/// How a kernel run is timed, as the Embree side-by-side script times Embree.
 #[derive(Clone, Copy, Debug)]
 pub struct Timing {
     /// With K > 1: one untimed warm-up pass (warm caches), then K timed passes; the median

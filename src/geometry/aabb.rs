@@ -95,7 +95,7 @@ mod tests {
     }
 
     #[test]
-    fn slab_cases_of_numerics_section_4() {
+    fn slab_cases_of_williams_and_ize() {
         assert!(hit(Vec3::new(0.0, 0.5, -1.0), Vec3::new(0.0, 0.0, 1.0)));
         assert!(hit(Vec3::new(1.0, 0.5, -1.0), Vec3::new(0.0, 0.0, 1.0)));
         assert!(hit(Vec3::new(0.5, 0.5, -1.0), Vec3::new(0.0, 0.0, 1.0)));

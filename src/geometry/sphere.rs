@@ -117,7 +117,8 @@ mod tests {
 
     #[test]
     fn small_far_sphere_has_no_false_misses() {
-        // numerics.md §3(a): unit sphere at distance D, impact parameter b in [0, 0.999).
+        // A unit sphere at distance D, impact parameter b in [0, 0.999) (Haines et al., Ray
+        // Tracing Gems ch. 7: the textbook quadratic loses such grazing hits).
         for &dist in &[1e2f32, 1e3, 1e4, 1e5] {
             let s = SphereGeom {
                 center: Vec3::new(0.0, 0.0, dist),

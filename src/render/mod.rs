@@ -104,7 +104,8 @@ fn render_pixel(tr: &mut Tracer, x: u32, y: u32, marked: bool, base: u64) -> Pix
         let time_pat = Pattern::new(kind, hash2(pk, TAG_TIME), n);
         for s in 0..n {
             let (pix, lens, t) = match kind {
-                // One jointly stratified 5-D Owen-scrambled Sobol point (performance.md §d).
+                // One jointly stratified 5-D Owen-scrambled Sobol point: padding (2+2+1) loses
+                // the stratification once blur mixes the dimensions (Burley 2020).
                 SamplerKind::Sobol => {
                     let q = pat.get4(s, 0);
                     let t = if shutter.is_some() {

@@ -185,7 +185,8 @@ impl Surfaces {
                 } else {
                     ng
                 };
-                // Keep the shading normal on the geometric side (numerics §8).
+                // Keep the shading normal on the geometric side (pbrt-v4 §10.1: else shading
+                // and the offset origin disagree about which side the point lies on).
                 if n.dot(ng) < 0.0 {
                     -n
                 } else {
