@@ -1,19 +1,21 @@
-//! The kd-tree and the wide BVH must return exactly what testing every primitive returns:
-//! same prim, same t (closest hit) and the same answer for any-hit queries.
+//! The wide BVH and the kd-tree must return exactly what testing every primitive returns,
+//! through the one query interface renders and `trace` use: same prim, same t and
+//! barycentrics (closest hit) and the same answer for any-hit queries, one ray at a time
+//! and as streams.
 
 mod common;
 use common::Rng;
 use glam::Vec3;
 use turboray::accel::bvh::{Bvh8, BvhStack};
-use turboray::accel::{PrimSet, StaticGeometry};
+use turboray::accel::{AccelKind, Geometry, PrimSet, QueryScratch};
 use turboray::geometry::robust::{next_float_down, next_float_up};
 use turboray::geometry::{Ray, RayPrecomp, SphereGeom, TriVerts};
 
 /// The intervals each ray is checked with: from 0, and from just before, at and just after
 /// the brute-force hit (a hit at exactly `tmin` counts: intervals are half-open).
-fn tmins(brute: &StaticGeometry, rp: &RayPrecomp) -> Vec<f32> {
+fn tmins(brute: &Geometry, r: &Ray, s: &mut QueryScratch) -> Vec<f32> {
     let mut v = vec![0.0];
-    if let Some(h) = brute.closest(rp, 0.0, f32::INFINITY) {
+    if let Some(h) = brute.closest(r, 0.0, f32::INFINITY, s) {
         v.extend([next_float_down(h.t), h.t, next_float_up(h.t)]);
     }
     v
@@ -28,30 +30,70 @@ fn tmaxes(tmin: f32) -> Vec<f32> {
     }
 }
 
-/// The kd-tree and the wide BVH against testing every primitive, for closest hit and
-/// any hit, from several `tmin` (see `tmins`). Returns how many rays hit from 0.
+/// Every structure (the wide BVH on its SIMD and its portable path, the kd-tree) against
+/// testing every primitive, for closest hit (prim, t and barycentrics) and any hit, from
+/// several `tmin` (see `tmins`), skipping the hit primitive, and as streams. Returns how
+/// many rays hit from 0.
 fn compare(prims: PrimSet, rays: &[Ray], min_hits: usize) -> usize {
-    compare_bvh(&prims.tris, rays);
-    let kd = StaticGeometry::new(prims.clone(), true);
-    let brute = StaticGeometry::new(prims, false);
+    let brute = Geometry::new(prims.clone(), AccelKind::None);
+    let kd = Geometry::new(prims.clone(), AccelKind::KdTree);
+    let bvh = Geometry::new(prims.clone(), AccelKind::Bvh);
+    let simd = Bvh8::build(&prims.tris, &prims.spheres);
+    let portable = simd.clone().without_simd();
+    // Where the CPU has AVX2 and FMA the BVH must take the SIMD path, or this would
+    // compare the portable path with itself.
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+        assert!(simd.uses_simd(), "AVX2 is here but the BVH does not use it");
+    }
+    assert!(!portable.uses_simd());
+    let (mut s, mut stack) = (QueryScratch::default(), BvhStack::default());
     let mut hits = 0;
     for (i, r) in rays.iter().enumerate() {
-        let rp = RayPrecomp::new(*r);
-        hits += brute.closest(&rp, 0.0, f32::INFINITY).is_some() as usize;
-        for tmin in tmins(&brute, &rp) {
-            let a = kd.closest(&rp, tmin, f32::INFINITY);
-            let b = brute.closest(&rp, tmin, f32::INFINITY);
-            assert_eq!(
-                a.map(|h| (h.prim, h.t)),
-                b.map(|h| (h.prim, h.t)),
-                "ray {i} from {tmin}: {r:?}"
-            );
+        let first = brute.closest(r, 0.0, f32::INFINITY, &mut s);
+        hits += first.is_some() as usize;
+        for tmin in tmins(&brute, r, &mut s) {
+            let want = brute.closest(r, tmin, f32::INFINITY, &mut s);
+            for (name, got) in [
+                ("kd-tree", kd.closest(r, tmin, f32::INFINITY, &mut s)),
+                ("bvh", bvh.closest(r, tmin, f32::INFINITY, &mut s)),
+                ("bvh simd", simd.closest(r, tmin, f32::INFINITY, &mut stack)),
+                (
+                    "bvh portable",
+                    portable.closest(r, tmin, f32::INFINITY, &mut stack),
+                ),
+            ] {
+                assert_eq!(got, want, "{name}: ray {i} from {tmin}: {r:?}");
+            }
             for tmax in tmaxes(tmin) {
-                assert_eq!(
-                    kd.occluded(&rp, tmin, tmax),
-                    brute.occluded(&rp, tmin, tmax),
-                    "occlusion ray {i} [{tmin}, {tmax})"
-                );
+                let want = brute.occluded(r, tmin, tmax, u32::MAX, &mut s);
+                for (name, got) in [
+                    ("kd-tree", kd.occluded(r, tmin, tmax, u32::MAX, &mut s)),
+                    ("bvh", bvh.occluded(r, tmin, tmax, u32::MAX, &mut s)),
+                    (
+                        "bvh portable",
+                        portable.occluded(r, tmin, tmax, u32::MAX, &mut stack),
+                    ),
+                ] {
+                    assert_eq!(got, want, "{name} occlusion: ray {i} [{tmin}, {tmax})");
+                }
+            }
+        }
+        if let Some(h) = first {
+            // Skipping the closest primitive: blocked exactly when another one is hit.
+            let want = brute.occluded(r, 0.0, f32::INFINITY, h.prim, &mut s);
+            for (name, got) in [
+                (
+                    "kd-tree",
+                    kd.occluded(r, 0.0, f32::INFINITY, h.prim, &mut s),
+                ),
+                ("bvh", bvh.occluded(r, 0.0, f32::INFINITY, h.prim, &mut s)),
+                (
+                    "bvh portable",
+                    portable.occluded(r, 0.0, f32::INFINITY, h.prim, &mut stack),
+                ),
+            ] {
+                assert_eq!(got, want, "{name} occlusion skipping {}: ray {i}", h.prim);
             }
         }
     }
@@ -59,114 +101,47 @@ fn compare(prims: PrimSet, rays: &[Ray], min_hits: usize) -> usize {
         hits >= min_hits,
         "only {hits} hits: the comparison would be too weak"
     );
+    for g in [&bvh, &kd, &brute] {
+        compare_streams(g, rays);
+    }
     hits
 }
 
-/// The BVH (triangles only) with its SIMD tests and with the portable ones against brute
-/// force over the same triangles: hits identical to the bit, including barycentrics.
-fn compare_bvh(tris: &[TriVerts], rays: &[Ray]) {
-    let brute = StaticGeometry::new(
-        PrimSet {
-            tris: tris.to_vec(),
-            spheres: Vec::new(),
+/// The stream queries answer as the single ones, in order; every third query is absent
+/// and must come back a miss, and the others take different intervals (tmin > 0 too).
+fn compare_streams(g: &Geometry, rays: &[Ray]) {
+    let interval = |i: usize| ([0.0, 0.5, 0.0][i % 3], [f32::INFINITY, 4.0, 1.0][i % 3]);
+    let query = |i: usize| (i % 3 != 2).then(|| (&rays[i], interval(i).0, interval(i).1));
+    let mut s = QueryScratch::default();
+    let mut seen = 0;
+    g.closest_each(
+        rays.len(),
+        query,
+        |i, got| {
+            assert_eq!(i, seen, "stream answers out of order");
+            seen += 1;
+            let want =
+                query(i).and_then(|(r, t0, t1)| g.closest(r, t0, t1, &mut QueryScratch::default()));
+            assert_eq!(got, want, "{g:?} closest_each ray {i}");
         },
-        false,
+        &mut s,
     );
-    let simd = Bvh8::build(tris);
-    let portable = simd.clone().without_simd();
-    // Where the CPU has AVX2 and FMA the first structure must take the SIMD path, or this
-    // would compare the portable path with itself.
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
-        assert!(simd.uses_simd(), "AVX2 is here but the BVH does not use it");
-    }
-    assert!(!portable.uses_simd());
-    let mut stack = BvhStack::default();
-    let mut hits = 0;
-    for (i, r) in rays.iter().enumerate() {
-        let rp = RayPrecomp::new(*r);
-        let first = brute.closest(&rp, 0.0, f32::INFINITY);
-        hits += first.is_some() as usize;
-        for tmin in tmins(&brute, &rp) {
-            let want = brute.closest(&rp, tmin, f32::INFINITY);
-            let blocked: Vec<bool> = tmaxes(tmin)
-                .iter()
-                .map(|&tmax| brute.occluded(&rp, tmin, tmax))
-                .collect();
-            for bvh in [&simd, &portable] {
-                let got = bvh.closest(r, tmin, f32::INFINITY, &mut stack);
-                assert_eq!(
-                    got,
-                    want,
-                    "bvh (simd {}) ray {i} from {tmin}: {r:?}",
-                    bvh.uses_simd()
-                );
-                for (k, &tmax) in tmaxes(tmin).iter().enumerate() {
-                    assert_eq!(
-                        bvh.occluded(r, tmin, tmax, u32::MAX, &mut stack),
-                        blocked[k],
-                        "bvh occlusion ray {i} [{tmin}, {tmax})"
-                    );
-                }
-            }
-        }
-        if let Some(h) = first {
-            // Skipping the closest triangle: blocked exactly when another one is hit.
-            let other = brute.occluded_skipping(&rp, 0.0, f32::INFINITY, h.prim);
-            for bvh in [&simd, &portable] {
-                assert_eq!(
-                    bvh.occluded(r, 0.0, f32::INFINITY, h.prim, &mut stack),
-                    other,
-                    "bvh occlusion skipping {} ray {i}",
-                    h.prim
-                );
-            }
-        }
-    }
-    assert!(
-        tris.is_empty() || hits > 0,
-        "no ray hits a triangle: the comparison would be empty"
+    assert_eq!(seen, rays.len());
+    let mut seen = 0;
+    g.occluded_each(
+        rays.len(),
+        query,
+        |i, got| {
+            assert_eq!(i, seen, "stream answers out of order");
+            seen += 1;
+            let want = query(i).is_some_and(|(r, t0, t1)| {
+                g.occluded(r, t0, t1, u32::MAX, &mut QueryScratch::default())
+            });
+            assert_eq!(got, want, "{g:?} occluded_each ray {i}");
+        },
+        &mut s,
     );
-    // The stream queries answer as the single ones, in order; every third query is
-    // absent and must come back a miss, and the others take different intervals.
-    let interval = |i: usize| (0.0, [f32::INFINITY, 1.0, 4.0][i % 3]);
-    for bvh in [&simd, &portable] {
-        let query = |i: usize| (i % 3 != 2).then(|| (&rays[i], interval(i).0, interval(i).1));
-        let mut seen = 0;
-        bvh.closest_each(
-            rays.len(),
-            query,
-            |i, got| {
-                assert_eq!(i, seen, "stream answers out of order");
-                seen += 1;
-                let want = query(i)
-                    .and_then(|(r, t0, t1)| bvh.closest(r, t0, t1, &mut BvhStack::default()));
-                assert_eq!(got, want, "closest_each (simd {}) ray {i}", bvh.uses_simd());
-            },
-            &mut stack,
-        );
-        assert_eq!(seen, rays.len());
-        let mut seen = 0;
-        bvh.occluded_each(
-            rays.len(),
-            query,
-            |i, got| {
-                assert_eq!(i, seen, "stream answers out of order");
-                seen += 1;
-                let want = query(i).is_some_and(|(r, t0, t1)| {
-                    bvh.occluded(r, t0, t1, u32::MAX, &mut BvhStack::default())
-                });
-                assert_eq!(
-                    got,
-                    want,
-                    "occluded_each (simd {}) ray {i}",
-                    bvh.uses_simd()
-                );
-            },
-            &mut stack,
-        );
-        assert_eq!(seen, rays.len());
-    }
+    assert_eq!(seen, rays.len());
 }
 
 fn random_rays(rng: &mut Rng, n: usize, lo: f32, hi: f32) -> Vec<Ray> {
@@ -391,9 +366,12 @@ fn straddling_primitive_found_early_is_not_returned_before_a_closer_one() {
         Vec3::new(0.5, 0.0, 0.1),
     ]));
     let b_index = prims.tris.len() as u32 - 1;
-    let kd = StaticGeometry::new(prims, true);
-    let r = RayPrecomp::new(Ray::new(Vec3::new(-2.0, 0.0, 0.0), Vec3::X, 0.0));
-    assert_eq!(kd.closest(&r, 0.0, f32::INFINITY).unwrap().prim, b_index);
+    let r = Ray::new(Vec3::new(-2.0, 0.0, 0.0), Vec3::X, 0.0);
+    for kind in AccelKind::ALL {
+        let g = Geometry::new(prims.clone(), kind);
+        let hit = g.closest(&r, 0.0, f32::INFINITY, &mut QueryScratch::default());
+        assert_eq!(hit.unwrap().prim, b_index, "{kind:?}");
+    }
 }
 
 #[test]
@@ -417,7 +395,8 @@ fn occluder_lists_hold_every_primitive_that_blocks_a_segment_to_the_light() {
         });
     }
     let n = prims.len() as u32;
-    let geom = StaticGeometry::new(prims, true);
+    let geom = Geometry::new(prims, AccelKind::Bvh);
+    let mut scratch = QueryScratch::default();
     let mut list = Vec::new();
     let (mut listed, mut blocked, mut short_lists, mut segments) = (0, 0, 0, 0);
     for trial in 0..400 {
@@ -443,7 +422,8 @@ fn occluder_lists_hold_every_primitive_that_blocks_a_segment_to_the_light() {
                     break centre + u * radius;
                 }
             };
-            let rp = RayPrecomp::new(Ray::new(apex, q - apex, 0.0));
+            let ray = Ray::new(apex, q - apex, 0.0);
+            let rp = RayPrecomp::new(ray);
             for p in (0..n).filter(|&p| p != skip) {
                 if geom.occluded_by_any_of(&rp, 0.0, 1.0, &[p]) {
                     blocked += 1;
@@ -454,7 +434,7 @@ fn occluder_lists_hold_every_primitive_that_blocks_a_segment_to_the_light() {
                 }
             }
             assert_eq!(
-                geom.occluded_skipping(&rp, 0.0, 1.0, skip),
+                geom.occluded(&ray, 0.0, 1.0, skip, &mut scratch),
                 geom.occluded_by_any_of(&rp, 0.0, 1.0, &list)
             );
             segments += 1;
@@ -490,4 +470,17 @@ fn the_parallel_build_gives_the_same_tree_on_any_thread_count() {
     );
     assert_eq!(one, build(2));
     assert_eq!(one, build(3));
+    // The wide BVH's subtrees are built in parallel too.
+    let bvh = |threads| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| Bvh8::build(&prims.tris, &prims.spheres))
+    };
+    // Empty packet lanes hold NaN, which is never equal to itself: compare the printed trees.
+    let one = format!("{:?}", bvh(1));
+    assert!(one.len() > 100_000);
+    assert_eq!(one, format!("{:?}", bvh(2)));
+    assert_eq!(one, format!("{:?}", bvh(3)));
 }

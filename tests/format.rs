@@ -4,6 +4,7 @@
 
 use glam::Vec3;
 use std::path::Path;
+use turboray::accel::AccelKind;
 use turboray::format::schema::{self, AttrDefault, ElementSpec, Kind, Range};
 use turboray::format::xml::{parse_tree, Element};
 use turboray::format::{parse_str, ErrorKind, LoadError};
@@ -174,8 +175,8 @@ fn full_example_parses_every_element() {
         (800, 600, true, true, 64, 2)
     );
     assert_eq!(
-        (r.depth, r.branching, r.kdtree, r.sampler, r.seed),
-        (4, 2, false, SamplerKind::Sobol, 42)
+        (r.depth, r.branching, r.accel, r.sampler, r.seed),
+        (4, 2, AccelKind::None, SamplerKind::Sobol, 42)
     );
     assert_eq!(r.camera.fov, 45.0);
     assert_eq!(r.camera.focal, Some(5.0));
@@ -210,8 +211,8 @@ fn render_defaults_follow_the_format_page() {
         (false, false, 16, 0, 5, 1)
     );
     assert_eq!(
-        (r.kdtree, r.sampler, r.seed),
-        (true, SamplerKind::Stratified, 0)
+        (r.accel, r.sampler, r.seed),
+        (AccelKind::Bvh, SamplerKind::Stratified, 0)
     );
     assert_eq!(r.camera.position, Vec3::ZERO);
     assert_eq!(r.camera.look_at, Vec3::Z);
@@ -740,6 +741,27 @@ fn cross_attribute_rules() {
         RENDER,
     );
     refused!(half_uv, (4, 24), ErrorKind::MissingAttribute { attr, .. } if attr == "u");
+}
+
+#[test]
+fn accel_and_the_theses_kdtree_switch() {
+    let r = |attrs: &str| {
+        ok(&doc(
+            "",
+            &format!(r#"<Render width="8" height="6" {attrs}/>"#),
+        ))
+        .render
+    };
+    assert_eq!(r("").accel, AccelKind::Bvh);
+    assert_eq!(r(r#"accel="kdtree""#).accel, AccelKind::KdTree);
+    assert_eq!(r(r#"accel="none""#).accel, AccelKind::None);
+    assert_eq!(r(r#"kdtree="1""#).accel, AccelKind::Bvh);
+    assert_eq!(r(r#"kdtree="0""#).accel, AccelKind::None);
+    let both = doc(
+        "",
+        r#"<Render width="8" height="6" accel="bvh" kdtree="1"/>"#,
+    );
+    refused!(both, (6, 42), ErrorKind::Conflict(m) if m.contains("not both"));
 }
 
 #[test]

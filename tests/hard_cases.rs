@@ -4,8 +4,8 @@ mod common;
 use common::*;
 use glam::Vec3;
 use std::path::Path;
-use turboray::accel::{PrimSet, StaticGeometry};
-use turboray::geometry::{Ray, RayPrecomp, TriVerts};
+use turboray::accel::{AccelKind, Geometry, PrimSet, QueryScratch};
+use turboray::geometry::{Ray, TriVerts};
 use turboray::render::{render, RenderJob, RenderOptions, RenderScene};
 
 fn tri_xml(t: &TriVerts, mat: &str) -> String {
@@ -86,7 +86,8 @@ fn closed_mesh_and_fine_grid_never_leak() {
         for target in [a, b, c, (a + b) * 0.5, (b + c) * 0.5, (c + a) * 0.5] {
             let ray = Ray::new(eye, target - eye, 0.0);
             assert!(
-                rs.intersect(&ray, false).is_some(),
+                rs.intersect(&ray, false, &mut QueryScratch::default())
+                    .is_some(),
                 "leak towards {target:?}"
             );
             aimed += 1;
@@ -254,12 +255,13 @@ fn degenerate_builds_terminate_and_match_brute_force() {
             tris,
             spheres: vec![],
         };
-        let kd = StaticGeometry::new(prims.clone(), true);
+        let kd = Geometry::new(prims.clone(), AccelKind::KdTree);
+        let bvh = Geometry::new(prims.clone(), AccelKind::Bvh);
         assert!(
             t.elapsed().as_secs_f64() < 5.0,
             "{name}: build took too long"
         );
-        let s = kd.kd_stats();
+        let s = kd.stats();
         let bound = (8.0 + 1.3 * (n as f64).log2()).round() as usize;
         assert!(
             s.max_depth <= bound,
@@ -271,13 +273,19 @@ fn degenerate_builds_terminate_and_match_brute_force() {
             "{name}: {} references for {n} triangles",
             s.refs
         );
-        let brute = StaticGeometry::new(prims, false);
+        assert!(
+            bvh.stats().max_depth <= 64,
+            "{name}: BVH depth {}",
+            bvh.stats().max_depth
+        );
+        let brute = Geometry::new(prims, AccelKind::None);
+        let mut q = QueryScratch::default();
         for _ in 0..2000 {
             let o = rng.v(-8.0, 8.0);
-            let r = RayPrecomp::new(Ray::new(o, rng.v(-3.0, 3.0) - o, 0.0));
-            let a = kd.closest(&r, 0.0, f32::INFINITY).map(|h| (h.prim, h.t));
-            let b = brute.closest(&r, 0.0, f32::INFINITY).map(|h| (h.prim, h.t));
-            assert_eq!(a, b, "{name}");
+            let r = Ray::new(o, rng.v(-3.0, 3.0) - o, 0.0);
+            let want = brute.closest(&r, 0.0, f32::INFINITY, &mut q);
+            assert_eq!(kd.closest(&r, 0.0, f32::INFINITY, &mut q), want, "{name}");
+            assert_eq!(bvh.closest(&r, 0.0, f32::INFINITY, &mut q), want, "{name}");
         }
     }
 }
@@ -457,12 +465,12 @@ fn rays_starting_exactly_on_split_planes_match_brute_force() {
         tris,
         spheres: vec![],
     };
-    let kd = StaticGeometry::new(prims.clone(), true);
-    let brute = StaticGeometry::new(prims, false);
-    let planes = match &kd.accel {
-        turboray::accel::Accel::KdTree(t) => t.split_planes(),
-        _ => unreachable!(),
-    };
+    // The planes of the tree the kd-tree structure builds (the build is deterministic).
+    let planes = turboray::accel::KdTree::build(&prims).split_planes();
+    let kd = Geometry::new(prims.clone(), AccelKind::KdTree);
+    let bvh = Geometry::new(prims.clone(), AccelKind::Bvh);
+    let brute = Geometry::new(prims, AccelKind::None);
+    let mut q = QueryScratch::default();
     assert!(planes.len() > 50);
     for k in 0..6000 {
         let (axis, pos) = planes[k % planes.len()];
@@ -475,10 +483,15 @@ fn rays_starting_exactly_on_split_planes_match_brute_force() {
             1 => d[axis] = -0.0,
             _ => {}
         }
-        let r = RayPrecomp::new(Ray::new(o, d, 0.0));
-        let a = kd.closest(&r, 0.0, f32::INFINITY).map(|h| (h.prim, h.t));
-        let b = brute.closest(&r, 0.0, f32::INFINITY).map(|h| (h.prim, h.t));
-        assert_eq!(a, b, "ray {k} from {o} dir {d} (plane {axis} at {pos})");
+        let r = Ray::new(o, d, 0.0);
+        let want = brute.closest(&r, 0.0, f32::INFINITY, &mut q);
+        for g in [&kd, &bvh] {
+            let got = g.closest(&r, 0.0, f32::INFINITY, &mut q);
+            assert_eq!(
+                got, want,
+                "{g:?} ray {k} from {o} dir {d} (plane {axis} at {pos})"
+            );
+        }
     }
 }
 

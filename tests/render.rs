@@ -233,11 +233,17 @@ fn prediction_leaves_fully_lit_and_fully_shadowed_points_exactly_as_they_were() 
 }
 
 #[test]
-fn kdtree_off_gives_the_same_image() {
+fn every_structure_gives_the_same_image_on_any_thread_count() {
     let text = effects_scene().replace("SAMPLER", "");
     let a = render_text(&text, 2);
-    let b = render_text(&text.replace("depth=\"3\"", "depth=\"3\" kdtree=\"0\""), 2);
-    assert_eq!(a.film, b.film);
+    for accel in ["bvh", "kdtree", "none"] {
+        let with = text.replace("depth=\"3\"", &format!("depth=\"3\" accel=\"{accel}\""));
+        for threads in [1, 3] {
+            let b = render_text(&with, threads);
+            assert_eq!(a.film, b.film, "{accel} on {threads} threads");
+            assert_eq!(a.counters, b.counters, "{accel} on {threads} threads");
+        }
+    }
 }
 
 #[test]

@@ -106,7 +106,7 @@ fn main() {
     for (name, occlusion, rays) in batches(&tris, n) {
         for threads in [1, 2] {
             let mut mrays = [0.0f64; 2];
-            for (k, accel) in [KernelAccel::Bvh8, KernelAccel::Kdtree]
+            for (k, accel) in [KernelAccel::Bvh, KernelAccel::Kdtree]
                 .into_iter()
                 .enumerate()
             {

@@ -5,7 +5,7 @@ use turboray::render::{RenderOutput, RenderScene};
 
 pub fn stats_json(scene: &RenderScene, out: &RenderOutput) -> serde_json::Value {
     let c = &out.counters;
-    let kd = scene.surfaces.geom.kd_stats();
+    let accel = scene.surfaces.geom.stats();
     let (w, h) = (scene.camera.width as u64, scene.camera.height as u64);
     json!({
         "width": w,
@@ -34,13 +34,14 @@ pub fn stats_json(scene: &RenderScene, out: &RenderOutput) -> serde_json::Value 
             "dynamic_pixels": out.dynamic_pixels,
             "coverage": out.dynamic_pixels as f64 / (w * h) as f64,
         },
-        "kdtree": {
-            "nodes": kd.nodes,
-            "leaves": kd.leaves,
-            "max_depth": kd.max_depth,
-            "prims": kd.prims,
-            "refs": kd.refs,
-            "bytes": kd.bytes,
+        "accel": {
+            "kind": accel.kind.name(),
+            "nodes": accel.nodes,
+            "leaves": accel.leaves,
+            "max_depth": accel.max_depth,
+            "prims": accel.prims,
+            "refs": accel.refs,
+            "bytes": accel.bytes,
         },
         "invalid_samples": c.invalid,
         "dropped_triangles": scene.dropped_triangles,

@@ -6,9 +6,8 @@ use glam::Vec3;
 use rayon::prelude::*;
 use std::path::Path;
 use std::time::Instant;
-use turboray::accel::bvh::{Bvh8, BvhStack};
-use turboray::accel::{PrimSet, StaticGeometry};
-use turboray::geometry::{Ray, RayPrecomp, TriVerts};
+use turboray::accel::{AccelKind, Geometry, PrimSet, QueryScratch};
+use turboray::geometry::{Ray, TriVerts};
 use turboray::scene::Mesh;
 
 pub const RAY_RECORD_BYTES: usize = 32;
@@ -48,13 +47,26 @@ pub fn decode_rays(bytes: &[u8]) -> Result<Vec<BatchRay>, String> {
         .collect())
 }
 
-/// Which structure the kernel searches.
+/// Which structure the kernel searches (the renderer's choices, through the same interface).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum KernelAccel {
     /// The wide BVH with AVX2 node and leaf tests (portable lanes without AVX2).
-    Bvh8,
-    /// The SAH kd-tree the renderer uses (thesis 3.2).
+    #[value(alias = "bvh8")]
+    Bvh,
+    /// The thesis's SAH kd-tree (thesis 3.2).
     Kdtree,
+    /// Every triangle tested.
+    None,
+}
+
+impl KernelAccel {
+    pub fn kind(self) -> AccelKind {
+        match self {
+            KernelAccel::Bvh => AccelKind::Bvh,
+            KernelAccel::Kdtree => AccelKind::KdTree,
+            KernelAccel::None => AccelKind::None,
+        }
+    }
 }
 
 /// Result of a kernel run.
@@ -110,18 +122,12 @@ impl TraceReport {
             "mrays_per_s": self.mrays_per_s(),
             "threads": self.threads,
             "pinned": self.pinned,
-            "accel": match self.accel { KernelAccel::Bvh8 => "bvh8", KernelAccel::Kdtree => "kdtree" },
+            "accel": self.accel.kind().name(),
             "nodes": self.nodes,
             "bytes_per_tri": self.bytes_per_triangle(),
         })
         .to_string()
     }
-}
-
-/// A built structure and the query it answers per ray.
-enum Built {
-    Bvh(Bvh8),
-    Kd(StaticGeometry),
 }
 
 /// How a kernel run is timed, as the Embree side-by-side script times Embree.
@@ -212,24 +218,22 @@ pub fn run(
     let threads = pool.current_num_threads();
     let ntris = tris.len();
     let t0 = Instant::now();
-    let built = pool.install(|| match accel {
-        KernelAccel::Bvh8 => Built::Bvh(Bvh8::build(&tris)),
-        KernelAccel::Kdtree => Built::Kd(StaticGeometry::new(
-            PrimSet {
-                tris,
-                spheres: Vec::new(),
-            },
-            true,
-        )),
+    let geometry = pool.install(|| {
+        let prims = PrimSet {
+            tris,
+            spheres: Vec::new(),
+        };
+        Geometry::new(prims, accel.kind())
     });
     let build_s = t0.elapsed().as_secs_f64();
-    let (nodes, bytes) = match &built {
-        Built::Bvh(b) => (b.stats().nodes, b.stats().bytes),
-        Built::Kd(g) => {
-            let k = g.kd_stats();
-            (k.nodes, k.bytes + ntris * std::mem::size_of::<TriVerts>())
-        }
+    let st = geometry.stats();
+    // Everything traversal reads: the BVH's packets hold the triangles; the others read
+    // the triangle array too.
+    let bytes = match accel {
+        KernelAccel::Bvh => st.bytes,
+        _ => st.bytes + ntris * std::mem::size_of::<TriVerts>(),
     };
+    let nodes = st.nodes;
     // Written before the clock starts so first-touch page faults are not timed (every
     // byte is overwritten below).
     let mut hits = vec![0xFFu8; rays.len() * HIT_RECORD_BYTES];
@@ -243,7 +247,7 @@ pub fn run(
             hits.par_chunks_mut(CHUNK * HIT_RECORD_BYTES)
                 .zip(queries.par_chunks(CHUNK))
                 .for_each(|(out, batch)| {
-                    let mut stack = BvhStack::default();
+                    let mut scratch = QueryScratch::default();
                     let mut put = |i: usize, t: f32, prim: u32| {
                         let o = &mut out[i * HIT_RECORD_BYTES..][..HIT_RECORD_BYTES];
                         o[..4].copy_from_slice(&t.to_le_bytes());
@@ -254,31 +258,25 @@ pub fn run(
                         let q = &batch[i];
                         Some((&q.ray, q.tmin, q.tmax))
                     };
-                    match (&built, occlusion) {
-                        (Built::Bvh(b), false) => b.closest_each(
+                    if occlusion {
+                        geometry.occluded_each(
+                            batch.len(),
+                            query,
+                            |i, blocked| {
+                                put(i, if blocked { 0.0 } else { f32::INFINITY }, u32::MAX)
+                            },
+                            &mut scratch,
+                        )
+                    } else {
+                        geometry.closest_each(
                             batch.len(),
                             query,
                             |i, hit| match hit {
                                 Some(h) => put(i, h.t, h.prim),
                                 None => put(i, f32::INFINITY, u32::MAX),
                             },
-                            &mut stack,
-                        ),
-                        (Built::Bvh(b), true) => b.occluded_each(
-                            batch.len(),
-                            query,
-                            |i, blocked| {
-                                put(i, if blocked { 0.0 } else { f32::INFINITY }, u32::MAX)
-                            },
-                            &mut stack,
-                        ),
-                        (Built::Kd(g), _) => {
-                            for (i, r) in batch.iter().enumerate() {
-                                prefetch_ray(batch, i + RAY_PREFETCH_AHEAD);
-                                let (t, prim) = trace_kd(g, r, occlusion);
-                                put(i, t, prim);
-                            }
-                        }
+                            &mut scratch,
+                        )
                     }
                 })
         });
@@ -364,24 +362,6 @@ fn query_of(r: &BatchRay) -> BatchRay {
             ray: Ray::new(Vec3::ZERO, Vec3::ZERO, 0.0),
             tmin: 0.0,
             tmax: 0.0,
-        }
-    }
-}
-
-/// One query against the kd-tree: (t, prim) of the closest hit, or (0 or +inf, no prim) for
-/// occlusion.
-fn trace_kd(g: &StaticGeometry, q: &BatchRay, occlusion: bool) -> (f32, u32) {
-    if !(q.tmin < q.tmax) {
-        return (f32::INFINITY, u32::MAX);
-    }
-    let rp = RayPrecomp::new(q.ray);
-    if occlusion {
-        let blocked = g.occluded(&rp, q.tmin, q.tmax);
-        (if blocked { 0.0 } else { f32::INFINITY }, u32::MAX)
-    } else {
-        match g.closest(&rp, q.tmin, q.tmax) {
-            Some(h) => (h.t, h.prim),
-            None => (f32::INFINITY, u32::MAX),
         }
     }
 }

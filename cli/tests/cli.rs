@@ -55,7 +55,8 @@ fn render_writes_png_and_stats() {
         assert!(s["shadow_prediction"][k].is_u64());
     }
     assert!(s["motion_mask"]["coverage"].is_number());
-    assert!(s["kdtree"]["nodes"].as_u64().unwrap() > 0);
+    assert_eq!(s["accel"]["kind"], "bvh");
+    assert!(s["accel"]["nodes"].as_u64().unwrap() > 0);
     assert_eq!(s["threads"], 2);
     // The summary line names time, rays and Mrays/s.
     let err = String::from_utf8_lossy(&o.stderr);
@@ -193,7 +194,7 @@ fn trace_kernel_round_trip() {
         }
     }
     std::fs::write(&rays, &bytes).unwrap();
-    for accel in ["bvh8", "kdtree"] {
+    for accel in ["bvh8", "bvh", "kdtree", "none"] {
         let hits = tmp(&format!("q-{accel}.hits"));
         let o = bin()
             .arg("trace")
@@ -208,7 +209,8 @@ fn trace_kernel_round_trip() {
         let j: serde_json::Value = serde_json::from_str(line.trim()).unwrap();
         assert_eq!(j["tris"], 2);
         assert_eq!(j["rays"], 8);
-        assert_eq!(j["accel"], accel);
+        // bvh8 is the old name of bvh.
+        assert_eq!(j["accel"], accel.trim_end_matches('8'));
         for k in [
             "build_s",
             "trace_s",
@@ -311,7 +313,7 @@ fn trace_kernel_round_trip() {
 /// The two structures behind `trace` write byte-identical hit files, on one thread and on
 /// two, for closest hits and occlusion (random rays from around and inside the bunny).
 #[test]
-fn trace_bvh8_and_kdtree_write_the_same_hits() {
+fn trace_bvh_and_kdtree_write_the_same_hits() {
     let mesh = concat!(env!("CARGO_MANIFEST_DIR"), "/../tests/data/bunny.obj");
     let mut rng = common::Rng(0x9e3779b97f4a7c15);
     let mut f = || rng.f();
@@ -329,7 +331,7 @@ fn trace_bvh8_and_kdtree_write_the_same_hits() {
     std::fs::write(&rays, &bytes).unwrap();
     for occlusion in [false, true] {
         let mut outputs = Vec::new();
-        for accel in ["bvh8", "kdtree"] {
+        for accel in ["bvh", "kdtree"] {
             for threads in ["1", "2"] {
                 let hits = tmp(&format!("bunny-{accel}-{threads}-{occlusion}.hits"));
                 let mut cmd = bin();

@@ -181,13 +181,21 @@ fn toggles_change_a_copy_of_the_description() {
         Toggle::Antialiasing,
         Toggle::MotionMask,
         Toggle::FiveD,
-        Toggle::KdTree,
+        Toggle::Accel,
         Toggle::SoftShadows,
     ] {
         t.toggle(e);
     }
     let (d, o) = t.apply(&desc);
-    assert!(!d.render.aa && d.render.raytrace5d && !d.render.kdtree);
+    assert!(!d.render.aa && d.render.raytrace5d);
+    assert_eq!(d.render.accel, turboray::accel::AccelKind::KdTree);
+    t.toggle(Toggle::Accel);
+    assert_eq!(
+        t.apply(&desc).0.render.accel,
+        turboray::accel::AccelKind::None
+    );
+    t.toggle(Toggle::Accel);
+    assert_eq!(t.apply(&desc).0.render.accel, desc.render.accel);
     assert!(!d.render.motion_blur.as_ref().unwrap().fast);
     assert!(!o.soft_shadows);
     t.toggle(Toggle::MotionBlur);
@@ -306,8 +314,8 @@ fn shown(t0: Instant) -> App {
     stats.counters.primary = 1234;
     stats.counters.shadow = 45678;
     stats.counters.saved = 321;
-    stats.kd.nodes = 77;
-    stats.kd.bytes = 2048;
+    stats.accel.nodes = 77;
+    stats.accel.bytes = 2048;
     app.update(
         Event::Preview {
             generation: app.generation(),

@@ -1,9 +1,12 @@
-//! Acceleration: the kd-tree and the brute-force reference it must agree with.
+//! Acceleration: one query interface ([`Geometry`]) over the wide BVH, the thesis's kd-tree
+//! and brute force, all of which answer exactly alike.
 
 pub mod bvh;
 pub mod cache;
+pub mod geometry;
 pub mod kdtree;
 pub mod prims;
 
+pub use geometry::{AccelKind, AccelStats, Geometry, QueryScratch};
 pub use kdtree::{KdStats, KdTree, PrimBounds};
-pub use prims::{Accel, Hit, PrimSet, StaticGeometry};
+pub use prims::{Hit, PrimSet};

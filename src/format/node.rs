@@ -294,10 +294,16 @@ impl<'t, 'a> Node<'t, 'a> {
     }
 
     pub fn flag(&self, name: &str) -> bool {
+        self.opt_flag(name)
+            .unwrap_or_else(|| self.spec.default_flag(name))
+    }
+
+    /// A flag, or None when it is absent.
+    pub fn opt_flag(&self, name: &str) -> Option<bool> {
         match self.value(name) {
-            Some(Value::Flag(x)) => x,
+            Some(Value::Flag(x)) => Some(x),
             Some(v) => panic!("`{name}` is not a flag: {v:?}"),
-            None => self.spec.default_flag(name),
+            None => None,
         }
     }
 

@@ -4,11 +4,24 @@ use super::error::ErrorKind;
 use super::materials::rgb;
 use super::node::{Node, R};
 use super::schema;
+use crate::accel::AccelKind;
 use crate::sampling::SamplerKind;
 use crate::scene::{
     CameraDesc, Color, DepthOfFieldDesc, MotionBlurDesc, RenderSettings, SoftShadowsDesc,
 };
 use glam::Vec3;
+
+/// `accel`, or the thesis's `kdtree` switch (1: the default structure, 0: none); not both.
+fn accel(n: &Node) -> R<AccelKind> {
+    match (n.has("accel"), n.opt_flag("kdtree")) {
+        (true, Some(_)) => Err(n.error(
+            n.attr_pos("kdtree"),
+            ErrorKind::Conflict("<Render> takes `accel` or the thesis's `kdtree`, not both".into()),
+        )),
+        (false, Some(false)) => Ok(AccelKind::None),
+        _ => Ok(AccelKind::from_name(n.word("accel")).unwrap_or_default()),
+    }
+}
 
 pub fn render(n: &Node) -> R<RenderSettings> {
     let sampler = match n.word("sampler") {
@@ -59,7 +72,7 @@ pub fn render(n: &Node) -> R<RenderSettings> {
         threads: n.whole("threads") as u32,
         depth: n.whole("depth") as u32,
         branching: n.whole("branching") as u32,
-        kdtree: n.flag("kdtree"),
+        accel: accel(n)?,
         sampler,
         seed: n.whole("seed"),
         camera,

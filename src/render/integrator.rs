@@ -5,6 +5,7 @@
 use super::counters::Counters;
 use super::prediction::SampleCache;
 use super::world::{HitKind, Interaction, RenderScene};
+use crate::accel::QueryScratch;
 use crate::geometry::robust::offset_ray_origin;
 use crate::geometry::Ray;
 use crate::sampling::warp::orthonormal_basis;
@@ -35,6 +36,8 @@ pub struct Tracer<'a> {
     samples: SampleCache,
     /// Scratch list of the primitives that can block one light from one shading point.
     occluders: Vec<u32>,
+    /// What the acceleration structure's queries reuse.
+    scratch: QueryScratch,
 }
 
 /// Mirror of `d` about `n`.
@@ -118,6 +121,7 @@ impl<'a> Tracer<'a> {
             camera_sample: None,
             samples: SampleCache::default(),
             occluders: Vec::new(),
+            scratch: QueryScratch::default(),
         }
     }
 
@@ -125,7 +129,7 @@ impl<'a> Tracer<'a> {
     /// sources seen directly (1 for camera rays); `key` identifies the path for sampling.
     pub fn trace(&mut self, ray: &Ray, depth: u32, highlight: f32, key: u64) -> Color {
         let scene = self.scene;
-        let Some(hit) = scene.intersect(ray, true) else {
+        let Some(hit) = scene.intersect(ray, true, &mut self.scratch) else {
             return scene.settings.background;
         };
         if let HitKind::Light(i) = hit.kind {
@@ -348,13 +352,14 @@ impl<'a> Tracer<'a> {
                 &mut self.occluders,
             );
             let occluders = &self.occluders;
-            let blocked = |lp: Vec3, c: &mut Counters| -> bool {
+            let scratch = &mut self.scratch;
+            let mut blocked = |lp: Vec3, c: &mut Counters| -> bool {
                 c.shadow += 1;
                 let ray = Ray::new(origin, lp - origin, time);
                 if listed {
-                    scene.occluded_by_listed(&ray, 1.0, occluders)
+                    scene.occluded_by_listed(&ray, 1.0, occluders, scratch)
                 } else {
-                    scene.occluded_from(&ray, 1.0, it.origin_triangle)
+                    scene.occluded_from(&ray, 1.0, it.origin_triangle, scratch)
                 }
             };
             let mut add = |l: Vec3, ndl: f32| {

@@ -5,7 +5,7 @@
 use super::counters::Counters;
 use super::world::{HitKind, RenderScene};
 use crate::geometry::robust::offset_ray_origin;
-use crate::geometry::{Ray, RayPrecomp};
+use crate::geometry::Ray;
 use crate::sampling::warp::ShutterCurve;
 use rayon::prelude::*;
 
@@ -37,6 +37,7 @@ pub fn build(scene: &RenderScene, shutter: &ShutterCurve, counters: &mut Counter
     let rows: Vec<(Vec<bool>, u64)> = (0..h)
         .into_par_iter()
         .map(|y| {
+            let mut scratch = crate::accel::QueryScratch::default();
             let mut row = vec![false; w as usize];
             let mut rays = 0u64;
             for x in 0..w {
@@ -46,7 +47,7 @@ pub fn build(scene: &RenderScene, shutter: &ShutterCurve, counters: &mut Counter
                         .camera
                         .ray(x as f32 + 0.5, y as f32 + 0.5, [0.0, 0.0], t);
                     rays += 1;
-                    let Some(hit) = scene.intersect(&ray, false) else {
+                    let Some(hit) = scene.intersect(&ray, false, &mut scratch) else {
                         continue;
                     };
                     if matches!(hit.kind, HitKind::Dynamic(_)) {
@@ -69,7 +70,7 @@ pub fn build(scene: &RenderScene, shutter: &ShutterCurve, counters: &mut Counter
                         let o = offset_ray_origin(it.p, it.err, ng, l);
                         let sray = Ray::new(o, lp - o, t);
                         rays += 1;
-                        if scene.occluded_by_dynamic(&sray, &RayPrecomp::new(sray), 1.0) {
+                        if scene.occluded_by_dynamic(&sray, 1.0, &mut scratch) {
                             mark = true;
                             break;
                         }

@@ -4,7 +4,7 @@
 
 use super::camera::Camera;
 use super::lights::{Light, LightShape};
-use crate::accel::{Hit, KdTree, PrimBounds, PrimSet, StaticGeometry};
+use crate::accel::{AccelKind, Geometry, Hit, KdTree, PrimBounds, PrimSet, QueryScratch};
 use crate::geometry::robust::{gamma, next_float_down, next_float_up};
 use crate::geometry::{Aabb, Ray, RayPrecomp, SphereGeom, TriVerts};
 use crate::sampling::warp::ShutterCurve;
@@ -31,9 +31,9 @@ pub struct SphereAttr {
 }
 
 /// Primitives with their search structure and shading data.
-#[derive(Clone, Debug)]
+#[derive(Debug)]
 pub struct Surfaces {
-    pub geom: StaticGeometry,
+    pub geom: Geometry,
     pub tri_attr: Vec<TriAttr>,
     pub sphere_attr: Vec<SphereAttr>,
     pub normals: Vec<Vec3>,
@@ -151,10 +151,10 @@ impl SurfaceBuilder {
         self.tri_attr.push(TriAttr { n, uv, material });
     }
 
-    fn finish(self, use_kdtree: bool) -> (Surfaces, usize) {
+    fn finish(self, accel: AccelKind) -> (Surfaces, usize) {
         (
             Surfaces {
-                geom: StaticGeometry::new(self.prims, use_kdtree),
+                geom: Geometry::new(self.prims, accel),
                 tri_attr: self.tri_attr,
                 sphere_attr: self.sphere_attr,
                 normals: self.normals,
@@ -229,7 +229,7 @@ impl Surfaces {
 }
 
 /// A rigidly moving object: geometry in its static-transformed frame, moved by its keys.
-#[derive(Clone, Debug)]
+#[derive(Debug)]
 pub struct DynamicObject {
     pub surfaces: Surfaces,
     pub path: MotionPath,
@@ -437,7 +437,7 @@ impl RenderScene {
                         }
                         bb
                     };
-                    let (surfaces, d) = b.finish(settings.kdtree);
+                    let (surfaces, d) = b.finish(settings.accel);
                     dropped += d;
                     if local.is_empty() {
                         continue;
@@ -493,9 +493,10 @@ impl RenderScene {
                 }
             })
             .collect();
-        let (surfaces, d) = statics.finish(settings.kdtree);
+        let (surfaces, d) = statics.finish(settings.accel);
         dropped += d;
-        let dynamic_tree = (settings.kdtree && dynamic.len() >= MIN_DYNAMIC_FOR_TREE)
+        let dynamic_tree = (settings.accel != AccelKind::None
+            && dynamic.len() >= MIN_DYNAMIC_FOR_TREE)
             .then(|| KdTree::build(&SweptBoxes(&dynamic)));
         RenderScene {
             dynamic_tree,
@@ -533,53 +534,23 @@ pub struct SceneHit {
 impl RenderScene {
     /// Closest hit among static geometry, moving objects and visible light shapes.
     #[inline]
-    pub fn intersect(&self, ray: &Ray, with_lights: bool) -> Option<SceneHit> {
-        let rp = RayPrecomp::new(*ray);
-        let mut best: Option<SceneHit> =
-            self.surfaces
-                .geom
-                .closest(&rp, 0.0, f32::INFINITY)
-                .map(|hit| SceneHit {
-                    hit,
-                    kind: HitKind::Static,
-                });
+    pub fn intersect(
+        &self,
+        ray: &Ray,
+        with_lights: bool,
+        scratch: &mut QueryScratch,
+    ) -> Option<SceneHit> {
+        let mut best: Option<SceneHit> = self
+            .surfaces
+            .geom
+            .closest(ray, 0.0, f32::INFINITY, scratch)
+            .map(|hit| SceneHit {
+                hit,
+                kind: HitKind::Static,
+            });
         let mut tmax = best.map_or(f32::INFINITY, |b| b.hit.t);
-        // A moving object wins over the static hit only when strictly closer, and over
-        // another moving object when closer or equal with a lower index, so the tree over
-        // swept boxes and the loop over them pick the same winner.
-        let mut winner = u32::MAX;
-        let mut test = |i: u32, tmax: &mut f32, best: &mut Option<SceneHit>| {
-            let obj = &self.dynamic[i as usize];
-            let ties = winner != u32::MAX && i < winner;
-            let limit = if ties { next_float_up(*tmax) } else { *tmax };
-            if obj.swept.intersect(&rp, 0.0, limit).is_none() {
-                return;
-            }
-            let (local, _) = obj.local_ray(ray);
-            let lp = RayPrecomp::new(local);
-            if let Some(hit) = obj.surfaces.geom.closest(&lp, 0.0, limit) {
-                if hit.t < *tmax || (ties && hit.t == *tmax) {
-                    *tmax = hit.t;
-                    winner = i;
-                    *best = Some(SceneHit {
-                        hit,
-                        kind: HitKind::Dynamic(i),
-                    });
-                }
-            }
-        };
-        match &self.dynamic_tree {
-            Some(tree) => {
-                tree.closest(&rp, 0.0, next_float_up(tmax), |i| {
-                    test(i, &mut tmax, &mut best);
-                    tmax
-                });
-            }
-            None => {
-                for i in 0..self.dynamic.len() as u32 {
-                    test(i, &mut tmax, &mut best);
-                }
-            }
+        if !self.dynamic.is_empty() {
+            self.intersect_dynamic(ray, &mut tmax, &mut best, scratch);
         }
         if with_lights {
             for (i, l) in self.lights.iter().enumerate() {
@@ -599,54 +570,107 @@ impl RenderScene {
         best
     }
 
-    /// True when a shape (never a light) blocks `ray` for t in (0, tmax).
-    #[inline]
-    pub fn occluded(&self, ray: &Ray, tmax: f32) -> bool {
-        self.occluded_from(ray, tmax, u32::MAX)
-    }
-
-    /// `occluded` for a ray leaving static triangle `origin_triangle` (see
-    /// [`StaticGeometry::occluded_skipping`]).
-    #[inline]
-    pub fn occluded_from(&self, ray: &Ray, tmax: f32, origin_triangle: u32) -> bool {
+    /// The closest moving object hit before `tmax`, if any (which then lowers `tmax`). A
+    /// moving object wins over the static hit only when strictly closer, and over another
+    /// moving object when closer or equal with a lower index, so the tree over swept boxes
+    /// and the loop over them pick the same winner.
+    fn intersect_dynamic(
+        &self,
+        ray: &Ray,
+        tmax: &mut f32,
+        best: &mut Option<SceneHit>,
+        scratch: &mut QueryScratch,
+    ) {
         let rp = RayPrecomp::new(*ray);
-        if self
-            .surfaces
-            .geom
-            .occluded_skipping(&rp, 0.0, tmax, origin_triangle)
-        {
-            return true;
+        let mut winner = u32::MAX;
+        let mut test = |i: u32, tmax: &mut f32, best: &mut Option<SceneHit>| {
+            let obj = &self.dynamic[i as usize];
+            let ties = winner != u32::MAX && i < winner;
+            let limit = if ties { next_float_up(*tmax) } else { *tmax };
+            if obj.swept.intersect(&rp, 0.0, limit).is_none() {
+                return;
+            }
+            let (local, _) = obj.local_ray(ray);
+            if let Some(hit) = obj.surfaces.geom.closest(&local, 0.0, limit, scratch) {
+                if hit.t < *tmax || (ties && hit.t == *tmax) {
+                    *tmax = hit.t;
+                    winner = i;
+                    *best = Some(SceneHit {
+                        hit,
+                        kind: HitKind::Dynamic(i),
+                    });
+                }
+            }
+        };
+        match &self.dynamic_tree {
+            Some(tree) => {
+                tree.closest(&rp, 0.0, next_float_up(*tmax), |i| {
+                    test(i, tmax, best);
+                    *tmax
+                });
+            }
+            None => {
+                for i in 0..self.dynamic.len() as u32 {
+                    test(i, tmax, best);
+                }
+            }
         }
-        self.occluded_by_dynamic(ray, &rp, tmax)
     }
 
-    /// `occluded` when the static shapes that can block `ray` are known to be among
+    /// True when a shape (never a light) other than static triangle `origin_triangle`
+    /// blocks `ray` for t in (0, tmax) (see [`Geometry::occluded`]).
+    #[inline]
+    pub fn occluded_from(
+        &self,
+        ray: &Ray,
+        tmax: f32,
+        origin_triangle: u32,
+        scratch: &mut QueryScratch,
+    ) -> bool {
+        self.surfaces
+            .geom
+            .occluded(ray, 0.0, tmax, origin_triangle, scratch)
+            || self.occluded_by_dynamic(ray, tmax, scratch)
+    }
+
+    /// `occluded_from` when the static shapes that can block `ray` are known to be among
     /// `candidates` (moving objects are tested as usual).
     #[inline]
-    pub fn occluded_by_listed(&self, ray: &Ray, tmax: f32, candidates: &[u32]) -> bool {
+    pub fn occluded_by_listed(
+        &self,
+        ray: &Ray,
+        tmax: f32,
+        candidates: &[u32],
+        scratch: &mut QueryScratch,
+    ) -> bool {
         if candidates.is_empty() && self.dynamic.is_empty() {
             return false;
         }
-        let rp = RayPrecomp::new(*ray);
-        self.surfaces
-            .geom
-            .occluded_by_any_of(&rp, 0.0, tmax, candidates)
-            || self.occluded_by_dynamic(ray, &rp, tmax)
+        (!candidates.is_empty()
+            && self
+                .surfaces
+                .geom
+                .occluded_by_any_of(&RayPrecomp::new(*ray), 0.0, tmax, candidates))
+            || self.occluded_by_dynamic(ray, tmax, scratch)
     }
 
     /// True when a moving object blocks `ray` for t in (0, tmax).
     #[inline]
-    pub fn occluded_by_dynamic(&self, ray: &Ray, rp: &RayPrecomp, tmax: f32) -> bool {
-        let blocks = |obj: &DynamicObject| {
-            obj.swept.intersect(rp, 0.0, tmax).is_some() && {
+    pub fn occluded_by_dynamic(&self, ray: &Ray, tmax: f32, scratch: &mut QueryScratch) -> bool {
+        if self.dynamic.is_empty() {
+            return false;
+        }
+        let rp = RayPrecomp::new(*ray);
+        let mut blocks = |obj: &DynamicObject| {
+            obj.swept.intersect(&rp, 0.0, tmax).is_some() && {
                 let (local, _) = obj.local_ray(ray);
                 obj.surfaces
                     .geom
-                    .occluded(&RayPrecomp::new(local), 0.0, tmax)
+                    .occluded(&local, 0.0, tmax, u32::MAX, scratch)
             }
         };
         match &self.dynamic_tree {
-            Some(tree) => tree.any(rp, 0.0, tmax, |i| {
+            Some(tree) => tree.any(&rp, 0.0, tmax, |i| {
                 if blocks(&self.dynamic[i as usize]) {
                     0.0
                 } else {

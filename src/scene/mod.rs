@@ -5,6 +5,7 @@ pub mod loader;
 pub mod mesh;
 pub mod transform;
 
+use crate::accel::AccelKind;
 use crate::sampling::SamplerKind;
 use glam::Vec3;
 use std::path::PathBuf;
@@ -211,7 +212,7 @@ pub struct RenderSettings {
     pub threads: u32,
     pub depth: u32,
     pub branching: u32,
-    pub kdtree: bool,
+    pub accel: AccelKind,
     pub sampler: SamplerKind,
     pub seed: u64,
     pub camera: CameraDesc,

@@ -109,7 +109,7 @@ pub fn build(models: Option<&Path>, threads: usize) -> Result<String, Failure> {
         );
         drop(tree);
         let t = Instant::now();
-        let bvh = pool.install(|| turboray::accel::bvh::Bvh8::build(&prims.tris));
+        let bvh = pool.install(|| turboray::accel::bvh::Bvh8::build(&prims.tris, &[]));
         let s = t.elapsed().as_secs_f64();
         let b = bvh.stats();
         row += &format!(

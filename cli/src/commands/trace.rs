@@ -14,8 +14,8 @@ pub struct TraceArgs {
     pub occlusion: bool,
     #[arg(long, default_value_t = 1)]
     pub threads: usize,
-    /// The structure searched: the wide BVH (fastest) or the renderer's kd-tree.
-    #[arg(long, value_enum, default_value = "bvh8")]
+    /// The structure searched: the wide BVH (fastest), the thesis's kd-tree, or none.
+    #[arg(long, value_enum, default_value = "bvh")]
     pub accel: KernelAccel,
     /// Timed passes: with K > 1, one untimed warm-up pass, then K timed, the median
     /// reported (how the Embree side-by-side script times Embree).

@@ -6,7 +6,7 @@ use super::preview::PreviewImage;
 use super::toggles::Toggles;
 use std::path::PathBuf;
 use std::sync::Arc;
-use turboray::accel::KdStats;
+use turboray::accel::AccelStats;
 use turboray::render::Counters;
 use turboray::scene::SceneDesc;
 
@@ -28,7 +28,7 @@ pub struct PreviewStats {
     pub error: f64,
     pub render_s: f64,
     pub build_s: f64,
-    pub kd: KdStats,
+    pub accel: AccelStats,
     pub dynamic_pixels: u64,
     pub pixels: u64,
     pub passes: u32,

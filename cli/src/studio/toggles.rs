@@ -1,6 +1,7 @@
 //! Effect switches of the studio. They change a copy of the scene description, never the
 //! file; an effect the file does not use cannot be switched on.
 
+use turboray::accel::AccelKind;
 use turboray::render::RenderOptions;
 use turboray::scene::SceneDesc;
 
@@ -15,7 +16,7 @@ pub enum Effect {
     MotionBlur,
     MotionMask,
     FiveD,
-    KdTree,
+    Accel,
 }
 
 impl Effect {
@@ -29,7 +30,7 @@ impl Effect {
         Effect::MotionBlur,
         Effect::MotionMask,
         Effect::FiveD,
-        Effect::KdTree,
+        Effect::Accel,
     ];
 
     pub fn key(self) -> char {
@@ -43,7 +44,7 @@ impl Effect {
             Effect::MotionBlur => 'm',
             Effect::MotionMask => 'f',
             Effect::FiveD => '5',
-            Effect::KdTree => 'k',
+            Effect::Accel => 'k',
         }
     }
 
@@ -58,7 +59,7 @@ impl Effect {
             Effect::MotionBlur => "motion blur",
             Effect::MotionMask => "motion mask",
             Effect::FiveD => "5D",
-            Effect::KdTree => "kd-tree",
+            Effect::Accel => "structure",
         }
     }
 
@@ -71,15 +72,26 @@ impl Effect {
     }
 }
 
-/// Which effects the user has switched off (all on by default: the file decides).
+/// Which effects the user has switched off (all on by default: the file decides), and how
+/// many steps of bvh → kdtree → none the structure was moved from the file's choice.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Toggles {
     off: [bool; 10],
+    accel_steps: u8,
 }
 
 impl Toggles {
     pub fn toggle(&mut self, e: Effect) {
+        if e == Effect::Accel {
+            self.accel_steps = (self.accel_steps + 1) % 3;
+            return;
+        }
         self.off[e.index()] = !self.off[e.index()];
+    }
+
+    /// The structure a render with these toggles uses.
+    pub fn accel(&self, desc: &SceneDesc) -> AccelKind {
+        (0..self.accel_steps).fold(desc.render.accel, |k, _| k.next())
     }
 
     pub fn is_on(&self, e: Effect) -> bool {
@@ -98,8 +110,7 @@ impl Toggles {
             Effect::DepthOfField => r.depth_of_field.is_some(),
             Effect::MotionBlur => r.motion_blur.is_some(),
             Effect::MotionMask => r.motion_blur.as_ref().is_some_and(|m| m.fast),
-            Effect::FiveD => true,
-            Effect::KdTree => r.kdtree,
+            Effect::FiveD | Effect::Accel => true,
         }
     }
 
@@ -108,6 +119,7 @@ impl Toggles {
         // 5D is a mode, not an effect: its switch flips the file's choice.
         let five_d_on = desc.render.raytrace5d == self.is_on(Effect::FiveD);
         match (Self::available(desc, e), e) {
+            (_, Effect::Accel) => self.accel(desc).name(),
             (_, Effect::FiveD) if five_d_on => "on",
             (_, Effect::FiveD) => "off",
             (false, _) => "n/a",
@@ -144,9 +156,7 @@ impl Toggles {
         if !self.is_on(Effect::FiveD) {
             r.raytrace5d = !r.raytrace5d;
         }
-        if !self.is_on(Effect::KdTree) {
-            r.kdtree = false;
-        }
+        r.accel = self.accel(desc);
         for m in &mut d.materials {
             if !self.is_on(Effect::Glossy) {
                 m.reflection.samples = 1;

@@ -128,7 +128,7 @@ pub fn preview_loop(
                 error: stats_error,
                 render_s,
                 build_s: scene.build_s,
-                kd: scene.surfaces.geom.kd_stats(),
+                accel: scene.surfaces.geom.stats(),
                 dynamic_pixels,
                 pixels: f.pixels.len() as u64,
                 passes: pass,

@@ -1,13 +1,20 @@
-//! The binary tree: binned SAH over triangle centroids (32 bins, leaves of at most eight),
-//! the object median below depth 48, subtrees built in parallel.
+//! The binary tree: binned SAH over primitive centroids (32 bins, leaves of at most eight
+//! primitives of one kind), the object median below depth 48, subtrees built in parallel.
 
 use super::collapse::Plan;
 use super::layout::{Node, Packet};
 use super::{Avx2, Bvh8, BvhStats, LANES};
-use crate::geometry::{Aabb, TriVerts};
+use crate::geometry::{Aabb, SphereGeom, TriVerts};
 use glam::Vec3;
 
 const BINS: usize = 32;
+
+/// What the leaves are made of: the primitives and their order in the leaves.
+pub(super) struct Prims<'a> {
+    pub(super) tris: &'a [TriVerts],
+    pub(super) spheres: &'a [SphereGeom],
+    pub(super) refs: &'a [u32],
+}
 /// Subtrees at least this large are built on two threads.
 const PARALLEL_MIN: usize = 4096;
 /// Below this binary depth splits follow the SAH; deeper ones take the object median, so
@@ -22,6 +29,8 @@ pub(super) enum BuildNode {
 struct Builder<'a> {
     bounds: &'a [Aabb],
     centroids: &'a [Vec3],
+    /// Primitives below this index are triangles, the others spheres.
+    ntris: u32,
 }
 
 impl Builder<'_> {
@@ -39,11 +48,19 @@ impl Builder<'_> {
     fn build(&self, refs: &mut [u32], offset: usize, depth: usize) -> (BuildNode, Aabb) {
         let (bounds, cbounds) = self.bounds_of(refs);
         if refs.len() <= LANES {
-            let leaf = BuildNode::Leaf {
-                start: offset,
-                len: refs.len(),
-            };
-            return (leaf, bounds);
+            // A leaf holds one kind: triangles first, then spheres, as their own leaves.
+            let ntris = partition_in_place(refs, |r| r < self.ntris);
+            if ntris == 0 || ntris == refs.len() {
+                let leaf = BuildNode::Leaf {
+                    start: offset,
+                    len: refs.len(),
+                };
+                return (leaf, bounds);
+            }
+            let (t, s) = refs.split_at_mut(ntris);
+            let l = self.build(t, offset, depth + 1);
+            let r = self.build(s, offset + ntris, depth + 1);
+            return (BuildNode::Inner(Box::new([l, r])), bounds);
         }
         let nl = if depth < SAH_DEPTH {
             self.sah_partition(refs, &cbounds)
@@ -155,9 +172,10 @@ fn partition_in_place(refs: &mut [u32], left: impl Fn(u32) -> bool) -> usize {
 }
 
 impl Bvh8 {
-    /// Builds over every triangle that can be hit (degenerate and non-finite ones are left
-    /// out, as the kd-tree does). Triangle i keeps index i in the hits.
-    pub fn build(tris: &[TriVerts]) -> Bvh8 {
+    /// Builds over every triangle and sphere that can be hit (degenerate and non-finite
+    /// ones are left out, as the kd-tree does). Triangle i keeps index i in the hits,
+    /// sphere j index `tris.len() + j`.
+    pub fn build(tris: &[TriVerts], spheres: &[SphereGeom]) -> Bvh8 {
         let bounds: Vec<Aabb> = tris
             .iter()
             .map(|t| {
@@ -167,9 +185,10 @@ impl Bvh8 {
                     t.bounds()
                 }
             })
+            .chain(spheres.iter().map(|s| s.bounds()))
             .collect();
         let centroids: Vec<Vec3> = bounds.iter().map(|b| (b.min + b.max) * 0.5).collect();
-        let mut refs: Vec<u32> = (0..tris.len() as u32)
+        let mut refs: Vec<u32> = (0..bounds.len() as u32)
             .filter(|&i| {
                 let b = &bounds[i as usize];
                 !b.is_empty() && b.min.is_finite() && b.max.is_finite()
@@ -178,11 +197,13 @@ impl Bvh8 {
         let builder = Builder {
             bounds: &bounds,
             centroids: &centroids,
+            ntris: tris.len() as u32,
         };
         let (root, root_bounds) = builder.build(&mut refs, 0, 0);
         let mut bvh = Bvh8 {
             nodes: Vec::new(),
             packets: Vec::new(),
+            sphere_leaves: Vec::new(),
             stats: BvhStats {
                 prims: refs.len(),
                 ..BvhStats::default()
@@ -190,21 +211,43 @@ impl Bvh8 {
             simd: Avx2::detect(),
         };
         let plan = Plan::new(&root, root_bounds);
+        let prims = Prims {
+            tris,
+            spheres,
+            refs: &refs,
+        };
+        let mut spheres_out = Vec::new();
         match &root {
             BuildNode::Leaf { len: 0, .. } => {
-                bvh.emit_lanes(&[], tris, &refs, 1);
+                bvh.emit_lanes(&[], &prims, &mut spheres_out, 1);
             }
             BuildNode::Leaf { .. } => {
-                bvh.emit_lanes(&[&plan], tris, &refs, 1);
+                bvh.emit_lanes(&[&plan], &prims, &mut spheres_out, 1);
             }
             BuildNode::Inner(_) => {
-                bvh.emit(&plan, tris, &refs, 1);
+                bvh.emit(&plan, &prims, &mut spheres_out, 1);
             }
         }
+        // Sphere leaves were numbered from 0 while the triangle packets were still being
+        // written; they come after the packets in the leaf index space.
+        let base = bvh.packets.len() as u32;
+        for n in &mut bvh.nodes {
+            for c in &mut n.child {
+                if *c != super::NO_CHILD && *c & super::SPHERE_LEAF != 0 {
+                    *c = super::LEAF | (base + (*c & !(super::LEAF | super::SPHERE_LEAF)));
+                }
+            }
+        }
+        bvh.sphere_leaves = spheres_out;
         bvh.stats.nodes = bvh.nodes.len();
-        bvh.stats.leaves = bvh.packets.len();
+        bvh.stats.leaves = bvh.packets.len() + bvh.sphere_leaves.len();
         bvh.stats.bytes = bvh.nodes.len() * std::mem::size_of::<Node>()
-            + bvh.packets.len() * std::mem::size_of::<Packet>();
+            + bvh.packets.len() * std::mem::size_of::<Packet>()
+            + bvh
+                .sphere_leaves
+                .iter()
+                .map(|l| l.spheres.len() * 20)
+                .sum::<usize>();
         bvh
     }
 }

@@ -1,10 +1,10 @@
 //! The binary tree laid out in wide nodes: which binary nodes become lanes of which wide
 //! node, chosen by dynamic programming on the SAH cost, then written depth first.
 
-use super::build::BuildNode;
-use super::layout::{Packet, EMPTY_NODE};
-use super::{Bvh8, LANES, LEAF, WIDTH};
-use crate::geometry::{Aabb, TriVerts};
+use super::build::{BuildNode, Prims};
+use super::layout::{Packet, SphereLeaf, EMPTY_NODE};
+use super::{Bvh8, LANES, LEAF, SPHERE_LEAF, WIDTH};
+use crate::geometry::Aabb;
 
 /// Relative costs of testing a wide node and a leaf packet, for the collapse.
 const NODE_COST: f32 = 1.0;
@@ -98,36 +98,55 @@ impl Bvh8 {
     pub(super) fn emit(
         &mut self,
         plan: &Plan,
-        tris: &[TriVerts],
-        refs: &[u32],
+        prims: &Prims,
+        spheres: &mut Vec<SphereLeaf>,
         depth: usize,
     ) -> u32 {
         let mut lanes = Vec::with_capacity(WIDTH);
         plan.own_lanes(&mut lanes);
-        self.emit_lanes(&lanes, tris, refs, depth)
+        self.emit_lanes(&lanes, prims, spheres, depth)
     }
 
     pub(super) fn emit_lanes(
         &mut self,
         lanes: &[&Plan],
-        tris: &[TriVerts],
-        refs: &[u32],
+        prims: &Prims,
+        spheres: &mut Vec<SphereLeaf>,
         depth: usize,
     ) -> u32 {
         let me = self.nodes.len();
         self.nodes.push(EMPTY_NODE);
-        self.fill(me, lanes, tris, refs, depth);
+        self.fill(me, lanes, prims, spheres, depth);
         me as u32
     }
 
     /// Fills node `me`: first the packets of all its leaf lanes and the slots of all its
     /// inner lanes, each group contiguous (siblings a ray crosses together share cache
     /// lines and prefetch streams), then the inner lanes' subtrees.
-    fn fill(&mut self, me: usize, lanes: &[&Plan], tris: &[TriVerts], refs: &[u32], depth: usize) {
+    fn fill(
+        &mut self,
+        me: usize,
+        lanes: &[&Plan],
+        prims: &Prims,
+        spheres: &mut Vec<SphereLeaf>,
+        depth: usize,
+    ) {
+        let (tris, refs) = (prims.tris, prims.refs);
+        let ntris = tris.len() as u32;
         self.stats.max_depth = self.stats.max_depth.max(depth);
         let mut inner = Vec::new();
         for (lane, plan) in lanes.iter().enumerate() {
             let child = match plan.node {
+                // A leaf holds one kind (the builder saw to it): spheres are numbered apart
+                // and renumbered after the triangle packets once all are written.
+                BuildNode::Leaf { start, len } if *len > 0 && refs[*start] >= ntris => {
+                    let leaf = refs[*start..start + len]
+                        .iter()
+                        .map(|&p| (p, prims.spheres[(p - ntris) as usize]))
+                        .collect();
+                    spheres.push(SphereLeaf { spheres: leaf });
+                    LEAF | SPHERE_LEAF | (spheres.len() as u32 - 1)
+                }
                 BuildNode::Leaf { start, len } => {
                     // Unused lanes hold NaN vertices, which every lane test rejects, so a
                     // leaf test needs no lane mask (reading `prim` for one was a cache miss).
@@ -163,7 +182,7 @@ impl Bvh8 {
         for (slot, plan) in inner {
             let mut sub = Vec::with_capacity(WIDTH);
             plan.own_lanes(&mut sub);
-            self.fill(slot, &sub, tris, refs, depth + 1);
+            self.fill(slot, &sub, prims, spheres, depth + 1);
         }
     }
 }

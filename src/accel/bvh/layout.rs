@@ -1,7 +1,7 @@
 //! The wide node and leaf packet layouts the traversal reads.
 
 use super::{LANES, NO_CHILD, WIDTH};
-use crate::geometry::TriVerts;
+use crate::geometry::{SphereGeom, TriVerts};
 use glam::Vec3;
 
 /// Eight child boxes in lanes: `planes[axis][lane]` the low bounds, `planes[3 + axis]` the
@@ -49,4 +49,11 @@ impl Packet {
         }
         m
     }
+}
+
+/// Up to eight spheres of a leaf, tested one by one with the exact f64 sphere test (few
+/// scenes have many; each is a single test, where a triangle packet saves eight).
+#[derive(Clone, Debug, PartialEq)]
+pub(super) struct SphereLeaf {
+    pub(super) spheres: Vec<(u32, SphereGeom)>,
 }

@@ -1,10 +1,11 @@
-//! A wide bounding-volume hierarchy over triangles: a binned-SAH binary tree collapsed to
-//! eight children per node (Wald, Benthin, Boulos 2008; Embree's layout). With AVX2 a node's
-//! eight boxes are tested in one pass and a leaf's eight triangles run the kd-tree's
-//! watertight test together, with its operations in its order (no fused multiply-adds), so
-//! every value is bit-identical; lanes where that test takes its f64 fallback (an edge
-//! function exactly 0) are left to the scalar test. Hits (t, prim, barycentrics) therefore
-//! equal brute force exactly.
+//! A wide bounding-volume hierarchy over triangles and spheres: a binned-SAH binary tree
+//! collapsed to eight children per node (Wald, Benthin, Boulos 2008; Embree's layout). With
+//! AVX2 a node's eight boxes are tested in one pass and a leaf's eight triangles run the
+//! kd-tree's watertight test together, with its operations in its order (no fused
+//! multiply-adds), so every value is bit-identical; lanes where that test takes its f64
+//! fallback (an edge function exactly 0) are left to the scalar test. Spheres sit in their
+//! own leaves and take the exact sphere test one by one. Hits (t, prim, barycentrics)
+//! therefore equal brute force exactly.
 //!
 //! `build` makes the binary tree, `collapse` lays it out in wide nodes, `traverse` walks
 //! them with a [`traverse::Kernel`] of node and leaf tests: `portable` (plain lanes) or
@@ -20,7 +21,7 @@ mod traverse;
 
 use super::prims::Hit;
 use crate::geometry::Ray;
-use layout::{Node, Packet};
+use layout::{Node, Packet, SphereLeaf};
 use portable::Portable;
 use traverse::{AnyHit, Closest, Walk};
 
@@ -35,6 +36,8 @@ pub enum Avx2 {}
 const WIDTH: usize = 8;
 const LANES: usize = 8;
 const LEAF: u32 = 1 << 31;
+/// Marks a sphere leaf while the hierarchy is being written (see `build`).
+const SPHERE_LEAF: u32 = 1 << 30;
 const NO_CHILD: u32 = u32::MAX;
 
 /// Size figures of a built hierarchy.
@@ -55,6 +58,8 @@ pub struct BvhStack(Vec<(u32, f32)>);
 pub struct Bvh8 {
     nodes: Vec<Node>,
     packets: Vec<Packet>,
+    /// Leaf index `packets.len() + k` is sphere leaf k.
+    sphere_leaves: Vec<SphereLeaf>,
     stats: BvhStats,
     /// Present when AVX2 was found on this CPU when the hierarchy was built.
     simd: Option<Avx2>,
@@ -266,10 +271,10 @@ mod tests {
     fn empty_and_tiny_inputs() {
         let mut s = BvhStack::default();
         let r = Ray::new(Vec3::new(0.2, 0.2, 1.0), -Vec3::Z, 0.0);
-        let empty = Bvh8::build(&[]);
+        let empty = Bvh8::build(&[], &[]);
         assert!(empty.closest(&r, 0.0, f32::INFINITY, &mut s).is_none());
         assert!(!empty.occluded(&r, 0.0, f32::INFINITY, u32::MAX, &mut s));
-        let one = Bvh8::build(&grid(1)[..1]);
+        let one = Bvh8::build(&grid(1)[..1], &[]);
         let h = one.closest(&r, 0.0, f32::INFINITY, &mut s).unwrap();
         assert_eq!((h.t, h.prim), (1.0, 0));
         assert!(one.occluded(&r, 0.0, f32::INFINITY, u32::MAX, &mut s));
@@ -280,7 +285,7 @@ mod tests {
     #[test]
     fn wide_nodes_fill_up_and_every_triangle_is_reachable() {
         let tris = grid(40);
-        let bvh = Bvh8::build(&tris);
+        let bvh = Bvh8::build(&tris, &[]);
         let st = bvh.stats();
         assert_eq!(st.prims, tris.len());
         assert!(st.leaves >= tris.len() / LANES);
@@ -301,7 +306,7 @@ mod tests {
     #[test]
     fn coincident_triangles_build_shallow() {
         let t = TriVerts([Vec3::ZERO, Vec3::X, Vec3::Y]);
-        let bvh = Bvh8::build(&vec![t; 1000]);
+        let bvh = Bvh8::build(&vec![t; 1000], &[]);
         assert!(bvh.stats().max_depth <= 12, "{:?}", bvh.stats());
         let mut s = BvhStack::default();
         let r = Ray::new(Vec3::new(0.2, 0.2, 1.0), -Vec3::Z, 0.0);

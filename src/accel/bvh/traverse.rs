@@ -2,7 +2,7 @@
 //! nearest child first for closest hit, farthest first for any hit, the stack kept by the
 //! caller, the watertight leaf constants built at a ray's first leaf.
 
-use super::layout::{Node, Packet};
+use super::layout::{Node, Packet, SphereLeaf};
 use super::{Bvh8, BvhStack, Hit, LANES, LEAF, NO_CHILD, WIDTH};
 use crate::geometry::robust::{far_inflation, next_float_up};
 use crate::geometry::{Ray, RayPrecomp};
@@ -185,6 +185,12 @@ pub(super) struct LeafOut {
 }
 
 impl Bvh8 {
+    /// The sphere leaf a child index names (leaves past the triangle packets).
+    #[inline(always)]
+    fn sphere_leaf(&self, child: u32) -> &SphereLeaf {
+        &self.sphere_leaves[(child & !LEAF) as usize - self.packets.len()]
+    }
+
     /// Each level of the path down holds at most seven waiting children, and a node with
     /// eight hit children has all eight on the stack for a moment.
     fn stack_capacity(&self) -> usize {
@@ -229,8 +235,7 @@ impl Bvh8 {
                     cur = next_child(self, node, mask, &tn, &mut stack);
                     continue;
                 }
-            } else {
-                let p = &self.packets[(cur & !LEAF) as usize];
+            } else if let Some(p) = self.packets.get((cur & !LEAF) as usize) {
                 let LeafState { rp, ray: lr, out } =
                     leaf_ray.get_or_insert_with(|| LeafState::new(k, ray, k.inv(&kr)));
                 let (mut hit, scalar) = k.leaf(p, lr, tmin, limit, out);
@@ -257,6 +262,20 @@ impl Bvh8 {
                                 t: h.t,
                                 prim,
                                 b: h.b,
+                            };
+                            limit = next_float_up(best.t);
+                            box_limit = limit * scale;
+                        }
+                    }
+                }
+            } else {
+                for &(prim, s) in &self.sphere_leaf(cur).spheres {
+                    if let Some(t) = s.intersect(ray.o, ray.d, tmin, limit) {
+                        if t < best.t || (t == best.t && prim < best.prim) {
+                            best = Hit {
+                                t,
+                                prim,
+                                b: [0.0; 3],
                             };
                             limit = next_float_up(best.t);
                             box_limit = limit * scale;
@@ -309,8 +328,7 @@ impl Bvh8 {
                     cur = next_child(self, node, mask, &key, &mut stack);
                     continue;
                 }
-            } else {
-                let p = &self.packets[(cur & !LEAF) as usize];
+            } else if let Some(p) = self.packets.get((cur & !LEAF) as usize) {
                 let LeafState { rp, ray: lr, out } =
                     leaf_ray.get_or_insert_with(|| LeafState::new(k, ray, k.inv(&kr)));
                 let (mut hit, scalar) = k.leaf(p, lr, tmin, tmax, out);
@@ -327,6 +345,12 @@ impl Bvh8 {
                     cand &= cand - 1;
                     let r = rp.get_or_insert_with(|| scalar_constants(ray));
                     if p.prim[l] != skip && p.tri(l).intersect(r, tmin, tmax).is_some() {
+                        return true;
+                    }
+                }
+            } else {
+                for &(prim, s) in &self.sphere_leaf(cur).spheres {
+                    if prim != skip && s.intersect(ray.o, ray.d, tmin, tmax).is_some() {
                         return true;
                     }
                 }

@@ -581,6 +581,7 @@ pub static SOFT_SHADOWS: ElementSpec = ElementSpec {
     )
 };
 pub static SAMPLERS: [&str; 3] = ["random", "stratified", "sobol"];
+pub static ACCELS: [&str; 3] = ["bvh", "kdtree", "none"];
 
 pub static RENDER: ElementSpec = element(
     "Render",
@@ -646,10 +647,16 @@ pub static RENDER: ElementSpec = element(
             "depth up to which distributed lobes branch",
         ),
         attr(
+            "accel",
+            Kind::Choice(&ACCELS),
+            AttrDefault::Word("bvh"),
+            "the structure that answers ray queries (every choice gives the same image)",
+        ),
+        attr(
             "kdtree",
             Kind::Flag,
-            AttrDefault::Flag(true),
-            "0: test every object",
+            AttrDefault::Optional,
+            "the thesis's switch: 1 the default accel, 0 accel=\"none\" (not with accel)",
         ),
         attr(
             "sampler",

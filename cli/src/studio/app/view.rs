@@ -115,9 +115,10 @@ impl App {
             Line::from(format!(" {mrays:.1} Mrays/s · {:.2} s", st.render_s)),
             Line::from(format!(" {:.0} spp · err {:.4}", st.spp, st.error)),
             Line::from(format!(
-                " mask {:.1}% · kd {} · {:.0} ms",
+                " mask {:.1}% · {} {} · {:.0} ms",
                 pct(st.dynamic_pixels, st.pixels),
-                st.kd.nodes,
+                st.accel.kind.name(),
+                st.accel.nodes,
                 st.build_s * 1e3
             )),
         ]
@@ -133,7 +134,8 @@ impl App {
                 let style = match st {
                     "on" => Style::default().fg(Color::Green),
                     "off" => Style::default().fg(Color::Red),
-                    _ => Style::default().fg(Color::DarkGray),
+                    "n/a" => Style::default().fg(Color::DarkGray),
+                    _ => Style::default().fg(Color::Cyan),
                 };
                 lines.push(Line::from(vec![
                     Span::raw(format!(" {} {:<15}", e.key(), e.name())),
@@ -183,7 +185,14 @@ impl App {
         );
         let mut lines: Vec<Line> = Effect::ALL
             .iter()
-            .map(|e| Line::from(format!(" {}  toggle {}", e.key(), e.name())))
+            .map(|e| {
+                let verb = if *e == Effect::Accel {
+                    "cycle"
+                } else {
+                    "toggle"
+                };
+                Line::from(format!(" {}  {verb} {}", e.key(), e.name()))
+            })
             .collect();
         lines.extend([
             Line::from(" Enter  queue a full render"),

@@ -1,0 +1,338 @@
+//! One interface for every query a render makes of a set of primitives: closest hit and
+//! any hit, one ray or a stream of them, answered by the structure the scene chose (the
+//! wide BVH, the thesis's kd-tree, or testing every primitive). Every structure returns
+//! exactly what testing every primitive returns, so the choice changes speed, never an
+//! image.
+
+use super::bvh::{Bvh8, BvhStack};
+use super::kdtree::{KdTree, PrimBounds};
+use super::prims::{Hit, PrimSet};
+use crate::geometry::{Ray, RayPrecomp};
+use glam::Vec3;
+
+/// The structure that answers ray queries (the `Render` element's `accel`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum AccelKind {
+    /// The wide BVH with SIMD node and leaf tests.
+    #[default]
+    Bvh,
+    /// The thesis's SAH kd-tree.
+    KdTree,
+    /// Every primitive tested (slow; for checking).
+    None,
+}
+
+impl AccelKind {
+    pub const ALL: [AccelKind; 3] = [AccelKind::Bvh, AccelKind::KdTree, AccelKind::None];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            AccelKind::Bvh => "bvh",
+            AccelKind::KdTree => "kdtree",
+            AccelKind::None => "none",
+        }
+    }
+
+    pub fn from_name(s: &str) -> Option<AccelKind> {
+        AccelKind::ALL.into_iter().find(|k| k.name() == s)
+    }
+
+    /// The next choice of the studio's `k` key: bvh → kdtree → none → bvh.
+    pub fn next(self) -> AccelKind {
+        match self {
+            AccelKind::Bvh => AccelKind::KdTree,
+            AccelKind::KdTree => AccelKind::None,
+            AccelKind::None => AccelKind::Bvh,
+        }
+    }
+}
+
+enum Index {
+    Bvh(Bvh8),
+    KdTree(KdTree),
+    None,
+}
+
+/// Size and shape of a built structure, for `--stats` and the studio.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct AccelStats {
+    pub kind: AccelKind,
+    pub nodes: usize,
+    pub leaves: usize,
+    pub max_depth: usize,
+    pub prims: usize,
+    /// Primitive references in leaves (a kd-tree repeats primitives that straddle splits).
+    pub refs: usize,
+    pub bytes: usize,
+}
+
+/// What a worker keeps between queries so that none allocates.
+#[derive(Default)]
+pub struct QueryScratch {
+    bvh: BvhStack,
+}
+
+/// Primitives with the structure that searches them.
+pub struct Geometry {
+    pub prims: PrimSet,
+    index: Index,
+    /// Bounding spheres (centre, radius) of every primitive, kept for small scenes only
+    /// (see [`Geometry::occluders_in_cone`]).
+    bounding_spheres: Option<Vec<(Vec3, f32)>>,
+}
+
+impl std::fmt::Debug for Geometry {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "Geometry({:?}, {} prims)", self.kind(), self.prims.len())
+    }
+}
+
+/// Scenes up to this many primitives answer the shadow rays to a light from a list of the
+/// primitives that can block any of them (built once per shading point and light), instead
+/// of the kd-tree: with a handful of objects, setting up each traversal costs more than
+/// testing the few candidates (usually none).
+pub const MAX_PRIMS_FOR_OCCLUDER_LISTS: usize = 64;
+
+impl Geometry {
+    pub fn new(prims: PrimSet, kind: AccelKind) -> Geometry {
+        let index = match kind {
+            AccelKind::Bvh => Index::Bvh(Bvh8::build(&prims.tris, &prims.spheres)),
+            AccelKind::KdTree => Index::KdTree(KdTree::build(&prims)),
+            AccelKind::None => Index::None,
+        };
+        let bounding_spheres =
+            (kind != AccelKind::None && prims.len() <= MAX_PRIMS_FOR_OCCLUDER_LISTS).then(|| {
+                (0..prims.len())
+                    .map(|i| {
+                        let b = prims.prim_bounds(i);
+                        if b.is_empty() || !b.min.is_finite() || !b.max.is_finite() {
+                            // Never hit (the structures leave it out too): a sphere no cone meets.
+                            (Vec3::ZERO, f32::NEG_INFINITY)
+                        } else {
+                            let c = (b.min + b.max) * 0.5;
+                            (c, (b.max - b.min).length() * 0.5)
+                        }
+                    })
+                    .collect()
+            });
+        Geometry {
+            prims,
+            index,
+            bounding_spheres,
+        }
+    }
+
+    pub fn kind(&self) -> AccelKind {
+        match self.index {
+            Index::Bvh(_) => AccelKind::Bvh,
+            Index::KdTree(_) => AccelKind::KdTree,
+            Index::None => AccelKind::None,
+        }
+    }
+
+    pub fn stats(&self) -> AccelStats {
+        let prims = self.prims.len();
+        match &self.index {
+            Index::Bvh(b) => {
+                let s = b.stats();
+                AccelStats {
+                    kind: AccelKind::Bvh,
+                    nodes: s.nodes,
+                    leaves: s.leaves,
+                    max_depth: s.max_depth,
+                    prims: s.prims,
+                    refs: s.prims,
+                    bytes: s.bytes,
+                }
+            }
+            Index::KdTree(t) => {
+                let s = t.stats();
+                AccelStats {
+                    kind: AccelKind::KdTree,
+                    nodes: s.nodes,
+                    leaves: s.leaves,
+                    max_depth: s.max_depth,
+                    prims: s.prims,
+                    refs: s.refs,
+                    bytes: s.bytes,
+                }
+            }
+            Index::None => AccelStats {
+                kind: AccelKind::None,
+                prims,
+                refs: prims,
+                ..AccelStats::default()
+            },
+        }
+    }
+
+    /// Closest hit with t in `[tmin, tmax)`; equal t goes to the lower primitive index.
+    #[inline]
+    pub fn closest(&self, ray: &Ray, tmin: f32, tmax: f32, s: &mut QueryScratch) -> Option<Hit> {
+        match &self.index {
+            Index::Bvh(b) => b.closest(ray, tmin, tmax, &mut s.bvh),
+            Index::KdTree(tree) => {
+                let r = RayPrecomp::new(*ray);
+                let mut best = Hit { t: tmax, ..NO_HIT };
+                tree.closest(&r, tmin, tmax, |p| {
+                    self.prims.test_closest(p, &r, tmin, &mut best);
+                    best.t
+                });
+                (best.prim != u32::MAX && best.t < tmax).then_some(best)
+            }
+            Index::None => {
+                let r = RayPrecomp::new(*ray);
+                let mut best = Hit { t: tmax, ..NO_HIT };
+                for p in 0..self.prims.len() as u32 {
+                    self.prims.test_closest(p, &r, tmin, &mut best);
+                }
+                (best.prim != u32::MAX && best.t < tmax).then_some(best)
+            }
+        }
+    }
+
+    /// True when a primitive other than `skip` is hit with t in `[tmin, tmax)`. (The planar
+    /// triangle a ray leaves from cannot block it: its origin is offset off the plane, to
+    /// the side it travels to; skipping it saves a test per leaf it spans.)
+    #[inline]
+    pub fn occluded(
+        &self,
+        ray: &Ray,
+        tmin: f32,
+        tmax: f32,
+        skip: u32,
+        s: &mut QueryScratch,
+    ) -> bool {
+        match &self.index {
+            Index::Bvh(b) => b.occluded(ray, tmin, tmax, skip, &mut s.bvh),
+            Index::KdTree(tree) => {
+                let r = RayPrecomp::new(*ray);
+                tree.any(&r, tmin, tmax, |p| {
+                    if p != skip && self.prims.blocks(p, &r, tmin, tmax) {
+                        tmin
+                    } else {
+                        f32::INFINITY
+                    }
+                })
+            }
+            Index::None => {
+                let r = RayPrecomp::new(*ray);
+                (0..self.prims.len() as u32)
+                    .any(|p| p != skip && self.prims.blocks(p, &r, tmin, tmax))
+            }
+        }
+    }
+
+    /// `closest` for each of `n` queries in order: `query(i)` gives ray i with its
+    /// interval, or `None` (a miss), and `out(i, hit)` takes the answer. With the BVH the
+    /// loop runs inside its SIMD code.
+    pub fn closest_each<'q>(
+        &self,
+        n: usize,
+        query: impl Fn(usize) -> Option<(&'q Ray, f32, f32)>,
+        mut out: impl FnMut(usize, Option<Hit>),
+        s: &mut QueryScratch,
+    ) {
+        if let Index::Bvh(b) = &self.index {
+            return b.closest_each(n, query, out, &mut s.bvh);
+        }
+        for i in 0..n {
+            let hit = query(i).and_then(|(r, t0, t1)| self.closest(r, t0, t1, s));
+            out(i, hit);
+        }
+    }
+
+    /// `occluded` (skipping no primitive) for each of `n` queries, as `closest_each`.
+    pub fn occluded_each<'q>(
+        &self,
+        n: usize,
+        query: impl Fn(usize) -> Option<(&'q Ray, f32, f32)>,
+        mut out: impl FnMut(usize, bool),
+        s: &mut QueryScratch,
+    ) {
+        if let Index::Bvh(b) = &self.index {
+            return b.occluded_each(n, query, out, &mut s.bvh);
+        }
+        for i in 0..n {
+            let blocked = query(i).is_some_and(|(r, t0, t1)| self.occluded(r, t0, t1, u32::MAX, s));
+            out(i, blocked);
+        }
+    }
+
+    /// Collects into `out` every primitive (but `skip`) that can block a segment from
+    /// `apex` to any point of the ball (`centre`, `radius`): the ones whose bounding
+    /// spheres meet the ball's tangent cone from `apex`, truncated beyond the ball.
+    /// Returns false (and `out` is meaningless) when the scene is not small, or the apex
+    /// is at or inside the ball; then shadow rays go through the tree as usual. The test
+    /// is conservative (inflated by far more than its rounding error), so testing only
+    /// `out` gives exactly the tree's answer for every such segment.
+    pub fn occluders_in_cone(
+        &self,
+        apex: Vec3,
+        centre: Vec3,
+        radius: f32,
+        skip: u32,
+        out: &mut Vec<u32>,
+    ) -> bool {
+        out.clear();
+        let Some(spheres) = &self.bounding_spheres else {
+            return false;
+        };
+        let to = centre - apex;
+        let dist = to.length();
+        let radius = radius * (1.0 + 1e-4);
+        if !(dist > radius * 1.01) || !dist.is_finite() {
+            return false;
+        }
+        let axis = to / dist;
+        let sin = radius / dist;
+        let cos2 = (1.0 - sin * sin).max(0.0);
+        let reach = dist + radius;
+        for (i, &(c, r)) in spheres.iter().enumerate() {
+            if i as u32 == skip || r == f32::NEG_INFINITY {
+                continue;
+            }
+            let v = c - apex;
+            // Slack for rounding, from the L1 norm (≥ the length, and needs no root).
+            let r = r + 1e-4 * (v.abs().element_sum() + r) + 1e-30;
+            let t = v.dot(axis);
+            if t > reach + r {
+                continue;
+            }
+            let len2 = v.length_squared();
+            if len2 > r * r {
+                // perp·cos − t·sin, with perp the centre's distance from the axis, is its
+                // distance from the cone's surface line (a lower bound of its distance from
+                // the cone behind the apex too). It exceeds r when r + t·sin < 0, or else
+                // when perp²·cos² > (r + t·sin)², compared without roots.
+                let rhs = r + t * sin;
+                let perp2 = (len2 - t * t).max(0.0);
+                if rhs < 0.0 || perp2 * cos2 > rhs * rhs {
+                    continue;
+                }
+            }
+            out.push(i as u32);
+        }
+        true
+    }
+
+    /// True when one of `candidates` blocks the ray for t in `[tmin, tmax)`.
+    #[inline]
+    pub fn occluded_by_any_of(
+        &self,
+        r: &RayPrecomp,
+        tmin: f32,
+        tmax: f32,
+        candidates: &[u32],
+    ) -> bool {
+        candidates
+            .iter()
+            .any(|&p| self.prims.blocks(p, r, tmin, tmax))
+    }
+}
+
+const NO_HIT: Hit = Hit {
+    t: f32::INFINITY,
+    prim: u32::MAX,
+    b: [0.0; 3],
+};
