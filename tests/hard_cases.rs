@@ -6,7 +6,7 @@ use glam::Vec3;
 use std::path::Path;
 use turboray::accel::{AccelKind, Geometry, PrimSet, QueryScratch};
 use turboray::geometry::{Ray, TriVerts};
-use turboray::render::{render, RenderJob, RenderOptions, RenderScene};
+use turboray::render::{RenderJob, RenderOptions, Renderer};
 
 fn tri_xml(t: &TriVerts, mat: &str) -> String {
     let v = |p: Vec3| format!(r#"<Vertex x="{}" y="{}" z="{}"/>"#, p.x, p.y, p.z);
@@ -387,9 +387,19 @@ fn shading_normals_facing_away_give_no_black_or_nan() {
     }
 }
 
+/// Every bundled scene (at 48×36, two samples per effect) renders to the same film and the
+/// same counters with every structure on 1, 2 and 3 threads, with no NaN anywhere.
 #[test]
-fn no_nan_reaches_the_film_in_any_bundled_scene() {
+fn bundled_scenes_are_bit_identical_across_structures_and_threads_and_never_nan() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
+    let mut renderers: Vec<Renderer> = [1, 2, 3]
+        .into_iter()
+        .map(|t| Renderer::new(t).unwrap())
+        .collect();
+    let options = RenderOptions {
+        sample_cap: Some(2),
+        ..RenderOptions::default()
+    };
     let mut n = 0;
     for e in std::fs::read_dir(&dir).unwrap() {
         let p = e.unwrap().path();
@@ -397,29 +407,34 @@ fn no_nan_reaches_the_film_in_any_bundled_scene() {
             continue;
         }
         let mut desc = turboray::format::load(&p).unwrap();
-        desc.render.width = 64;
-        desc.render.height = 48;
-        let scene = RenderScene::build(
-            &desc,
-            &RenderOptions {
-                sample_cap: Some(2),
-                ..RenderOptions::default()
-            },
-        );
-        let out = render(
-            &scene,
-            &RenderJob {
-                threads: 2,
-                ..RenderJob::default()
-            },
-        )
-        .unwrap();
-        assert_eq!(out.counters.invalid, 0, "{}", p.display());
-        assert!(
-            out.film.pixels.iter().all(|px| px.mean.is_finite()),
-            "{}",
-            p.display()
-        );
+        desc.render.width = 48;
+        desc.render.height = 36;
+        let mut first = None;
+        for accel in AccelKind::ALL {
+            desc.render.accel = accel;
+            for r in &mut renderers {
+                r.set_scene(&desc, &options);
+                let out = r.render(&RenderJob::default()).unwrap();
+                let what = format!(
+                    "{} with {} on {} threads",
+                    p.display(),
+                    accel.name(),
+                    r.threads()
+                );
+                assert_eq!(out.counters.invalid, 0, "{what}");
+                assert!(
+                    out.film.pixels.iter().all(|px| px.mean.is_finite()),
+                    "{what}"
+                );
+                match &first {
+                    None => first = Some((out.film, out.counters)),
+                    Some((film, counters)) => {
+                        assert!(film == &out.film, "{what}: another image");
+                        assert_eq!(counters, &out.counters, "{what}");
+                    }
+                }
+            }
+        }
         n += 1;
     }
     // Every bundled scene, and no fewer: a scene that stopped loading would not be skipped.

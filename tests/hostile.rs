@@ -108,7 +108,9 @@ fn broken_obj_files_are_refused() {
             Ok(d) => {
                 let (_, out) = {
                     let scene = turboray::render::RenderScene::build(&d, &Default::default());
-                    let out = turboray::render::render(&scene, &Default::default()).unwrap();
+                    let out = turboray::render::Renderer::new(0)
+                        .and_then(|r| r.render_scene(&scene, &Default::default()))
+                        .unwrap();
                     (scene, out)
                 };
                 assert!(

@@ -258,14 +258,14 @@ fn no_nan_reaches_the_film() {
 fn a_pixel_stride_renders_exactly_those_pixels_of_the_full_image() {
     let text = effects_scene().replace("SAMPLER", r#"sampler="sobol""#);
     let desc = parse(&text);
-    let scene = turboray::render::RenderScene::build(&desc, &Default::default());
+    let mut r = turboray::render::Renderer::new(2).unwrap();
+    r.set_scene(&desc, &Default::default());
     let job = |stride| turboray::render::RenderJob {
-        threads: 2,
         pixel_stride: stride,
         ..Default::default()
     };
-    let full = turboray::render::render(&scene, &job(1)).unwrap();
-    let part = turboray::render::render(&scene, &job(5)).unwrap();
+    let full = r.render(&job(1)).unwrap();
+    let part = r.render(&job(5)).unwrap();
     for y in 0..full.film.height {
         for x in 0..full.film.width {
             let (f, p) = (
@@ -321,8 +321,72 @@ fn a_tree_over_moving_objects_gives_the_same_image_as_testing_each() {
     );
     let desc = parse(&text.replace("KD", ""));
     let (scene, a) = render_desc(&desc, 2);
-    assert!(scene.dynamic.len() == 12 && scene.dynamic_tree.is_some());
+    assert!(scene.world.dynamic.len() == 12 && scene.world.dynamic_tree.is_some());
     let b = render_text(&text.replace("KD", r#"kdtree="0""#), 2);
     assert_eq!(a.film, b.film);
     assert_eq!(a.counters, b.counters);
+}
+
+/// The renderer keeps its pool and its geometry across scenes that differ only in shading
+/// (materials, effects, sample caps, where shapes are written in the file), rebuilds the
+/// geometry when a shape, the structure or the shutter changes, and renders a reused
+/// geometry exactly as a fresh one.
+#[test]
+fn a_renderer_rebuilds_geometry_only_when_it_changes() {
+    use turboray::render::{Builds, RenderJob, RenderOptions, Renderer};
+    let text = effects_scene().replace("SAMPLER", "");
+    let desc = parse(&text);
+    let mut r = Renderer::new(2).unwrap();
+    let builds = |r: &Renderer| (r.builds().pools, r.builds().worlds);
+    r.set_scene(&desc, &RenderOptions::default());
+    assert_eq!(builds(&r), (1, 1));
+    let world = std::sync::Arc::clone(&r.scene().unwrap().world);
+    // Shading-only changes: no AA, another diffuse colour, a sample cap, soft shadows off,
+    // and a comment line that moves every shape down the file.
+    let mut shading = parse(&text.replacen("<Scene>", "<Scene>\n<!-- moved -->", 1));
+    shading.render.aa = false;
+    shading.materials[0].diffuse = glam::Vec3::new(0.1, 0.9, 0.2);
+    let capped = RenderOptions {
+        sample_cap: Some(1),
+        soft_shadows: false,
+    };
+    r.set_scene(&shading, &capped);
+    assert_eq!(builds(&r), (1, 1));
+    assert!(std::sync::Arc::ptr_eq(&world, &r.scene().unwrap().world));
+    let reused = r.render(&RenderJob::default()).unwrap();
+    let (_, fresh) = render_desc_with(&shading, &capped);
+    assert!(reused.film == fresh.film && reused.counters == fresh.counters);
+    // Geometry changes: the structure, a shape.
+    let mut kd = desc.clone();
+    kd.render.accel = turboray::accel::AccelKind::KdTree;
+    r.set_scene(&kd, &RenderOptions::default());
+    assert_eq!(builds(&r), (1, 2));
+    let mut moved = kd.clone();
+    moved.shapes[0]
+        .transforms
+        .push(turboray::scene::Transform::Translate(glam::Vec3::X));
+    r.set_scene(&moved, &RenderOptions::default());
+    assert_eq!(
+        r.builds(),
+        Builds {
+            pools: 1,
+            worlds: 3,
+            scenes: 4
+        }
+    );
+}
+
+fn render_desc_with(
+    desc: &turboray::scene::SceneDesc,
+    o: &turboray::render::RenderOptions,
+) -> (
+    turboray::render::RenderScene,
+    turboray::render::RenderOutput,
+) {
+    let scene = turboray::render::RenderScene::build(desc, o);
+    let out = turboray::render::Renderer::new(2)
+        .unwrap()
+        .render_scene(&scene, &Default::default())
+        .unwrap();
+    (scene, out)
 }

@@ -5,7 +5,7 @@ use turboray::render::{RenderOutput, RenderScene};
 
 pub fn stats_json(scene: &RenderScene, out: &RenderOutput) -> serde_json::Value {
     let c = &out.counters;
-    let accel = scene.surfaces.geom.stats();
+    let accel = scene.world.surfaces.geom.stats();
     let (w, h) = (scene.camera.width as u64, scene.camera.height as u64);
     json!({
         "width": w,
@@ -44,6 +44,6 @@ pub fn stats_json(scene: &RenderScene, out: &RenderOutput) -> serde_json::Value 
             "bytes": accel.bytes,
         },
         "invalid_samples": c.invalid,
-        "dropped_triangles": scene.dropped_triangles,
+        "dropped_triangles": scene.world.dropped_triangles,
     })
 }

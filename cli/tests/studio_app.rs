@@ -101,7 +101,7 @@ fn previews_of_older_generations_are_ignored() {
         Event::Preview {
             generation: 1,
             image: image.clone(),
-            stats: PreviewStats::default(),
+            stats: Box::default(),
         },
         t0,
     );
@@ -110,7 +110,7 @@ fn previews_of_older_generations_are_ignored() {
         Event::Preview {
             generation: 2,
             image: image.clone(),
-            stats: PreviewStats::default(),
+            stats: Box::default(),
         },
         t0,
     );
@@ -327,7 +327,7 @@ fn shown(t0: Instant) -> App {
                     90, 1, 2, 3,
                 ],
             },
-            stats,
+            stats: Box::new(stats),
         },
         t0,
     );
@@ -435,7 +435,8 @@ fn preview_falls_back_to_256_colours() {
 fn capped_preview_keeps_glossy_and_translucent_lobes_distributed() {
     // One sample per effect must still be drawn from the lobe, or the preview would show
     // a sharp mirror where the file asks for a glossy one.
-    use turboray::render::{render, RenderJob, RenderScene};
+    use turboray::render::{RenderJob, Renderer};
+    let mut renderer = Renderer::new(2).unwrap();
     for name in ["glossy.ray", "matte-glass.ray"] {
         let desc = turboray::format::load(
             &std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -444,16 +445,74 @@ fn capped_preview_keeps_glossy_and_translucent_lobes_distributed() {
         )
         .unwrap();
         let (d, o) = turboray_cli::studio::worker::preview_desc(&desc, &Toggles::default(), 64, 48);
-        let scene = RenderScene::build(&d, &o);
+        renderer.set_scene(&d, &o);
         let pass = |pass| {
             let job = RenderJob {
-                threads: 2,
                 pass,
                 ..RenderJob::default()
             };
-            render(&scene, &job).unwrap().film
+            renderer.render(&job).unwrap().film
         };
         let (a, b) = (pass(0), pass(1));
         assert_ne!(a, b, "{name}: passes must differ (the lobe is sampled)");
     }
+}
+
+/// The preview worker keeps one renderer for its life: one thread pool across every pass
+/// and request, and geometry rebuilt only by a toggle that changes it (the structure), not
+/// by shading toggles, which still change the image.
+#[test]
+fn the_preview_keeps_its_pool_and_geometry_across_passes_and_toggles() {
+    use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+    use turboray_cli::studio::worker::{preview_loop, PreviewRequest};
+    let (requests, inbox) = std::sync::mpsc::channel();
+    let (events, reports) = std::sync::mpsc::channel();
+    let current = Arc::new(AtomicU64::new(0));
+    let busy = Arc::new(AtomicBool::new(false));
+    let worker = {
+        let current = Arc::clone(&current);
+        std::thread::spawn(move || preview_loop(inbox, current, busy, 2, events))
+    };
+    let desc = Arc::new(parse(&scene_text()));
+    let mut toggles = Toggles::default();
+    // Sends a request and returns the stats and image of its second batch of passes.
+    let preview = |generation: u64, toggles: Toggles| {
+        current.store(generation, Ordering::Relaxed);
+        requests
+            .send(PreviewRequest {
+                generation,
+                desc: Arc::clone(&desc),
+                toggles,
+                width: 40,
+                height: 30,
+            })
+            .unwrap();
+        loop {
+            match reports.recv_timeout(Duration::from_secs(60)).unwrap() {
+                Event::Preview {
+                    generation: g,
+                    image,
+                    stats,
+                } if g == generation && stats.passes >= 2 => return (stats, image),
+                _ => {}
+            }
+        }
+    };
+    let (first, image) = preview(1, toggles);
+    assert_eq!((first.builds.pools, first.builds.worlds), (1, 1));
+    toggles.toggle(Toggle::Antialiasing);
+    toggles.toggle(Toggle::SoftShadows);
+    let (shading, other) = preview(2, toggles);
+    assert_ne!(image, other, "the toggles change the image");
+    assert_eq!((shading.builds.pools, shading.builds.worlds), (1, 1));
+    toggles.toggle(Toggle::Accel);
+    let (kd, _) = preview(3, toggles);
+    assert_eq!(kd.accel.kind, turboray::accel::AccelKind::KdTree);
+    assert_eq!((kd.builds.pools, kd.builds.worlds), (1, 2));
+    toggles.toggle(Toggle::Antialiasing);
+    let (last, _) = preview(4, toggles);
+    assert_eq!((last.builds.pools, last.builds.worlds), (1, 2));
+    assert_eq!(last.builds.scenes, 4);
+    drop(requests);
+    worker.join().unwrap();
 }

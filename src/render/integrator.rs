@@ -344,7 +344,7 @@ impl<'a> Tracer<'a> {
             // `StaticGeometry::occluders_in_cone`). Built for single-sample lights too:
             // sharp-shadows.ray (two point lights) went from 0.10–0.11 to 0.08 s.
             let (centre, radius) = shape.bounding_ball();
-            let listed = scene.surfaces.geom.occluders_in_cone(
+            let listed = scene.world.surfaces.geom.occluders_in_cone(
                 origin,
                 centre,
                 radius,

@@ -2,7 +2,7 @@
 #![allow(dead_code)]
 
 use std::path::Path;
-use turboray::render::{self, RenderJob, RenderOptions, RenderOutput, RenderScene};
+use turboray::render::{RenderJob, RenderOptions, RenderOutput, RenderScene, Renderer};
 use turboray::scene::SceneDesc;
 
 pub fn parse(text: &str) -> SceneDesc {
@@ -11,11 +11,9 @@ pub fn parse(text: &str) -> SceneDesc {
 
 pub fn render_desc(desc: &SceneDesc, threads: usize) -> (RenderScene, RenderOutput) {
     let scene = RenderScene::build(desc, &RenderOptions::default());
-    let job = RenderJob {
-        threads,
-        ..RenderJob::default()
-    };
-    let out = render::render(&scene, &job).expect("render");
+    let out = Renderer::new(threads)
+        .and_then(|r| r.render_scene(&scene, &RenderJob::default()))
+        .expect("render");
     (scene, out)
 }
 

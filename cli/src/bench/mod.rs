@@ -6,7 +6,7 @@ use glam::Vec3;
 use std::path::Path;
 use std::time::Instant;
 use turboray::geometry::TriVerts;
-use turboray::render::{self, RenderJob, RenderOptions, RenderScene};
+use turboray::render::{RenderJob, RenderOptions, RenderScene, Renderer};
 use turboray::scene::Mesh;
 
 /// The files of `dir` with extension `ext`, sorted.
@@ -22,6 +22,7 @@ fn files_with_ext(dir: &Path, ext: &str) -> Result<Vec<std::path::PathBuf>, Fail
 
 /// Renders every `.ray` file of `dir` (sorted) and returns a markdown table.
 pub fn scenes(dir: &Path, threads: usize, only: Option<&str>) -> Result<String, Failure> {
+    let renderer = Renderer::new(threads).map_err(Failure::failed)?;
     let files: Vec<_> = files_with_ext(dir, "ray")?
         .into_iter()
         .filter(|p| {
@@ -37,11 +38,10 @@ pub fn scenes(dir: &Path, threads: usize, only: Option<&str>) -> Result<String, 
     for f in files {
         let desc = turboray::format::load(&f)?;
         let scene = RenderScene::build(&desc, &RenderOptions::default());
-        let job = RenderJob {
-            threads,
-            ..RenderJob::default()
-        };
-        let r = render::render(&scene, &job).map_err(Failure::failed)?;
+        let job = RenderJob::default();
+        let r = renderer
+            .render_scene(&scene, &job)
+            .map_err(Failure::failed)?;
         let c = r.counters;
         let row = format!(
             "| {} | {}×{} | {:.3} | {:.2} | {} | {} | {} | {} | {} | {} | {} | {:.1} |\n",
@@ -128,6 +128,7 @@ pub fn build(models: Option<&Path>, threads: usize) -> Result<String, Failure> {
 /// `width`×`height` (watcher notification + parse + build + first one-sample pass), and
 /// the estimated error after each doubling of passes (refinement).
 pub fn studio(dir: &Path, width: u32, height: u32, threads: usize) -> Result<String, Failure> {
+    let renderer = Renderer::new(threads).map_err(Failure::failed)?;
     use crate::studio::toggles::Toggles;
     use crate::studio::worker::preview_desc;
     let files = files_with_ext(dir, "ray")?;
@@ -173,11 +174,10 @@ pub fn studio(dir: &Path, width: u32, height: u32, threads: usize) -> Result<Str
             let (d, o) = preview_desc(&desc, &Toggles::default(), width, height);
             let scene = RenderScene::build(&d, &o);
             pb = t.elapsed().as_secs_f64() * 1e3;
-            let job = RenderJob {
-                threads,
-                ..RenderJob::default()
-            };
-            render::render(&scene, &job).map_err(Failure::failed)?;
+            let job = RenderJob::default();
+            renderer
+                .render_scene(&scene, &job)
+                .map_err(Failure::failed)?;
             let total = t.elapsed().as_secs_f64() * 1e3;
             fp = total - pb;
             firsts.push(total + watch_median);
@@ -191,11 +191,12 @@ pub fn studio(dir: &Path, width: u32, height: u32, threads: usize) -> Result<Str
         let mut curve = Vec::new();
         for pass in 0..64u32 {
             let job = RenderJob {
-                threads,
                 pass,
                 ..RenderJob::default()
             };
-            let r = render::render(&scene, &job).map_err(Failure::failed)?;
+            let r = renderer
+                .render_scene(&scene, &job)
+                .map_err(Failure::failed)?;
             match &mut film {
                 Some(fm) => fm.merge(&r.film),
                 None => film = Some(r.film),
@@ -241,6 +242,7 @@ pub fn measure_noise(
     stride: u32,
     threads: usize,
 ) -> Result<NoiseMeasure, Failure> {
+    let renderer = Renderer::new(threads).map_err(Failure::failed)?;
     let stride = stride.max(1);
     let mut runs = Vec::new();
     for k in 0..2u64 {
@@ -248,11 +250,12 @@ pub fn measure_noise(
         d.render.seed = desc.render.seed.wrapping_add(first_seed + k);
         let scene = RenderScene::build(&d, &RenderOptions::default());
         let job = RenderJob {
-            threads,
             pixel_stride: stride,
             ..RenderJob::default()
         };
-        let r = render::render(&scene, &job).map_err(Failure::failed)?;
+        let r = renderer
+            .render_scene(&scene, &job)
+            .map_err(Failure::failed)?;
         let (w, h) = (r.film.width, r.film.height);
         let px: Vec<Vec3> = (0..h)
             .step_by(stride as usize)
@@ -290,6 +293,7 @@ pub fn noise(
     stride: u32,
     threads: usize,
 ) -> Result<String, Failure> {
+    let renderer = Renderer::new(threads).map_err(Failure::failed)?;
     let load = |p: &Path| turboray::format::load(p).map_err(Failure::from);
     let rdesc = load(reference)?;
     let r = measure_noise(&rdesc, 0, stride, threads)?;
@@ -323,14 +327,9 @@ pub fn noise(
             )));
         }
         let scene = RenderScene::build(&desc, &RenderOptions::default());
-        let full = render::render(
-            &scene,
-            &RenderJob {
-                threads,
-                ..RenderJob::default()
-            },
-        )
-        .map_err(Failure::failed)?;
+        let full = renderer
+            .render_scene(&scene, &RenderJob::default())
+            .map_err(Failure::failed)?;
         let mut diff = 0.0;
         let mut predicted = 0.0;
         for i in 0..m.a.len() {

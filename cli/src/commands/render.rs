@@ -3,7 +3,7 @@
 use crate::Failure;
 use std::path::PathBuf;
 use std::time::Instant;
-use turboray::render::{self, RenderJob, RenderOptions, RenderScene};
+use turboray::render::{RenderJob, RenderOptions, Renderer};
 
 #[derive(clap::Args)]
 pub struct RenderArgs {
@@ -55,7 +55,10 @@ pub fn run(a: RenderArgs) -> Result<(), Failure> {
     if let Some(t) = a.threads {
         desc.render.threads = t;
     }
-    let scene = RenderScene::build(&desc, &RenderOptions::default());
+    let mut renderer = Renderer::new(desc.render.threads as usize).map_err(Failure::failed)?;
+    let scene_start = Instant::now();
+    renderer.set_scene(&desc, &RenderOptions::default());
+    let build_s = scene_start.elapsed().as_secs_f64();
     let bar = (!a.quiet && std::io::IsTerminal::is_terminal(&std::io::stderr())).then(progress_bar);
     let progress = |done: usize, all: usize| {
         if let Some(b) = &bar {
@@ -64,18 +67,20 @@ pub fn run(a: RenderArgs) -> Result<(), Failure> {
         }
     };
     let job = RenderJob {
-        threads: desc.render.threads as usize,
         progress: Some(&progress),
         ..RenderJob::default()
     };
     let start = Instant::now();
-    let out = render::render(&scene, &job).map_err(Failure::failed)?;
+    let out = renderer.render(&job).map_err(Failure::failed)?;
+    let scene = renderer
+        .scene()
+        .ok_or_else(|| Failure::failed("no scene"))?;
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
     turboray::film::output::save(&out.film, &a.output).map_err(Failure::failed)?;
     if let Some(path) = &a.stats {
-        let json = crate::stats::stats_json(&scene, &out);
+        let json = crate::stats::stats_json(scene, &out);
         let text =
             serde_json::to_string_pretty(&json).map_err(|e| Failure::failed(e.to_string()))?;
         turboray::film::output::write_atomic(path, text.as_bytes())
@@ -89,8 +94,8 @@ pub fn run(a: RenderArgs) -> Result<(), Failure> {
             a.output.display(),
             scene.camera.width,
             scene.camera.height,
-            start.elapsed().as_secs_f64() + scene.build_s,
-            scene.build_s,
+            start.elapsed().as_secs_f64() + build_s,
+            build_s,
             out.render_s,
             rays,
             rays as f64 / secs / 1e6,

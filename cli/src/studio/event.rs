@@ -7,7 +7,7 @@ use super::toggles::Toggles;
 use std::path::PathBuf;
 use std::sync::Arc;
 use turboray::accel::AccelStats;
-use turboray::render::Counters;
+use turboray::render::{Builds, Counters};
 use turboray::scene::SceneDesc;
 
 /// The keys the studio understands, independent of the terminal library.
@@ -29,6 +29,8 @@ pub struct PreviewStats {
     pub render_s: f64,
     pub build_s: f64,
     pub accel: AccelStats,
+    /// What the preview's renderer has built so far (toggles of shading rebuild nothing).
+    pub builds: Builds,
     pub dynamic_pixels: u64,
     pub pixels: u64,
     pub passes: u32,
@@ -63,7 +65,7 @@ pub enum Event {
     Preview {
         generation: u64,
         image: PreviewImage,
-        stats: PreviewStats,
+        stats: Box<PreviewStats>,
     },
     /// The file a queued job will write.
     JobNamed {

@@ -10,7 +10,7 @@ use std::sync::mpsc::{Receiver, Sender};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 use turboray::film::Film;
-use turboray::render::{self, Counters, RenderJob, RenderOptions, RenderScene};
+use turboray::render::{Counters, RenderJob, RenderOptions, Renderer};
 use turboray::scene::SceneDesc;
 
 /// A preview to render: the toggled description at the preview's size.
@@ -43,8 +43,10 @@ pub fn preview_desc(
     (d, o)
 }
 
-/// Runs previews until the request channel closes. `current` holds the newest generation:
-/// a render whose generation is older stops at its next tile. `jobs_busy` pauses refinement.
+/// Runs previews until the request channel closes, on one renderer (one thread pool, and
+/// geometry rebuilt only when a request changes it). `current` holds the newest
+/// generation: a render whose generation is older stops at its next tile. `jobs_busy`
+/// pauses refinement.
 pub fn preview_loop(
     requests: Receiver<PreviewRequest>,
     current: Arc<AtomicU64>,
@@ -52,6 +54,13 @@ pub fn preview_loop(
     threads: usize,
     events: Sender<Event>,
 ) {
+    let mut renderer = match Renderer::new(threads) {
+        Ok(r) => r,
+        Err(e) => {
+            let _ = events.send(Event::Loaded(Err(format!("preview threads: {e}"))));
+            return;
+        }
+    };
     let mut pending: Option<PreviewRequest> = None;
     loop {
         let req = match pending.take() {
@@ -69,7 +78,9 @@ pub fn preview_loop(
         let gen = req.generation;
         let stale = || current.load(Ordering::Relaxed) != gen;
         let (desc, options) = preview_desc(&req.desc, &req.toggles, req.width, req.height);
-        let scene = RenderScene::build(&desc, &options);
+        let build_start = Instant::now();
+        renderer.set_scene(&desc, &options);
+        let build_s = build_start.elapsed().as_secs_f64();
         let mut film: Option<Film> = None;
         let mut counters = Counters::default();
         let mut render_s = 0.0;
@@ -98,13 +109,12 @@ pub fn preview_loop(
             let cancel = || stale();
             for _ in 0..batch {
                 let job = RenderJob {
-                    threads,
                     pass,
                     progress: None,
                     cancel: Some(&cancel),
                     ..RenderJob::default()
                 };
-                let Ok(out) = render::render(&scene, &job) else {
+                let Ok(out) = renderer.render(&job) else {
                     break 'passes;
                 };
                 if out.cancelled {
@@ -119,7 +129,9 @@ pub fn preview_loop(
                 }
                 pass += 1;
             }
-            let Some(f) = &film else { break };
+            let (Some(f), Some(scene)) = (&film, renderer.scene()) else {
+                break;
+            };
             let spp = f.mean_spp();
             let stats_error = f.estimated_error();
             let stats = PreviewStats {
@@ -127,8 +139,9 @@ pub fn preview_loop(
                 spp,
                 error: stats_error,
                 render_s,
-                build_s: scene.build_s,
-                accel: scene.surfaces.geom.stats(),
+                build_s,
+                accel: scene.world.surfaces.geom.stats(),
+                builds: renderer.builds(),
                 dynamic_pixels,
                 pixels: f.pixels.len() as u64,
                 passes: pass,
@@ -136,7 +149,7 @@ pub fn preview_loop(
             let ev = Event::Preview {
                 generation: gen,
                 image: PreviewImage::from_film(f),
-                stats,
+                stats: Box::new(stats),
             };
             if events.send(ev).is_err() {
                 return;
@@ -168,14 +181,16 @@ pub struct JobRequest {
     pub cancel: Arc<AtomicBool>,
 }
 
-/// Runs queued jobs in order until the channel closes.
+/// Runs queued jobs in order until the channel closes, on a renderer kept while the
+/// jobs ask for the same number of threads.
 pub fn job_loop(requests: Receiver<JobRequest>, busy: Arc<AtomicBool>, events: Sender<Event>) {
+    let mut renderer: Option<Renderer> = None;
     while let Ok(job) = requests.recv() {
         if job.cancel.load(Ordering::Relaxed) {
             continue;
         }
         busy.store(true, Ordering::Relaxed);
-        let state = run_job(&job, &events);
+        let state = run_job(&job, &mut renderer, &events);
         busy.store(false, Ordering::Relaxed);
         if events.send(Event::Job { id: job.id, state }).is_err() {
             return;
@@ -183,10 +198,23 @@ pub fn job_loop(requests: Receiver<JobRequest>, busy: Arc<AtomicBool>, events: S
     }
 }
 
-fn run_job(job: &JobRequest, events: &Sender<Event>) -> JobState {
+fn run_job(job: &JobRequest, renderer: &mut Option<Renderer>, events: &Sender<Event>) -> JobState {
     let start = Instant::now();
     let (desc, options) = job.toggles.apply(&job.desc);
-    let scene = RenderScene::build(&desc, &options);
+    let threads = desc.render.threads as usize;
+    if renderer
+        .as_ref()
+        .is_none_or(|r| threads != 0 && r.threads() != threads)
+    {
+        match Renderer::new(threads) {
+            Ok(r) => *renderer = Some(r),
+            Err(e) => return JobState::Failed(e),
+        }
+    }
+    let Some(renderer) = renderer.as_mut() else {
+        return JobState::Failed("no renderer".into());
+    };
+    renderer.set_scene(&desc, &options);
     let last = std::sync::Mutex::new(Instant::now() - Duration::from_secs(1));
     let progress = |done: usize, all: usize| {
         let mut l = last.lock().unwrap_or_else(|e| e.into_inner());
@@ -204,13 +232,12 @@ fn run_job(job: &JobRequest, events: &Sender<Event>) -> JobState {
     };
     let cancel = || job.cancel.load(Ordering::Relaxed);
     let rj = RenderJob {
-        threads: desc.render.threads as usize,
         pass: 0,
         progress: Some(&progress),
         cancel: Some(&cancel),
         ..RenderJob::default()
     };
-    match render::render(&scene, &rj) {
+    match renderer.render(&rj) {
         Err(e) => JobState::Failed(e),
         Ok(out) if out.cancelled => JobState::Cancelled,
         Ok(out) => match turboray::film::output::save(&out.film, &job.output) {

@@ -222,7 +222,7 @@ impl App {
             } => {
                 if generation == self.generation {
                     self.image = image;
-                    self.stats = stats;
+                    self.stats = *stats;
                     self.dirty = true;
                 }
                 Vec::new()

@@ -1,0 +1,158 @@
+//! The camera samples of a pixel (thesis 3.7): nested, antialiasing × lens × time, each
+//! effect stratified on its own; or 5D, every primary ray with its own joint (film, lens,
+//! time) point.
+
+use super::world::RenderScene;
+use crate::sampling::warp::{concentric_disc, ShutterCurve};
+use crate::sampling::{hash2, permute, Pattern, SamplerKind};
+
+const TAG_AA: u64 = 0xAA;
+const TAG_LENS: u64 = 0x1E45;
+const TAG_TIME: u64 = 0x7173;
+const TAG_5D: u64 = 0x5D;
+
+/// One camera sample: offset in the pixel, point on the unit lens disc, scene time, and its
+/// index in the pixel (which keys everything sampled along its path).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CameraSample {
+    pub film: [f32; 2],
+    pub lens: [f32; 2],
+    pub time: f32,
+    pub index: u32,
+}
+
+#[derive(Clone, Copy, Debug)]
+enum Layout {
+    Nested { aa: u32, lens: u32, times: u32 },
+    FiveD { n: u32 },
+}
+
+/// How the camera samples of a pixel are drawn.
+#[derive(Clone, Copy, Debug)]
+pub struct SamplePlan {
+    layout: Layout,
+    kind: SamplerKind,
+    aa: bool,
+    dof: bool,
+    shutter: Option<ShutterCurve>,
+    static_time: f32,
+}
+
+impl SamplePlan {
+    /// The plan of a pixel; `marked`: the motion mask has the pixel (or there is no mask),
+    /// so it takes every time sample.
+    pub fn new(scene: &RenderScene, marked: bool) -> SamplePlan {
+        let s = &scene.settings;
+        let layout = if s.raytrace5d {
+            Layout::FiveD { n: s.samples }
+        } else {
+            Layout::Nested {
+                aa: if s.aa { scene.aa_samples } else { 1 },
+                lens: s.depth_of_field.as_ref().map_or(1, |d| d.samples),
+                times: match (&scene.shutter, &s.motion_blur) {
+                    (Some(_), Some(m)) if marked => m.samples,
+                    _ => 1,
+                },
+            }
+        };
+        SamplePlan {
+            layout,
+            kind: s.sampler,
+            aa: s.aa,
+            dof: s.depth_of_field.is_some(),
+            shutter: scene.shutter,
+            static_time: scene.static_time,
+        }
+    }
+
+    /// Camera samples per pixel.
+    pub fn count(&self) -> u32 {
+        match self.layout {
+            Layout::Nested { aa, lens, times } => aa * lens * times,
+            Layout::FiveD { n } => n,
+        }
+    }
+
+    fn time_of(&self, u: f32) -> f32 {
+        self.shutter.map_or(self.static_time, |s| s.sample(u))
+    }
+
+    fn lens_of(&self, u: [f32; 2]) -> [f32; 2] {
+        if self.dof {
+            concentric_disc(u)
+        } else {
+            [0.0, 0.0]
+        }
+    }
+
+    /// Calls `f` with every sample of the pixel keyed `pixel_key`, in index order.
+    pub fn for_each(&self, pixel_key: u64, mut f: impl FnMut(CameraSample)) {
+        let kind = self.kind;
+        match self.layout {
+            Layout::FiveD { n } => {
+                let pat = Pattern::new(kind, hash2(pixel_key, TAG_5D), n);
+                let lens_pat = Pattern::new(kind, hash2(pixel_key, TAG_LENS), n);
+                let time_pat = Pattern::new(kind, hash2(pixel_key, TAG_TIME), n);
+                for s in 0..n {
+                    let (pix, lens, t) = match kind {
+                        // One jointly stratified 5-D Owen-scrambled Sobol point: padding
+                        // (2+2+1) loses the stratification once blur mixes the dimensions
+                        // (Burley 2020).
+                        SamplerKind::Sobol => {
+                            let q = pat.get4(s, 0);
+                            let t = if self.shutter.is_some() {
+                                pat.get1(s, 4)
+                            } else {
+                                0.0
+                            };
+                            ([q[0], q[1]], [q[2], q[3]], t)
+                        }
+                        // Stratified per effect, strata of lens and time shuffled against
+                        // the pixel's.
+                        _ => (
+                            pat.get2(s, 0),
+                            lens_pat.get2(permute(s, n, lens_pat.key), 0),
+                            time_pat.get1(s, 0),
+                        ),
+                    };
+                    f(CameraSample {
+                        film: if self.aa { pix } else { [0.5, 0.5] },
+                        lens: self.lens_of(lens),
+                        time: self.time_of(t),
+                        index: s,
+                    });
+                }
+            }
+            Layout::Nested { aa, lens, times } => {
+                let jitter = Pattern::new(SamplerKind::Random, hash2(pixel_key, TAG_AA), aa);
+                for a in 0..aa {
+                    let film = if aa == 16 {
+                        let j = jitter.get2(a, 0);
+                        [((a % 4) as f32 + j[0]) / 4.0, ((a / 4) as f32 + j[1]) / 4.0]
+                    } else if self.aa {
+                        // Fewer than 16 (a sample cap): uniform over the pixel, still unbiased.
+                        jitter.get2(a, 0)
+                    } else {
+                        [0.5, 0.5]
+                    };
+                    let lens_key = hash2(pixel_key, TAG_LENS + ((a as u64) << 8));
+                    let lens_pat = Pattern::new(kind, lens_key, lens);
+                    for d in 0..lens {
+                        let lens_point = self.lens_of(lens_pat.get2(d, 0));
+                        let idx = a * lens + d;
+                        let time_key = hash2(pixel_key, TAG_TIME + ((idx as u64) << 8));
+                        let time_pat = Pattern::new(kind, time_key, times);
+                        for m in 0..times {
+                            f(CameraSample {
+                                film,
+                                lens: lens_point,
+                                time: self.time_of(time_pat.get1(m, 0)),
+                                index: idx * times + m,
+                            });
+                        }
+                    }
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,225 @@
+//! The renderer: a thread pool and the scene it renders, kept for as long as its user
+//! wants (the CLI for one image, the studio for every preview pass). A pass splits the
+//! film into 32×32 tiles pulled from a queue by the pool's workers (thesis 3.8); counters
+//! are kept per worker and summed at the end.
+
+use super::camera_samples::SamplePlan;
+use super::counters::Counters;
+use super::integrator::Tracer;
+use super::mask;
+use super::world::{RenderOptions, RenderScene};
+use crate::film::{Film, PixelAccumulator};
+use crate::sampling::hash2;
+use crate::scene::SceneDesc;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::Mutex;
+use std::time::Instant;
+
+pub const TILE: u32 = 32;
+
+/// How one pass is run (not what it renders).
+#[derive(Default)]
+pub struct RenderJob<'a> {
+    /// Progressive pass number: each pass draws fresh samples (pass 0 is the CLI's image).
+    pub pass: u32,
+    /// Called with (tiles done, tiles in all) after every tile.
+    pub progress: Option<&'a (dyn Fn(usize, usize) + Sync)>,
+    /// Checked before every tile; true stops the render (the result is then partial).
+    pub cancel: Option<&'a (dyn Fn() -> bool + Sync)>,
+    /// 0 or 1: every pixel. k > 1: only pixels whose x and y are multiples of k (an even
+    /// sample of the frame for noise measurements); the rest stay empty (count 0).
+    pub pixel_stride: u32,
+}
+
+pub struct RenderOutput {
+    pub film: Film,
+    pub counters: Counters,
+    pub dynamic_pixels: u64,
+    pub render_s: f64,
+    pub threads: usize,
+    pub cancelled: bool,
+}
+
+/// What a renderer has built in its life (the studio shows that toggles rebuild nothing).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Builds {
+    pub pools: u32,
+    /// Geometry with its search structures (the costly part of a scene).
+    pub worlds: u32,
+    pub scenes: u32,
+}
+
+pub struct Renderer {
+    pool: rayon::ThreadPool,
+    threads: usize,
+    scene: Option<RenderScene>,
+    builds: Builds,
+}
+
+fn pool(threads: usize) -> Result<rayon::ThreadPool, String> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .thread_name(|i| format!("render-{i}"))
+        .stack_size(16 << 20)
+        .build()
+        .map_err(|e| e.to_string())
+}
+
+impl Renderer {
+    /// A renderer on `threads` workers (0: one per core).
+    pub fn new(threads: usize) -> Result<Renderer, String> {
+        let threads = if threads == 0 {
+            std::thread::available_parallelism().map_or(1, |n| n.get())
+        } else {
+            threads
+        };
+        Ok(Renderer {
+            pool: pool(threads)?,
+            threads,
+            scene: None,
+            builds: Builds {
+                pools: 1,
+                ..Builds::default()
+            },
+        })
+    }
+
+    pub fn threads(&self) -> usize {
+        self.threads
+    }
+
+    pub fn builds(&self) -> Builds {
+        self.builds
+    }
+
+    pub fn scene(&self) -> Option<&RenderScene> {
+        self.scene.as_ref()
+    }
+
+    /// Makes `desc` the scene of the following passes, keeping the current geometry when
+    /// `desc` has the same (built on the pool's workers otherwise).
+    pub fn set_scene(&mut self, desc: &SceneDesc, options: &RenderOptions) -> &RenderScene {
+        let previous = self.scene.take().map(|s| s.world);
+        let scene = self
+            .pool
+            .install(|| RenderScene::build_reusing(desc, options, previous.as_ref()));
+        self.builds.scenes += 1;
+        if previous.is_none_or(|p| !std::sync::Arc::ptr_eq(&p, &scene.world)) {
+            self.builds.worlds += 1;
+        }
+        self.scene.insert(scene)
+    }
+
+    /// One pass of the current scene.
+    pub fn render(&self, job: &RenderJob) -> Result<RenderOutput, String> {
+        let scene = self.scene.as_ref().ok_or("no scene to render")?;
+        self.render_scene(scene, job)
+    }
+
+    /// One pass of `scene` (built by the caller).
+    pub fn render_scene(
+        &self,
+        scene: &RenderScene,
+        job: &RenderJob,
+    ) -> Result<RenderOutput, String> {
+        let start = Instant::now();
+        let mut counters = Counters::default();
+        let use_mask = scene.settings.motion_blur.as_ref().is_some_and(|m| m.fast)
+            && scene.shutter.is_some()
+            && !scene.settings.raytrace5d;
+        let mask = match (&scene.shutter, use_mask) {
+            (Some(sh), true) => Some(self.pool.install(|| mask::build(scene, sh, &mut counters))),
+            _ => None,
+        };
+        let (w, h) = (scene.camera.width, scene.camera.height);
+        let tiles_x = w.div_ceil(TILE);
+        let ntiles = (tiles_x * h.div_ceil(TILE)) as usize;
+        let next = AtomicUsize::new(0);
+        let done = AtomicUsize::new(0);
+        let film = Mutex::new(Film::new(w, h));
+        let totals = Mutex::new(Counters::default());
+        let cancelled = AtomicBool::new(false);
+        let base = hash2(scene.settings.seed, job.pass as u64);
+        let stride = job.pixel_stride.max(1);
+        let in_stride = |x: u32, y: u32| x.is_multiple_of(stride) && y.is_multiple_of(stride);
+        let worker = || {
+            let mut tr = Tracer::new(scene);
+            let mut buf = Vec::with_capacity((TILE * TILE) as usize);
+            loop {
+                if job.cancel.is_some_and(|c| c()) {
+                    cancelled.store(true, Ordering::Relaxed);
+                    break;
+                }
+                let t = next.fetch_add(1, Ordering::Relaxed);
+                if t >= ntiles {
+                    break;
+                }
+                let (x0, y0) = ((t as u32 % tiles_x) * TILE, (t as u32 / tiles_x) * TILE);
+                let (x1, y1) = ((x0 + TILE).min(w), (y0 + TILE).min(h));
+                buf.clear();
+                for y in y0..y1 {
+                    for x in x0..x1 {
+                        if !in_stride(x, y) {
+                            buf.push(Default::default());
+                            continue;
+                        }
+                        let marked = mask.as_ref().is_none_or(|m| m.is_marked(x, y));
+                        buf.push(render_pixel(&mut tr, x, y, marked, base).finish());
+                    }
+                }
+                {
+                    // One lock per finished tile, never per ray.
+                    let mut f = film.lock().unwrap_or_else(|e| e.into_inner());
+                    let mut k = 0;
+                    for y in y0..y1 {
+                        let row = (y * w) as usize;
+                        f.pixels[row + x0 as usize..row + x1 as usize]
+                            .copy_from_slice(&buf[k..k + (x1 - x0) as usize]);
+                        k += (x1 - x0) as usize;
+                    }
+                }
+                let d = done.fetch_add(1, Ordering::Relaxed) + 1;
+                if let Some(p) = job.progress {
+                    p(d, ntiles);
+                }
+            }
+            *totals.lock().unwrap_or_else(|e| e.into_inner()) += tr.counters;
+        };
+        self.pool.scope(|s| {
+            for _ in 0..self.threads {
+                s.spawn(|_| worker());
+            }
+        });
+        counters += totals.into_inner().unwrap_or_else(|e| e.into_inner());
+        Ok(RenderOutput {
+            film: film.into_inner().unwrap_or_else(|e| e.into_inner()),
+            counters,
+            dynamic_pixels: mask.as_ref().map_or(0, |m| m.dynamic_pixels),
+            render_s: start.elapsed().as_secs_f64(),
+            threads: self.threads,
+            cancelled: cancelled.load(Ordering::Relaxed),
+        })
+    }
+}
+
+/// Renders one pixel: every camera sample of its plan, traced and averaged.
+fn render_pixel(tr: &mut Tracer, x: u32, y: u32, marked: bool, base: u64) -> PixelAccumulator {
+    let scene = tr.scene;
+    let pk = hash2(base, (y as u64) << 32 | x as u64);
+    let mut acc = PixelAccumulator::default();
+    SamplePlan::new(scene, marked).for_each(pk, |s| {
+        let ray = scene
+            .camera
+            .ray(x as f32 + s.film[0], y as f32 + s.film[1], s.lens, s.time);
+        tr.counters.primary += 1;
+        tr.camera_sample = Some((pk, s.index));
+        let c = tr.trace(&ray, 0, 1.0, hash2(pk, s.index as u64));
+        tr.camera_sample = None;
+        if c.is_finite() {
+            acc.add(c);
+        } else {
+            tr.counters.invalid += 1;
+        }
+    });
+    acc
+}

@@ -1,0 +1,253 @@
+//! Render-time structures built from a [`SceneDesc`]: the world's geometry (primitives
+//! in flat arrays with their search structure, moving objects with swept bounds), lights,
+//! resolved materials and the camera. Immutable and shared by every worker; the geometry
+//! is shared between scenes that differ only in shading (see [`build`]).
+
+mod build;
+mod dynamic;
+mod surfaces;
+
+use super::camera::Camera;
+use super::lights::Light;
+use crate::accel::{Hit, KdTree, QueryScratch};
+use crate::geometry::robust::{gamma, next_float_up};
+use crate::geometry::{Ray, RayPrecomp};
+use crate::sampling::warp::ShutterCurve;
+use crate::scene::{MaterialDesc, RenderSettings};
+pub use build::{GeometryKey, RenderOptions};
+pub use dynamic::{swept_bounds, DynamicObject, MIN_DYNAMIC_FOR_TREE};
+use std::sync::Arc;
+pub use surfaces::{Interaction, SphereAttr, Surfaces, TriAttr, NO_NORMAL};
+
+/// The geometry of a scene: what every ray query searches.
+#[derive(Debug)]
+pub struct World {
+    pub surfaces: Surfaces,
+    pub dynamic: Vec<DynamicObject>,
+    /// kd-tree over the swept boxes of `dynamic` (with a structure on and enough of them).
+    pub dynamic_tree: Option<KdTree>,
+    pub dropped_triangles: usize,
+    /// Seconds spent building it.
+    pub build_s: f64,
+    /// What it was built from.
+    pub key: GeometryKey,
+}
+
+/// Everything a render reads, shared by all workers.
+pub struct RenderScene {
+    pub settings: RenderSettings,
+    pub camera: Camera,
+    pub materials: Vec<MaterialDesc>,
+    pub world: Arc<World>,
+    pub lights: Vec<Light>,
+    /// Present when motion blur is on and something moves.
+    pub shutter: Option<ShutterCurve>,
+    /// Scene time of every ray when the shutter is absent.
+    pub static_time: f32,
+    /// Area lights sampled over their area (false: a single ray to the centre).
+    pub soft_shadows: bool,
+    /// Per material: are reflection and refraction distributed? Decided before a sample cap,
+    /// so that a capped glossy lobe still draws its one ray from the lobe.
+    pub distributed: Vec<[bool; 2]>,
+    /// Antialiasing samples per pixel when `aa` is on: the 4×4 grid, or fewer uniform
+    /// samples over the pixel under a sample cap (the studio's quick passes).
+    pub aa_samples: u32,
+    /// Seconds spent building the scene, geometry included when it was built for it.
+    pub build_s: f64,
+}
+
+/// Which thing a ray hit.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum HitKind {
+    Static,
+    Dynamic(u32),
+    Light(u32),
+}
+
+#[derive(Clone, Copy, Debug)]
+pub struct SceneHit {
+    pub hit: Hit,
+    pub kind: HitKind,
+}
+
+impl RenderScene {
+    /// Closest hit among static geometry, moving objects and visible light shapes.
+    #[inline]
+    pub fn intersect(
+        &self,
+        ray: &Ray,
+        with_lights: bool,
+        scratch: &mut QueryScratch,
+    ) -> Option<SceneHit> {
+        let mut best: Option<SceneHit> = self
+            .world
+            .surfaces
+            .geom
+            .closest(ray, 0.0, f32::INFINITY, scratch)
+            .map(|hit| SceneHit {
+                hit,
+                kind: HitKind::Static,
+            });
+        let mut tmax = best.map_or(f32::INFINITY, |b| b.hit.t);
+        if !self.world.dynamic.is_empty() {
+            self.intersect_dynamic(ray, &mut tmax, &mut best, scratch);
+        }
+        if with_lights {
+            for (i, l) in self.lights.iter().enumerate() {
+                if let Some(t) = l.at(ray.time).intersect(ray, tmax) {
+                    tmax = t;
+                    best = Some(SceneHit {
+                        hit: Hit {
+                            t,
+                            prim: 0,
+                            b: [0.0; 3],
+                        },
+                        kind: HitKind::Light(i as u32),
+                    });
+                }
+            }
+        }
+        best
+    }
+
+    /// The closest moving object hit before `tmax`, if any (which then lowers `tmax`). A
+    /// moving object wins over the static hit only when strictly closer, and over another
+    /// moving object when closer or equal with a lower index, so the tree over swept boxes
+    /// and the loop over them pick the same winner.
+    fn intersect_dynamic(
+        &self,
+        ray: &Ray,
+        tmax: &mut f32,
+        best: &mut Option<SceneHit>,
+        scratch: &mut QueryScratch,
+    ) {
+        let rp = RayPrecomp::new(*ray);
+        let mut winner = u32::MAX;
+        let mut test = |i: u32, tmax: &mut f32, best: &mut Option<SceneHit>| {
+            let obj = &self.world.dynamic[i as usize];
+            let ties = winner != u32::MAX && i < winner;
+            let limit = if ties { next_float_up(*tmax) } else { *tmax };
+            if obj.swept.intersect(&rp, 0.0, limit).is_none() {
+                return;
+            }
+            let (local, _) = obj.local_ray(ray);
+            if let Some(hit) = obj.surfaces.geom.closest(&local, 0.0, limit, scratch) {
+                if hit.t < *tmax || (ties && hit.t == *tmax) {
+                    *tmax = hit.t;
+                    winner = i;
+                    *best = Some(SceneHit {
+                        hit,
+                        kind: HitKind::Dynamic(i),
+                    });
+                }
+            }
+        };
+        match &self.world.dynamic_tree {
+            Some(tree) => {
+                tree.closest(&rp, 0.0, next_float_up(*tmax), |i| {
+                    test(i, tmax, best);
+                    *tmax
+                });
+            }
+            None => {
+                for i in 0..self.world.dynamic.len() as u32 {
+                    test(i, tmax, best);
+                }
+            }
+        }
+    }
+
+    /// True when a shape (never a light) other than static triangle `origin_triangle`
+    /// blocks `ray` for t in (0, tmax) (see [`Geometry::occluded`]).
+    #[inline]
+    pub fn occluded_from(
+        &self,
+        ray: &Ray,
+        tmax: f32,
+        origin_triangle: u32,
+        scratch: &mut QueryScratch,
+    ) -> bool {
+        self.world
+            .surfaces
+            .geom
+            .occluded(ray, 0.0, tmax, origin_triangle, scratch)
+            || self.occluded_by_dynamic(ray, tmax, scratch)
+    }
+
+    /// `occluded_from` when the static shapes that can block `ray` are known to be among
+    /// `candidates` (moving objects are tested as usual).
+    #[inline]
+    pub fn occluded_by_listed(
+        &self,
+        ray: &Ray,
+        tmax: f32,
+        candidates: &[u32],
+        scratch: &mut QueryScratch,
+    ) -> bool {
+        if candidates.is_empty() && self.world.dynamic.is_empty() {
+            return false;
+        }
+        (!candidates.is_empty()
+            && self.world.surfaces.geom.occluded_by_any_of(
+                &RayPrecomp::new(*ray),
+                0.0,
+                tmax,
+                candidates,
+            ))
+            || self.occluded_by_dynamic(ray, tmax, scratch)
+    }
+
+    /// True when a moving object blocks `ray` for t in (0, tmax).
+    #[inline]
+    pub fn occluded_by_dynamic(&self, ray: &Ray, tmax: f32, scratch: &mut QueryScratch) -> bool {
+        if self.world.dynamic.is_empty() {
+            return false;
+        }
+        let rp = RayPrecomp::new(*ray);
+        let mut blocks = |obj: &DynamicObject| {
+            obj.swept.intersect(&rp, 0.0, tmax).is_some() && {
+                let (local, _) = obj.local_ray(ray);
+                obj.surfaces
+                    .geom
+                    .occluded(&local, 0.0, tmax, u32::MAX, scratch)
+            }
+        };
+        match &self.world.dynamic_tree {
+            Some(tree) => tree.any(&rp, 0.0, tmax, |i| {
+                if blocks(&self.world.dynamic[i as usize]) {
+                    0.0
+                } else {
+                    f32::INFINITY
+                }
+            }),
+            None => self.world.dynamic.iter().any(blocks),
+        }
+    }
+
+    /// Shading record of a surface hit, in world space.
+    pub fn interaction(&self, h: &SceneHit, ray: &Ray) -> Interaction {
+        match h.kind {
+            HitKind::Static => self.world.surfaces.interaction(&h.hit, ray),
+            HitKind::Dynamic(i) => {
+                let obj = &self.world.dynamic[i as usize];
+                let (local, m) = obj.local_ray(ray);
+                let it = obj.surfaces.interaction(&h.hit, &local);
+                let p = m.rotation * it.p + m.translation;
+                // Rotation and translation add rounding on top of the local bound.
+                let err = (m.rotation * it.err).abs()
+                    + it.err
+                    + ((m.rotation * it.p).abs() + m.translation.abs() + p.abs()) * gamma(6);
+                Interaction {
+                    p,
+                    err,
+                    ng: (m.rotation * it.ng).normalize(),
+                    ns: (m.rotation * it.ns).normalize(),
+                    // Primitive indices of a moving object are its own, not the scene's.
+                    origin_triangle: u32::MAX,
+                    ..it
+                }
+            }
+            HitKind::Light(_) => unreachable!("lights have no surface interaction"),
+        }
+    }
+}
