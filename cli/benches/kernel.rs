@@ -10,8 +10,9 @@ mod common;
 
 use common::Rng;
 use glam::Vec3;
+use turboray::accel::AccelKind;
 use turboray::geometry::{Ray, TriVerts};
-use turboray_cli::trace::{self as kernel, BatchRay, KernelAccel};
+use turboray_cli::trace::{self as kernel, BatchRay};
 
 /// A point uniformly distributed on the surface, with its triangle's unit normal.
 fn surface_point(tris: &[TriVerts], cdf: &[f32], rng: &mut Rng) -> (Vec3, Vec3) {
@@ -106,10 +107,7 @@ fn main() {
     for (name, occlusion, rays) in batches(&tris, n) {
         for threads in [1, 2] {
             let mut mrays = [0.0f64; 2];
-            for (k, accel) in [KernelAccel::Bvh, KernelAccel::Kdtree]
-                .into_iter()
-                .enumerate()
-            {
+            for (k, accel) in [AccelKind::Bvh, AccelKind::KdTree].into_iter().enumerate() {
                 let r = kernel::run(
                     tris.clone(),
                     &rays,

@@ -47,28 +47,6 @@ pub fn decode_rays(bytes: &[u8]) -> Result<Vec<BatchRay>, String> {
         .collect())
 }
 
-/// Which structure the kernel searches (the renderer's choices, through the same interface).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-pub enum KernelAccel {
-    /// The wide BVH with AVX2 node and leaf tests (portable lanes without AVX2).
-    #[value(alias = "bvh8")]
-    Bvh,
-    /// The thesis's SAH kd-tree (thesis 3.2).
-    Kdtree,
-    /// Every triangle tested.
-    None,
-}
-
-impl KernelAccel {
-    pub fn kind(self) -> AccelKind {
-        match self {
-            KernelAccel::Bvh => AccelKind::Bvh,
-            KernelAccel::Kdtree => AccelKind::KdTree,
-            KernelAccel::None => AccelKind::None,
-        }
-    }
-}
-
 /// Result of a kernel run.
 #[derive(Clone, Debug)]
 pub struct TraceReport {
@@ -88,7 +66,7 @@ pub struct TraceReport {
     pub tries: usize,
     pub kept_try: usize,
     pub threads: usize,
-    pub accel: KernelAccel,
+    pub accel: AccelKind,
     pub nodes: usize,
     /// Bytes of everything the traversal reads (nodes, references, triangle data).
     pub bytes: usize,
@@ -122,7 +100,7 @@ impl TraceReport {
             "mrays_per_s": self.mrays_per_s(),
             "threads": self.threads,
             "pinned": self.pinned,
-            "accel": self.accel.kind().name(),
+            "accel": self.accel.name(),
             "nodes": self.nodes,
             "bytes_per_tri": self.bytes_per_triangle(),
         })
@@ -182,7 +160,7 @@ pub fn run(
     rays: &[BatchRay],
     occlusion: bool,
     threads: usize,
-    accel: KernelAccel,
+    accel: AccelKind,
     timing: Timing,
 ) -> Result<TraceReport, String> {
     let Timing {
@@ -223,14 +201,14 @@ pub fn run(
             tris,
             spheres: Vec::new(),
         };
-        Geometry::new(prims, accel.kind())
+        Geometry::new(prims, accel)
     });
     let build_s = t0.elapsed().as_secs_f64();
     let st = geometry.stats();
     // Everything traversal reads: the BVH's packets hold the triangles; the others read
     // the triangle array too.
     let bytes = match accel {
-        KernelAccel::Bvh => st.bytes,
+        AccelKind::Bvh => st.bytes,
         _ => st.bytes + ntris * std::mem::size_of::<TriVerts>(),
     };
     let nodes = st.nodes;

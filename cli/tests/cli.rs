@@ -534,3 +534,26 @@ fn the_seed_decides_the_noise_and_repeats_it_on_any_thread_count() {
         assert!(png1 == pngt, "{threads} threads give another PNG");
     }
 }
+
+#[test]
+fn accel_on_the_command_line_overrides_the_file_and_changes_no_pixel() {
+    let s = stochastic_scene("accel.ray");
+    let base = render_to(&s, &tmp("accel-file.exr"), &[]);
+    for accel in ["bvh", "kdtree", "none"] {
+        let stats = tmp(&format!("accel-{accel}.json"));
+        let img = render_to(
+            &s,
+            &tmp(&format!("accel-{accel}.exr")),
+            &["--accel", accel, "--stats", stats.to_str().unwrap()],
+        );
+        assert!(img == base, "{accel} gives another image");
+        let j: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+        assert_eq!(j["accel"]["kind"], accel);
+    }
+    let o = bin()
+        .args(["render", "x.ray", "-o", "x.png", "--accel", "octree"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+}

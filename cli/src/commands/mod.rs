@@ -6,6 +6,7 @@ pub mod studio;
 pub mod trace;
 
 use clap::{Parser, Subcommand};
+use turboray::accel::AccelKind;
 
 #[derive(Parser)]
 #[command(
@@ -50,6 +51,28 @@ impl Command {
                 Ok(())
             }
             Command::Bench { what } => bench::run(what),
+        }
+    }
+}
+
+/// A structure named on the command line (`--accel`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum AccelArg {
+    /// The wide BVH with AVX2 node and leaf tests (portable lanes without AVX2).
+    #[value(alias = "bvh8")]
+    Bvh,
+    /// The thesis's SAH kd-tree (thesis 3.2).
+    Kdtree,
+    /// Every primitive tested.
+    None,
+}
+
+impl AccelArg {
+    pub fn kind(self) -> AccelKind {
+        match self {
+            AccelArg::Bvh => AccelKind::Bvh,
+            AccelArg::Kdtree => AccelKind::KdTree,
+            AccelArg::None => AccelKind::None,
         }
     }
 }

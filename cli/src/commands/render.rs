@@ -14,6 +14,10 @@ pub struct RenderArgs {
     /// Render threads (0 = one per core); overrides the file's `threads`.
     #[arg(long)]
     pub threads: Option<u32>,
+    /// The structure rays search; overrides the file's `accel` (every choice gives the
+    /// same image).
+    #[arg(long, value_enum)]
+    pub accel: Option<super::AccelArg>,
     /// Seed of every random choice; overrides the file's `seed`.
     #[arg(long)]
     pub seed: Option<u64>,
@@ -51,6 +55,9 @@ pub fn run(a: RenderArgs) -> Result<(), Failure> {
     let mut desc = turboray::format::load(&a.scene)?;
     if let Some(s) = a.seed {
         desc.render.seed = s;
+    }
+    if let Some(k) = a.accel {
+        desc.render.accel = k.kind();
     }
     if let Some(t) = a.threads {
         desc.render.threads = t;

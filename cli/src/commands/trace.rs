@@ -1,6 +1,7 @@
 //! `turboray trace MESH RAYS HITS`: the bare kernel on a batch of rays, timed.
 
-use crate::trace::{self as kernel, KernelAccel, Timing};
+use super::AccelArg;
+use crate::trace::{self as kernel, Timing};
 use crate::Failure;
 use std::path::PathBuf;
 
@@ -16,7 +17,7 @@ pub struct TraceArgs {
     pub threads: usize,
     /// The structure searched: the wide BVH (fastest), the thesis's kd-tree, or none.
     #[arg(long, value_enum, default_value = "bvh")]
-    pub accel: KernelAccel,
+    pub accel: AccelArg,
     /// Timed passes: with K > 1, one untimed warm-up pass, then K timed, the median
     /// reported (how the Embree side-by-side script times Embree).
     #[arg(long, default_value_t = 1)]
@@ -52,7 +53,7 @@ pub fn run(a: TraceArgs) -> Result<(), Failure> {
         &batch,
         a.occlusion,
         a.threads,
-        a.accel,
+        a.accel.kind(),
         timing,
     )
     .map_err(Failure::failed)?;
