@@ -374,42 +374,25 @@ fn straddling_primitive_found_early_is_not_returned_before_a_closer_one() {
     }
 }
 
-#[test]
-fn occluder_lists_hold_every_primitive_that_blocks_a_segment_to_the_light() {
-    // Small scenes answer area-light shadow rays from per-point occluder lists: for any
-    // segment from the apex to a point of the light's ball, every primitive that blocks it
-    // must be listed, so the listed answer equals the tree's.
-    let mut rng = Rng(11);
-    let mut prims = PrimSet::default();
-    for _ in 0..40 {
-        let c = rng.v(-6.0, 6.0);
-        let s = 0.1 + 1.5 * rng.f();
-        prims
-            .tris
-            .push(TriVerts([c, c + rng.v(-s, s), c + rng.v(-s, s)]));
-    }
-    for _ in 0..20 {
-        prims.spheres.push(SphereGeom {
-            center: rng.v(-6.0, 6.0),
-            radius: 0.05 + rng.f(),
-        });
-    }
-    let n = prims.len() as u32;
-    let geom = Geometry::new(prims, AccelKind::Bvh);
+/// Checks the occluder lists of `geom` from random apexes (`apex()`, with the primitive it
+/// lies on, if any, to skip) to random balls: every primitive that blocks a segment from
+/// the apex to a point of the ball is listed, so the listed answer equals the tree's.
+/// Returns (trials listed, lists shorter than half the scene, blocking tests, segments).
+fn check_occluder_lists(
+    geom: &Geometry,
+    rng: &mut Rng,
+    trials: usize,
+    mut apex: impl FnMut(&mut Rng) -> (Vec3, u32),
+    mut light: impl FnMut(&mut Rng) -> (Vec3, f32),
+) -> (u32, u32, u32, u32) {
+    let n = geom.prims.len() as u32;
     let mut scratch = QueryScratch::default();
     let mut list = Vec::new();
-    let (mut listed, mut blocked, mut short_lists, mut segments) = (0, 0, 0, 0);
-    for trial in 0..400 {
-        let apex = rng.v(-7.0, 7.0);
-        let centre = rng.v(-12.0, 12.0);
-        let radius = 0.05 + 4.0 * rng.f();
-        let skip = if trial % 3 == 0 {
-            rng.next() as u32 % n
-        } else {
-            u32::MAX
-        };
-        if !geom.occluders_in_cone(apex, centre, radius, skip, &mut list) {
-            assert!((centre - apex).length() <= radius * 1.02);
+    let (mut listed, mut short_lists, mut blocked, mut segments) = (0, 0, 0, 0);
+    for trial in 0..trials {
+        let (apex, skip) = apex(rng);
+        let (centre, radius) = light(rng);
+        if !geom.occluders_in_cone(apex, centre, radius, 48, skip, &mut list, &mut scratch) {
             continue;
         }
         listed += 1;
@@ -429,7 +412,7 @@ fn occluder_lists_hold_every_primitive_that_blocks_a_segment_to_the_light() {
                     blocked += 1;
                     assert!(
                         list.contains(&p),
-                        "trial {trial}: prim {p} blocks but is not listed"
+                        "trial {trial}: prim {p} blocks {ray:?} but is not listed"
                     );
                 }
             }
@@ -440,14 +423,128 @@ fn occluder_lists_hold_every_primitive_that_blocks_a_segment_to_the_light() {
             segments += 1;
         }
     }
-    assert!(
-        listed > 300 && short_lists > 200,
-        "{listed} listed, {short_lists} short"
-    );
-    assert!(
-        blocked > segments / 20,
-        "{blocked} blocking tests of {segments} segments"
-    );
+    (listed, short_lists, blocked, segments)
+}
+
+fn random_prims(rng: &mut Rng, tris: usize, spheres: usize, size: f32) -> PrimSet {
+    let mut prims = PrimSet::default();
+    for _ in 0..tris {
+        let c = rng.v(-6.0, 6.0);
+        let s = 0.1 + size * rng.f();
+        prims
+            .tris
+            .push(TriVerts([c, c + rng.v(-s, s), c + rng.v(-s, s)]));
+    }
+    for _ in 0..spheres {
+        prims.spheres.push(SphereGeom {
+            center: rng.v(-6.0, 6.0),
+            radius: 0.05 + size * rng.f() / 1.5,
+        });
+    }
+    prims
+}
+
+#[test]
+fn occluder_lists_hold_every_primitive_that_blocks_a_segment_to_the_light() {
+    // Small scenes list from every primitive's box, larger ones gather from the BVH (and
+    // give up past a few candidates).
+    let mut rng = Rng(11);
+    for (tris, spheres, size, min_listed) in [(40, 20, 1.5, 300), (600, 60, 0.3, 150)] {
+        let geom = Geometry::new(random_prims(&mut rng, tris, spheres, size), AccelKind::Bvh);
+        let n = geom.prims.len() as u32;
+        let (listed, short, blocked, segments) = check_occluder_lists(
+            &geom,
+            &mut rng,
+            400,
+            |rng| {
+                let skip = if rng.next() % 3 == 0 {
+                    rng.next() as u32 % n
+                } else {
+                    u32::MAX
+                };
+                (rng.v(-7.0, 7.0), skip)
+            },
+            |rng| (rng.v(-12.0, 12.0), 0.05 + 4.0 * rng.f()),
+        );
+        assert!(
+            listed > min_listed && short * 4 > listed * 3,
+            "{n} prims: {listed} listed, {short} short"
+        );
+        assert!(
+            blocked > segments / 40,
+            "{blocked} blocking tests of {segments} segments"
+        );
+    }
+}
+
+#[test]
+fn occluder_lists_leave_out_the_floor_and_the_sphere_a_point_lies_on_and_nothing_else() {
+    // A tiled floor at y = 0 with spheres resting on it (touching it) and standing on
+    // others; apexes exactly on the floor (a floor's hit points have no error, so shadow
+    // rays start on the plane) or just outside a sphere, lights above and beside: the
+    // coplanar tiles and the sphere itself are left out of the lists, which must still
+    // hold every blocker.
+    let mut rng = Rng(5);
+    let mut prims = PrimSet::default();
+    for i in -6..6 {
+        for k in -6..6 {
+            let (x, z) = (i as f32 * 1.5, k as f32 * 1.5);
+            let a = Vec3::new(x, 0.0, z);
+            let b = Vec3::new(x + 1.5, 0.0, z);
+            let c = Vec3::new(x + 1.5, 0.0, z + 1.5);
+            let d = Vec3::new(x, 0.0, z + 1.5);
+            prims.tris.push(TriVerts([a, b, c]));
+            prims.tris.push(TriVerts([a, c, d]));
+        }
+    }
+    for _ in 0..12 {
+        let r = 0.2 + rng.f();
+        let c = rng.v(-8.0, 8.0);
+        prims.spheres.push(SphereGeom {
+            center: Vec3::new(c.x, r, c.z),
+            radius: r,
+        });
+    }
+    let spheres = prims.spheres.clone();
+    for kind in [AccelKind::Bvh, AccelKind::KdTree] {
+        let geom = Geometry::new(prims.clone(), kind);
+        let (listed, short, blocked, _) = check_occluder_lists(
+            &geom,
+            &mut rng,
+            400,
+            |rng| {
+                if rng.next() % 2 == 0 {
+                    let p = rng.v(-9.0, 9.0);
+                    let (i, k) = (((p.x + 9.0) / 1.5) as u32, ((p.z + 9.0) / 1.5) as u32);
+                    let tile = (i.min(11) * 12 + k.min(11)) * 2;
+                    (Vec3::new(p.x, 0.0, p.z), tile + (rng.next() % 2) as u32)
+                } else {
+                    let k = rng.next() as usize % spheres.len();
+                    let s = spheres[k];
+                    let n = rng.v(-1.0, 1.0).normalize();
+                    let p = s.center + n * (s.radius * (1.0 + 1e-6));
+                    (p, u32::MAX)
+                }
+            },
+            |rng| {
+                let c = rng.v(-20.0, 20.0);
+                (
+                    Vec3::new(c.x, 2.0 + c.y.abs() * 3.0, c.z),
+                    0.1 + 3.0 * rng.f(),
+                )
+            },
+        );
+        // Lists are made by the BVH alone above 64 primitives (and the floor makes 288).
+        if kind != AccelKind::Bvh {
+            assert_eq!(listed, 0);
+            continue;
+        }
+        assert!(
+            listed > 250 && short == listed,
+            "{listed} listed, {short} short"
+        );
+        assert!(blocked > 100, "{blocked} blocking tests");
+    }
 }
 
 #[test]

@@ -412,6 +412,8 @@ fn bundled_scenes_are_bit_identical_across_structures_and_threads_and_never_nan(
         let mut first = None;
         for accel in AccelKind::ALL {
             desc.render.accel = accel;
+            // Which shadow rays a list answers depends on the structure, nothing else does.
+            let mut listed_clear = None;
             for r in &mut renderers {
                 r.set_scene(&desc, &options);
                 let out = r.render(&RenderJob::default()).unwrap();
@@ -426,11 +428,14 @@ fn bundled_scenes_are_bit_identical_across_structures_and_threads_and_never_nan(
                     out.film.pixels.iter().all(|px| px.mean.is_finite()),
                     "{what}"
                 );
+                let listed = *listed_clear.get_or_insert(out.counters.shadow_listed_clear);
+                assert_eq!(listed, out.counters.shadow_listed_clear, "{what}");
+                let counters = out.counters.structure_independent();
                 match &first {
-                    None => first = Some((out.film, out.counters)),
-                    Some((film, counters)) => {
+                    None => first = Some((out.film, counters)),
+                    Some((film, c)) => {
                         assert!(film == &out.film, "{what}: another image");
-                        assert_eq!(counters, &out.counters, "{what}");
+                        assert_eq!(c, &counters, "{what}");
                     }
                 }
             }

@@ -22,7 +22,11 @@ pub fn stats_json(scene: &RenderScene, out: &RenderOutput) -> serde_json::Value 
             "refracted": c.refracted,
             "mask": c.mask,
             "total": c.total(),
+            "reached_geometry": c.reached_geometry(),
+            "shadow_answered_by_lists": c.shadow_listed_clear,
+            "light_samples_facing_away": c.shadow_facing_away,
         },
+        "mrays_per_s": c.reached_geometry() as f64 / out.render_s.max(1e-9) / 1e6,
         "shadow_prediction": {
             "probe_rays": c.probe,
             "saved_rays": c.saved,

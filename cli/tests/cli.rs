@@ -536,6 +536,54 @@ fn the_seed_decides_the_noise_and_repeats_it_on_any_thread_count() {
 }
 
 #[test]
+fn throughput_counts_only_the_rays_that_reached_geometry() {
+    let text = std::fs::read_to_string(scene("soft-shadows.ray"))
+        .unwrap()
+        .replace(
+            r#"<Render width="640" height="480" depth="3">"#,
+            r#"<Render width="40" height="30" depth="3">"#,
+        );
+    let s = tmp("throughput.ray");
+    std::fs::write(&s, text).unwrap();
+    let base = render_to(&s, &tmp("throughput.exr"), &[]);
+    for accel in ["bvh", "kdtree", "none"] {
+        let stats = tmp(&format!("throughput-{accel}.json"));
+        let img = render_to(
+            &s,
+            &tmp(&format!("throughput-{accel}.exr")),
+            &["--accel", accel, "--stats", stats.to_str().unwrap()],
+        );
+        assert!(img == base, "{accel} gives another image");
+        let j: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+        // Throughput counts what reached geometry: all rays but the shadow rays an empty
+        // occluder list answered (lists need a structure: none has none).
+        let rays = &j["rays"];
+        let (total, listed) = (
+            rays["total"].as_u64().unwrap(),
+            rays["shadow_answered_by_lists"].as_u64().unwrap(),
+        );
+        assert_eq!(
+            rays["reached_geometry"].as_u64().unwrap(),
+            total - listed,
+            "{accel}"
+        );
+        assert_eq!(
+            listed > 0,
+            accel != "none",
+            "{accel}: {listed} answered by lists"
+        );
+        assert!(
+            rays["light_samples_facing_away"].as_u64().unwrap() > 0,
+            "{accel}"
+        );
+        let mrays = j["mrays_per_s"].as_f64().unwrap();
+        let expect = (total - listed) as f64 / j["render_s"].as_f64().unwrap() / 1e6;
+        assert!((mrays - expect).abs() <= 1e-6 * expect, "{mrays} {expect}");
+    }
+}
+
+#[test]
 fn accel_on_the_command_line_overrides_the_file_and_changes_no_pixel() {
     let s = stochastic_scene("accel.ray");
     let base = render_to(&s, &tmp("accel-file.exr"), &[]);

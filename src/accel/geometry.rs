@@ -4,10 +4,11 @@
 //! exactly what testing every primitive returns, so the choice changes speed, never an
 //! image.
 
-use super::bvh::{Bvh8, BvhStack};
+use super::bvh::{Bvh8, BvhStack, Region};
+use super::cone::LightCone;
 use super::kdtree::{KdTree, PrimBounds};
 use super::prims::{Hit, PrimSet};
-use crate::geometry::{Ray, RayPrecomp};
+use crate::geometry::{Aabb, Ray, RayPrecomp};
 use glam::Vec3;
 
 /// The structure that answers ray queries (the `Render` element's `accel`).
@@ -70,15 +71,16 @@ pub struct AccelStats {
 #[derive(Default)]
 pub struct QueryScratch {
     bvh: BvhStack,
+    gather: Vec<u32>,
 }
 
 /// Primitives with the structure that searches them.
 pub struct Geometry {
     pub prims: PrimSet,
     index: Index,
-    /// Bounding spheres (centre, radius) of every primitive, kept for small scenes only
-    /// (see [`Geometry::occluders_in_cone`]).
-    bounding_spheres: Option<Vec<(Vec3, f32)>>,
+    /// The box of every primitive, kept for small scenes only (see
+    /// [`Geometry::occluders_in_cone`]).
+    small_boxes: Option<Vec<Aabb>>,
 }
 
 impl std::fmt::Debug for Geometry {
@@ -88,10 +90,15 @@ impl std::fmt::Debug for Geometry {
 }
 
 /// Scenes up to this many primitives answer the shadow rays to a light from a list of the
-/// primitives that can block any of them (built once per shading point and light), instead
-/// of the kd-tree: with a handful of objects, setting up each traversal costs more than
-/// testing the few candidates (usually none).
+/// primitives that can block any of them (built once per shading point and light) by
+/// testing every primitive's box: with a handful of objects, setting up each traversal
+/// costs more than testing the few candidates (usually none).
 pub const MAX_PRIMS_FOR_OCCLUDER_LISTS: usize = 64;
+
+/// Larger scenes gather the list from the BVH, for lights sampled by several rays, and
+/// give up (the rays then take the tree) past this many candidates: each candidate costs
+/// every ray a primitive test, a traversal costs about four.
+pub const MAX_OCCLUDER_CANDIDATES: usize = 12;
 
 impl Geometry {
     pub fn new(prims: PrimSet, kind: AccelKind) -> Geometry {
@@ -100,17 +107,16 @@ impl Geometry {
             AccelKind::KdTree => Index::KdTree(KdTree::build(&prims)),
             AccelKind::None => Index::None,
         };
-        let bounding_spheres =
-            (kind != AccelKind::None && prims.len() <= MAX_PRIMS_FOR_OCCLUDER_LISTS).then(|| {
+        let small_boxes = (kind != AccelKind::None && prims.len() <= MAX_PRIMS_FOR_OCCLUDER_LISTS)
+            .then(|| {
                 (0..prims.len())
                     .map(|i| {
                         let b = prims.prim_bounds(i);
                         if b.is_empty() || !b.min.is_finite() || !b.max.is_finite() {
-                            // Never hit (the structures leave it out too): a sphere no cone meets.
-                            (Vec3::ZERO, f32::NEG_INFINITY)
+                            // Never hit (the structures leave it out too): a box no cone meets.
+                            Aabb::EMPTY
                         } else {
-                            let c = (b.min + b.max) * 0.5;
-                            (c, (b.max - b.min).length() * 0.5)
+                            b
                         }
                     })
                     .collect()
@@ -118,7 +124,7 @@ impl Geometry {
         Geometry {
             prims,
             index,
-            bounding_spheres,
+            small_boxes,
         }
     }
 
@@ -260,60 +266,48 @@ impl Geometry {
     }
 
     /// Collects into `out` every primitive (but `skip`) that can block a segment from
-    /// `apex` to any point of the ball (`centre`, `radius`): the ones whose bounding
-    /// spheres meet the ball's tangent cone from `apex`, truncated beyond the ball.
-    /// Returns false (and `out` is meaningless) when the scene is not small, or the apex
-    /// is at or inside the ball; then shadow rays go through the tree as usual. The test
-    /// is conservative (inflated by far more than its rounding error), so testing only
-    /// `out` gives exactly the tree's answer for every such segment.
+    /// `apex` to any point of the ball (`centre`, `radius`), for the `rays` shadow rays of
+    /// one shading point to one light: those whose boxes may meet the segments (see
+    /// [`LightCone::may_reach`]), from every box in a small scene, from the BVH for a light
+    /// sampled by several rays. Returns false (and `out` is meaningless) when there is no
+    /// list to be had: a larger scene and one ray, another structure, too many candidates,
+    /// the apex at or inside the ball; then shadow rays go through the tree as usual. The
+    /// test is conservative, so testing only `out` gives exactly the tree's answer for
+    /// every such segment.
+    #[allow(clippy::too_many_arguments)]
     pub fn occluders_in_cone(
         &self,
         apex: Vec3,
         centre: Vec3,
         radius: f32,
+        rays: u32,
         skip: u32,
         out: &mut Vec<u32>,
+        s: &mut QueryScratch,
     ) -> bool {
         out.clear();
-        let Some(spheres) = &self.bounding_spheres else {
+        let (boxes, bvh) = match (&self.small_boxes, &self.index) {
+            (Some(boxes), _) => (Some(boxes), None),
+            (None, Index::Bvh(b)) if rays > 1 => (None, Some(b)),
+            _ => return false,
+        };
+        let Some(cone) = LightCone::new(apex, centre, radius) else {
             return false;
         };
-        let to = centre - apex;
-        let dist = to.length();
-        let radius = radius * (1.0 + 1e-4);
-        if !(dist > radius * 1.01) || !dist.is_finite() {
-            return false;
-        }
-        let axis = to / dist;
-        let sin = radius / dist;
-        let cos2 = (1.0 - sin * sin).max(0.0);
-        let reach = dist + radius;
-        for (i, &(c, r)) in spheres.iter().enumerate() {
-            if i as u32 == skip || r == f32::NEG_INFINITY {
-                continue;
-            }
-            let v = c - apex;
-            // Slack for rounding, from the L1 norm (≥ the length, and needs no root).
-            let r = r + 1e-4 * (v.abs().element_sum() + r) + 1e-30;
-            let t = v.dot(axis);
-            if t > reach + r {
-                continue;
-            }
-            let len2 = v.length_squared();
-            if len2 > r * r {
-                // perp·cos − t·sin, with perp the centre's distance from the axis, is its
-                // distance from the cone's surface line (a lower bound of its distance from
-                // the cone behind the apex too). It exceeds r when r + t·sin < 0, or else
-                // when perp²·cos² > (r + t·sin)², compared without roots.
-                let rhs = r + t * sin;
-                let perp2 = (len2 - t * t).max(0.0);
-                if rhs < 0.0 || perp2 * cos2 > rhs * rhs {
-                    continue;
+        if let Some(boxes) = boxes {
+            let tris = &self.prims.tris;
+            for (i, b) in boxes.iter().enumerate() {
+                let reach = match tris.get(i) {
+                    Some(t) => cone.may_reach_triangle(t),
+                    None => cone.may_reach_sphere(&self.prims.spheres[i - tris.len()]),
+                };
+                if i as u32 != skip && !b.is_empty() && reach {
+                    out.push(i as u32);
                 }
             }
-            out.push(i as u32);
+            return true;
         }
-        true
+        bvh.is_some_and(|b| b.gather(&cone, skip, MAX_OCCLUDER_CANDIDATES, out, &mut s.gather))
     }
 
     /// True when one of `candidates` blocks the ray for t in `[tmin, tmax)`.

@@ -8,6 +8,11 @@ pub struct Counters {
     pub primary: u64,
     /// Every shadow ray, probes included.
     pub shadow: u64,
+    /// The shadow rays answered without a geometry test: their point's occluder list for
+    /// the light was empty (see `Geometry::occluders_in_cone`). Depends on the structure.
+    pub shadow_listed_clear: u64,
+    /// Light samples behind the shaded surface: dark without a ray (not in `shadow`).
+    pub shadow_facing_away: u64,
     /// The probes among the shadow rays.
     pub probe: u64,
     pub reflected: u64,
@@ -28,12 +33,27 @@ impl Counters {
     pub fn total(&self) -> u64 {
         self.primary + self.shadow + self.reflected + self.refracted + self.mask
     }
+
+    /// The rays that reached a geometry test: all but the shadow rays an empty occluder
+    /// list answered (what Mrays/s counts).
+    pub fn reached_geometry(&self) -> u64 {
+        self.total() - self.shadow_listed_clear
+    }
+
+    /// The counters that do not depend on the search structure (all but
+    /// `shadow_listed_clear`).
+    pub fn structure_independent(mut self) -> Counters {
+        self.shadow_listed_clear = 0;
+        self
+    }
 }
 
 impl AddAssign for Counters {
     fn add_assign(&mut self, o: Counters) {
         self.primary += o.primary;
         self.shadow += o.shadow;
+        self.shadow_listed_clear += o.shadow_listed_clear;
+        self.shadow_facing_away += o.shadow_facing_away;
         self.probe += o.probe;
         self.reflected += o.reflected;
         self.refracted += o.refracted;

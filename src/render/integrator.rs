@@ -339,22 +339,31 @@ impl<'a> Tracer<'a> {
             };
             // Every sample that is cast lies on the ng side, so one offset origin serves all.
             let origin = offset_ray_origin(it.p, it.err, ng, ng);
-            // In a small scene, test each shadow ray against the few shapes that can block
-            // any ray to this light (the same answers as the tree, see
-            // `StaticGeometry::occluders_in_cone`). Built for single-sample lights too:
-            // sharp-shadows.ray (two point lights) went from 0.10–0.11 to 0.08 s.
+            // Where it can, test each shadow ray against the few shapes that can block any
+            // ray to this light (the same answers as the tree, see
+            // `Geometry::occluders_in_cone`); with none, and nothing moving, every ray to
+            // the light is clear without a test. Lists are gathered for single-sample
+            // lights in small scenes too: sharp-shadows.ray (two point lights) went from
+            // 0.10–0.11 to 0.08 s.
             let (centre, radius) = shape.bounding_ball();
             let listed = scene.world.surfaces.geom.occluders_in_cone(
                 origin,
                 centre,
                 radius,
+                s,
                 it.origin_triangle,
                 &mut self.occluders,
+                &mut self.scratch,
             );
+            let clear = listed && self.occluders.is_empty() && scene.world.dynamic.is_empty();
             let occluders = &self.occluders;
             let scratch = &mut self.scratch;
             let mut blocked = |lp: Vec3, c: &mut Counters| -> bool {
                 c.shadow += 1;
+                if clear {
+                    c.shadow_listed_clear += 1;
+                    return false;
+                }
                 let ray = Ray::new(origin, lp - origin, time);
                 if listed {
                     scene.occluded_by_listed(&ray, 1.0, occluders, scratch)
@@ -372,10 +381,13 @@ impl<'a> Tracer<'a> {
             let prediction = self.prediction.filter(|_| area && s > 1);
             let Some(fraction) = prediction else {
                 for k in 0..s {
-                    if let Some((lp, l, ndl)) = sample(k) {
-                        if !blocked(lp, &mut self.counters) {
-                            add(l, ndl);
+                    match sample(k) {
+                        Some((lp, l, ndl)) => {
+                            if !blocked(lp, &mut self.counters) {
+                                add(l, ndl);
+                            }
                         }
+                        None => self.counters.shadow_facing_away += 1,
                     }
                 }
                 continue;
@@ -384,8 +396,9 @@ impl<'a> Tracer<'a> {
             let mut cache = std::mem::take(&mut self.samples);
             cache.reset(s);
             for (k, e) in cache.samples.iter_mut().enumerate() {
-                if let Some((lp, l, ndl)) = sample(k as u32) {
-                    (e.point, e.dir, e.ndl, e.valid) = (lp, l, ndl, true);
+                match sample(k as u32) {
+                    Some((lp, l, ndl)) => (e.point, e.dir, e.ndl, e.valid) = (lp, l, ndl, true),
+                    None => self.counters.shadow_facing_away += 1,
                 }
             }
             let probes = ((fraction * s as f32).round() as u32).clamp(1, s);

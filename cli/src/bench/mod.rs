@@ -33,7 +33,7 @@ pub fn scenes(dir: &Path, threads: usize, only: Option<&str>) -> Result<String, 
         })
         .collect();
     let mut out = String::from(
-        "| scene | size | build s | render s | primary | shadow | probe | reflected | refracted | mask | total | Mrays/s |\n|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+        "| scene | size | build s | render s | primary | shadow | by lists | probe | reflected | refracted | mask | total | reached geometry | Mrays/s |\n|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
     );
     for f in files {
         let desc = turboray::format::load(&f)?;
@@ -44,7 +44,7 @@ pub fn scenes(dir: &Path, threads: usize, only: Option<&str>) -> Result<String, 
             .map_err(Failure::failed)?;
         let c = r.counters;
         let row = format!(
-            "| {} | {}×{} | {:.3} | {:.2} | {} | {} | {} | {} | {} | {} | {} | {:.1} |\n",
+            "| {} | {}×{} | {:.3} | {:.2} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.1} |\n",
             f.file_name().unwrap_or_default().to_string_lossy(),
             scene.camera.width,
             scene.camera.height,
@@ -52,12 +52,14 @@ pub fn scenes(dir: &Path, threads: usize, only: Option<&str>) -> Result<String, 
             r.render_s,
             c.primary,
             c.shadow,
+            c.shadow_listed_clear,
             c.probe,
             c.reflected,
             c.refracted,
             c.mask,
             c.total(),
-            c.total() as f64 / r.render_s / 1e6
+            c.reached_geometry(),
+            c.reached_geometry() as f64 / r.render_s / 1e6
         );
         eprint!("{row}");
         out += &row;

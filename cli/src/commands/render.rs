@@ -95,9 +95,10 @@ pub fn run(a: RenderArgs) -> Result<(), Failure> {
     }
     if !a.quiet {
         let rays = out.counters.total();
+        let reached = out.counters.reached_geometry();
         let secs = out.render_s.max(1e-9);
         eprintln!(
-            "{}: {}x{} in {:.3} s (build {:.3} s, render {:.3} s), {} rays, {:.2} Mrays/s, {} thread(s)",
+            "{}: {}x{} in {:.3} s (build {:.3} s, render {:.3} s), {} rays ({} reached geometry), {:.2} Mrays/s, {} thread(s)",
             a.output.display(),
             scene.camera.width,
             scene.camera.height,
@@ -105,7 +106,8 @@ pub fn run(a: RenderArgs) -> Result<(), Failure> {
             build_s,
             out.render_s,
             rays,
-            rays as f64 / secs / 1e6,
+            reached,
+            reached as f64 / secs / 1e6,
             out.threads
         );
     }

@@ -15,6 +15,7 @@
 mod avx2;
 mod build;
 mod collapse;
+mod gather;
 mod layout;
 mod portable;
 mod traverse;
@@ -27,6 +28,7 @@ use traverse::{AnyHit, Closest, Walk};
 
 #[cfg(target_arch = "x86_64")]
 pub use avx2::Avx2;
+pub use gather::Region;
 
 /// Off x86-64 there is no AVX2 path: the token's type has no values.
 #[cfg(not(target_arch = "x86_64"))]

@@ -187,7 +187,7 @@ pub(super) struct LeafOut {
 impl Bvh8 {
     /// The sphere leaf a child index names (leaves past the triangle packets).
     #[inline(always)]
-    fn sphere_leaf(&self, child: u32) -> &SphereLeaf {
+    pub(super) fn sphere_leaf(&self, child: u32) -> &SphereLeaf {
         &self.sphere_leaves[(child & !LEAF) as usize - self.packets.len()]
     }
 

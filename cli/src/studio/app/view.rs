@@ -95,14 +95,19 @@ impl App {
                 0.0
             }
         };
+        // Only the rays that reached a geometry test count toward throughput.
         let mrays = if st.render_s > 0.0 {
-            c.total() as f64 / st.render_s / 1e6
+            c.reached_geometry() as f64 / st.render_s / 1e6
         } else {
             0.0
         };
         vec![
             Line::from(format!(" primary {:>20}", c.primary)),
-            Line::from(format!(" shadow {:>21}", c.shadow)),
+            Line::from(format!(
+                " shadow {} · {:.0}% by lists",
+                c.shadow,
+                pct(c.shadow_listed_clear, c.shadow)
+            )),
             Line::from(format!(
                 " probe {} · saved {:.1}%",
                 c.probe,
