@@ -479,8 +479,7 @@ fn occluder_lists_hold_every_primitive_that_blocks_a_segment_to_the_light() {
 
 #[test]
 fn occluder_lists_leave_out_the_floor_and_the_sphere_a_point_lies_on_and_nothing_else() {
-    // A tiled floor at y = 0 with spheres resting on it (touching it) and standing on
-    // others; apexes exactly on the floor (a floor's hit points have no error, so shadow
+    // A tiled floor at y = 0 with walls and spheres resting on it (touching it); apexes exactly on the floor (a floor's hit points have no error, so shadow
     // rays start on the plane) or just outside a sphere, lights above and beside: the
     // coplanar tiles and the sphere itself are left out of the lists, which must still
     // hold every blocker.
@@ -496,6 +495,17 @@ fn occluder_lists_leave_out_the_floor_and_the_sphere_a_point_lies_on_and_nothing
             prims.tris.push(TriVerts([a, b, c]));
             prims.tris.push(TriVerts([a, c, d]));
         }
+    }
+    // Walls flat across x or z, which do block (a flat box is left out only in the apex's
+    // plane).
+    for k in 0..6 {
+        let c = rng.v(-7.0, 7.0);
+        let (h, w) = (1.0 + 2.0 * rng.f(), 1.0 + 2.0 * rng.f());
+        let e = if k % 2 == 0 { Vec3::Z * w } else { Vec3::X * w };
+        let (a, b) = (Vec3::new(c.x, 0.0, c.z), Vec3::new(c.x, 0.0, c.z) + e);
+        let up = Vec3::Y * h;
+        prims.tris.push(TriVerts([a, b, b + up]));
+        prims.tris.push(TriVerts([a, b + up, a + up]));
     }
     for _ in 0..12 {
         let r = 0.2 + rng.f();

@@ -3,9 +3,9 @@
 //! tested against a short list of primitives instead of a tree (thesis 3.4's occluder
 //! lists, built here from a box test so any structure can gather them).
 
-use super::bvh::Region;
+use super::bvh::{Region, LANES};
 use crate::geometry::{Aabb, SphereGeom, TriVerts};
-use glam::Vec3;
+use glam::{BVec4A, Vec3, Vec4};
 
 /// The segments from `apex` to the points of a ball: the ball's tangent cone from the apex,
 /// truncated beyond the ball, within the box of the apex and the ball.
@@ -21,6 +21,13 @@ pub struct LightCone {
     /// Per axis: +1 when every segment runs toward +axis (the ball lies wholly on the
     /// positive side of the apex), -1 toward -axis, 0 when it straddles.
     heading: [i8; 3],
+    /// Per axis, the bounds a box must reach to lie not wholly behind the apex: the apex
+    /// less a margin where every segment runs toward +axis (else -∞), and the apex plus
+    /// the margin where every one runs toward -axis (else +∞). The margin of a few ulps
+    /// of the apex keeps this at least as strict as the tree's padded slab test, so it
+    /// never drops a box the tree would enter.
+    behind_below: [f32; 3],
+    behind_above: [f32; 3],
 }
 
 /// Relative slack of the cone tests: far more than the rounding of a sample point on the
@@ -52,6 +59,15 @@ impl LightCone {
                 0
             }
         });
+        let margin = |a: usize| apex[a].abs() * 2e-6 + f32::MIN_POSITIVE;
+        let behind_below = [0, 1, 2].map(|a| match heading[a] {
+            1 => apex[a] - margin(a),
+            _ => f32::NEG_INFINITY,
+        });
+        let behind_above = [0, 1, 2].map(|a| match heading[a] {
+            -1 => apex[a] + margin(a),
+            _ => f32::INFINITY,
+        });
         Some(LightCone {
             apex,
             axis: to / dist,
@@ -60,77 +76,106 @@ impl LightCone {
             reach: dist + radius,
             hull,
             heading,
+            behind_below,
+            behind_above,
         })
     }
 
-    /// The cone test of a ball (centre `c`, radius `r`).
-    #[inline]
-    fn may_reach_ball(&self, c: Vec3, r: f32) -> bool {
-        let v = c - self.apex;
+    /// Bit l set unless no segment from the apex to the ball can meet what the box
+    /// `[lo[axis][l], hi[axis][l]]` holds (four boxes in SIMD lanes): it lies outside the
+    /// hull, or wholly behind the apex on an axis every segment leaves it along (compared
+    /// exactly: a ray that starts above a floor and rises never reaches it, however close
+    /// it starts), or flat in the plane through the apex across such an axis, or its
+    /// bounding sphere misses the cone. A flat box holds only triangles in that plane (a
+    /// sphere's box is never flat), a floor's tiles beside the one shaded, whose hit
+    /// points have no rounding error, so their shadow rays start on the plane: each ray
+    /// meets the plane at t = 0 alone, and the triangle test reports no hit at t ≤ 0 (its
+    /// conservative positivity check).
+    #[inline(always)]
+    fn reach4(&self, lo: [Vec4; 3], hi: [Vec4; 3]) -> u32 {
+        let mut ok = BVec4A::splat(true);
+        for a in 0..3 {
+            ok &= hi[a].cmpge(Vec4::splat(self.hull.min[a]))
+                & lo[a].cmple(Vec4::splat(self.hull.max[a]))
+                & hi[a].cmpge(Vec4::splat(self.behind_below[a]))
+                & lo[a].cmple(Vec4::splat(self.behind_above[a]));
+            if self.heading[a] != 0 {
+                let apex = Vec4::splat(self.apex[a]);
+                ok &= !(lo[a].cmpeq(apex) & hi[a].cmpeq(apex));
+            }
+        }
+        let e = [0, 1, 2].map(|a| hi[a] - lo[a]);
+        let r = (e[0] * e[0] + e[1] * e[1] + e[2] * e[2]).sqrt() * 0.5;
+        // The bounding sphere's centre, from the apex.
+        let v = [0, 1, 2].map(|a| (lo[a] + hi[a]) * 0.5 - Vec4::splat(self.apex[a]));
         // Slack for rounding, from the L1 norm (≥ the length, and needs no root).
-        let r = r + SLACK * (v.abs().element_sum() + r) + 1e-30;
-        let t = v.dot(self.axis);
-        if t > self.reach + r {
-            return false;
-        }
-        let len2 = v.length_squared();
-        if len2 <= r * r {
-            return true;
-        }
+        let r = r + (v[0].abs() + v[1].abs() + v[2].abs() + r) * SLACK + Vec4::splat(1e-30);
+        let t = v[0] * self.axis.x + v[1] * self.axis.y + v[2] * self.axis.z;
+        let len2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
         // perp·cos − t·sin, with perp the centre's distance from the axis, is its distance
         // from the cone's surface line (a lower bound of its distance from the cone behind
         // the apex too). It exceeds r when r + t·sin < 0, or else when
         // perp²·cos² > (r + t·sin)², compared without roots.
         let rhs = r + t * self.sin;
-        let perp2 = (len2 - t * t).max(0.0);
-        !(rhs < 0.0 || perp2 * self.cos2 > rhs * rhs)
+        let perp2 = (len2 - t * t).max(Vec4::ZERO);
+        let off_cone = rhs.cmplt(Vec4::ZERO) | (perp2 * self.cos2).cmpgt(rhs * rhs);
+        let holds_apex = len2.cmple(r * r);
+        let near = t.cmple(r + self.reach);
+        (ok & near & (holds_apex | !off_cone)).bitmask()
+    }
+
+    /// `reach4` on the boxes of triangles in lanes (`v[vertex][axis]`).
+    #[inline(always)]
+    fn reach_triangles4(&self, v: [[Vec4; 3]; 3]) -> u32 {
+        let lo = [0, 1, 2].map(|a| v[0][a].min(v[1][a]).min(v[2][a]));
+        let hi = [0, 1, 2].map(|a| v[0][a].max(v[1][a]).max(v[2][a]));
+        self.reach4(lo, hi)
     }
 }
 
+/// Lanes `4h..4h + 4` of eight.
+#[inline(always)]
+fn half(x: &[f32; LANES], h: usize) -> Vec4 {
+    Vec4::from_slice(&x[4 * h..4 * h + 4])
+}
+
 impl Region for LightCone {
-    /// False only when no segment from the apex to the ball can meet the box: it lies
-    /// outside the hull, or wholly behind the apex on an axis every segment leaves it
-    /// along (compared exactly: a ray that starts above a floor and rises never reaches
-    /// it, however close it starts), or its bounding sphere misses the cone.
     #[inline]
     fn may_reach(&self, b: &Aabb) -> bool {
-        if b.max.cmplt(self.hull.min).any() || b.min.cmpgt(self.hull.max).any() {
-            return false;
-        }
-        for a in 0..3 {
-            // A margin of a few ulps of the apex keeps this at least as strict as the
-            // tree's padded slab test, so it never drops a box the tree would enter.
-            let m = self.apex[a].abs() * 2e-6 + f32::MIN_POSITIVE;
-            match self.heading[a] {
-                1 if b.max[a] < self.apex[a] - m => return false,
-                -1 if b.min[a] > self.apex[a] + m => return false,
-                _ => {}
-            }
-        }
-        let c = (b.min + b.max) * 0.5;
-        let r = (b.max - b.min).length() * 0.5;
-        self.may_reach_ball(c, r)
+        let [lo, hi] = [b.min, b.max].map(|p| p.to_array().map(Vec4::splat));
+        self.reach4(lo, hi) & 1 != 0
     }
 
-    /// `may_reach` for a triangle, which is also left out when it lies in the plane
-    /// through the apex across an axis every segment leaves the apex along (a floor tile
-    /// beside the one shaded): each such ray meets that plane at t = 0 alone, and the
-    /// triangle test reports no hit at t ≤ 0 (its conservative positivity check).
+    #[inline]
+    fn may_reach_boxes(&self, lo: &[[f32; LANES]; 3], hi: &[[f32; LANES]; 3]) -> u32 {
+        let mut mask = 0;
+        for h in 0..LANES / 4 {
+            let m = self.reach4(lo.map(|x| half(&x, h)), hi.map(|x| half(&x, h)));
+            mask |= m << (4 * h);
+        }
+        mask
+    }
+
     #[inline]
     fn may_reach_triangle(&self, t: &TriVerts) -> bool {
-        for a in 0..3 {
-            if self.heading[a] != 0 && t.0.iter().all(|v| v[a] == self.apex[a]) {
-                return false;
-            }
-        }
-        self.may_reach(&t.bounds())
+        self.reach_triangles4(t.0.map(|p| p.to_array().map(Vec4::splat))) & 1 != 0
     }
 
-    /// `may_reach` for a sphere, which is also left out when the apex lies outside it and
-    /// every segment heads away from its centre (the sphere a shaded point lies on, for a
-    /// light above its horizon): then both roots of every such ray are at t ≤ 0, and the
-    /// sphere test reports no hit below its error bound. Both conditions are checked in
-    /// f64 with margins far above their rounding.
+    #[inline]
+    fn may_reach_triangles(&self, v: &[[[f32; LANES]; 3]; 3]) -> u32 {
+        let mut mask = 0;
+        for h in 0..LANES / 4 {
+            let m = self.reach_triangles4(v.map(|p| p.map(|x| half(&x, h))));
+            mask |= m << (4 * h);
+        }
+        mask
+    }
+
+    /// Also false when the apex lies outside the sphere and every segment heads away from
+    /// its centre (the sphere a shaded point lies on, for a light above its horizon): then
+    /// both roots of every such ray are at t ≤ 0, and the sphere test reports no hit below
+    /// its error bound. Both conditions are checked in f64 with margins far above their
+    /// rounding.
     #[inline]
     fn may_reach_sphere(&self, s: &SphereGeom) -> bool {
         let f = self.apex.as_dvec3() - s.center.as_dvec3();
@@ -196,7 +241,7 @@ mod tests {
     }
 
     #[test]
-    fn a_tile_in_the_plane_of_the_apex_is_left_out_but_not_its_box() {
+    fn a_tile_in_the_plane_of_the_apex_is_left_out_and_so_is_a_flat_box_but_not_a_thick_one() {
         // The shaded point on a floor at y = 0 exactly (its error bound is 0, so its shadow
         // rays start on the plane): the neighbouring tile cannot block a rising ray.
         let apex = Vec3::new(1.0, 0.0, 1.0);
@@ -207,8 +252,10 @@ mod tests {
             Vec3::new(2.0, 0.0, 2.0),
         ]);
         assert!(!cone.may_reach_triangle(&tile));
-        // A box could hold more than the tile (a sphere touching the floor): entered.
-        assert!(cone.may_reach(&tile.bounds()));
+        // A flat box holds only such tiles; a thick one may hold a sphere resting on them.
+        assert!(!cone.may_reach(&tile.bounds()));
+        let thick = Aabb::new(tile.bounds().min, tile.bounds().max + Vec3::Y * 1e-6);
+        assert!(cone.may_reach(&thick));
         // A tile tilted out of the plane is kept.
         let mut tilted = tile;
         tilted.0[2].y = 0.5;

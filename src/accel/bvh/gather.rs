@@ -2,15 +2,19 @@
 //! nodes that enters only the children whose boxes pass it (the occluder lists of
 //! [`crate::accel::cone`] for scenes too large to scan).
 
-use super::{Bvh8, LEAF, NO_CHILD, WIDTH};
+use super::{Bvh8, LANES, LEAF, NO_CHILD};
 use crate::geometry::{Aabb, SphereGeom, TriVerts};
-use glam::Vec3;
 
 /// A conservative region test: which boxes, triangles and spheres a region may meet. A
 /// box must pass whenever it holds a primitive that passes.
 pub trait Region {
     fn may_reach(&self, b: &Aabb) -> bool;
+    /// Bit `l` set when the box `lo[axis][l]`–`hi[axis][l]` may be reached, as `may_reach`.
+    fn may_reach_boxes(&self, lo: &[[f32; LANES]; 3], hi: &[[f32; LANES]; 3]) -> u32;
     fn may_reach_triangle(&self, t: &TriVerts) -> bool;
+    /// Bit `l` set when triangle `v[vertex][axis][l]` may be reached, as
+    /// `may_reach_triangle`.
+    fn may_reach_triangles(&self, v: &[[[f32; LANES]; 3]; 3]) -> u32;
     fn may_reach_sphere(&self, s: &SphereGeom) -> bool;
 }
 
@@ -35,25 +39,22 @@ impl Bvh8 {
         while let Some(cur) = stack.pop() {
             if cur & LEAF == 0 {
                 let node = &self.nodes[cur as usize];
-                for lane in 0..WIDTH {
-                    let child = node.child[lane];
-                    if child == NO_CHILD {
-                        continue;
-                    }
-                    let p = &node.planes;
-                    let b = Aabb::new(
-                        Vec3::new(p[0][lane], p[1][lane], p[2][lane]),
-                        Vec3::new(p[3][lane], p[4][lane], p[5][lane]),
-                    );
-                    if region.may_reach(&b) {
-                        stack.push(child);
+                let [x0, y0, z0, x1, y1, z1] = &node.planes;
+                let mut mask = region.may_reach_boxes(&[*x0, *y0, *z0], &[*x1, *y1, *z1]);
+                while mask != 0 {
+                    let lane = mask.trailing_zeros() as usize;
+                    mask &= mask - 1;
+                    if node.child[lane] != NO_CHILD {
+                        stack.push(node.child[lane]);
                     }
                 }
             } else if let Some(p) = self.packets.get((cur & !LEAF) as usize) {
-                for lane in 0..p.prim.len() {
+                let mut mask = region.may_reach_triangles(&p.v) & p.valid_lanes();
+                while mask != 0 {
+                    let lane = mask.trailing_zeros() as usize;
+                    mask &= mask - 1;
                     let prim = p.prim[lane];
-                    if prim == u32::MAX || prim == skip || !region.may_reach_triangle(&p.tri(lane))
-                    {
+                    if prim == skip {
                         continue;
                     }
                     if out.len() == cap {

@@ -36,7 +36,7 @@ pub use gather::Region;
 pub enum Avx2 {}
 
 const WIDTH: usize = 8;
-const LANES: usize = 8;
+pub const LANES: usize = 8;
 const LEAF: u32 = 1 << 31;
 /// Marks a sphere leaf while the hierarchy is being written (see `build`).
 const SPHERE_LEAF: u32 = 1 << 30;
