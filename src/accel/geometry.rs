@@ -268,12 +268,12 @@ impl Geometry {
     /// Collects into `out` every primitive (but `skip`) that can block a segment from
     /// `apex` to any point of the ball (`centre`, `radius`), for the `rays` shadow rays of
     /// one shading point to one light: those whose boxes may meet the segments (see
-    /// [`LightCone::may_reach`]), from every box in a small scene, from the BVH for a light
-    /// sampled by several rays. Returns false (and `out` is meaningless) when there is no
-    /// list to be had: a larger scene and one ray, another structure, too many candidates,
-    /// the apex at or inside the ball; then shadow rays go through the tree as usual. The
-    /// test is conservative, so testing only `out` gives exactly the tree's answer for
-    /// every such segment.
+    /// [`LightCone`]), for a light sampled by several rays: from every box in a small
+    /// scene, from the BVH in a larger one. Returns false (and `out` is meaningless) when
+    /// there is no list to be had: one ray, a larger scene with another structure, too
+    /// many candidates, the apex at or inside the ball; then shadow rays go through the
+    /// tree as usual. The test is conservative, so testing only `out` gives exactly the
+    /// tree's answer for every such segment.
     #[allow(clippy::too_many_arguments)]
     pub fn occluders_in_cone(
         &self,
@@ -287,7 +287,7 @@ impl Geometry {
     ) -> bool {
         out.clear();
         let (boxes, bvh) = match (&self.small_boxes, &self.index) {
-            (Some(boxes), _) => (Some(boxes), None),
+            (Some(boxes), _) if rays > 1 => (Some(boxes), None),
             (None, Index::Bvh(b)) if rays > 1 => (None, Some(b)),
             _ => return false,
         };

@@ -342,9 +342,9 @@ impl<'a> Tracer<'a> {
             // Where it can, test each shadow ray against the few shapes that can block any
             // ray to this light (the same answers as the tree, see
             // `Geometry::occluders_in_cone`); with none, and nothing moving, every ray to
-            // the light is clear without a test. Lists are gathered for single-sample
-            // lights in small scenes too: sharp-shadows.ray (two point lights) went from
-            // 0.10–0.11 to 0.08 s.
+            // the light is clear without a test. A light cast by one ray takes the tree:
+            // its list would cost more than the ray (sharp-shadows at 160x120, 1 thread:
+            // 104.9 M instructions with lists, 75.7 M without).
             let (centre, radius) = shape.bounding_ball();
             let listed = scene.world.surfaces.geom.occluders_in_cone(
                 origin,
