@@ -3,6 +3,7 @@
 //! translucency by perturbing the ideal direction, area lights seen with `highlight`.
 
 use super::counters::Counters;
+use super::light_samples::{SampleBatch, SampleView, BATCH};
 use super::prediction::SampleCache;
 use super::world::{HitKind, Interaction, RenderScene};
 use crate::accel::QueryScratch;
@@ -326,16 +327,26 @@ impl<'a> Tracer<'a> {
             let pattern = Pattern::new(self.sampler, hash2(pattern_key, TAG_LIGHT + li as u64), s);
             let w = light.color / s as f32;
             let ls = shape.sampler(it.p);
-            // Sample k: its unit direction and N·L, if it can light the point at all.
-            let sample = |k: u32| -> Option<(Vec3, Vec3, f32)> {
-                let lp = if area {
-                    ls.point(pattern.get2(first + k, 0))
-                } else {
-                    shape.centre()
-                };
-                let l = (lp - it.p).normalize();
-                let ndl = ns.dot(l);
-                (ndl > 0.0 && ng.dot(l) > 0.0 && l.is_finite()).then_some((lp, l, ndl))
+            let view = SampleView {
+                p: it.p,
+                ns,
+                ng,
+                v,
+                exponent,
+                specular: want_specular,
+            };
+            let fixed = (!area).then(|| shape.centre());
+            // Samples `start..` (up to a batch of them): returns how many.
+            let fill = |batch: &mut SampleBatch, start: u32| -> usize {
+                let n = (s - start).min(BATCH as u32) as usize;
+                let mut u = [[0.0; 2]; BATCH];
+                if area {
+                    for (k, u) in u.iter_mut().enumerate().take(n) {
+                        *u = pattern.get2(first + start + k as u32, 0);
+                    }
+                }
+                batch.fill(&ls, fixed, &u, n, &view);
+                n
             };
             // Every sample that is cast lies on the ng side, so one offset origin serves all.
             let origin = offset_ray_origin(it.p, it.err, ng, ng);
@@ -371,34 +382,38 @@ impl<'a> Tracer<'a> {
                     scene.occluded_from(&ray, 1.0, it.origin_triangle, scratch)
                 }
             };
-            let mut add = |l: Vec3, ndl: f32| {
+            let mut add = |ndl: f32, lobe: f32| {
                 diffuse += w * ndl;
                 if want_specular {
-                    let r = ns * (2.0 * ndl) - l;
-                    specular += w * phong_power(r.dot(v).max(0.0), exponent);
+                    specular += w * lobe;
                 }
             };
             let prediction = self.prediction.filter(|_| area && s > 1);
+            let mut batch = SampleBatch::default();
             let Some(fraction) = prediction else {
-                for k in 0..s {
-                    match sample(k) {
-                        Some((lp, l, ndl)) => {
-                            if !blocked(lp, &mut self.counters) {
-                                add(l, ndl);
-                            }
+                let mut start = 0;
+                while start < s {
+                    let n = fill(&mut batch, start);
+                    for k in 0..n {
+                        if batch.valid >> k & 1 == 0 {
+                            self.counters.shadow_facing_away += 1;
+                        } else if !blocked(batch.point[k], &mut self.counters) {
+                            add(batch.ndl[k], batch.lobe[k]);
                         }
-                        None => self.counters.shadow_facing_away += 1,
                     }
+                    start += n as u32;
                 }
                 continue;
             };
             // Shadow prediction (thesis 3.5): probes spread over the light decide first.
             let mut cache = std::mem::take(&mut self.samples);
             cache.reset(s);
-            for (k, e) in cache.samples.iter_mut().enumerate() {
-                match sample(k as u32) {
-                    Some((lp, l, ndl)) => (e.point, e.dir, e.ndl, e.valid) = (lp, l, ndl, true),
-                    None => self.counters.shadow_facing_away += 1,
+            for (b, chunk) in cache.samples.chunks_mut(BATCH).enumerate() {
+                fill(&mut batch, (b * BATCH) as u32);
+                for (k, e) in chunk.iter_mut().enumerate() {
+                    (e.point, e.ndl, e.lobe) = (batch.point[k], batch.ndl[k], batch.lobe[k]);
+                    e.valid = batch.valid >> k & 1 == 1;
+                    self.counters.shadow_facing_away += !e.valid as u64;
                 }
             }
             let probes = ((fraction * s as f32).round() as u32).clamp(1, s);
@@ -434,7 +449,7 @@ impl<'a> Tracer<'a> {
                     !blocked(e.point, &mut self.counters)
                 };
                 if visible {
-                    add(e.dir, e.ndl);
+                    add(e.ndl, e.lobe);
                 }
             }
             self.samples = cache;

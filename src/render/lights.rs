@@ -2,10 +2,10 @@
 //! rectangle (thesis 3.1.1), possibly moving; area lights are also visible shapes.
 
 use crate::geometry::{Ray, RayPrecomp, SphereGeom, TriVerts};
-use crate::sampling::warp::{concentric_disc, orthonormal_basis};
+use crate::sampling::warp::{concentric_disc, concentric_disc4, orthonormal_basis};
 use crate::scene::transform::MotionPath;
 use crate::scene::Color;
-use glam::Vec3;
+use glam::{Vec3, Vec4};
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum LightShape {
@@ -77,6 +77,20 @@ impl LightSampler {
         } else {
             self.origin + self.u * u[0] + self.v * u[1]
         }
+    }
+}
+
+impl LightSampler {
+    /// `point` of four samples in lanes (`u0`, `u1` their coordinates), per axis; each
+    /// lane bit-identical to `point`.
+    #[inline]
+    pub fn points4(&self, u0: Vec4, u1: Vec4) -> [Vec4; 3] {
+        let (x, y) = if self.disc {
+            concentric_disc4(u0, u1)
+        } else {
+            (u0, u1)
+        };
+        [0, 1, 2].map(|a| Vec4::splat(self.origin[a]) + x * self.u[a] + y * self.v[a])
     }
 }
 

@@ -5,6 +5,7 @@ pub mod camera;
 pub mod camera_samples;
 pub mod counters;
 pub mod integrator;
+pub mod light_samples;
 pub mod lights;
 pub mod mask;
 pub mod prediction;

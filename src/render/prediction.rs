@@ -6,10 +6,11 @@ use glam::Vec3;
 
 #[derive(Clone, Copy, Debug, Default)]
 pub struct LightSample {
-    /// Point on the light, unit direction to it, N·L; `valid` if it can light the point.
+    /// Point on the light, N·L and the Phong lobe's power (see `SampleBatch`); `valid`
+    /// if it can light the point.
     pub point: Vec3,
-    pub dir: Vec3,
     pub ndl: f32,
+    pub lobe: f32,
     pub valid: bool,
     pub probe: bool,
     pub visible: bool,

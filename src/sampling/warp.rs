@@ -1,7 +1,7 @@
 //! Maps from the unit square to what the effects sample: lens disc, light disc and
 //! rectangle, glossy lobe offsets and the trapezoid shutter (thesis 3.1).
 
-use glam::Vec3;
+use glam::{Vec3, Vec4};
 
 /// sin and cos of |x| ≤ π/4 by the Cephes single-precision polynomials (error ≈ 1e-7),
 /// several times cheaper than libm's range-reducing sincosf.
@@ -11,6 +11,35 @@ pub fn sincos_quarter(x: f32) -> (f32, f32) {
     let s = x + x * z * (-1.666_665_5e-1 + z * (8.332_161e-3 + z * -1.951_529_6e-4));
     let c = 1.0 - 0.5 * z + z * z * (4.166_664_6e-2 + z * (-1.388_731_6e-3 + z * 2.443_315_7e-5));
     (s, c)
+}
+
+/// `sincos_quarter` of four values in lanes, with the same operations in the same order,
+/// so each lane is bit-identical to the scalar.
+#[inline]
+pub fn sincos_quarter4(x: Vec4) -> (Vec4, Vec4) {
+    let z = x * x;
+    let s = x + x * z * (Vec4::splat(-1.666_665_5e-1) + z * (8.332_161e-3 + z * -1.951_529_6e-4));
+    let c = (Vec4::ONE - z * 0.5)
+        + z * z * (Vec4::splat(4.166_664_6e-2) + z * (-1.388_731_6e-3 + z * 2.443_315_7e-5));
+    (s, c)
+}
+
+/// `concentric_disc` of four points in lanes (`u0`, `u1` their coordinates), both branches
+/// computed and selected, each lane bit-identical to the scalar.
+#[inline]
+pub fn concentric_disc4(u0: Vec4, u1: Vec4) -> (Vec4, Vec4) {
+    let a = u0 * 2.0 - Vec4::ONE;
+    let b = u1 * 2.0 - Vec4::ONE;
+    let centre = a.cmpeq(Vec4::ZERO) & b.cmpeq(Vec4::ZERO);
+    let by_a = a.abs().cmpgt(b.abs());
+    let ratio = Vec4::select(by_a, b / a, a / b);
+    let (s, c) = sincos_quarter4(ratio * std::f32::consts::FRAC_PI_4);
+    let x = Vec4::select(by_a, a * c, b * s);
+    let y = Vec4::select(by_a, a * s, b * c);
+    (
+        Vec4::select(centre, Vec4::ZERO, x),
+        Vec4::select(centre, Vec4::ZERO, y),
+    )
 }
 
 /// Uniform point on the unit disc (Shirley–Chiu concentric map: keeps strata compact).
@@ -114,6 +143,45 @@ impl ShutterCurve {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_disc_in_lanes_is_the_scalar_disc_bit_for_bit() {
+        let mut u = Vec::new();
+        let mut h = 0x9e37_79b9_7f4a_7c15u64;
+        for _ in 0..20_000 {
+            h = h
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            u.push([
+                (h >> 40) as f32 / (1u64 << 24) as f32,
+                (h & 0xff_ffff) as f32 / (1u64 << 24) as f32,
+            ]);
+        }
+        // The centre, the diagonals, the edges.
+        u.extend([
+            [0.5, 0.5],
+            [0.25, 0.25],
+            [0.75, 0.25],
+            [0.0, 0.0],
+            [0.5, 0.0],
+            [0.0, 0.999],
+        ]);
+        for q in u.chunks(4).filter(|q| q.len() == 4) {
+            let (x, y) = concentric_disc4(
+                Vec4::from_array([0, 1, 2, 3].map(|l| q[l][0])),
+                Vec4::from_array([0, 1, 2, 3].map(|l| q[l][1])),
+            );
+            for l in 0..4 {
+                let [sx, sy] = concentric_disc(q[l]);
+                assert_eq!(
+                    (x[l].to_bits(), y[l].to_bits()),
+                    (sx.to_bits(), sy.to_bits()),
+                    "{:?}",
+                    q[l]
+                );
+            }
+        }
+    }
 
     #[test]
     fn concentric_disc_stays_in_the_disc_and_maps_the_centre() {
