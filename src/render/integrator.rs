@@ -341,9 +341,7 @@ impl<'a> Tracer<'a> {
                 let n = (s - start).min(BATCH as u32) as usize;
                 let mut u = [[0.0; 2]; BATCH];
                 if area {
-                    for (k, u) in u.iter_mut().enumerate().take(n) {
-                        *u = pattern.get2(first + start + k as u32, 0);
-                    }
+                    pattern.fill2(first + start, 0, &mut u[..n]);
                 }
                 batch.fill(&ls, fixed, &u, n, &view);
                 n

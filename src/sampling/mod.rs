@@ -164,6 +164,32 @@ impl Pattern {
         }
     }
 
+    /// `get2(start + k, dim)` into `out[k]` for every k, the stratified grid's cells walked
+    /// in order instead of divided out point by point.
+    #[inline]
+    pub fn fill2(&self, start: u32, dim: u32, out: &mut [[f32; 2]]) {
+        if self.kind != SamplerKind::Stratified || self.cols <= 1 {
+            for (k, o) in out.iter_mut().enumerate() {
+                *o = self.get2(start + k as u32, dim);
+            }
+            return;
+        }
+        let a = self.cols;
+        let (fa, fb) = (a as f32, (self.n / a) as f32);
+        let (mut cx, mut cy) = (start % a, start / a);
+        for (k, o) in out.iter_mut().enumerate() {
+            let i = start + k as u32;
+            *o = [
+                ((cx as f32 + self.random(i, dim)) / fa).min(ONE_MINUS_EPS),
+                ((cy as f32 + self.random(i, dim + 1)) / fb).min(ONE_MINUS_EPS),
+            ];
+            cx += 1;
+            if cx == a {
+                (cx, cy) = (0, cy + 1);
+            }
+        }
+    }
+
     /// Dimensions `4·set .. 4·set + 3` of point `i` (Sobol: one SIMD evaluation).
     #[inline]
     pub fn get4(&self, i: u32, set: u32) -> [f32; 4] {
@@ -264,6 +290,36 @@ pub const ONE_MINUS_EPS: f32 = 1.0 - f32::EPSILON / 2.0;
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn fill2_is_get2_point_by_point() {
+        for kind in [
+            SamplerKind::Random,
+            SamplerKind::Stratified,
+            SamplerKind::Sobol,
+        ] {
+            for n in [1, 2, 7, 9, 12, 48, 64, 97] {
+                let p = Pattern::new(kind, 0x1234_5678 + n as u64, n);
+                // Indices stay below n (a Latin hypercube's are defined there only).
+                for start in [0, 1, 5, n.saturating_sub(3)]
+                    .into_iter()
+                    .filter(|&s| s < n)
+                {
+                    let mut out = vec![[0.0; 2]; (n - start) as usize];
+                    p.fill2(start, 2, &mut out);
+                    for (k, o) in out.iter().enumerate() {
+                        let want = p.get2(start + k as u32, 2);
+                        assert_eq!(
+                            o.map(f32::to_bits),
+                            want.map(f32::to_bits),
+                            "{kind:?} n={n} i={}",
+                            start + k as u32
+                        );
+                    }
+                }
+            }
+        }
+    }
 
     #[test]
     fn permute_is_a_permutation() {
