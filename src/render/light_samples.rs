@@ -49,7 +49,8 @@ impl SampleBatch {
         view: &SampleView,
     ) {
         self.valid = 0;
-        for h in 0..BATCH / 4 {
+        // Only the halves that hold samples (a point light's one sample takes one).
+        for h in 0..n.div_ceil(4).min(BATCH / 4) {
             let lane = |k: usize| u[4 * h + k];
             let point = match fixed {
                 Some(c) => c.to_array().map(Vec4::splat),
@@ -149,7 +150,7 @@ mod tests {
         };
         let mut lit = 0;
         for shape in shapes {
-            for _ in 0..500 {
+            for trial in 0..500 {
                 let p = Vec3::new(next() * 20.0 - 10.0, next() * 2.0, next() * 20.0 - 10.0);
                 let ns = Vec3::new(next() - 0.5, 1.0, next() - 0.5).normalize();
                 let ng = Vec3::new(next() - 0.5, 1.0, next() - 0.5).normalize();
@@ -165,9 +166,11 @@ mod tests {
                 let sampler = shape.sampler(p);
                 let u = [0; BATCH].map(|_| [next(), next()]);
                 let mut batch = SampleBatch::default();
-                batch.fill(&sampler, None, &u, 6, &view);
-                assert_eq!(batch.valid >> 6, 0, "lanes past n are never valid");
-                for (k, &uk) in u.iter().enumerate().take(6) {
+                // Every count: one half of the lanes or both.
+                let n = 1 + trial % BATCH;
+                batch.fill(&sampler, None, &u, n, &view);
+                assert_eq!(batch.valid >> n, 0, "lanes past n are never valid");
+                for (k, &uk) in u.iter().enumerate().take(n) {
                     let lp = sampler.point(uk);
                     let l = (lp - p).normalize();
                     let ndl = ns.dot(l);
@@ -185,6 +188,6 @@ mod tests {
                 }
             }
         }
-        assert!(lit > 1000, "{lit} lit samples");
+        assert!(lit > 800, "{lit} lit samples");
     }
 }

@@ -1,16 +1,17 @@
 //! Watching the scene and the files it references. Editors save by writing a new file and
 //! renaming it over the old one (vim, JetBrains "safe write", emacs), so the folders are
-//! watched, not the files; events are filtered by path and debounced, and the studio
-//! compares contents before re-rendering.
+//! watched, not the files; events are filtered by path and passed on at once (no
+//! debouncing: a save by rename is complete when its event comes, and the wait was most of
+//! what a save cost before the preview changed: a 20 ms debounce measured 34 ms from save
+//! to screen, none about 17 ms), and the studio compares contents before re-rendering, so
+//! the burst of events of one save loads the scene once. A file written in place, in
+//! pieces, may be read half written: the studio then shows the parse error until the
+//! next event, moments later.
 
-use notify::RecursiveMode;
-use notify_debouncer_full::{new_debouncer, DebounceEventResult, Debouncer, RecommendedCache};
+use notify::{RecommendedWatcher, RecursiveMode, Watcher};
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
-use std::time::Duration;
-
-pub const DEBOUNCE: Duration = Duration::from_millis(20);
 
 /// Absolute form of a path without requiring that it exists (files vanish during saves).
 pub fn absolute(p: &Path) -> PathBuf {
@@ -28,7 +29,7 @@ pub fn absolute(p: &Path) -> PathBuf {
 }
 
 pub struct SceneWatcher {
-    debouncer: Debouncer<notify::RecommendedWatcher, RecommendedCache>,
+    watcher: RecommendedWatcher,
     files: Arc<Mutex<BTreeSet<PathBuf>>>,
     dirs: BTreeSet<PathBuf>,
 }
@@ -38,22 +39,19 @@ impl SceneWatcher {
     pub fn new(notify: impl Fn() + Send + 'static) -> notify::Result<SceneWatcher> {
         let files: Arc<Mutex<BTreeSet<PathBuf>>> = Arc::default();
         let f2 = files.clone();
-        let debouncer = new_debouncer(DEBOUNCE, None, move |res: DebounceEventResult| {
-            let Ok(events) = res else {
+        let watcher = notify::recommended_watcher(move |res: notify::Result<notify::Event>| {
+            let Ok(event) = res else {
                 // Errors (e.g. a watch lost): re-check anyway.
                 notify();
                 return;
             };
             let watched = f2.lock().unwrap_or_else(|e| e.into_inner());
-            let hit = events
-                .iter()
-                .any(|ev| ev.paths.iter().any(|p| watched.contains(&absolute(p))));
-            if hit {
+            if event.paths.iter().any(|p| watched.contains(&absolute(p))) {
                 notify();
             }
         })?;
         Ok(SceneWatcher {
-            debouncer,
+            watcher,
             files,
             dirs: BTreeSet::new(),
         })
@@ -67,10 +65,10 @@ impl SceneWatcher {
             .filter_map(|f| f.parent().map(Path::to_path_buf))
             .collect();
         for d in dirs.difference(&self.dirs) {
-            let _ = self.debouncer.watch(d, RecursiveMode::NonRecursive);
+            let _ = self.watcher.watch(d, RecursiveMode::NonRecursive);
         }
         for d in self.dirs.difference(&dirs) {
-            let _ = self.debouncer.unwatch(d);
+            let _ = self.watcher.unwatch(d);
         }
         self.dirs = dirs;
         *self.files.lock().unwrap_or_else(|e| e.into_inner()) = abs;
@@ -160,6 +158,41 @@ impl ChangeDetector {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn saves_by_rename_and_in_place_notify_and_other_files_do_not() {
+        let dir = std::env::temp_dir().join(format!("turboray-watch-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let scene = dir.join("scene.ray");
+        std::fs::write(&scene, "a").unwrap();
+        let (tx, rx) = std::sync::mpsc::channel();
+        let mut w = SceneWatcher::new(move || {
+            let _ = tx.send(());
+        })
+        .unwrap();
+        w.set_files(std::slice::from_ref(&scene));
+        let quiet = std::time::Duration::from_millis(300);
+        let drain = || while rx.recv_timeout(quiet).is_ok() {};
+        drain();
+        // Another file of the folder: nothing.
+        std::fs::write(dir.join("other.txt"), "x").unwrap();
+        assert!(rx.recv_timeout(quiet).is_err(), "another file notified");
+        // Written to a temporary name and renamed over the scene, as editors save.
+        let tmp = dir.join("scene.ray.tmp");
+        std::fs::write(&tmp, "b").unwrap();
+        std::fs::rename(&tmp, &scene).unwrap();
+        assert!(
+            rx.recv_timeout(std::time::Duration::from_secs(5)).is_ok(),
+            "rename"
+        );
+        drain();
+        std::fs::write(&scene, "c").unwrap();
+        assert!(
+            rx.recv_timeout(std::time::Duration::from_secs(5)).is_ok(),
+            "in place"
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 
     #[test]
     fn only_changed_contents_count() {
