@@ -151,7 +151,10 @@ impl<'a> Tracer<'a> {
         } else {
             (-it.ng, -it.ns)
         };
-        let tex = texture_at(&m.texture, it.uv);
+        let tex = match m.texture {
+            None => Color::ONE,
+            Some(_) => texture_at(&m.texture, it.uv()),
+        };
         let mut c = m.ambient * tex;
         if m.diffuse != Vec3::ZERO || m.specular != Vec3::ZERO {
             let want_specular = m.specular != Vec3::ZERO;

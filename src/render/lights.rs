@@ -161,6 +161,19 @@ impl LightShape {
                 SphereGeom { center, radius }.intersect(ray.o, ray.d, 0.0, tmax)
             }
             LightShape::Rect { a, ab, ad } => {
+                // Most rays pass far from the light: a miss of its bounding ball by more
+                // than a thousandth of its radius (computed in f64, whose rounding is far
+                // below that) is a miss of both triangles, without their set-up.
+                let (c, r) = self.bounding_ball();
+                let f = ray.o.as_dvec3() - c.as_dvec3();
+                let d = ray.d.as_dvec3();
+                let a2 = d.length_squared();
+                let t_ca = -f.dot(d) / a2;
+                let miss2 = (f + d * t_ca).length_squared();
+                let r = f64::from(r) * (1.0 + 1e-3);
+                if a2 > 0.0 && miss2 > r * r {
+                    return None;
+                }
                 let rp = RayPrecomp::new(*ray);
                 let c = a + ab + ad;
                 let t1 = TriVerts([a, a + ab, c])
@@ -195,6 +208,54 @@ mod tests {
             assert!(off.dot(axis).abs() < 1e-5);
             assert!(off.length() <= 2.0 + 1e-5);
         }
+    }
+
+    #[test]
+    fn the_bounding_ball_rejects_no_ray_the_triangles_hit() {
+        let (a, ab, ad) = (
+            Vec3::new(-1.0, 5.0, -1.0),
+            Vec3::new(2.0, 0.0, 0.3),
+            Vec3::new(0.1, 0.2, 2.0),
+        );
+        let r = LightShape::Rect { a, ab, ad };
+        let c = a + ab + ad;
+        let both = |ray: &Ray, tmax: f32| {
+            let rp = RayPrecomp::new(*ray);
+            let t1 = TriVerts([a, a + ab, c])
+                .intersect(&rp, 0.0, tmax)
+                .map(|h| h.t);
+            let t2 = TriVerts([a, c, a + ad])
+                .intersect(&rp, 0.0, t1.unwrap_or(tmax))
+                .map(|h| h.t);
+            t2.or(t1)
+        };
+        let mut h = 3u64;
+        let mut next = || {
+            h = h
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (h >> 40) as f32 / (1u64 << 24) as f32
+        };
+        let (mut hits, mut rejected) = (0, 0);
+        for i in 0..20_000 {
+            let o = Vec3::new(next() * 8.0 - 4.0, next() * 3.0, next() * 8.0 - 4.0);
+            // Aimed at the corners and edges (just inside and outside), and anywhere.
+            let corner = [a, a + ab, a + ad, c][i % 4];
+            let target = match i % 3 {
+                0 => corner + (Vec3::new(next(), next(), next()) - 0.5) * 0.01,
+                1 => a + ab * (next() * 1.2 - 0.1) + ad * (next() * 1.2 - 0.1),
+                _ => Vec3::new(next() * 40.0 - 20.0, next() * 20.0, next() * 40.0 - 20.0),
+            };
+            let ray = Ray::new(o, target - o, 0.0);
+            let want = both(&ray, f32::INFINITY);
+            assert_eq!(r.intersect(&ray, f32::INFINITY), want, "{ray:?}");
+            hits += want.is_some() as u32;
+            rejected += want.is_none() as u32;
+        }
+        assert!(
+            hits > 3000 && rejected > 3000,
+            "{hits} hits, {rejected} misses"
+        );
     }
 
     #[test]

@@ -43,11 +43,34 @@ pub struct Interaction {
     pub ng: Vec3,
     /// Interpolated normal (unit, on the same side as `ng`).
     pub ns: Vec3,
-    pub uv: [f32; 2],
+    /// Where the texture coordinates come from (see [`Interaction::uv`]).
+    pub uv: Uv,
     pub material: u32,
     /// The static triangle this point lies on (u32::MAX for anything else), which rays
     /// leaving the point need not test.
     pub origin_triangle: u32,
+}
+
+/// A point's texture coordinates, or what they are computed from when a texture asks
+/// (a sphere's take an arc tangent and an arc cosine, and few materials have a texture).
+#[derive(Clone, Copy, Debug)]
+pub enum Uv {
+    At([f32; 2]),
+    /// The unit normal in the sphere's own frame.
+    OnSphere(Vec3),
+}
+
+impl Interaction {
+    /// The texture coordinates (u, v) of the point.
+    pub fn uv(&self) -> [f32; 2] {
+        match self.uv {
+            Uv::At(uv) => uv,
+            Uv::OnSphere(local) => [
+                0.5 + local.z.atan2(local.x) / std::f32::consts::TAU,
+                local.y.clamp(-1.0, 1.0).acos() / std::f32::consts::PI,
+            ],
+        }
+    }
 }
 
 #[derive(Default)]
@@ -198,7 +221,7 @@ impl Surfaces {
                 err,
                 ng,
                 ns,
-                uv,
+                uv: Uv::At(uv),
                 material: a.material,
                 origin_triangle: hit.prim,
             }
@@ -206,15 +229,12 @@ impl Surfaces {
             let s = &self.geom.prims.spheres[p - ntri];
             let a = &self.sphere_attr[p - ntri];
             let (pt, err, n) = s.point_error_normal(ray.o, ray.d, hit.t);
-            let local = a.object_from_world * n;
-            let u = 0.5 + local.z.atan2(local.x) / std::f32::consts::TAU;
-            let v = local.y.clamp(-1.0, 1.0).acos() / std::f32::consts::PI;
             Interaction {
                 p: pt,
                 err,
                 ng: n,
                 ns: n,
-                uv: [u, v],
+                uv: Uv::OnSphere(a.object_from_world * n),
                 material: a.material,
                 origin_triangle: u32::MAX,
             }
