@@ -382,6 +382,7 @@ fn check_occluder_lists(
     geom: &Geometry,
     rng: &mut Rng,
     trials: usize,
+    rays: u32,
     mut apex: impl FnMut(&mut Rng) -> (Vec3, u32),
     mut light: impl FnMut(&mut Rng) -> (Vec3, f32),
 ) -> (u32, u32, u32, u32) {
@@ -392,7 +393,7 @@ fn check_occluder_lists(
     for trial in 0..trials {
         let (apex, skip) = apex(rng);
         let (centre, radius) = light(rng);
-        if !geom.occluders_in_cone(apex, centre, radius, 48, skip, &mut list, &mut scratch) {
+        if !geom.occluders_in_cone(apex, centre, radius, rays, skip, &mut list, &mut scratch) {
             continue;
         }
         listed += 1;
@@ -448,14 +449,20 @@ fn random_prims(rng: &mut Rng, tris: usize, spheres: usize, size: f32) -> PrimSe
 fn occluder_lists_hold_every_primitive_that_blocks_a_segment_to_the_light() {
     // Small scenes list from every primitive's box, larger ones gather from the BVH (and
     // give up past a few candidates).
+    // A light cast by one ray lists only in a small scene, by the bounding spheres alone.
     let mut rng = Rng(11);
-    for (tris, spheres, size, min_listed) in [(40, 20, 1.5, 300), (600, 60, 0.3, 150)] {
+    for (tris, spheres, size, rays, min_listed) in [
+        (40, 20, 1.5, 48, 300),
+        (40, 20, 1.5, 1, 300),
+        (600, 60, 0.3, 48, 150),
+    ] {
         let geom = Geometry::new(random_prims(&mut rng, tris, spheres, size), AccelKind::Bvh);
         let n = geom.prims.len() as u32;
         let (listed, short, blocked, segments) = check_occluder_lists(
             &geom,
             &mut rng,
             400,
+            rays,
             |rng| {
                 let skip = if rng.next() % 3 == 0 {
                     rng.next() as u32 % n
@@ -522,6 +529,7 @@ fn occluder_lists_leave_out_the_floor_and_the_sphere_a_point_lies_on_and_nothing
             &geom,
             &mut rng,
             400,
+            48,
             |rng| {
                 if rng.next() % 2 == 0 {
                     let p = rng.v(-9.0, 9.0);

@@ -38,13 +38,8 @@ impl LightCone {
     /// None when the apex is at or inside the ball (every direction may be taken) or a
     /// value is not finite.
     pub fn new(apex: Vec3, centre: Vec3, radius: f32) -> Option<LightCone> {
-        let to = centre - apex;
-        let dist = to.length();
-        let radius = radius * (1.0 + SLACK);
-        if !(dist > radius * 1.01) || !dist.is_finite() || !apex.is_finite() {
-            return None;
-        }
-        let sin = radius / dist;
+        let cone = LightCone::ball_test_only(apex, centre, radius)?;
+        let (radius, dist) = (radius * (1.0 + SLACK), (centre - apex).length());
         let grow = radius + SLACK * (apex.abs().max(centre.abs()).element_sum() + dist);
         let hull = Aabb::new(
             apex.min(centre - Vec3::splat(grow)),
@@ -69,15 +64,34 @@ impl LightCone {
             _ => f32::INFINITY,
         });
         Some(LightCone {
+            hull,
+            heading,
+            behind_below,
+            behind_above,
+            ..cone
+        })
+    }
+
+    /// The cone for [`LightCone::may_reach_ball`] alone, without what the box tests need
+    /// (cheaper to make, for a light cast by one ray); its box tests pass everything.
+    pub fn ball_test_only(apex: Vec3, centre: Vec3, radius: f32) -> Option<LightCone> {
+        let to = centre - apex;
+        let dist = to.length();
+        let radius = radius * (1.0 + SLACK);
+        if !(dist > radius * 1.01) || !dist.is_finite() || !apex.is_finite() {
+            return None;
+        }
+        let sin = radius / dist;
+        Some(LightCone {
             apex,
             axis: to / dist,
             sin,
             cos2: (1.0 - sin * sin).max(0.0),
             reach: dist + radius,
-            hull,
-            heading,
-            behind_below,
-            behind_above,
+            hull: Aabb::new(Vec3::NEG_INFINITY, Vec3::INFINITY),
+            heading: [0; 3],
+            behind_below: [f32::NEG_INFINITY; 3],
+            behind_above: [f32::INFINITY; 3],
         })
     }
 
@@ -122,6 +136,27 @@ impl LightCone {
         let holds_apex = len2.cmple(r * r);
         let near = t.cmple(r + self.reach);
         (ok & near & (holds_apex | !off_cone)).bitmask()
+    }
+
+    /// False only when no segment from the apex to the ball can meet the ball (`c`, `r`):
+    /// the tangent-cone test alone, on one bounding sphere (the cheap test for a light cast
+    /// by one ray, where the full test of every box would cost more than the ray).
+    #[inline]
+    pub fn may_reach_ball(&self, c: Vec3, r: f32) -> bool {
+        let v = c - self.apex;
+        let r = r + SLACK * (v.abs().element_sum() + r) + 1e-30;
+        let t = v.dot(self.axis);
+        if t > self.reach + r {
+            return false;
+        }
+        let len2 = v.length_squared();
+        if len2 <= r * r {
+            return true;
+        }
+        // As in `reach4`.
+        let rhs = r + t * self.sin;
+        let perp2 = (len2 - t * t).max(0.0);
+        !(rhs < 0.0 || perp2 * self.cos2 > rhs * rhs)
     }
 
     /// `reach4` on the boxes of triangles in lanes (`v[vertex][axis]`).

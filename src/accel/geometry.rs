@@ -78,9 +78,9 @@ pub struct QueryScratch {
 pub struct Geometry {
     pub prims: PrimSet,
     index: Index,
-    /// The box of every primitive, kept for small scenes only (see
+    /// The box of every primitive and its bounding sphere, kept for small scenes only (see
     /// [`Geometry::occluders_in_cone`]).
-    small_boxes: Option<Vec<Aabb>>,
+    small_boxes: Option<Vec<(Aabb, Vec3, f32)>>,
 }
 
 impl std::fmt::Debug for Geometry {
@@ -113,10 +113,10 @@ impl Geometry {
                     .map(|i| {
                         let b = prims.prim_bounds(i);
                         if b.is_empty() || !b.min.is_finite() || !b.max.is_finite() {
-                            // Never hit (the structures leave it out too): a box no cone meets.
-                            Aabb::EMPTY
+                            // Never hit (the structures leave it out too): what no cone meets.
+                            (Aabb::EMPTY, Vec3::ZERO, f32::NEG_INFINITY)
                         } else {
-                            b
+                            (b, (b.min + b.max) * 0.5, (b.max - b.min).length() * 0.5)
                         }
                     })
                     .collect()
@@ -268,10 +268,10 @@ impl Geometry {
     /// Collects into `out` every primitive (but `skip`) that can block a segment from
     /// `apex` to any point of the ball (`centre`, `radius`), for the `rays` shadow rays of
     /// one shading point to one light: those whose boxes may meet the segments (see
-    /// [`LightCone`]), for a light sampled by several rays: from every box in a small
-    /// scene, from the BVH in a larger one. Returns false (and `out` is meaningless) when
-    /// there is no list to be had: one ray, a larger scene with another structure, too
-    /// many candidates, the apex at or inside the ball; then shadow rays go through the
+    /// [`LightCone`]): from every box in a small scene (for a light cast by one ray, by the
+    /// cone test of their bounding spheres alone), from the BVH in a larger one for a light
+    /// sampled by several rays. Returns false (and `out` is meaningless) when there is no
+    /// list to be had: one ray in a larger scene, another structure, too many candidates, the apex at or inside the ball; then shadow rays go through the
     /// tree as usual. The test is conservative, so testing only `out` gives exactly the
     /// tree's answer for every such segment.
     #[allow(clippy::too_many_arguments)]
@@ -287,17 +287,24 @@ impl Geometry {
     ) -> bool {
         out.clear();
         let (boxes, bvh) = match (&self.small_boxes, &self.index) {
-            (Some(boxes), _) if rays > 1 => (Some(boxes), None),
+            (Some(boxes), _) => (Some(boxes), None),
             (None, Index::Bvh(b)) if rays > 1 => (None, Some(b)),
             _ => return false,
         };
-        let Some(cone) = LightCone::new(apex, centre, radius) else {
+        let cone = if rays == 1 {
+            LightCone::ball_test_only(apex, centre, radius)
+        } else {
+            LightCone::new(apex, centre, radius)
+        };
+        let Some(cone) = cone else {
             return false;
         };
         if let Some(boxes) = boxes {
             let tris = &self.prims.tris;
-            for (i, b) in boxes.iter().enumerate() {
+            for (i, (b, c, r)) in boxes.iter().enumerate() {
+                // One ray: only the cheap cone test of the bounding sphere pays.
                 let reach = match tris.get(i) {
+                    _ if rays == 1 => cone.may_reach_ball(*c, *r),
                     Some(t) => cone.may_reach_triangle(t),
                     None => cone.may_reach_sphere(&self.prims.spheres[i - tris.len()]),
                 };

@@ -3,7 +3,7 @@
 //! translucency by perturbing the ideal direction, area lights seen with `highlight`.
 
 use super::counters::Counters;
-use super::light_samples::{SampleBatch, SampleView, BATCH};
+use super::light_samples::{sample_one, SampleBatch, SampleView, BATCH};
 use super::prediction::SampleCache;
 use super::world::{HitKind, Interaction, RenderScene};
 use crate::accel::QueryScratch;
@@ -354,9 +354,9 @@ impl<'a> Tracer<'a> {
             // Where it can, test each shadow ray against the few shapes that can block any
             // ray to this light (the same answers as the tree, see
             // `Geometry::occluders_in_cone`); with none, and nothing moving, every ray to
-            // the light is clear without a test. A light cast by one ray takes the tree:
-            // its list would cost more than the ray (sharp-shadows at 160x120, 1 thread:
-            // 104.9 M instructions with lists, 75.7 M without).
+            // the light is clear without a test. A light cast by one ray lists only in a
+            // small scene, by the cheapest test (sharp-shadows, 2 point lights, 640x480:
+            // 0.09 s through the tree, 0.14 s with the full test, 0.08 s so).
             let (centre, radius) = shape.bounding_ball();
             let listed = scene.world.surfaces.geom.occluders_in_cone(
                 origin,
@@ -392,6 +392,22 @@ impl<'a> Tracer<'a> {
             let prediction = self.prediction.filter(|_| area && s > 1);
             let mut batch = SampleBatch::default();
             let Some(fraction) = prediction else {
+                if s == 1 {
+                    let u = if area {
+                        pattern.get2(first, 0)
+                    } else {
+                        [0.0; 2]
+                    };
+                    match sample_one(&ls, fixed, u, &view) {
+                        None => self.counters.shadow_facing_away += 1,
+                        Some((lp, ndl, lobe)) => {
+                            if !blocked(lp, &mut self.counters) {
+                                add(ndl, lobe);
+                            }
+                        }
+                    }
+                    continue;
+                }
                 let mut start = 0;
                 while start < s {
                     let n = fill(&mut batch, start);

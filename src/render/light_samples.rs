@@ -4,6 +4,7 @@
 //! the same order, so images do not depend on the batching (the integrator accumulates the
 //! samples one by one, in order).
 
+use super::integrator::phong_power;
 use super::lights::LightSampler;
 use glam::{Vec3, Vec4};
 
@@ -87,6 +88,31 @@ impl SampleBatch {
     }
 }
 
+/// One sample by the scalar formulas, which every lane of [`SampleBatch::fill`]
+/// reproduces: (point, N·L, lobe) when it can light the point (cheaper than a batch for a
+/// light cast by one ray).
+#[inline]
+pub fn sample_one(
+    light: &LightSampler,
+    fixed: Option<Vec3>,
+    u: [f32; 2],
+    view: &SampleView,
+) -> Option<(Vec3, f32, f32)> {
+    let lp = fixed.unwrap_or_else(|| light.point(u));
+    let l = (lp - view.p).normalize();
+    let ndl = view.ns.dot(l);
+    if !(ndl > 0.0 && view.ng.dot(l) > 0.0 && l.is_finite()) {
+        return None;
+    }
+    let lobe = if view.specular {
+        let r = view.ns * (2.0 * ndl) - l;
+        phong_power(r.dot(view.v).max(0.0), view.exponent)
+    } else {
+        0.0
+    };
+    Some((lp, ndl, lobe))
+}
+
 /// `phong_power` of four values: x^e by the squarings `f32::powi` makes (compiler-builtins'
 /// loop, so each lane is bit-identical to it) when e is a whole number up to 4096, else
 /// `powf` lane by lane.
@@ -114,7 +140,6 @@ pub fn phong_power4(x: Vec4, e: f32) -> Vec4 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::render::integrator::phong_power;
     use crate::render::lights::LightShape;
 
     #[test]
@@ -184,6 +209,11 @@ mod tests {
                     let r = ns * (2.0 * ndl) - l;
                     let lobe = phong_power(r.dot(v).max(0.0), 40.0);
                     assert_eq!(batch.lobe[k].to_bits(), lobe.to_bits(), "{k}");
+                    let one = sample_one(&sampler, None, uk, &view);
+                    let bits = |(p, n, l): (Vec3, f32, f32)| {
+                        (p.to_array().map(f32::to_bits), n.to_bits(), l.to_bits())
+                    };
+                    assert_eq!(one.map(bits), valid.then_some(bits((lp, ndl, lobe))));
                     lit += valid as u32;
                 }
             }
