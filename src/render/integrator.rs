@@ -411,10 +411,18 @@ impl<'a> Tracer<'a> {
                 let mut start = 0;
                 while start < s {
                     let n = fill(&mut batch, start);
-                    for k in 0..n {
-                        if batch.valid >> k & 1 == 0 {
-                            self.counters.shadow_facing_away += 1;
-                        } else if !blocked(batch.point[k], &mut self.counters) {
+                    let cast = batch.valid.count_ones() as u64;
+                    self.counters.shadow_facing_away += n as u64 - cast;
+                    if clear {
+                        // Every ray to the light is clear: counted, not cast.
+                        self.counters.shadow += cast;
+                        self.counters.shadow_listed_clear += cast;
+                    }
+                    let mut lit = batch.valid;
+                    while lit != 0 {
+                        let k = lit.trailing_zeros() as usize;
+                        lit &= lit - 1;
+                        if clear || !blocked(batch.point[k], &mut self.counters) {
                             add(batch.ndl[k], batch.lobe[k]);
                         }
                     }
