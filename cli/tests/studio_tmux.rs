@@ -171,7 +171,19 @@ fn studio_in_tmux() {
     s.wait("the blue preview to converge", 20, |t| {
         t.contains("error 0.0000")
     });
-    let blue = preview_colors(&s);
+    // And the screen to settle (a capture can fall between a frame's writes).
+    let t = Instant::now();
+    let blue = loop {
+        let a = preview_colors(&s);
+        std::thread::sleep(Duration::from_millis(300));
+        if preview_colors(&s) == a {
+            break a;
+        }
+        assert!(
+            t.elapsed() < Duration::from_secs(20),
+            "the preview never settled"
+        );
+    };
 
     // An invalid edit shows FILE:LINE:COL and keeps the last good preview.
     std::fs::write(
