@@ -153,7 +153,8 @@ impl LightCone {
         if len2 <= r * r {
             return true;
         }
-        // As in `reach4`.
+        // As in `reach4`, one ball with early exits: on lanes it measured 3-4 % more
+        // instructions on point-light scenes.
         let rhs = r + t * self.sin;
         let perp2 = (len2 - t * t).max(0.0);
         !(rhs < 0.0 || perp2 * self.cos2 > rhs * rhs)

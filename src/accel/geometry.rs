@@ -271,9 +271,10 @@ impl Geometry {
     /// [`LightCone`]): from every box in a small scene (for a light cast by one ray, by the
     /// cone test of their bounding spheres alone), from the BVH in a larger one for a light
     /// sampled by several rays. Returns false (and `out` is meaningless) when there is no
-    /// list to be had: one ray in a larger scene, another structure, too many candidates, the apex at or inside the ball; then shadow rays go through the
-    /// tree as usual. The test is conservative, so testing only `out` gives exactly the
-    /// tree's answer for every such segment.
+    /// list to be had: one ray in a larger scene, another structure, too many candidates,
+    /// the apex at or inside the ball; then shadow rays go through the tree as usual. The
+    /// test is conservative, so testing only `out` gives exactly the tree's answer for
+    /// every such segment.
     #[allow(clippy::too_many_arguments)]
     pub fn occluders_in_cone(
         &self,

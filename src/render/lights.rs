@@ -78,9 +78,7 @@ impl LightSampler {
             self.origin + self.u * u[0] + self.v * u[1]
         }
     }
-}
 
-impl LightSampler {
     /// `point` of four samples in lanes (`u0`, `u1` their coordinates), per axis; each
     /// lane bit-identical to `point`.
     #[inline]

@@ -143,12 +143,8 @@ impl Pattern {
             SamplerKind::Stratified => {
                 let a = self.cols;
                 if a > 1 {
-                    let b = self.n / a;
-                    let (cx, cy) = (i % a, i / a);
-                    [
-                        ((cx as f32 + self.random(i, dim)) / a as f32).min(ONE_MINUS_EPS),
-                        ((cy as f32 + self.random(i, dim + 1)) / b as f32).min(ONE_MINUS_EPS),
-                    ]
+                    let cell = (i % a, i / a);
+                    self.in_cell(i, dim, cell, (a as f32, (self.n / a) as f32))
                 } else {
                     [self.get1(i, dim), self.get1(i, dim + 1)]
                 }
@@ -175,19 +171,31 @@ impl Pattern {
             return;
         }
         let a = self.cols;
-        let (fa, fb) = (a as f32, (self.n / a) as f32);
+        let grid = (a as f32, (self.n / a) as f32);
         let (mut cx, mut cy) = (start % a, start / a);
         for (k, o) in out.iter_mut().enumerate() {
-            let i = start + k as u32;
-            *o = [
-                ((cx as f32 + self.random(i, dim)) / fa).min(ONE_MINUS_EPS),
-                ((cy as f32 + self.random(i, dim + 1)) / fb).min(ONE_MINUS_EPS),
-            ];
+            *o = self.in_cell(start + k as u32, dim, (cx, cy), grid);
             cx += 1;
             if cx == a {
                 (cx, cy) = (0, cy + 1);
             }
         }
+    }
+
+    /// Stratified point `i` (dimensions `dim`, `dim + 1`), jittered in its cell `(cx, cy)`
+    /// of the grid of `(columns, rows)`.
+    #[inline]
+    fn in_cell(
+        &self,
+        i: u32,
+        dim: u32,
+        (cx, cy): (u32, u32),
+        (cols, rows): (f32, f32),
+    ) -> [f32; 2] {
+        [
+            ((cx as f32 + self.random(i, dim)) / cols).min(ONE_MINUS_EPS),
+            ((cy as f32 + self.random(i, dim + 1)) / rows).min(ONE_MINUS_EPS),
+        ]
     }
 
     /// Dimensions `4·set .. 4·set + 3` of point `i` (Sobol: one SIMD evaluation).
