@@ -8,6 +8,7 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod accel;
+pub mod billiard;
 pub mod film;
 pub mod format;
 pub mod geometry;

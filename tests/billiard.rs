@@ -1,0 +1,313 @@
+//! Billiard physics against closed forms, conservation laws and hard cases.
+
+use glam::DVec2;
+use proptest::prelude::*;
+use turboray::billiard::{
+    simulate, Ball, BallState, EventKind, Motion, Params, Shot, Strike, Table, Trajectory,
+};
+
+fn ball(id: &str, x: f64, y: f64) -> Ball {
+    Ball {
+        id: id.into(),
+        color: [1.0, 1.0, 1.0],
+        pos: DVec2::new(x, y),
+    }
+}
+
+fn shot(balls: Vec<Ball>, speed: f64, angle: f64, a: f64, b: f64) -> Shot {
+    Shot {
+        table: Table::default(),
+        params: Params::default(),
+        balls,
+        strike: Strike {
+            ball: 0,
+            speed,
+            angle,
+            a,
+            b,
+        },
+    }
+}
+
+fn energy(states: &[BallState], p: &Params) -> f64 {
+    states.iter().map(|s| s.energy(p)).sum()
+}
+
+/// Every ball just before event k: the states after k − 1 carried to event k's time.
+fn states_before(tr: &Trajectory, k: usize) -> Vec<BallState> {
+    let t = tr.events[k].t;
+    tr.states_after(k - 1)
+        .iter()
+        .map(|s| turboray::billiard::motion::evolve(s, t - tr.events[k - 1].t, &tr.params))
+        .collect()
+}
+
+#[test]
+fn a_centre_strike_slides_rolls_and_stops_where_the_formulas_say() {
+    let p = Params::default();
+    let v = 0.5;
+    let tr = simulate(&shot(vec![ball("cue", 0.6, 0.635)], v, 0.0, 0.0, 0.0)).unwrap();
+    let kinds: Vec<_> = tr.events.iter().map(|e| e.kind).collect();
+    assert_eq!(
+        kinds,
+        [
+            EventKind::Strike,
+            EventKind::SlidingRolling,
+            EventKind::RollingStationary
+        ]
+    );
+    let t1 = 2.0 * v / (7.0 * p.mu_slide * p.g);
+    let t2 = t1 + 5.0 * v / (7.0 * p.mu_roll * p.g);
+    let rel = |a: f64, b: f64| ((a - b) / b).abs();
+    assert!(rel(tr.events[1].t, t1) < 1e-9);
+    assert!(rel(tr.events[2].t, t2) < 1e-9);
+    let at_t1 = tr.states_after(1)[0];
+    assert!(rel(at_t1.vel.x, 5.0 * v / 7.0) < 1e-9);
+    // Distance: sliding v t1 − ½ μs g t1², then rolling (5v/7)² / (2 μr g).
+    let slide = v * t1 - 0.5 * p.mu_slide * p.g * t1 * t1;
+    let roll = (5.0 * v / 7.0).powi(2) / (2.0 * p.mu_roll * p.g);
+    let end = tr.state(0, t2 + 1.0);
+    assert!(rel(end.pos.x - 0.6, slide + roll) < 1e-9, "{}", end.pos.x);
+    assert_eq!(end.motion, Motion::Stationary);
+    assert_eq!(end.pos.y, 0.635);
+}
+
+#[test]
+fn stun_shot_transfers_the_speed_by_restitution() {
+    let p = Params::default();
+    // Close enough that the cue ball is still sliding without spin when it arrives: the
+    // contact then sees v_c at impact, computed from the closed form.
+    let tr = simulate(&shot(
+        vec![
+            ball("cue", 0.5, 0.6),
+            ball("object", 0.5 + 2.0 * p.r + 0.01, 0.6),
+        ],
+        2.0,
+        0.0,
+        0.0,
+        0.0,
+    ))
+    .unwrap();
+    let k = tr
+        .events
+        .iter()
+        .position(|e| e.kind == EventKind::BallBall)
+        .unwrap();
+    let before = states_before(&tr, k);
+    let after = tr.states_after(k);
+    let v = before[0].vel.x;
+    // The cue ball has picked up a little forward roll on the way (sliding friction), so
+    // friction at the contact is not zero; without it the split is exact:
+    let e = p.e_ball;
+    assert!((after[1].vel.x - (1.0 + e) * v / 2.0).abs() < 1e-3 * v);
+    assert!((after[0].vel.x - (1.0 - e) * v / 2.0).abs() < 1e-3 * v);
+}
+
+#[test]
+fn frozen_balls_pass_the_impulse_on() {
+    let p = Params::default();
+    let r = p.r;
+    // Three balls in a touching line, the cue ball struck into them: a Newton's cradle.
+    let balls = vec![
+        ball("cue", 0.5, 0.6),
+        ball("a", 0.5 + 2.0 * r, 0.6),
+        ball("b", 0.5 + 4.0 * r, 0.6),
+    ];
+    // Touching at t = 0 needs a contact at once.
+    let tr = simulate(&shot(balls, 1.0, 0.0, 0.0, 0.0)).unwrap();
+    let first: Vec<_> = tr
+        .events
+        .iter()
+        .filter(|e| e.kind == EventKind::BallBall)
+        .take(2)
+        .collect();
+    assert_eq!(first[0].t, 0.0);
+    assert_eq!(first[0].balls, [0, 1]);
+    assert_eq!(first[1].t, 0.0);
+    assert_eq!(first[1].balls, [1, 2]);
+    // The far ball leaves fastest.
+    let s = tr.states_after(tr.events.len() - 1);
+    assert!(s[2].pos.x > s[1].pos.x && s[1].pos.x > s[0].pos.x);
+    check_sound(&tr);
+}
+
+#[test]
+fn rolling_square_into_a_cushion_comes_back_at_e_times_the_speed() {
+    let p = Params::default();
+    let t = Table::default();
+    // b = 2/5: natural roll from the start.
+    let tr = simulate(&shot(
+        vec![ball("cue", t.length - 0.3, 0.6)],
+        1.0,
+        0.0,
+        0.0,
+        0.4,
+    ))
+    .unwrap();
+    let k = tr
+        .events
+        .iter()
+        .position(|e| matches!(e.kind, EventKind::BallCushion(_)))
+        .unwrap();
+    let before = states_before(&tr, k)[0];
+    let after = tr.states_after(k)[0];
+    assert_eq!(before.motion, Motion::Rolling);
+    assert!((after.vel.x + p.e_cushion * before.vel.x).abs() <= 1e-15 * before.vel.x);
+    assert!(after.pos.x <= t.length - p.r);
+}
+
+#[test]
+fn a_ball_at_rest_stays_at_rest() {
+    let tr = simulate(&shot(
+        vec![ball("cue", 0.5, 0.5), ball("other", 2.0, 1.0)],
+        1.0,
+        180.0,
+        0.0,
+        0.0,
+    ))
+    .unwrap();
+    for t in [0.0, 0.5, 1.0, 10.0, 100.0] {
+        let s = tr.state(1, t);
+        assert_eq!(s.pos, DVec2::new(2.0, 1.0));
+        assert_eq!(s.motion, Motion::Stationary);
+    }
+    // A strike of speed 0 moves nothing.
+    let still = simulate(&shot(vec![ball("cue", 0.5, 0.5)], 0.0, 0.0, 0.0, 0.0)).unwrap();
+    assert_eq!(still.events.len(), 1);
+    assert_eq!(still.state(0, 3.0).pos, DVec2::new(0.5, 0.5));
+}
+
+/// The standard 15-ball triangle, frozen, apex on the foot spot, and the cue ball on the
+/// head string.
+pub fn rack() -> Vec<Ball> {
+    let p = Params::default();
+    let t = Table::default();
+    let r = p.r;
+    let mut balls = vec![ball("cue", 0.25 * t.length, 0.5 * t.width)];
+    let foot = 0.75 * t.length;
+    let dx = 3.0f64.sqrt() * r;
+    for row in 0..5 {
+        for k in 0..=row {
+            let x = foot + row as f64 * dx;
+            let y = 0.5 * t.width + (k as f64 - 0.5 * row as f64) * 2.0 * r;
+            balls.push(ball(&format!("{}", balls.len()), x, y));
+        }
+    }
+    balls
+}
+
+#[test]
+fn the_break_is_sound_and_deterministic() {
+    let s = shot(rack(), 8.0, 0.3, 0.0, 0.1);
+    let a = simulate(&s).unwrap();
+    let b = simulate(&s).unwrap();
+    assert_eq!(a, b);
+    check_sound(&a);
+    // Every ball of the rack moved.
+    let end = a.states(a.end_time());
+    let moved = end
+        .iter()
+        .zip(&s.balls)
+        .filter(|(e, b)| e.pos != b.pos)
+        .count();
+    assert!(moved >= 12, "{moved} balls moved");
+    assert!(end.iter().all(|e| !e.motion.translates()));
+}
+
+/// Energy never grows across an event, ball–ball contacts conserve momentum, and no
+/// two balls overlap nor does a ball leave the cushions, at the events and between them.
+fn check_sound(tr: &Trajectory) {
+    let p = &tr.params;
+    let r = p.r;
+    for k in 1..tr.events.len() {
+        let before = states_before(tr, k);
+        let after = tr.states_after(k);
+        let (eb, ea) = (energy(&before, p), energy(&after, p));
+        assert!(
+            ea <= eb * (1.0 + 1e-12) + 1e-15,
+            "energy grew at event {k} {:?}: {eb} -> {ea}",
+            tr.events[k].kind
+        );
+        let e = &tr.events[k];
+        if e.kind == EventKind::BallBall {
+            let (i, j) = (e.balls[0], e.balls[1]);
+            let pb = before[i].vel + before[j].vel;
+            let pa = after[i].vel + after[j].vel;
+            assert!(
+                (pb - pa).length() <= 1e-12 * pb.length().max(1.0),
+                "momentum at event {k}"
+            );
+        }
+    }
+    let end = tr.end_time();
+    let mut times: Vec<f64> = tr.events.iter().map(|e| e.t).collect();
+    let steps = 400;
+    times.extend((0..=steps).map(|i| end * i as f64 / steps as f64));
+    for w in tr.events.windows(2) {
+        times.push(0.5 * (w[0].t + w[1].t));
+    }
+    for t in times {
+        let s = tr.states(t);
+        for (i, a) in s.iter().enumerate() {
+            if a.motion == Motion::Pocketed {
+                continue;
+            }
+            let inside = a.pos.x >= r - 1e-9
+                && a.pos.x <= tr.table.length - r + 1e-9
+                && a.pos.y >= r - 1e-9
+                && a.pos.y <= tr.table.width - r + 1e-9;
+            assert!(inside, "ball {i} through a cushion at {t}: {:?}", a.pos);
+            for (j, b) in s.iter().enumerate().skip(i + 1) {
+                if b.motion == Motion::Pocketed {
+                    continue;
+                }
+                let gap = (a.pos - b.pos).length() - 2.0 * r;
+                assert!(gap >= -1e-9, "balls {i} {j} overlap by {gap} at {t}");
+            }
+        }
+    }
+}
+
+fn random_table() -> impl Strategy<Value = Shot> {
+    let p = Params::default();
+    let t = Table::default();
+    let r = p.r;
+    (
+        prop::collection::vec((r..t.length - r, r..t.width - r), 1..9),
+        0.0..9.0f64,
+        0.0..360.0f64,
+        (-0.35..0.35f64, -0.35..0.35f64),
+        any::<bool>(),
+    )
+        .prop_map(move |(spots, speed, angle, (a, b), pockets)| {
+            // Keep balls that do not overlap the ones already placed.
+            let mut balls: Vec<Ball> = Vec::new();
+            for (x, y) in spots {
+                let pos = DVec2::new(x, y);
+                let clear = balls.iter().all(|o| (o.pos - pos).length() >= 2.0 * r);
+                let pocketed = Table { pockets, ..t }
+                    .pockets(&p)
+                    .iter()
+                    .any(|(c, rad)| (pos - *c).length() <= *rad);
+                if clear && !pocketed {
+                    balls.push(ball(&format!("b{}", balls.len()), x, y));
+                }
+            }
+            if balls.is_empty() {
+                balls.push(ball("cue", 0.5, 0.5));
+            }
+            let mut s = shot(balls, speed, angle, a, b);
+            s.table.pockets = pockets;
+            s
+        })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 1000, ..ProptestConfig::default() })]
+    #[test]
+    fn random_shots_are_sound(s in random_table()) {
+        let tr = simulate(&s).unwrap();
+        check_sound(&tr);
+        prop_assert_eq!(&tr, &simulate(&s).unwrap());
+    }
+}
