@@ -6,8 +6,10 @@
 pub mod bench;
 pub mod commands;
 mod failure;
+pub mod game;
 pub mod stats;
 pub mod studio;
 pub mod trace;
+mod tui;
 
 pub use failure::Failure;

@@ -18,8 +18,25 @@ fn rewrite_thesis_form(args: Vec<String>) -> Vec<String> {
     args
 }
 
+/// `turboray` alone opens the billiard game in a terminal, as the thesis's program opens on
+/// its table; without a terminal it prints the help.
+fn no_arguments(args: Vec<String>) -> Option<Vec<String>> {
+    use std::io::IsTerminal;
+    if args.len() != 1 {
+        return Some(args);
+    }
+    if std::io::stdout().is_terminal() && std::io::stdin().is_terminal() {
+        return Some(vec![args[0].clone(), "billiard".into()]);
+    }
+    let _ = <Cli as clap::CommandFactory>::command().print_help();
+    None
+}
+
 fn main() -> ExitCode {
-    let args = rewrite_thesis_form(std::env::args().collect());
+    let Some(args) = no_arguments(std::env::args().collect()) else {
+        return ExitCode::from(2);
+    };
+    let args = rewrite_thesis_form(args);
     let cli = match Cli::try_parse_from(args) {
         Ok(c) => c,
         Err(e) => {

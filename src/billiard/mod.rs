@@ -8,6 +8,7 @@
 
 pub mod collide;
 pub mod detect;
+pub mod export;
 pub mod motion;
 pub mod roots;
 pub mod solver;

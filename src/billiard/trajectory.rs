@@ -103,34 +103,28 @@ impl Trajectory {
             .collect()
     }
 
-    /// The ball's orientation at `t` (object to world, starting from the identity at 0),
-    /// integrated from its angular velocity by the exponential map at each step's midpoint
-    /// (exact while the axis is fixed, as in rolling).
+    /// The ball's orientation at `t` (object to world, starting from the identity at 0).
     pub fn orientation(&self, ball: usize, t: f64) -> DQuat {
-        self.orientations(ball, &[t])[0]
+        self.rotate(ball, DQuat::IDENTITY, 0.0, t)
     }
 
-    /// Orientations at ascending times, in one pass.
-    pub fn orientations(&self, ball: usize, times: &[f64]) -> Vec<DQuat> {
+    /// Orientation `q` at `from` carried to `to` ≥ `from`, integrated from the angular
+    /// velocity by the exponential map at each step's midpoint (exact while the axis is
+    /// fixed, as in rolling, where the angle grows by the mean of a linear speed).
+    pub fn rotate(&self, ball: usize, mut q: DQuat, from: f64, to: f64) -> DQuat {
         let segs = &self.segments[ball];
-        let mut q = DQuat::IDENTITY;
-        let mut now = 0.0;
-        let mut out = Vec::with_capacity(times.len());
-        for &target in times {
-            while now < target {
-                // Step to the target, the next segment start or the step length.
-                let i = segs.partition_point(|s| s.t0 <= now);
-                let seg = &segs[i.saturating_sub(1)];
-                let seg_end = segs.get(i).map_or(f64::INFINITY, |s| s.t0);
-                let end = target.min(seg_end).min(now + ORIENTATION_STEP);
-                let mid = 0.5 * (now + end);
-                let w = evolve(&seg.start, mid - seg.t0, &self.params).omega;
-                q = (rotation(w * (end - now)) * q).normalize();
-                now = end;
-            }
-            out.push(q);
+        let mut now = from;
+        while now < to {
+            let i = segs.partition_point(|s| s.t0 <= now);
+            let seg = &segs[i.saturating_sub(1)];
+            let seg_end = segs.get(i).map_or(f64::INFINITY, |s| s.t0);
+            let end = to.min(seg_end).min(now + ORIENTATION_STEP);
+            let mid = 0.5 * (now + end);
+            let w = evolve(&seg.start, mid - seg.t0, &self.params).omega;
+            q = (rotation(w * (end - now)) * q).normalize();
+            now = end;
         }
-        out
+        q
     }
 }
 

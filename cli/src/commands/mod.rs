@@ -1,6 +1,7 @@
 //! The subcommands of `turboray`, one module each: its arguments (clap) and what it does.
 
 pub mod bench;
+pub mod billiard;
 pub mod render;
 pub mod studio;
 pub mod trace;
@@ -27,6 +28,9 @@ pub enum Command {
     Trace(trace::TraceArgs),
     /// The terminal render studio: live preview of a RAY file, effect hotkeys, a render queue.
     Studio(studio::StudioArgs),
+    /// The thesis's interactive mode: play billiards in the terminal and render any moment
+    /// of the game with motion blur; or simulate a shot file headless.
+    Billiard(billiard::BilliardArgs),
     /// Print the reference of the RAY format: every element, its attributes with their
     /// values and defaults, and its children (markdown, generated from the schema).
     Schema,
@@ -38,7 +42,9 @@ pub enum Command {
 }
 
 /// The subcommands' names (`turboray SCENE OUT` is `render` when SCENE is none of them).
-pub const NAMES: [&str; 6] = ["render", "trace", "bench", "studio", "schema", "help"];
+pub const NAMES: [&str; 7] = [
+    "render", "trace", "bench", "studio", "schema", "billiard", "help",
+];
 
 impl Command {
     pub fn run(self) -> Result<(), crate::Failure> {
@@ -46,6 +52,7 @@ impl Command {
             Command::Render(a) => render::run(a),
             Command::Trace(a) => trace::run(a),
             Command::Studio(a) => studio::run(a),
+            Command::Billiard(a) => billiard::run(a),
             Command::Schema => {
                 print!("{}", turboray::format::schema::reference());
                 Ok(())

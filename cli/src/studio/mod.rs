@@ -11,11 +11,11 @@
 pub mod app;
 pub mod event;
 pub mod preview;
-mod terminal;
 pub mod toggles;
 pub mod watch;
 pub mod worker;
 
+use crate::tui::{Input, KeyCode, Terminal};
 use app::{App, Watching};
 use event::{Effect, Event};
 use preview::ColorMode;
@@ -26,6 +26,25 @@ use std::sync::mpsc;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 use worker::{JobRequest, PreviewRequest};
+
+/// The studio's event of a key press or resize.
+fn terminal_event(input: Input) -> Option<Event> {
+    use event::KeyInput;
+    match input {
+        Input::Resize(width, height) => Some(Event::Resize { width, height }),
+        Input::Key(k) if k.kind == ratatui::crossterm::event::KeyEventKind::Press => {
+            Some(Event::Key(match k.code {
+                KeyCode::Char(c) => KeyInput::Char(c),
+                KeyCode::Enter => KeyInput::Enter,
+                KeyCode::Esc => KeyInput::Esc,
+                KeyCode::Up => KeyInput::Up,
+                KeyCode::Down => KeyInput::Down,
+                _ => return None,
+            }))
+        }
+        Input::Key(_) => None,
+    }
+}
 
 pub struct StudioOptions {
     pub scene: PathBuf,
@@ -49,17 +68,21 @@ pub enum StudioError {
     Failed(String),
 }
 
-/// The threads the loop started, stopped and joined on the way out.
-struct Workers {
-    generation: Arc<AtomicU64>,
-    preview: Option<(mpsc::Sender<PreviewRequest>, std::thread::JoinHandle<()>)>,
-    jobs: Option<(mpsc::Sender<JobRequest>, std::thread::JoinHandle<()>)>,
-    cancels: HashMap<u64, Arc<AtomicBool>>,
+/// The threads the loop started, stopped and joined on the way out (the billiard game's
+/// render dialog uses the same preview and job workers).
+pub(crate) struct Workers {
+    pub(crate) generation: Arc<AtomicU64>,
+    pub(crate) preview: Option<(mpsc::Sender<PreviewRequest>, std::thread::JoinHandle<()>)>,
+    pub(crate) jobs: Option<(mpsc::Sender<JobRequest>, std::thread::JoinHandle<()>)>,
+    pub(crate) cancels: HashMap<u64, Arc<AtomicBool>>,
 }
 
 impl Workers {
     /// The preview worker and the job worker, reporting to `events`.
-    fn start(threads: usize, events: &mpsc::Sender<Event>) -> Result<Workers, StudioError> {
+    pub(crate) fn start(
+        threads: usize,
+        events: &mpsc::Sender<Event>,
+    ) -> Result<Workers, StudioError> {
         let generation = Arc::new(AtomicU64::new(0));
         let jobs_busy = Arc::new(AtomicBool::new(false));
         let (ptx, prx) = mpsc::channel::<PreviewRequest>();
@@ -78,7 +101,7 @@ impl Workers {
         })
     }
 
-    fn stop(&mut self) {
+    pub(crate) fn stop(&mut self) {
         // A running preview stops at its next tile; a running job at its next tile too.
         self.generation.fetch_add(1, Ordering::Relaxed);
         for c in self.cancels.values() {
@@ -234,7 +257,7 @@ pub fn run(opts: StudioOptions) -> Result<(), StudioError> {
         workers: Workers::start(opts.threads, &tx)?,
         outputs: Vec::new(),
     };
-    let mut term = terminal::Terminal::start(tx.clone())
+    let mut term = Terminal::start(tx.clone(), terminal_event)
         .map_err(|e| StudioError::Failed(format!("cannot set up the terminal: {e}")))?;
     drop(tx);
     let result = event_loop(&mut app, &mut shell, &mut term, &rx);
@@ -248,7 +271,7 @@ pub fn run(opts: StudioOptions) -> Result<(), StudioError> {
 fn event_loop(
     app: &mut App,
     shell: &mut Shell,
-    term: &mut terminal::Terminal,
+    term: &mut Terminal,
     rx: &mpsc::Receiver<Event>,
 ) -> Result<(), StudioError> {
     let (width, height) = term.size();
@@ -268,7 +291,7 @@ fn event_loop(
             }
         }
         if app.take_dirty() {
-            term.draw(app)
+            term.draw(|f| app.draw(f))
                 .map_err(|e| StudioError::Failed(format!("cannot draw: {e}")))?;
         }
         match rx.recv_timeout(TICK) {

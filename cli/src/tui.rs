@@ -1,9 +1,9 @@
-//! The terminal: raw mode and the alternate screen for as long as the studio runs (undone
-//! in one place, `Drop`, whichever way the studio ends), the input thread, and drawing.
+//! The terminal of the studio and the billiard game: raw mode and the alternate screen for
+//! as long as the program runs (undone in one place, `Drop`, whichever way it ends), the
+//! input thread, and drawing.
 
-use super::app::App;
-use super::event::{Event, KeyInput};
-use ratatui::crossterm::event::{self, Event as TermEvent, KeyCode, KeyEventKind};
+use ratatui::crossterm::event::{self, Event as TermEvent, KeyEventKind};
+pub use ratatui::crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::Sender;
 use std::sync::Arc;
@@ -16,20 +16,20 @@ pub struct Terminal {
     restored: bool,
 }
 
-fn key(code: KeyCode) -> Option<KeyInput> {
-    Some(match code {
-        KeyCode::Char(c) => KeyInput::Char(c),
-        KeyCode::Enter => KeyInput::Enter,
-        KeyCode::Esc => KeyInput::Esc,
-        KeyCode::Up => KeyInput::Up,
-        KeyCode::Down => KeyInput::Down,
-        _ => return None,
-    })
+/// What the input thread passes on: key presses and new sizes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Input {
+    Key(KeyEvent),
+    Resize(u16, u16),
 }
 
 impl Terminal {
-    /// Takes over the terminal and starts sending its keys and resizes to `events`.
-    pub fn start(events: Sender<Event>) -> std::io::Result<Terminal> {
+    /// Takes over the terminal and starts sending its keys and resizes to `events`, as
+    /// `map` turns them into the program's events (None: ignored).
+    pub fn start<E: Send + 'static>(
+        events: Sender<E>,
+        map: fn(Input) -> Option<E>,
+    ) -> std::io::Result<Terminal> {
         let inner = ratatui::try_init()?;
         let stop = Arc::new(AtomicBool::new(false));
         let flag = stop.clone();
@@ -41,12 +41,10 @@ impl Terminal {
                         continue;
                     }
                     let ev = match event::read() {
-                        Ok(TermEvent::Key(k)) if k.kind == KeyEventKind::Press => {
-                            key(k.code).map(Event::Key)
+                        Ok(TermEvent::Key(k)) if k.kind != KeyEventKind::Release => {
+                            map(Input::Key(k))
                         }
-                        Ok(TermEvent::Resize(width, height)) => {
-                            Some(Event::Resize { width, height })
-                        }
+                        Ok(TermEvent::Resize(width, height)) => map(Input::Resize(width, height)),
                         _ => None,
                     };
                     if let Some(ev) = ev {
@@ -81,10 +79,10 @@ impl Terminal {
     }
 
     /// Draws the whole screen as one synchronized update (no tearing over slow links).
-    pub fn draw(&mut self, app: &App) -> std::io::Result<()> {
+    pub fn draw(&mut self, view: impl FnOnce(&mut ratatui::Frame)) -> std::io::Result<()> {
         use ratatui::crossterm::{execute, terminal};
         let _ = execute!(std::io::stdout(), terminal::BeginSynchronizedUpdate);
-        let drawn = self.inner.draw(|f| app.draw(f)).map(|_| ());
+        let drawn = self.inner.draw(view).map(|_| ());
         let _ = execute!(std::io::stdout(), terminal::EndSynchronizedUpdate);
         drawn
     }

@@ -1,0 +1,260 @@
+//! `turboray billiard`: the thesis's interactive mode (a billiard table to play on, any
+//! moment of the game rendered by the ray tracer), and its headless form.
+//!
+//! As the studio: a pure state machine ([`app::Game`]: events in, effects out) and a thin
+//! loop that carries out the effects (the preview and job workers are the studio's) and
+//! draws when something changed.
+
+pub mod app;
+pub mod dialog;
+pub mod event;
+pub mod shot_file;
+pub mod table_view;
+mod view;
+
+use crate::studio::event::Event as StudioEvent;
+use crate::studio::preview::ColorMode;
+use crate::studio::worker::{self, JobRequest, PreviewRequest};
+use crate::studio::Workers;
+use crate::tui::{Input, KeyCode, KeyModifiers, Terminal};
+use app::Game;
+use event::{Effect, Event, Key, Press};
+use shot_file::ShotSpec;
+use std::collections::VecDeque;
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{mpsc, Arc};
+use std::time::{Duration, Instant};
+
+pub struct GameOptions {
+    pub shot: Option<ShotSpec>,
+    /// The room's RAY text and path; None: the room generated for the table.
+    pub room: Option<(String, PathBuf)>,
+    pub out_dir: PathBuf,
+    pub render_size: (u32, u32),
+    pub color: Option<ColorMode>,
+}
+
+/// Playback and redraws run at 30 frames per second.
+const FRAME: Duration = Duration::from_millis(33);
+
+fn terminal_event(input: Input) -> Option<Event> {
+    let Input::Key(k) = input else {
+        let Input::Resize(width, height) = input else {
+            return None;
+        };
+        return Some(Event::Resize { width, height });
+    };
+    let fine = k.modifiers.contains(KeyModifiers::SHIFT);
+    let key = match k.code {
+        KeyCode::Char(c) => Key::Char(c),
+        KeyCode::Left => Key::Left,
+        KeyCode::Right => Key::Right,
+        KeyCode::Up => Key::Up,
+        KeyCode::Down => Key::Down,
+        KeyCode::Enter => Key::Enter,
+        KeyCode::Esc => Key::Esc,
+        KeyCode::Backspace => Key::Backspace,
+        KeyCode::Delete => Key::Delete,
+        _ => return None,
+    };
+    // Shift+letter arrives as the capital letter: only arrows take "fine".
+    let fine = fine && !matches!(key, Key::Char(_));
+    Some(Event::Key(Press { key, fine }))
+}
+
+/// The studio workers' reports, as the game's events.
+fn from_studio(ev: StudioEvent, generation: u64) -> Option<Event> {
+    match ev {
+        StudioEvent::Preview {
+            generation,
+            image,
+            stats,
+        } => Some(Event::Preview {
+            generation,
+            image,
+            stats,
+        }),
+        StudioEvent::Job { id, state } => Some(Event::Job { id, state }),
+        StudioEvent::Loaded(Err(message)) => Some(Event::PreviewFailed {
+            generation,
+            message,
+        }),
+        _ => None,
+    }
+}
+
+struct Shell {
+    out_dir: PathBuf,
+    workers: Workers,
+    outputs: Vec<PathBuf>,
+}
+
+impl Shell {
+    /// Carries out one effect; events it causes go to `queue`. False: quit.
+    fn carry_out(&mut self, effect: Effect, queue: &mut VecDeque<Event>) -> bool {
+        match effect {
+            Effect::Quit => return false,
+            Effect::RenderPreview {
+                generation,
+                desc,
+                width,
+                height,
+            } => {
+                self.workers.generation.store(generation, Ordering::Relaxed);
+                if let Some((tx, _)) = &self.workers.preview {
+                    let _ = tx.send(PreviewRequest {
+                        generation,
+                        desc,
+                        toggles: Default::default(),
+                        width,
+                        height,
+                    });
+                }
+            }
+            Effect::QueueJob {
+                id,
+                desc,
+                scene_text,
+            } => {
+                let output = worker::free_output(&self.out_dir, "billiard-moment", &self.outputs);
+                self.outputs.push(output.clone());
+                let scene = output.with_extension("ray");
+                if let Err(e) = turboray::film::output::write_atomic(&scene, scene_text.as_bytes())
+                {
+                    queue.push_back(Event::Job {
+                        id,
+                        state: crate::studio::event::JobState::Failed(format!(
+                            "cannot write {}: {e}",
+                            scene.display()
+                        )),
+                    });
+                    return true;
+                }
+                let cancel = Arc::new(AtomicBool::new(false));
+                self.workers.cancels.insert(id, cancel.clone());
+                if let Some((tx, _)) = &self.workers.jobs {
+                    let _ = tx.send(JobRequest {
+                        id,
+                        desc,
+                        toggles: Default::default(),
+                        output: output.clone(),
+                        cancel,
+                    });
+                }
+                queue.push_back(Event::JobNamed { id, output, scene });
+            }
+            Effect::CancelJob(id) => {
+                if let Some(c) = self.workers.cancels.get(&id) {
+                    c.store(true, Ordering::Relaxed);
+                }
+            }
+            Effect::SaveShot { text } => {
+                let path = (1u32..)
+                    .map(|k| self.out_dir.join(format!("billiard-shot-{k:03}.json")))
+                    .find(|p| !p.exists())
+                    .unwrap_or_else(|| self.out_dir.join("billiard-shot.json"));
+                let r = turboray::film::output::write_atomic(&path, text.as_bytes())
+                    .map(|_| path.clone())
+                    .map_err(|e| format!("{}: {e}", path.display()));
+                queue.push_back(Event::Saved(r));
+            }
+        }
+        true
+    }
+}
+
+/// Plays until `q`; the terminal is restored on every way out.
+pub fn run(opts: GameOptions) -> Result<(), String> {
+    if !std::io::IsTerminal::is_terminal(&std::io::stdout()) {
+        return Err(
+            "turboray billiard needs a terminal (headless: --shot FILE with --trajectory or --export)"
+                .into(),
+        );
+    }
+    let (room, room_path) = match opts.room {
+        Some(r) => r,
+        None => {
+            let t = opts.shot.as_ref().map(|s| s.shot.table).unwrap_or_default();
+            let p = opts
+                .shot
+                .as_ref()
+                .map(|s| s.shot.params)
+                .unwrap_or_default();
+            (
+                turboray::billiard::export::room_ray(&t, &p),
+                opts.out_dir.join("billiard-room.ray"),
+            )
+        }
+    };
+    let color = opts.color.unwrap_or_else(ColorMode::detect);
+    let mut game = Game::new(opts.shot, room, room_path, color);
+    game.render_size = opts.render_size;
+    let (tx, rx) = mpsc::channel::<Event>();
+    let (stx, srx) = mpsc::channel::<StudioEvent>();
+    let workers = Workers::start(0, &stx).map_err(|e| format!("{e:?}"))?;
+    drop(stx);
+    let generation = workers.generation.clone();
+    let forward = tx.clone();
+    let adapter = std::thread::Builder::new()
+        .name("reports".into())
+        .spawn(move || {
+            while let Ok(ev) = srx.recv() {
+                let g = generation.load(Ordering::Relaxed);
+                if let Some(e) = from_studio(ev, g) {
+                    if forward.send(e).is_err() {
+                        return;
+                    }
+                }
+            }
+        })
+        .map_err(|e| format!("cannot start a thread: {e}"))?;
+    let mut shell = Shell {
+        out_dir: opts.out_dir,
+        workers,
+        outputs: Vec::new(),
+    };
+    let mut term = Terminal::start(tx.clone(), terminal_event)
+        .map_err(|e| format!("cannot set up the terminal: {e}"))?;
+    drop(tx);
+    let result = event_loop(&mut game, &mut shell, &mut term, &rx);
+    shell.workers.stop();
+    term.stop();
+    let _ = adapter.join();
+    result
+}
+
+fn event_loop(
+    game: &mut Game,
+    shell: &mut Shell,
+    term: &mut Terminal,
+    rx: &mpsc::Receiver<Event>,
+) -> Result<(), String> {
+    let (width, height) = term.size();
+    let mut queue = VecDeque::from([Event::Resize { width, height }]);
+    let mut last = Instant::now();
+    loop {
+        let now = Instant::now();
+        if now >= last + FRAME {
+            queue.push_back(Event::Tick((now - last).as_secs_f64()));
+            last = now;
+        }
+        while let Some(ev) = queue.pop_front() {
+            for effect in game.update(ev) {
+                if !shell.carry_out(effect, &mut queue) {
+                    return Ok(());
+                }
+            }
+        }
+        if game.take_dirty() {
+            term.draw(|f| game.draw(f))
+                .map_err(|e| format!("cannot draw: {e}"))?;
+        }
+        let wait = (last + FRAME).saturating_duration_since(Instant::now());
+        match rx.recv_timeout(wait) {
+            Ok(ev) => queue.push_back(ev),
+            Err(mpsc::RecvTimeoutError::Timeout) => {}
+            Err(mpsc::RecvTimeoutError::Disconnected) => return Ok(()),
+        }
+    }
+}

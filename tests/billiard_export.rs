@@ -1,0 +1,206 @@
+//! A moment of a shot as a RAY scene: it parses, renders, and its motion keys follow the
+//! simulated path (rolling included) within the tolerance.
+
+mod common;
+
+use glam::{DQuat, DVec2, DVec3, Quat};
+use std::path::Path;
+use turboray::billiard::export::{
+    moment_ray, room_ray, scene_point, scene_rotation, Moment, Preset, KEY_TOLERANCE,
+};
+use turboray::billiard::{simulate, Ball, Params, Shot, Strike, Table, Trajectory};
+use turboray::scene::transform::{MotionPath, Rigid, Transform};
+use turboray::scene::SceneDesc;
+
+fn ball(id: &str, x: f64, y: f64, c: [f64; 3]) -> Ball {
+    Ball {
+        id: id.into(),
+        color: c,
+        pos: DVec2::new(x, y),
+    }
+}
+
+/// A draw shot into a ball, which then runs into a third: sliding, rolling, spin, events
+/// inside the shutter.
+fn played() -> (Shot, Trajectory) {
+    let shot = Shot {
+        table: Table::default(),
+        params: Params::default(),
+        balls: vec![
+            ball("cue", 0.6, 0.635, [1.0, 1.0, 1.0]),
+            ball("purple", 1.5, 0.66, [0.45, 0.08, 0.6]),
+            ball("red", 1.9, 0.3, [0.85, 0.05, 0.05]),
+        ],
+        strike: Strike {
+            ball: 0,
+            speed: 2.5,
+            angle: 0.0,
+            a: 0.2,
+            b: -0.3,
+        },
+    };
+    let tr = simulate(&shot).unwrap();
+    (shot, tr)
+}
+
+fn moment(time: f64, shutter: f64) -> Moment {
+    Moment {
+        time,
+        shutter,
+        camera: Preset::Corner.camera(&Table::default()),
+        width: 48,
+        height: 30,
+        aa: false,
+        motion_samples: 4,
+        mask: false,
+        five_d: 0,
+    }
+}
+
+fn export(shot: &Shot, tr: &Trajectory, m: &Moment) -> SceneDesc {
+    let room = room_ray(&shot.table, &shot.params);
+    let text = moment_ray(&room, tr, &shot.balls, m).unwrap();
+    turboray::format::parse_str(Path::new("moment.ray"), &text).unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn path_of(desc: &SceneDesc, id: &str) -> Option<MotionPath> {
+    let shape = desc
+        .shapes
+        .iter()
+        .find(|s| desc.materials[s.material].name == format!("ball-{id}"))?;
+    let keys = shape.motion.as_ref()?;
+    Some(MotionPath {
+        times: keys.iter().map(|k| k.time).collect(),
+        keys: keys
+            .iter()
+            .map(|k| Rigid::from_list(&k.transforms))
+            .collect(),
+    })
+}
+
+fn to_d(q: Quat) -> DQuat {
+    DQuat::from_xyzw(q.x as f64, q.y as f64, q.z as f64, q.w as f64)
+}
+
+#[test]
+fn motion_keys_follow_the_simulated_path_within_the_tolerance() {
+    let (shot, tr) = played();
+    let collision = tr
+        .events
+        .iter()
+        .find(|e| e.balls.len() == 2)
+        .map(|e| e.t)
+        .unwrap();
+    // The shutter spans the first collision.
+    let m = moment(collision + 0.15, 0.3);
+    let desc = export(&shot, &tr, &m);
+    let r = shot.params.r;
+    let mut checked = 0;
+    for (i, b) in shot.balls.iter().enumerate().take(2) {
+        let path = path_of(&desc, &b.id).expect("a moving ball has keys");
+        for k in 0..=600 {
+            let t = m.time - m.shutter + m.shutter * k as f64 / 600.0;
+            let key = path.at(t as f32);
+            let want = scene_point(&tr.table, tr.state(i, t).pos.extend(r));
+            let centre = (key.translation.as_dvec3() - want).length() / 100.0;
+            let q = scene_rotation(tr.orientation(i, t));
+            let turn = to_d(key.rotation).angle_between(q) * r;
+            assert!(
+                centre + turn <= KEY_TOLERANCE,
+                "{} at {t}: centre off by {centre} m, surface by {turn} m",
+                b.id
+            );
+            checked += 1;
+        }
+    }
+    assert_eq!(checked, 1202);
+    // The ball at rest all along has no keys.
+    assert!(path_of(&desc, "red").is_none());
+}
+
+#[test]
+fn a_moment_with_nothing_moving_is_the_same_with_and_without_blur() {
+    let (shot, tr) = played();
+    let after = tr.end_time() + 1.0;
+    let blurred = export(&shot, &tr, &moment(after, 0.5));
+    let still = export(&shot, &tr, &moment(after, 0.0));
+    assert!(!blurred.has_dynamic_objects());
+    let a = common::render_desc(&blurred, 2).1;
+    let b = common::render_desc(&still, 2).1;
+    assert_eq!(a.film.to_rgb8(), b.film.to_rgb8());
+}
+
+#[test]
+fn moving_balls_are_blurred() {
+    let (shot, tr) = played();
+    let top = |shutter: f64| Moment {
+        camera: Preset::Top.camera(&shot.table),
+        width: 128,
+        height: 72,
+        ..moment(0.3, shutter)
+    };
+    let render = |m: &Moment| {
+        common::render_desc(&export(&shot, &tr, m), 2)
+            .1
+            .film
+            .to_rgb8()
+    };
+    let (blurred, still) = (render(&top(0.25)), render(&top(0.0)));
+    // The cue ball covers 0.5 m of its path while the shutter is open, some 25 pixels of
+    // this view: its light is spread along a streak where the still shows felt. The same
+    // shutter over a table at rest differs only by the soft shadows' noise.
+    let spread =
+        |a: &[u8], b: &[u8]| -> u64 { a.iter().zip(b).map(|(x, y)| x.abs_diff(*y) as u64).sum() };
+    let moving = spread(&blurred, &still);
+    let later = |shutter: f64| Moment {
+        time: tr.end_time() + 1.0,
+        ..top(shutter)
+    };
+    let resting = spread(&render(&later(0.25)), &render(&later(0.0)));
+    assert!(
+        moving > 2000 && moving > 10 * resting,
+        "moving {moving}, at rest {resting}"
+    );
+}
+
+#[test]
+fn the_bundled_room_is_the_generated_one() {
+    let t = Table::default();
+    let text = room_ray(&t, &Params::default());
+    let bundled = std::fs::read_to_string("scenes/billiard-room.ray").unwrap();
+    if std::env::var_os("UPDATE_SCENES").is_some() {
+        std::fs::write("scenes/billiard-room.ray", &text).unwrap();
+    } else {
+        assert_eq!(
+            bundled, text,
+            "scenes/billiard-room.ray is out of date: UPDATE_SCENES=1 cargo test --test billiard_export"
+        );
+    }
+    let desc = turboray::format::parse_str(Path::new("room.ray"), &text).unwrap();
+    assert!(desc.lights.len() >= 2);
+    // The felt's corners are the playing surface's.
+    let c = scene_point(&t, DVec3::ZERO);
+    assert_eq!(c, DVec3::new(-127.0, 0.0, 63.5));
+}
+
+#[test]
+fn the_frame_change_is_a_rotation_keeping_spin_senses() {
+    // A ball rolling along +x (simulation) turns about +y; in the scene +x stays +x and the
+    // turn's axis is the scene's −z.
+    let q = DQuat::from_axis_angle(DVec3::Y, 0.3);
+    let s = scene_rotation(q);
+    let (axis, angle) = s.to_axis_angle();
+    assert!((angle - 0.3).abs() < 1e-12);
+    assert!((axis - DVec3::NEG_Z).length() < 1e-12);
+    // The transforms written for a key rebuild its rotation.
+    let list = [
+        Transform::RotateX(10.0),
+        Transform::RotateY(-20.0),
+        Transform::RotateZ(30.0),
+    ];
+    let r = Rigid::from_list(&list).rotation;
+    let (z, y, x) = r.to_euler(glam::EulerRot::ZYX);
+    assert!((x.to_degrees() - 10.0).abs() < 1e-4);
+    assert!((y.to_degrees() + 20.0).abs() < 1e-4);
+    assert!((z.to_degrees() - 30.0).abs() < 1e-4);
+}
