@@ -98,8 +98,6 @@ pub struct Game {
     pub message: String,
     pub color: ColorMode,
     dirty: bool,
-    /// Wall-clock seconds since the game started (from ticks).
-    clock: f64,
 }
 
 /// The thesis's opening table: four balls, the cue ball on the head string.
@@ -156,7 +154,6 @@ impl Game {
             message: "←/→ aim  ↑/↓ power  Space strike  ? help".into(),
             color,
             dirty: true,
-            clock: 0.0,
         }
     }
 
@@ -216,7 +213,6 @@ impl Game {
                 self.refresh_preview()
             }
             Event::Tick(dt) => {
-                self.clock += dt;
                 self.dirty = false;
                 if let Some(pb) = &mut self.playback {
                     pb.t += dt * self.rate;
@@ -233,14 +229,14 @@ impl Game {
                 generation,
                 image,
                 stats,
+                since_asked_s,
             } => {
-                let clock = self.clock;
                 if let (Mode::Dialog(d), true) = (&mut self.mode, generation == self.generation) {
                     d.preview = image;
                     d.stats = Some(*stats);
                     d.error = None;
                     if d.first_frame_s.is_none() {
-                        d.first_frame_s = Some(clock - d.asked_s);
+                        d.first_frame_s = Some(since_asked_s);
                     }
                 } else {
                     self.dirty = false;
@@ -626,11 +622,9 @@ impl Game {
         self.generation += 1;
         let generation = self.generation;
         let result = self.moment_scene(&m, shot);
-        let clock = self.clock;
         let Mode::Dialog(d) = &mut self.mode else {
             return Vec::new();
         };
-        d.asked_s = clock;
         d.first_frame_s = None;
         match result {
             Ok((_, desc)) => vec![Effect::RenderPreview {

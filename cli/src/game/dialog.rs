@@ -29,8 +29,7 @@ pub struct Dialog {
     pub preview: PreviewImage,
     pub stats: Option<PreviewStats>,
     pub error: Option<String>,
-    /// When the newest preview was asked for, to measure how long the first frame took.
-    pub asked_s: f64,
+    /// How long the newest preview's first frame took from the request (s).
     pub first_frame_s: Option<f64>,
 }
 
@@ -61,7 +60,6 @@ impl Dialog {
             preview: PreviewImage::default(),
             stats: None,
             error: None,
-            asked_s: 0.0,
             first_frame_s: None,
         }
     }
@@ -103,7 +101,7 @@ impl Dialog {
         );
         let flags = (self.aa, self.blur, self.mask, self.five_d);
         match p.key {
-            Key::Esc => return Outcome::Close,
+            Key::Esc | Key::Char('q') => return Outcome::Close,
             Key::Enter => return Outcome::Queue,
             Key::Left => self.time = (self.time - step).max(0.0),
             Key::Right => self.time = (self.time + step).min(end(self.shot)),

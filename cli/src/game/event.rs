@@ -56,6 +56,8 @@ pub enum Event {
         generation: u64,
         image: PreviewImage,
         stats: Box<PreviewStats>,
+        /// Wall-clock seconds from the request to this frame (the shell measures).
+        since_asked_s: f64,
     },
     /// A preview scene that could not be built.
     PreviewFailed {

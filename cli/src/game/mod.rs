@@ -74,6 +74,7 @@ fn from_studio(ev: StudioEvent, generation: u64) -> Option<Event> {
             generation,
             image,
             stats,
+            since_asked_s: 0.0,
         }),
         StudioEvent::Job { id, state } => Some(Event::Job { id, state }),
         StudioEvent::Loaded(Err(message)) => Some(Event::PreviewFailed {
@@ -86,6 +87,8 @@ fn from_studio(ev: StudioEvent, generation: u64) -> Option<Event> {
 
 struct Shell {
     out_dir: PathBuf,
+    /// When the newest preview was asked for.
+    asked: Instant,
     workers: Workers,
     outputs: Vec<PathBuf>,
 }
@@ -102,6 +105,7 @@ impl Shell {
                 height,
             } => {
                 self.workers.generation.store(generation, Ordering::Relaxed);
+                self.asked = Instant::now();
                 if let Some((tx, _)) = &self.workers.preview {
                     let _ = tx.send(PreviewRequest {
                         generation,
@@ -211,6 +215,7 @@ pub fn run(opts: GameOptions) -> Result<(), String> {
         .map_err(|e| format!("cannot start a thread: {e}"))?;
     let mut shell = Shell {
         out_dir: opts.out_dir,
+        asked: Instant::now(),
         workers,
         outputs: Vec::new(),
     };
@@ -252,6 +257,17 @@ fn event_loop(
         }
         let wait = (last + FRAME).saturating_duration_since(Instant::now());
         match rx.recv_timeout(wait) {
+            Ok(Event::Preview {
+                generation,
+                image,
+                stats,
+                ..
+            }) => queue.push_back(Event::Preview {
+                generation,
+                image,
+                stats,
+                since_asked_s: shell.asked.elapsed().as_secs_f64(),
+            }),
             Ok(ev) => queue.push_back(ev),
             Err(mpsc::RecvTimeoutError::Timeout) => {}
             Err(mpsc::RecvTimeoutError::Disconnected) => return Ok(()),

@@ -16,20 +16,19 @@ const SIDE: u16 = 34;
 
 pub const HELP: &str = "\
 Aiming
-  ←/→        aim (Shift: fine steps)      ↑/↓  power
-  Space      strike (again: skip to the end of the shot)
-  e          cue-ball spin: arrows move the cue's contact point, 0 centre, e done
-  p          ball panel: ↑/↓ select, a add, x remove, Enter place (arrows, Shift fine)
-  u          undo the last shot          l  replay the last shot
-  +/-        playback speed              w  save the table and strike (JSON)
-  r          render a moment of the game
-  ?          this help                   q  quit
+  ←/→      aim (Shift: fine)          ↑/↓  power
+  Space    strike; again: skip to the end of the shot
+  e        spin: arrows move the cue's contact point, 0 centre, e done
+  p        balls: ↑/↓ select, a add, x remove, Enter place (arrows)
+  u        undo the last shot         l    replay the last shot
+  +/-      playback speed             w    save table and strike (JSON)
+  r        render a moment            ?    help     q  quit
 Render dialog
-  ←/→        scrub the shot (Shift: fine), 0 / $ its start / end, [ ] other shots
-  ↑/↓        shutter longer / shorter    c  camera preset
-  h/l j/k    orbit round / up-down       +/-  zoom
-  m f 5 a    motion blur, motion mask, 5D, antialiasing
-  Enter      queue the render (PNG and its RAY scene)   Esc  back";
+  ←/→      scrub (Shift: fine)        0 $  start / end    [ ]  other shots
+  ↑/↓      shutter longer / shorter   c    camera preset
+  h/l j/k  orbit round / up-down      +/-  zoom
+  m f 5 a  motion blur, motion mask, 5D, antialiasing
+  Enter    queue the render (PNG and RAY scene)   Esc  back";
 
 fn gauge(frac: f64, width: usize) -> String {
     let full = ((frac.clamp(0.0, 1.0)) * width as f64).round() as usize;
@@ -119,8 +118,8 @@ impl Game {
         f.render_widget(Paragraph::new(self.message.as_str()), rows[1]);
         match self.mode {
             Mode::Help => {
-                let w = 86.min(area.width);
-                let h = 20.min(area.height);
+                let w = 78.min(area.width);
+                let h = 17.min(area.height);
                 let r = Rect::new(
                     area.x + (area.width - w) / 2,
                     area.y + (area.height - h) / 2,

@@ -1,0 +1,143 @@
+//! `turboray billiard` without a terminal: shot file in, trajectory or moment scene out.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_turboray"))
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("turboray-billiard-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name)
+}
+
+/// The README's example shot.
+const SHOT: &str = r#"{"table": {"length": 2.54, "width": 1.27, "cushion_height": 0.0366, "pockets": false},
+ "params": {"R": 0.028575, "m": 0.17, "g": 9.81, "mu_slide": 0.2, "mu_roll": 0.01,
+            "mu_spin": 0.044, "e_ball": 0.95, "e_cushion": 0.85, "mu_ball": 0.05,
+            "mu_cushion": 0.2},
+ "balls": [{"id": "cue", "x": 0.6, "y": 0.635, "color": [1, 1, 1]}],
+ "strike": {"ball": "cue", "speed": 1.5, "angle": 0, "a": 0, "b": 0},
+ "sample_times": [0.5, 1.0]}"#;
+
+fn simulate(text: &str, name: &str) -> (std::process::Output, PathBuf) {
+    let shot = tmp(&format!("{name}.json"));
+    std::fs::write(&shot, text).unwrap();
+    let out = tmp(&format!("{name}-trajectory.json"));
+    let o = bin()
+        .args(["billiard", "--shot"])
+        .arg(&shot)
+        .arg("--trajectory")
+        .arg(&out)
+        .output()
+        .unwrap();
+    (o, out)
+}
+
+#[test]
+fn the_example_shot_gives_the_documented_trajectory() {
+    let (o, out) = simulate(SHOT, "example");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = std::fs::read_to_string(&out).unwrap();
+    let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let kinds: Vec<&str> = v["events"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|e| e["kind"].as_str().unwrap())
+        .collect();
+    // 1.5 m/s rolls 5.9 m: it meets the far cushion, slides, rolls again, and stops.
+    assert_eq!(kinds[..3], ["strike", "sliding_rolling", "ball_cushion"]);
+    assert_eq!(*kinds.last().unwrap(), "rolling_stationary");
+    let t1 = v["events"][1]["t"].as_f64().unwrap();
+    let expect = 2.0 * 1.5 / (7.0 * 0.2 * 9.81);
+    assert!((t1 - expect).abs() < 1e-12 * expect);
+    // One state per event, the samples at the asked times.
+    assert_eq!(v["states"].as_array().unwrap().len(), kinds.len());
+    let s = &v["samples"][0];
+    assert_eq!(s["t"], 0.5);
+    let cue = &s["balls"]["cue"];
+    assert_eq!(cue["state"], "rolling");
+    assert_eq!(cue["pos"].as_array().unwrap().len(), 2);
+    assert_eq!(cue["omega"].as_array().unwrap().len(), 3);
+    // The same shot again: the same file, byte for byte.
+    let (_, again) = simulate(SHOT, "example-again");
+    assert_eq!(std::fs::read(&again).unwrap(), text.as_bytes());
+}
+
+#[test]
+fn a_bad_shot_file_exits_2_naming_line_and_column() {
+    let bad = SHOT.replace("\"mu_roll\": 0.01", "\"mu_roll\": -0.01");
+    let (o, out) = simulate(&bad, "bad");
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(
+        err.contains("bad.json:2:") && err.contains("mu_roll"),
+        "{err}"
+    );
+    assert!(!out.exists());
+    let (o, _) = simulate("{\"balls\": [", "truncated");
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("truncated.json:1:"));
+    let overlap = SHOT.replace(
+        r#"[{"id": "cue", "x": 0.6, "y": 0.635, "color": [1, 1, 1]}]"#,
+        r#"[{"id": "cue", "x": 0.6, "y": 0.635}, {"id": "two", "x": 0.61, "y": 0.635}]"#,
+    );
+    let (o, _) = simulate(&overlap, "overlap");
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("overlap"));
+}
+
+#[test]
+fn an_exported_moment_renders() {
+    let shot = tmp("moment.json");
+    std::fs::write(&shot, SHOT).unwrap();
+    let scene = tmp("moment.ray");
+    let o = bin()
+        .args(["billiard", "--shot"])
+        .arg(&shot)
+        .arg("--export")
+        .arg(&scene)
+        .args(["--moment", "0.4", "--shutter", "0.2", "--size", "64x40"])
+        .args(["--motion-samples", "4", "--camera", "top"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = std::fs::read_to_string(&scene).unwrap();
+    assert!(text.contains("<Motion>") && text.contains("<MotionBlur"));
+    let png = tmp("moment.png");
+    let r = bin()
+        .arg("render")
+        .arg(&scene)
+        .arg("-o")
+        .arg(&png)
+        .arg("--quiet")
+        .output()
+        .unwrap();
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    assert_eq!(image::open(&png).unwrap().width(), 64);
+    // A shutter longer than the moment is refused.
+    let o = bin()
+        .args(["billiard", "--shot"])
+        .arg(&shot)
+        .arg("--export")
+        .arg(tmp("never.ray"))
+        .args(["--moment", "0.1", "--shutter", "0.2"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+}
+
+#[test]
+fn without_a_terminal_the_game_explains_itself() {
+    // No arguments: the help (the game opens only in a terminal).
+    let o = bin().output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("billiard"));
+    let o = bin().arg("billiard").output().unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("needs a terminal"));
+}
