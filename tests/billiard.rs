@@ -3,7 +3,7 @@
 use glam::DVec2;
 use proptest::prelude::*;
 use turboray::billiard::{
-    simulate, Ball, BallState, EventKind, Motion, Params, Shot, Strike, Table, Trajectory,
+    layouts, simulate, Ball, BallState, EventKind, Motion, Params, Shot, Strike, Table, Trajectory,
 };
 
 fn ball(id: &str, x: f64, y: f64) -> Ball {
@@ -177,28 +177,15 @@ fn a_ball_at_rest_stays_at_rest() {
     assert_eq!(still.state(0, 3.0).pos, DVec2::new(0.5, 0.5));
 }
 
-/// The standard 15-ball triangle, frozen, apex on the foot spot, and the cue ball on the
-/// head string.
-pub fn rack() -> Vec<Ball> {
-    let p = Params::default();
-    let t = Table::default();
-    let r = p.r;
-    let mut balls = vec![ball("cue", 0.25 * t.length, 0.5 * t.width)];
-    let foot = 0.75 * t.length;
-    let dx = 3.0f64.sqrt() * r;
-    for row in 0..5 {
-        for k in 0..=row {
-            let x = foot + row as f64 * dx;
-            let y = 0.5 * t.width + (k as f64 - 0.5 * row as f64) * 2.0 * r;
-            balls.push(ball(&format!("{}", balls.len()), x, y));
-        }
-    }
-    balls
-}
-
 #[test]
 fn the_break_is_sound_and_deterministic() {
-    let s = shot(rack(), 8.0, 0.3, 0.0, 0.1);
+    let s = shot(
+        layouts::rack(&Table::default(), &Params::default()),
+        8.0,
+        0.3,
+        0.0,
+        0.1,
+    );
     let a = simulate(&s).unwrap();
     let b = simulate(&s).unwrap();
     assert_eq!(a, b);

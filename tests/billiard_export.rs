@@ -54,6 +54,7 @@ fn moment(time: f64, shutter: f64) -> Moment {
         motion_samples: 4,
         mask: false,
         five_d: 0,
+        ramp: 0.0,
     }
 }
 

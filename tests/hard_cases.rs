@@ -443,7 +443,7 @@ fn bundled_scenes_are_bit_identical_across_structures_and_threads_and_never_nan(
         n += 1;
     }
     // Every bundled scene, and no fewer: a scene that stopped loading would not be skipped.
-    assert_eq!(n, 20, "bundled scenes rendered");
+    assert_eq!(n, 21, "bundled scenes rendered");
 }
 
 #[test]

@@ -141,3 +141,32 @@ fn without_a_terminal_the_game_explains_itself() {
     assert_eq!(o.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&o.stderr).contains("needs a terminal"));
 }
+
+#[test]
+fn the_bundled_motion_figures_are_the_recorded_shot() {
+    // scenes/billiard-figures.sh makes figures 55-58 from scenes/billiard-shot.json: the
+    // bundled files are exactly what it writes.
+    let scenes = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../scenes"));
+    let out = tmp("figures");
+    std::fs::create_dir_all(&out).unwrap();
+    let o = Command::new("sh")
+        .arg(scenes.join("billiard-figures.sh"))
+        .arg(env!("CARGO_BIN_EXE_turboray"))
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for f in [
+        "motion-classic.ray",
+        "motion-blur.ray",
+        "motion-mask.ray",
+        "motion-5d.ray",
+    ] {
+        let made = std::fs::read_to_string(out.join(f)).unwrap();
+        let bundled = std::fs::read_to_string(scenes.join(f)).unwrap();
+        assert!(
+            made == bundled,
+            "scenes/{f} is not what billiard-figures.sh writes"
+        );
+    }
+}

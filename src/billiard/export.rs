@@ -145,6 +145,8 @@ pub struct Moment {
     pub mask: bool,
     /// 5D ray tracing, with this many rays per pixel (0: nested).
     pub five_d: u32,
+    /// Fraction of the shutter spent opening and again closing (thesis 3.1.3).
+    pub ramp: f64,
 }
 
 impl Moment {
@@ -343,10 +345,11 @@ fn render_xml(table: &Table, m: &Moment) -> String {
     if m.blurred() {
         let _ = writeln!(
             s,
-            "    <MotionBlur samples=\"{}\" open=\"{:.6}\" close=\"{:.6}\" fast=\"{}\"/>",
+            "    <MotionBlur samples=\"{}\" open=\"{:.6}\" close=\"{:.6}\" ramp=\"{}\" fast=\"{}\"/>",
             m.motion_samples.max(1),
             m.time - m.shutter,
             m.time,
+            m.ramp,
             u8::from(m.mask)
         );
     }
@@ -390,7 +393,20 @@ pub fn moment_ray(
         return Err("the room file's <Render> overlaps its other sections".into());
     }
     let mut out = String::with_capacity(room.len() + 4096);
-    let mut at = 0;
+    // Say what the file is, before the document element.
+    let head = room.find("<TurboRAY").filter(|&h| h < mat_end).unwrap_or(0);
+    let moving = (0..balls.len())
+        .filter(|&i| m.blurred() && moves_during(tr, i, m.time - m.shutter, m.time))
+        .count();
+    out.push_str(&room[..head]);
+    let _ = writeln!(
+        out,
+        "<!-- The moment t = {:.4} s of a billiard shot (turboray billiard), shutter {:.4} s: {} balls, {moving} moving. -->",
+        m.time,
+        m.shutter,
+        balls.len()
+    );
+    let mut at = head;
     for (start, end, text) in &cuts {
         out.push_str(&room[at..*start]);
         out.push_str(text);
@@ -467,8 +483,14 @@ fn quad(s: &mut String, material: &str, v: [DVec3; 4]) {
 }
 
 /// The billiard room for a table: felt, cushions, wooden rails and body, legs, a floor and
-/// two walls, and two rectangle lights over the table; the camera at the `End` preset.
+/// two walls, and two rectangle lights over the table (16 shadow rays each); the camera at
+/// the `End` preset.
 pub fn room_ray(t: &Table, p: &Params) -> String {
+    room_ray_with(t, p, 16)
+}
+
+/// [`room_ray`] with `light_samples` shadow rays per light.
+pub fn room_ray_with(t: &Table, p: &Params, light_samples: u32) -> String {
     let (hl, hw) = (CM * 0.5 * t.length, CM * 0.5 * t.width);
     let h = CM * t.cushion_height;
     let (cushion, rail) = (5.0, 12.0);
@@ -622,7 +644,7 @@ pub fn room_ray(t: &Table, p: &Params) -> String {
         let y = 110.0;
         let _ = writeln!(
             s,
-            "    <RectangleLight samples=\"16\">\n      <Vertex x=\"{:.2}\" y=\"{y}\" z=\"{:.2}\"/> <Vertex x=\"{:.2}\" y=\"{y}\" z=\"{:.2}\"/>\n      <Vertex x=\"{:.2}\" y=\"{y}\" z=\"{:.2}\"/> <Vertex x=\"{:.2}\" y=\"{y}\" z=\"{:.2}\"/>\n      <Color r=\"0.55\" g=\"0.52\" b=\"0.46\"/>\n    </RectangleLight>",
+            "    <RectangleLight samples=\"{light_samples}\">\n      <Vertex x=\"{:.2}\" y=\"{y}\" z=\"{:.2}\"/> <Vertex x=\"{:.2}\" y=\"{y}\" z=\"{:.2}\"/>\n      <Vertex x=\"{:.2}\" y=\"{y}\" z=\"{:.2}\"/> <Vertex x=\"{:.2}\" y=\"{y}\" z=\"{:.2}\"/>\n      <Color r=\"0.55\" g=\"0.52\" b=\"0.46\"/>\n    </RectangleLight>",
             x - a, -b, x + a, -b, x + a, b, x - a, b
         );
     }
@@ -637,6 +659,7 @@ pub fn room_ray(t: &Table, p: &Params) -> String {
         motion_samples: 1,
         mask: false,
         five_d: 0,
+        ramp: 0.0,
     };
     s.push_str(&render_xml(t, &m));
     s.push_str("</TurboRAY>\n");

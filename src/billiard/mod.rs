@@ -9,6 +9,7 @@
 pub mod collide;
 pub mod detect;
 pub mod export;
+pub mod layouts;
 pub mod motion;
 pub mod roots;
 pub mod solver;

@@ -1,6 +1,8 @@
 //! `turboray bench`: render times and ray counts of scenes, kd-tree build cost against
 //! size, and kernel throughput. Speed is measured here, never in tests.
 
+pub mod billiard;
+
 use crate::Failure;
 use glam::Vec3;
 use std::path::Path;

@@ -33,6 +33,12 @@ pub enum BenchWhat {
         #[arg(long, default_value_t = 0)]
         threads: usize,
     },
+    /// Billiards: a 16-ball break simulated to rest, a table-view frame (time and bytes
+    /// sent), the render dialog's first preview frame of a moment.
+    Billiard {
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
+    },
     /// Studio latency: save to first preview frame, and error against time while refining.
     Studio {
         #[arg(default_value = "scenes")]
@@ -64,6 +70,7 @@ pub fn run(what: BenchWhat) -> Result<(), Failure> {
             height,
             threads,
         } => crate::bench::studio(&dir, width, height, threads),
+        BenchWhat::Billiard { threads } => crate::bench::billiard::run(threads),
     }?;
     print!("{table}");
     Ok(())

@@ -32,6 +32,21 @@ pub struct BilliardArgs {
     /// Camera preset: end, corner, side or top.
     #[arg(long, default_value = "end")]
     pub camera: String,
+    /// Camera position instead of a preset: X,Y,Z in the table's frame (metres, z up).
+    #[arg(long, requires = "target")]
+    pub eye: Option<String>,
+    /// The point the camera looks at, X,Y,Z (metres, z up).
+    #[arg(long, requires = "eye")]
+    pub target: Option<String>,
+    /// Horizontal field of view in degrees (default: the preset's).
+    #[arg(long)]
+    pub fov: Option<f64>,
+    /// Shadow rays per light of the generated room.
+    #[arg(long, default_value_t = 16)]
+    pub light_samples: u32,
+    /// Fraction of the shutter spent opening and again closing, 0 to 0.5.
+    #[arg(long, default_value_t = 0.0)]
+    pub ramp: f64,
     /// Image size, WIDTHxHEIGHT.
     #[arg(long, default_value = "640x400")]
     pub size: String,
@@ -116,9 +131,12 @@ pub fn run(a: BilliardArgs) -> Result<(), Failure> {
     }
     if let Some(out) = &a.export {
         let moment = moment_of(&a, &spec)?;
-        let room = room
-            .map(|(text, _)| text)
-            .unwrap_or_else(|| export::room_ray(&spec.shot.table, &spec.shot.params));
+        if !(1..=65536).contains(&a.light_samples) {
+            return Err(Failure::bad_input("--light-samples must be in 1..65536"));
+        }
+        let room = room.map(|(text, _)| text).unwrap_or_else(|| {
+            export::room_ray_with(&spec.shot.table, &spec.shot.params, a.light_samples)
+        });
         let text = export::moment_ray(&room, &tr, &spec.shot.balls, &moment)
             .map_err(|e| Failure::bad_input(format!("room: {e}")))?;
         // What is written must read back.
@@ -145,6 +163,22 @@ fn moment_of(a: &BilliardArgs, spec: &ShotSpec) -> Result<Moment, Failure> {
             "--shutter must be >= 0 and at most --moment (the shutter opens at moment - shutter)",
         ));
     }
+    if !(0.0..=0.5).contains(&a.ramp) {
+        return Err(Failure::bad_input("--ramp must be in [0, 0.5]"));
+    }
+    let mut camera = preset.camera(&spec.shot.table);
+    if let (Some(eye), Some(target)) = (&a.eye, &a.target) {
+        camera.eye = parse_point(eye, "--eye")?;
+        camera.target = parse_point(target, "--target")?;
+    }
+    if let Some(fov) = a.fov {
+        if !(fov > 0.0 && fov < 180.0) {
+            return Err(Failure::bad_input(
+                "--fov must be between 0 and 180 degrees",
+            ));
+        }
+        camera.fov = fov;
+    }
     if !(1..=65536).contains(&a.motion_samples) || a.five_d > 65536 {
         return Err(Failure::bad_input(
             "--motion-samples and --five-d must be in 1..65536",
@@ -153,12 +187,28 @@ fn moment_of(a: &BilliardArgs, spec: &ShotSpec) -> Result<Moment, Failure> {
     Ok(Moment {
         time: a.moment,
         shutter: a.shutter,
-        camera: preset.camera(&spec.shot.table),
+        camera,
         width,
         height,
         aa: a.aa,
         motion_samples: a.motion_samples,
         mask: a.mask,
         five_d: a.five_d,
+        ramp: a.ramp,
     })
+}
+
+/// X,Y,Z.
+fn parse_point(s: &str, flag: &str) -> Result<glam::DVec3, Failure> {
+    let v: Vec<f64> = s
+        .split(',')
+        .map(|x| x.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| Failure::bad_input(format!("{flag} {s}: use X,Y,Z in metres")))?;
+    match v[..] {
+        [x, y, z] if v.iter().all(|c| c.is_finite()) => Ok(glam::DVec3::new(x, y, z)),
+        _ => Err(Failure::bad_input(format!(
+            "{flag} {s}: use X,Y,Z in metres"
+        ))),
+    }
 }

@@ -10,7 +10,9 @@ use glam::DVec2;
 use std::path::PathBuf;
 use std::sync::Arc;
 use turboray::billiard::export::{self, Moment};
-use turboray::billiard::{simulate, Ball, Motion, Params, Shot, Strike, Table, Trajectory};
+use turboray::billiard::{
+    layouts, simulate, Ball, Motion, Params, Shot, Strike, Table, Trajectory,
+};
 
 /// Aim steps (degrees) and power steps (m/s of the struck ball).
 const AIM_STEP: f64 = 2.0;
@@ -23,18 +25,6 @@ const PLACE_STEP: f64 = 0.01;
 const PLACE_FINE: f64 = 0.001;
 /// Playback rates `+`/`-` move between.
 const RATES: [f64; 7] = [0.125, 0.25, 0.5, 1.0, 2.0, 4.0, 8.0];
-
-/// Colours of the balls the panel adds, in order (pool colours).
-pub const PALETTE: [[f64; 3]; 8] = [
-    [0.85, 0.05, 0.05],
-    [0.45, 0.08, 0.6],
-    [0.95, 0.75, 0.05],
-    [0.05, 0.2, 0.75],
-    [0.95, 0.45, 0.05],
-    [0.05, 0.5, 0.15],
-    [0.45, 0.12, 0.05],
-    [0.08, 0.08, 0.08],
-];
 
 /// A shot of the game: the table before it, and what happened.
 #[derive(Clone, Debug, PartialEq)]
@@ -100,21 +90,6 @@ pub struct Game {
     dirty: bool,
 }
 
-/// The thesis's opening table: four balls, the cue ball on the head string.
-pub fn opening_balls(t: &Table) -> Vec<Ball> {
-    let b = |id: &str, c: [f64; 3], x: f64, y: f64| Ball {
-        id: id.into(),
-        color: c,
-        pos: DVec2::new(x * t.length, y * t.width),
-    };
-    vec![
-        b("cue", [0.95, 0.95, 0.9], 0.25, 0.5),
-        b("red", PALETTE[0], 0.7, 0.5),
-        b("purple", PALETTE[1], 0.75, 0.42),
-        b("yellow", PALETTE[2], 0.78, 0.6),
-    ]
-}
-
 impl Game {
     pub fn new(spec: Option<ShotSpec>, room: String, room_path: PathBuf, color: ColorMode) -> Game {
         let (table, params, balls, strike) = match spec {
@@ -126,7 +101,7 @@ impl Game {
             ),
             None => {
                 let t = Table::default();
-                (t, Params::default(), opening_balls(&t), None)
+                (t, Params::default(), layouts::four_balls(&t), None)
             }
         };
         let (aim, speed, spin) = match strike {
@@ -548,10 +523,15 @@ impl Game {
                         .unwrap_or_default();
                     self.balls.push(Ball {
                         id,
-                        color: PALETTE[(n - 1) % PALETTE.len()],
+                        color: layouts::PALETTE[(n - 1) % layouts::PALETTE.len()],
                         pos,
                     });
                     sel = n;
+                }
+                Key::Char('t') => {
+                    self.balls = layouts::rack(&self.table, &self.params);
+                    sel = 0;
+                    self.message = "racked fifteen balls: a break".into();
                 }
                 Key::Char('x') | Key::Delete | Key::Backspace => {
                     if sel == 0 {

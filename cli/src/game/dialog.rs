@@ -80,6 +80,7 @@ impl Dialog {
             motion_samples: 16,
             mask: self.mask,
             five_d: if self.five_d { 64 } else { 0 },
+            ramp: 0.0,
         }
     }
 

@@ -342,7 +342,7 @@ mod tests {
         assert!(e.contains("mu_roll"), "{e}");
         let typo = EXAMPLE.replace("\"mu_spin\"", "\"mu_spun\"");
         let e = parse(Path::new("s.json"), &typo).unwrap_err();
-        assert!(e.contains("mu_spun") && e.starts_with("s.json:4:"), "{e}");
+        assert!(e.contains("mu_spun") && e.starts_with("s.json:3:"), "{e}");
         let off = EXAMPLE.replace("\"x\": 0.6", "\"x\": 3.0");
         let e = parse(Path::new("s.json"), &off).unwrap_err();
         assert!(

@@ -19,7 +19,7 @@ Aiming
   ←/→      aim (Shift: fine)          ↑/↓  power
   Space    strike; again: skip to the end of the shot
   e        spin: arrows move the cue's contact point, 0 centre, e done
-  p        balls: ↑/↓ select, a add, x remove, Enter place (arrows)
+  p        balls: ↑/↓ select, a add, x remove, Enter place, t rack 15
   u        undo the last shot         l    replay the last shot
   +/-      playback speed             w    save table and strike (JSON)
   r        render a moment            ?    help     q  quit
