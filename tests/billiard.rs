@@ -298,3 +298,21 @@ proptest! {
         prop_assert_eq!(&tr, &simulate(&s).unwrap());
     }
 }
+
+#[test]
+fn a_ball_struck_along_a_cushion_runs_along_it() {
+    let p = Params::default();
+    // Touching the bottom cushion, struck parallel to it, with top and side spin.
+    let tr = simulate(&shot(vec![ball("cue", 0.4, p.r)], 2.0, 0.0, 0.2, 0.3)).unwrap();
+    let bottom = tr
+        .events
+        .iter()
+        .filter(|e| e.kind == EventKind::BallCushion(turboray::billiard::collide::Cushion::Bottom))
+        .count();
+    assert_eq!(bottom, 0);
+    for k in 0..=100 {
+        let s = tr.state(0, tr.end_time() * k as f64 / 100.0);
+        assert!(s.pos.y >= p.r - 1e-12, "{:?}", s.pos);
+    }
+    check_sound(&tr);
+}

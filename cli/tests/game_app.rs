@@ -171,6 +171,12 @@ fn the_panel_adds_removes_and_places_balls() {
     }
     let r = Params::default().r;
     assert!((g.balls[1].pos - g.balls[2].pos).length() >= 2.0 * r);
+    // Pockets switch on, and a shot on that table may pocket balls.
+    key(&mut g, Key::Enter);
+    assert!(!g.table.pockets);
+    char(&mut g, 'o');
+    assert!(g.table.pockets);
+    assert!(g.shot().table.pockets);
 }
 
 #[test]

@@ -528,6 +528,23 @@ impl Game {
                     });
                     sel = n;
                 }
+                Key::Char('o') => {
+                    let with = Table {
+                        pockets: !self.table.pockets,
+                        ..self.table
+                    };
+                    let blocked = with
+                        .pockets(&self.params)
+                        .iter()
+                        .any(|(c, rad)| self.balls.iter().any(|b| (b.pos - *c).length() <= *rad));
+                    if blocked {
+                        self.message = "a ball is where a pocket would be".into();
+                    } else {
+                        self.table = with;
+                        self.message =
+                            format!("pockets {}", if with.pockets { "on" } else { "off" });
+                    }
+                }
                 Key::Char('t') => {
                     self.balls = layouts::rack(&self.table, &self.params);
                     sel = 0;

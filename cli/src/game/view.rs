@@ -19,7 +19,8 @@ Aiming
   ←/→      aim (Shift: fine)          ↑/↓  power
   Space    strike; again: skip to the end of the shot
   e        spin: arrows move the cue's contact point, 0 centre, e done
-  p        balls: ↑/↓ select, a add, x remove, Enter place, t rack 15
+  p        balls: ↑/↓ select, a add, x remove, Enter place, t rack 15,
+           o pockets on/off
   u        undo the last shot         l    replay the last shot
   +/-      playback speed             w    save table and strike (JSON)
   r        render a moment            ?    help     q  quit
@@ -119,7 +120,7 @@ impl Game {
         match self.mode {
             Mode::Help => {
                 let w = 78.min(area.width);
-                let h = 17.min(area.height);
+                let h = 18.min(area.height);
                 let r = Rect::new(
                     area.x + (area.width - w) / 2,
                     area.y + (area.height - h) / 2,
