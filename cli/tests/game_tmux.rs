@@ -2,59 +2,11 @@
 //! send-keys and read with capture-pane.
 
 use std::path::PathBuf;
+mod tmux;
+
 use std::process::Command;
 use std::time::{Duration, Instant};
-
-struct Session {
-    name: String,
-}
-
-impl Session {
-    fn tmux(&self, args: &[&str]) -> String {
-        let o = Command::new("tmux").args(args).output().expect("tmux runs");
-        String::from_utf8_lossy(&o.stdout).into_owned()
-    }
-    fn screen(&self) -> String {
-        self.tmux(&["capture-pane", "-p", "-t", &self.name])
-    }
-    fn colors(&self) -> String {
-        self.tmux(&["capture-pane", "-p", "-e", "-t", &self.name])
-    }
-    fn keys(&self, k: &[&str]) {
-        for key in k {
-            self.tmux(&["send-keys", "-t", &self.name, key]);
-            // Separate presses: Esc then a letter would read as Alt+letter.
-            std::thread::sleep(Duration::from_millis(60));
-        }
-    }
-    fn wait(&self, what: &str, secs: u64, pred: impl Fn(&str) -> bool) -> String {
-        let t = Instant::now();
-        loop {
-            let s = self.screen();
-            if pred(&s) {
-                return s;
-            }
-            if t.elapsed() > Duration::from_secs(secs) {
-                panic!("timed out waiting for {what}; screen:\n{s}");
-            }
-            std::thread::sleep(Duration::from_millis(100));
-        }
-    }
-    fn alive(&self) -> bool {
-        Command::new("tmux")
-            .args(["has-session", "-t", &self.name])
-            .status()
-            .is_ok_and(|s| s.success())
-    }
-}
-
-impl Drop for Session {
-    fn drop(&mut self) {
-        let _ = Command::new("tmux")
-            .args(["kill-session", "-t", &self.name])
-            .status();
-    }
-}
+use tmux::Session;
 
 fn render(bin: &str, scene: &PathBuf, out: &PathBuf) -> Vec<u8> {
     let o = Command::new(bin)
@@ -105,38 +57,38 @@ fn billiard_in_tmux() {
     });
 
     // Aim a little up the table, more power, and strike at 8 times real time.
-    s.keys(&["Left", "Up", "Up", "+", "+", "+"]);
+    s.press(&["Left", "Up", "Up", "+", "+", "+"]);
     s.wait("the aim", 5, |t| t.contains("aim      2.0°"));
     // Save the shot, to rebuild the moment headless below.
-    s.keys(&["w"]);
+    s.press(&["w"]);
     s.wait("the saved shot", 5, |t| {
         t.contains("saved") && t.contains("billiard-shot-001.json")
     });
-    let before = s.colors();
-    s.keys(&["Space"]);
+    let before = s.screen_colors();
+    s.press(&["Space"]);
     s.wait("playback", 5, |t| t.contains("playing ×8"));
     std::thread::sleep(Duration::from_millis(300));
-    assert_ne!(s.colors(), before, "the balls move");
+    assert_ne!(s.screen_colors(), before, "the balls move");
     let end = s.wait("the balls to stop", 30, |t| {
         t.contains("shot 1:") && t.contains("events")
     });
     assert!(end.contains("shot 2 · 4 balls"), "{end}");
 
     // The render dialog: a preview, scrubbing, a queued render.
-    s.keys(&["r"]);
+    s.press(&["r"]);
     s.wait("the dialog's preview", 30, |t| {
         t.contains("render a moment") && t.contains("spp")
     });
-    s.keys(&["Right", "Right", "Right"]);
+    s.press(&["Right", "Right", "Right"]);
     s.wait("the scrubbed moment", 10, |t| t.contains("t 0.400"));
-    s.keys(&["Enter"]);
+    s.press(&["Enter"]);
     let done = s.wait("the render", 120, |t| {
         t.contains("done") && t.contains("billiard-moment-001.png")
     });
     assert!(!done.contains("failed"), "{done}");
-    s.keys(&["Escape"]);
+    s.press(&["Escape"]);
     s.wait("the table again", 10, |t| t.contains("turboray billiard"));
-    s.keys(&["q"]);
+    s.press(&["q"]);
     let t = Instant::now();
     while s.alive() {
         assert!(t.elapsed() < Duration::from_secs(10), "q did not quit");

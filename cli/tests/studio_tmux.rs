@@ -2,56 +2,11 @@
 //! send-keys and read with capture-pane.
 
 use std::path::PathBuf;
+mod tmux;
+
 use std::process::Command;
 use std::time::{Duration, Instant};
-
-struct Session {
-    name: String,
-}
-
-impl Session {
-    fn tmux(&self, args: &[&str]) -> String {
-        let o = Command::new("tmux").args(args).output().expect("tmux runs");
-        String::from_utf8_lossy(&o.stdout).into_owned()
-    }
-    fn screen(&self) -> String {
-        self.tmux(&["capture-pane", "-p", "-t", &self.name])
-    }
-    fn screen_colors(&self) -> String {
-        self.tmux(&["capture-pane", "-p", "-e", "-t", &self.name])
-    }
-    fn keys(&self, k: &str) {
-        self.tmux(&["send-keys", "-t", &self.name, k]);
-    }
-    /// Polls the screen until `pred` holds (or fails after `secs`).
-    fn wait(&self, what: &str, secs: u64, pred: impl Fn(&str) -> bool) -> String {
-        let t = Instant::now();
-        loop {
-            let s = self.screen();
-            if pred(&s) {
-                return s;
-            }
-            if t.elapsed() > Duration::from_secs(secs) {
-                panic!("timed out waiting for {what}; screen:\n{s}");
-            }
-            std::thread::sleep(Duration::from_millis(100));
-        }
-    }
-    fn alive(&self) -> bool {
-        Command::new("tmux")
-            .args(["has-session", "-t", &self.name])
-            .status()
-            .is_ok_and(|s| s.success())
-    }
-}
-
-impl Drop for Session {
-    fn drop(&mut self) {
-        let _ = Command::new("tmux")
-            .args(["kill-session", "-t", &self.name])
-            .status();
-    }
-}
+use tmux::Session;
 
 /// The sharp-shadow scene with its floor (most of the picture) in `color`. (Its camera sees
 /// no background, so the floor is what an edit must change.)

@@ -97,6 +97,12 @@ pub fn evolve(s: &BallState, dt: f64, p: &Params) -> BallState {
 pub fn settle(s: &BallState, p: &Params) -> BallState {
     let mut n = *s;
     n.motion = next_motion(s);
+    exact(n, p)
+}
+
+/// The state with the values its motion state implies set exactly: no slip while rolling,
+/// no horizontal motion while spinning, nothing while at rest.
+fn exact(mut n: BallState, p: &Params) -> BallState {
     match n.motion {
         Motion::Rolling => {
             let w = rolling_omega(n.vel, p.r);
@@ -137,22 +143,7 @@ pub fn classify(s: &BallState, p: &Params) -> BallState {
     } else {
         Motion::Stationary
     };
-    match n.motion {
-        Motion::Rolling => {
-            let w = rolling_omega(n.vel, p.r);
-            n.omega = DVec3::new(w.x, w.y, n.omega.z);
-        }
-        Motion::Spinning => {
-            n.vel = DVec2::ZERO;
-            n.omega = DVec3::new(0.0, 0.0, n.omega.z);
-        }
-        Motion::Stationary => {
-            n.vel = DVec2::ZERO;
-            n.omega = DVec3::ZERO;
-        }
-        _ => {}
-    }
-    n
+    exact(n, p)
 }
 
 #[cfg(test)]
