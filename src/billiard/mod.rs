@@ -20,8 +20,8 @@ pub use trajectory::{Event, EventKind, Trajectory};
 
 use glam::{DVec2, DVec3};
 
-/// Physical constants of balls and cloth (defaults: pool, from the literature; Leckie &
-/// Greenspan 2006, Alciatore's "TP A.x" technical proofs, pooltool's defaults).
+/// Physical constants of balls and cloth (defaults: pool values from the literature, as
+/// in Leckie & Greenspan 2006, Alciatore's technical proofs and pooltool).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Params {
     /// Ball radius, m.
