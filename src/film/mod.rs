@@ -1,10 +1,21 @@
-//! The film: per-pixel mean colour, variance of the luminance and sample count, so every
-//! front end can show an error estimate and passes merge exactly (Chan et al.).
+//! The film: per pixel, exact sums of its samples' colours and luminances and of the
+//! squared luminances, and the sample count; from them the mean colour and the variance
+//! every front end shows. Each sample is rounded once to a fixed-point integer, so sums
+//! are exact and any split of the samples (passes, tiles, shards on other machines) adds
+//! up to the same film bit for bit, whatever the order.
 
 pub mod output;
 
 use glam::Vec3;
 
+/// Fixed-point steps per unit of colour (2^24: finer than an f32 mean near 1).
+pub const SCALE: f64 = 16_777_216.0;
+/// A sample's components are clamped to this magnitude before they are summed, so that
+/// 2^19 samples of it still fit the sums (no real scene comes near).
+pub const MAX_COMPONENT: f64 = 1.0e6;
+
+/// What a front end reads of a pixel: mean colour, squared deviations of the luminance
+/// from its mean, sample count.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct PixelStats {
     pub mean: Vec3,
@@ -13,13 +24,14 @@ pub struct PixelStats {
     pub count: u32,
 }
 
-/// Accumulates one pixel's samples in f64 before they are stored.
-#[derive(Clone, Copy, Debug, Default)]
-pub struct PixelAccumulator {
-    sum: [f64; 3],
-    sum_lum: f64,
-    sum_lum2: f64,
-    n: u32,
+/// A pixel's samples, summed exactly in fixed point (units of 1 / [`SCALE`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct PixelSums {
+    pub rgb: [i64; 3],
+    pub lum: i64,
+    /// Sum of each sample's squared luminance, rounded to units of 1 / SCALE.
+    pub lum2: u64,
+    pub count: u32,
 }
 
 /// Luminance weights (Rec. 709) for the error estimate.
@@ -27,49 +39,82 @@ pub fn luminance(c: Vec3) -> f32 {
     0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z
 }
 
-impl PixelAccumulator {
+/// The nearest step (halves away from zero; a truncating conversion, not a libm call).
+#[inline]
+fn fixed(v: f64) -> i64 {
+    let x = v.clamp(-MAX_COMPONENT, MAX_COMPONENT) * SCALE;
+    (x + 0.5f64.copysign(x)) as i64
+}
+
+impl PixelSums {
     #[inline]
     pub fn add(&mut self, c: Vec3) {
-        self.sum[0] += c.x as f64;
-        self.sum[1] += c.y as f64;
-        self.sum[2] += c.z as f64;
+        for k in 0..3 {
+            self.rgb[k] = self.rgb[k].saturating_add(fixed(c[k] as f64));
+        }
         let l = luminance(c) as f64;
-        self.sum_lum += l;
-        self.sum_lum2 += l * l;
-        self.n += 1;
+        self.lum = self.lum.saturating_add(fixed(l));
+        let l2 = (l * l).min(MAX_COMPONENT * MAX_COMPONENT) * SCALE;
+        self.lum2 = self.lum2.saturating_add((l2 + 0.5) as u64);
+        self.count += 1;
     }
 
-    pub fn finish(&self) -> PixelStats {
-        if self.n == 0 {
+    /// Adds another set of samples of the same pixel (exact, so order does not matter).
+    pub fn merge(&mut self, o: &PixelSums) {
+        for k in 0..3 {
+            self.rgb[k] = self.rgb[k].saturating_add(o.rgb[k]);
+        }
+        self.lum = self.lum.saturating_add(o.lum);
+        self.lum2 = self.lum2.saturating_add(o.lum2);
+        self.count = self.count.saturating_add(o.count);
+    }
+
+    pub fn stats(&self) -> PixelStats {
+        if self.count == 0 {
             return PixelStats::default();
         }
-        let n = self.n as f64;
-        let mean_l = self.sum_lum / n;
+        let n = self.count as f64;
+        let mean = |v: i64| (v as f64 / SCALE / n) as f32;
+        let sum_l = self.lum as f64 / SCALE;
+        let sum_l2 = self.lum2 as f64 / SCALE;
         PixelStats {
-            mean: Vec3::new(
-                (self.sum[0] / n) as f32,
-                (self.sum[1] / n) as f32,
-                (self.sum[2] / n) as f32,
-            ),
-            m2: (self.sum_lum2 - n * mean_l * mean_l).max(0.0) as f32,
-            count: self.n,
+            mean: Vec3::new(mean(self.rgb[0]), mean(self.rgb[1]), mean(self.rgb[2])),
+            m2: (sum_l2 - sum_l * sum_l / n).max(0.0) as f32,
+            count: self.count,
         }
     }
 }
 
+/// The samples of a whole image: exact sums, and the statistics read from them.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Film {
     pub width: u32,
     pub height: u32,
+    /// Row-major, as `pixels`; change only through [`Film::set`] or [`Film::merge`], which
+    /// keep the two in step.
+    pub sums: Vec<PixelSums>,
     pub pixels: Vec<PixelStats>,
 }
 
 impl Film {
     pub fn new(width: u32, height: u32) -> Film {
+        let n = width as usize * height as usize;
         Film {
             width,
             height,
-            pixels: vec![PixelStats::default(); width as usize * height as usize],
+            sums: vec![PixelSums::default(); n],
+            pixels: vec![PixelStats::default(); n],
+        }
+    }
+
+    /// A film of these sums (row-major, `width × height` of them).
+    pub fn from_sums(width: u32, height: u32, sums: Vec<PixelSums>) -> Film {
+        let pixels = sums.iter().map(PixelSums::stats).collect();
+        Film {
+            width,
+            height,
+            sums,
+            pixels,
         }
     }
 
@@ -78,26 +123,21 @@ impl Film {
         self.pixels[(y * self.width + x) as usize].mean
     }
 
-    /// Adds another film's samples to this one (pixel by pixel, exact merge of means and
-    /// squared deviations).
+    /// Puts the sums of pixel `i`.
+    #[inline]
+    pub fn set(&mut self, i: usize, s: PixelSums) {
+        self.sums[i] = s;
+        self.pixels[i] = s.stats();
+    }
+
+    /// Adds another film's samples to this one, pixel by pixel, exactly.
     pub fn merge(&mut self, other: &Film) {
-        for (a, b) in self.pixels.iter_mut().zip(&other.pixels) {
-            if b.count == 0 {
-                continue;
+        for (i, b) in other.sums.iter().enumerate() {
+            if b.count > 0 {
+                let mut a = self.sums[i];
+                a.merge(b);
+                self.set(i, a);
             }
-            if a.count == 0 {
-                *a = *b;
-                continue;
-            }
-            let (na, nb) = (a.count as f64, b.count as f64);
-            let n = na + nb;
-            let la = luminance(a.mean) as f64;
-            let lb = luminance(b.mean) as f64;
-            let delta = lb - la;
-            let mean = (a.mean.as_dvec3() * na + b.mean.as_dvec3() * nb) / n;
-            a.m2 = (a.m2 as f64 + b.m2 as f64 + delta * delta * na * nb / n) as f32;
-            a.mean = mean.as_vec3();
-            a.count += b.count;
         }
     }
 
@@ -159,27 +199,63 @@ mod tests {
     }
 
     #[test]
-    fn merge_equals_one_pass() {
-        let samples = [0.1f32, 0.5, 0.9, 0.3, 0.7, 0.2];
-        let mut all = PixelAccumulator::default();
-        let mut a = PixelAccumulator::default();
-        let mut b = PixelAccumulator::default();
-        for (i, &s) in samples.iter().enumerate() {
-            all.add(Vec3::splat(s));
-            if i < 2 {
-                a.add(Vec3::splat(s))
-            } else {
-                b.add(Vec3::splat(s))
-            }
+    fn any_split_of_the_samples_gives_the_same_film() {
+        let samples = [0.1f32, 0.5, 0.9, 0.3, 0.7, 0.2, 3.25, 1e-7];
+        let mut all = PixelSums::default();
+        for &s in &samples {
+            all.add(Vec3::new(s, 0.5 * s, 2.0 * s));
         }
-        let mut fa = Film::new(1, 1);
-        fa.pixels[0] = a.finish();
-        let mut fb = Film::new(1, 1);
-        fb.pixels[0] = b.finish();
-        fa.merge(&fb);
-        let one = all.finish();
-        assert_eq!(fa.pixels[0].count, one.count);
-        assert!((fa.pixels[0].mean - one.mean).length() < 1e-6);
-        assert!((fa.pixels[0].m2 - one.m2).abs() < 1e-5);
+        for cut in 0..=samples.len() {
+            let (mut a, mut b) = (PixelSums::default(), PixelSums::default());
+            for (i, &s) in samples.iter().enumerate() {
+                let c = Vec3::new(s, 0.5 * s, 2.0 * s);
+                if i < cut {
+                    a.add(c)
+                } else {
+                    b.add(c)
+                }
+            }
+            // Either order of merging.
+            let mut ab = a;
+            ab.merge(&b);
+            let mut ba = b;
+            ba.merge(&a);
+            assert_eq!(ab, all);
+            assert_eq!(ba, all);
+        }
+        let st = all.stats();
+        let mean: f32 = samples.iter().sum::<f32>() / samples.len() as f32;
+        assert!((st.mean.x - mean).abs() < 1e-6);
+        // m2 of the luminance against a direct two-pass computation.
+        let l: Vec<f64> = samples
+            .iter()
+            .map(|&s| luminance(Vec3::new(s, 0.5 * s, 2.0 * s)) as f64)
+            .collect();
+        let ml = l.iter().sum::<f64>() / l.len() as f64;
+        let m2: f64 = l.iter().map(|x| (x - ml) * (x - ml)).sum();
+        assert!(
+            (st.m2 as f64 - m2).abs() < 1e-6 * m2.max(1.0),
+            "{} vs {m2}",
+            st.m2
+        );
+    }
+
+    #[test]
+    fn films_merge_exactly() {
+        let mut a = Film::new(2, 1);
+        let mut b = Film::new(2, 1);
+        let mut s = PixelSums::default();
+        s.add(Vec3::splat(0.25));
+        a.set(0, s);
+        b.set(0, s);
+        b.set(1, s);
+        a.merge(&b);
+        assert_eq!(a.pixels[0].count, 2);
+        assert_eq!(a.pixels[0].mean, Vec3::splat(0.25));
+        assert_eq!(a.pixels[1].count, 1);
+        // Out of range values are clamped, not overflowed.
+        let mut big = PixelSums::default();
+        big.add(Vec3::splat(f32::MAX));
+        assert_eq!(big.stats().mean, Vec3::splat(MAX_COMPONENT as f32));
     }
 }

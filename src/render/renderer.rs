@@ -8,7 +8,7 @@ use super::counters::Counters;
 use super::integrator::Tracer;
 use super::mask;
 use super::world::{RenderOptions, RenderScene};
-use crate::film::{Film, PixelAccumulator};
+use crate::film::{Film, PixelSums};
 use crate::sampling::hash2;
 use crate::scene::SceneDesc;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
@@ -164,7 +164,7 @@ impl Renderer {
                             continue;
                         }
                         let marked = mask.as_ref().is_none_or(|m| m.is_marked(x, y));
-                        buf.push(render_pixel(&mut tr, x, y, marked, base).finish());
+                        buf.push(render_pixel(&mut tr, x, y, marked, base));
                     }
                 }
                 {
@@ -173,9 +173,10 @@ impl Renderer {
                     let mut k = 0;
                     for y in y0..y1 {
                         let row = (y * w) as usize;
-                        f.pixels[row + x0 as usize..row + x1 as usize]
-                            .copy_from_slice(&buf[k..k + (x1 - x0) as usize]);
-                        k += (x1 - x0) as usize;
+                        for x in x0..x1 {
+                            f.set(row + x as usize, buf[k]);
+                            k += 1;
+                        }
                     }
                 }
                 let d = done.fetch_add(1, Ordering::Relaxed) + 1;
@@ -203,10 +204,10 @@ impl Renderer {
 }
 
 /// Renders one pixel: every camera sample of its plan, traced and averaged.
-fn render_pixel(tr: &mut Tracer, x: u32, y: u32, marked: bool, base: u64) -> PixelAccumulator {
+fn render_pixel(tr: &mut Tracer, x: u32, y: u32, marked: bool, base: u64) -> PixelSums {
     let scene = tr.scene;
     let pk = hash2(base, (y as u64) << 32 | x as u64);
-    let mut acc = PixelAccumulator::default();
+    let mut acc = PixelSums::default();
     SamplePlan::new(scene, marked).for_each(pk, |s| {
         let ray = scene
             .camera
