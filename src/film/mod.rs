@@ -5,6 +5,10 @@
 //! up to the same film bit for bit, whatever the order.
 
 pub mod output;
+pub mod partial;
+pub mod share;
+
+pub use share::{Share, ShareBy};
 
 use glam::Vec3;
 

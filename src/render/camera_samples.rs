@@ -86,14 +86,25 @@ impl SamplePlan {
     }
 
     /// Calls `f` with every sample of the pixel keyed `pixel_key`, in index order.
-    pub fn for_each(&self, pixel_key: u64, mut f: impl FnMut(CameraSample)) {
+    pub fn for_each(&self, pixel_key: u64, f: impl FnMut(CameraSample)) {
+        self.for_range(pixel_key, 0..self.count(), f)
+    }
+
+    /// Calls `f` with the samples whose index is in `range`, in index order: each the
+    /// same sample as in the whole pixel.
+    pub fn for_range(
+        &self,
+        pixel_key: u64,
+        range: std::ops::Range<u32>,
+        mut f: impl FnMut(CameraSample),
+    ) {
         let kind = self.kind;
         match self.layout {
             Layout::FiveD { n } => {
                 let pat = Pattern::new(kind, hash2(pixel_key, TAG_5D), n);
                 let lens_pat = Pattern::new(kind, hash2(pixel_key, TAG_LENS), n);
                 let time_pat = Pattern::new(kind, hash2(pixel_key, TAG_TIME), n);
-                for s in 0..n {
+                for s in range.start..range.end.min(n) {
                     let (pix, lens, t) = match kind {
                         // One jointly stratified 5-D Owen-scrambled Sobol point: padding
                         // (2+2+1) loses the stratification once blur mixes the dimensions
@@ -125,7 +136,12 @@ impl SamplePlan {
             }
             Layout::Nested { aa, lens, times } => {
                 let jitter = Pattern::new(SamplerKind::Random, hash2(pixel_key, TAG_AA), aa);
+                let per_aa = lens * times;
                 for a in 0..aa {
+                    // Whole groups outside the range are skipped unsampled.
+                    if (a + 1) * per_aa <= range.start || a * per_aa >= range.end {
+                        continue;
+                    }
                     let film = if aa == 16 {
                         let j = jitter.get2(a, 0);
                         [((a % 4) as f32 + j[0]) / 4.0, ((a / 4) as f32 + j[1]) / 4.0]
@@ -138,11 +154,17 @@ impl SamplePlan {
                     let lens_key = hash2(pixel_key, TAG_LENS + ((a as u64) << 8));
                     let lens_pat = Pattern::new(kind, lens_key, lens);
                     for d in 0..lens {
-                        let lens_point = self.lens_of(lens_pat.get2(d, 0));
                         let idx = a * lens + d;
+                        if (idx + 1) * times <= range.start || idx * times >= range.end {
+                            continue;
+                        }
+                        let lens_point = self.lens_of(lens_pat.get2(d, 0));
                         let time_key = hash2(pixel_key, TAG_TIME + ((idx as u64) << 8));
                         let time_pat = Pattern::new(kind, time_key, times);
                         for m in 0..times {
+                            if !range.contains(&(idx * times + m)) {
+                                continue;
+                            }
                             f(CameraSample {
                                 film,
                                 lens: lens_point,

@@ -8,7 +8,7 @@ use super::counters::Counters;
 use super::integrator::Tracer;
 use super::mask;
 use super::world::{RenderOptions, RenderScene};
-use crate::film::{Film, PixelSums};
+use crate::film::{Film, PixelSums, Share};
 use crate::sampling::hash2;
 use crate::scene::SceneDesc;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
@@ -29,6 +29,8 @@ pub struct RenderJob<'a> {
     /// 0 or 1: every pixel. k > 1: only pixels whose x and y are multiples of k (an even
     /// sample of the frame for noise measurements); the rest stay empty (count 0).
     pub pixel_stride: u32,
+    /// The part of the render to do (a shard's): the whole by default.
+    pub share: Share,
 }
 
 pub struct RenderOutput {
@@ -133,7 +135,11 @@ impl Renderer {
         };
         let (w, h) = (scene.camera.width, scene.camera.height);
         let tiles_x = w.div_ceil(TILE);
-        let ntiles = (tiles_x * h.div_ceil(TILE)) as usize;
+        // The tiles of this share, in row-major order.
+        let tiles: Vec<usize> = (0..(tiles_x * h.div_ceil(TILE)) as usize)
+            .filter(|&t| job.share.has_tile(t))
+            .collect();
+        let ntiles = tiles.len();
         let next = AtomicUsize::new(0);
         let done = AtomicUsize::new(0);
         let film = Mutex::new(Film::new(w, h));
@@ -150,10 +156,10 @@ impl Renderer {
                     cancelled.store(true, Ordering::Relaxed);
                     break;
                 }
-                let t = next.fetch_add(1, Ordering::Relaxed);
-                if t >= ntiles {
+                let k = next.fetch_add(1, Ordering::Relaxed);
+                let Some(&t) = tiles.get(k) else {
                     break;
-                }
+                };
                 let (x0, y0) = ((t as u32 % tiles_x) * TILE, (t as u32 / tiles_x) * TILE);
                 let (x1, y1) = ((x0 + TILE).min(w), (y0 + TILE).min(h));
                 buf.clear();
@@ -164,7 +170,7 @@ impl Renderer {
                             continue;
                         }
                         let marked = mask.as_ref().is_none_or(|m| m.is_marked(x, y));
-                        buf.push(render_pixel(&mut tr, x, y, marked, base));
+                        buf.push(render_pixel(&mut tr, x, y, marked, base, job.share));
                     }
                 }
                 {
@@ -203,12 +209,20 @@ impl Renderer {
     }
 }
 
-/// Renders one pixel: every camera sample of its plan, traced and averaged.
-fn render_pixel(tr: &mut Tracer, x: u32, y: u32, marked: bool, base: u64) -> PixelSums {
+/// Renders one pixel: the camera samples of its plan in the share, traced and summed.
+fn render_pixel(
+    tr: &mut Tracer,
+    x: u32,
+    y: u32,
+    marked: bool,
+    base: u64,
+    share: Share,
+) -> PixelSums {
     let scene = tr.scene;
     let pk = hash2(base, (y as u64) << 32 | x as u64);
     let mut acc = PixelSums::default();
-    SamplePlan::new(scene, marked).for_each(pk, |s| {
+    let plan = SamplePlan::new(scene, marked);
+    plan.for_range(pk, share.samples(plan.count()), |s| {
         let ray = scene
             .camera
             .ray(x as f32 + s.film[0], y as f32 + s.film[1], s.lens, s.time);

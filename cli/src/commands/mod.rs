@@ -2,7 +2,9 @@
 
 pub mod bench;
 pub mod billiard;
+pub mod merge;
 pub mod render;
+pub mod shard;
 pub mod studio;
 pub mod trace;
 
@@ -24,6 +26,9 @@ pub struct Cli {
 pub enum Command {
     /// Render a RAY file to PNG (8-bit) or EXR (linear float).
     Render(render::RenderArgs),
+    /// Merge shards' partial .exr files into one image (bit-identical to the whole render
+    /// when every shard is there).
+    Merge(merge::MergeArgs),
     /// Trace a batch of rays against an OBJ mesh with the bare kernel.
     Trace(trace::TraceArgs),
     /// The terminal render studio: live preview of a RAY file, effect hotkeys, a render queue.
@@ -42,14 +47,15 @@ pub enum Command {
 }
 
 /// The subcommands' names (`turboray SCENE OUT` is `render` when SCENE is none of them).
-pub const NAMES: [&str; 7] = [
-    "render", "trace", "bench", "studio", "schema", "billiard", "help",
+pub const NAMES: [&str; 8] = [
+    "render", "merge", "trace", "bench", "studio", "schema", "billiard", "help",
 ];
 
 impl Command {
     pub fn run(self) -> Result<(), crate::Failure> {
         match self {
             Command::Render(a) => render::run(a),
+            Command::Merge(a) => merge::run(a),
             Command::Trace(a) => trace::run(a),
             Command::Studio(a) => studio::run(a),
             Command::Billiard(a) => billiard::run(a),

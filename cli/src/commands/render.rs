@@ -1,9 +1,14 @@
-//! `turboray render SCENE -o OUT`: one image, with a progress bar and a summary line.
+//! `turboray render SCENE -o OUT`: one image, with a progress bar and a summary line; or a
+//! shard's partial of it (`--shard`), or a range of frames (`--frames`).
 
+use super::shard;
 use crate::Failure;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
+use turboray::film::partial::{self, PartialInfo};
+use turboray::film::{Share, ShareBy};
 use turboray::render::{RenderJob, RenderOptions, Renderer};
+use turboray::scene::SceneDesc;
 
 #[derive(clap::Args)]
 pub struct RenderArgs {
@@ -27,6 +32,21 @@ pub struct RenderArgs {
     /// No progress bar and no summary line.
     #[arg(long)]
     pub quiet: bool,
+    /// Render one shard of the image into a partial .exr for `turboray merge`: I/N (shard I,
+    /// from 0, of N), `slurm` (from SLURM_ARRAY_TASK_ID, _MIN and _COUNT) or `k8s/N` (from
+    /// JOB_COMPLETION_INDEX).
+    #[arg(long)]
+    pub shard: Option<String>,
+    /// How shards split the work: each pixel's camera samples, or the tiles.
+    #[arg(long, default_value = "samples", value_parser = ["samples", "tiles"])]
+    pub shard_by: String,
+    /// Render frames A..B: frame f's shutter is the file's <MotionBlur> interval moved f/fps
+    /// seconds later; `{frame}` in the output name becomes the frame number (4 digits).
+    #[arg(long)]
+    pub frames: Option<String>,
+    /// Frames per second for --frames.
+    #[arg(long, default_value_t = 24.0)]
+    pub fps: f64,
 }
 
 fn progress_bar() -> indicatif::ProgressBar {
@@ -62,9 +82,65 @@ pub fn run(a: RenderArgs) -> Result<(), Failure> {
     if let Some(t) = a.threads {
         desc.render.threads = t;
     }
+    let by = ShareBy::from_name(&a.shard_by).unwrap_or(ShareBy::Samples);
+    let share = match &a.shard {
+        Some(spec) => shard::parse_share(spec, by, |k| std::env::var(k).ok())?,
+        None => Share::ALL,
+    };
+    if a.shard.is_some() && ext.as_deref() != Some("exr") {
+        return Err(Failure::bad_input(format!(
+            "{}: a shard writes a partial .exr (merge the partials into a PNG)",
+            a.output.display()
+        )));
+    }
+    let frames = match &a.frames {
+        Some(f) => {
+            if !(a.fps.is_finite() && a.fps > 0.0) {
+                return Err(Failure::bad_input("--fps must be a number > 0"));
+            }
+            let r = shard::parse_frames(f)?;
+            if r.start() != r.end() && !a.output.to_string_lossy().contains("{frame}") {
+                return Err(Failure::bad_input(
+                    "-o: put {frame} in the output name of several frames",
+                ));
+            }
+            Some(r)
+        }
+        None => None,
+    };
+    let identity = match a.shard {
+        Some(_) => Some(shard::scene_identity(&a.scene, &desc)?),
+        None => None,
+    };
     let mut renderer = Renderer::new(desc.render.threads as usize).map_err(Failure::failed)?;
+    let shard_index = a.shard.as_ref().map(|_| share.index);
+    match frames {
+        None => {
+            let out = shard::output_path(&a.output, None, shard_index);
+            render_one(&a, &desc, &mut renderer, share, identity.as_deref(), &out)
+        }
+        Some(range) => {
+            for f in range {
+                let d = shard::frame_of(&desc, f, a.fps)?;
+                let out = shard::output_path(&a.output, Some(f), shard_index);
+                render_one(&a, &d, &mut renderer, share, identity.as_deref(), &out)?;
+            }
+            Ok(())
+        }
+    }
+}
+
+/// Renders `desc` (or its share) to `output`.
+fn render_one(
+    a: &RenderArgs,
+    desc: &SceneDesc,
+    renderer: &mut Renderer,
+    share: Share,
+    identity: Option<&str>,
+    output: &Path,
+) -> Result<(), Failure> {
     let scene_start = Instant::now();
-    renderer.set_scene(&desc, &RenderOptions::default());
+    renderer.set_scene(desc, &RenderOptions::default());
     let build_s = scene_start.elapsed().as_secs_f64();
     let bar = (!a.quiet && std::io::IsTerminal::is_terminal(&std::io::stderr())).then(progress_bar);
     let progress = |done: usize, all: usize| {
@@ -75,6 +151,7 @@ pub fn run(a: RenderArgs) -> Result<(), Failure> {
     };
     let job = RenderJob {
         progress: Some(&progress),
+        share,
         ..RenderJob::default()
     };
     let start = Instant::now();
@@ -85,7 +162,19 @@ pub fn run(a: RenderArgs) -> Result<(), Failure> {
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
-    turboray::film::output::save(&out.film, &a.output).map_err(Failure::failed)?;
+    match identity {
+        Some(scene) => {
+            let info = PartialInfo {
+                scene: scene.to_string(),
+                settings: shard::settings_identity(desc),
+                seed: desc.render.seed,
+                share,
+                version: env!("CARGO_PKG_VERSION").to_string(),
+            };
+            partial::save(output, &out.film, &info).map_err(Failure::failed)?;
+        }
+        None => turboray::film::output::save(&out.film, output).map_err(Failure::failed)?,
+    }
     if let Some(path) = &a.stats {
         let json = crate::stats::stats_json(scene, &out);
         let text =
@@ -99,7 +188,7 @@ pub fn run(a: RenderArgs) -> Result<(), Failure> {
         let secs = out.render_s.max(1e-9);
         eprintln!(
             "{}: {}x{} in {:.3} s (build {:.3} s, render {:.3} s), {} rays ({} reached geometry), {:.2} Mrays/s, {} thread(s)",
-            a.output.display(),
+            output.display(),
             scene.camera.width,
             scene.camera.height,
             start.elapsed().as_secs_f64() + build_s,
