@@ -141,6 +141,18 @@ fn parse_share(s: &str) -> Option<Share> {
 
 /// Reads a partial; the error names what is wrong (never a panic, whatever the bytes).
 pub fn read(path: &Path) -> Result<(PartialInfo, Film), String> {
+    read_with(path, |info, w, h, pixel| {
+        let sums = (0..(w * h) as usize).map(pixel).collect();
+        Ok((info, Film::from_sums(w, h, sums)))
+    })
+}
+
+/// Reads a partial and hands `f` what it belongs to, its size, and its pixels' sums one
+/// by one (so a merge adds them up without a second copy of the image).
+pub fn read_with<R>(
+    path: &Path,
+    f: impl FnOnce(PartialInfo, u32, u32, &dyn Fn(usize) -> PixelSums) -> Result<R, String>,
+) -> Result<R, String> {
     let image = exr::prelude::read()
         .no_deep_data()
         .largest_resolution_level()
@@ -164,8 +176,7 @@ pub fn read(path: &Path) -> Result<(PartialInfo, Film), String> {
         version: text(attrs, "trVersion")?,
     };
     let size = layer.size;
-    let (w, h) = (size.width(), size.height());
-    let n = w * h;
+    let n = size.width() * size.height();
     let mut words: Vec<&[u32]> = Vec::new();
     for name in &CHANNELS[3..] {
         let ch = layer
@@ -179,27 +190,24 @@ pub fn read(path: &Path) -> Result<(PartialInfo, Film), String> {
             _ => return Err(format!("channel {name} is not {n} 32-bit integers")),
         }
     }
-    let word = |k: usize, i: usize| words[k][i];
-    let sums: Vec<PixelSums> = (0..n)
-        .map(|i| {
-            let w = |k: usize| word(k, i);
-            PixelSums {
-                count: w(0),
-                rgb: [
-                    join(w(7), w(8)) as i64,
-                    join(w(3), w(4)) as i64,
-                    join(w(1), w(2)) as i64,
-                ],
-                lum: join(w(5), w(6)) as i64,
-                lum2: join(w(9), w(10)),
-            }
-        })
-        .collect();
+    let pixel = |i: usize| {
+        let w = |k: usize| words[k][i];
+        PixelSums {
+            count: w(0),
+            rgb: [
+                join(w(7), w(8)) as i64,
+                join(w(3), w(4)) as i64,
+                join(w(1), w(2)) as i64,
+            ],
+            lum: join(w(5), w(6)) as i64,
+            lum2: join(w(9), w(10)),
+        }
+    };
     let (w, h) = (
-        u32::try_from(w).map_err(|_| "too wide")?,
-        u32::try_from(h).map_err(|_| "too high")?,
+        u32::try_from(size.width()).map_err(|_| "too wide")?,
+        u32::try_from(size.height()).map_err(|_| "too high")?,
     );
-    Ok((info, Film::from_sums(w, h, sums)))
+    f(info, w, h, &pixel)
 }
 
 #[cfg(test)]

@@ -7,7 +7,7 @@ use crate::Failure;
 use serde_json::json;
 use std::path::PathBuf;
 use turboray::film::partial::{self, PartialInfo};
-use turboray::film::Film;
+use turboray::film::{Film, PixelSums};
 
 #[derive(clap::Args)]
 pub struct MergeArgs {
@@ -24,7 +24,12 @@ pub struct MergeArgs {
 }
 
 /// Why a partial cannot join the first one, if it cannot.
-fn mismatch(first: &PartialInfo, f: &Film, p: &PartialInfo, total: &Film) -> Option<String> {
+fn mismatch(
+    first: &PartialInfo,
+    size: (u32, u32),
+    p: &PartialInfo,
+    psize: (u32, u32),
+) -> Option<String> {
     if p.scene != first.scene {
         return Some(format!(
             "a partial of another scene (content {} here, {} in the first)",
@@ -37,7 +42,7 @@ fn mismatch(first: &PartialInfo, f: &Film, p: &PartialInfo, total: &Film) -> Opt
             p.seed, first.seed
         ));
     }
-    if p.settings != first.settings || (f.width, f.height) != (total.width, total.height) {
+    if p.settings != first.settings || psize != size {
         return Some("a partial rendered with other settings".into());
     }
     if p.share.by != first.share.by || p.share.count != first.share.count {
@@ -48,6 +53,15 @@ fn mismatch(first: &PartialInfo, f: &Film, p: &PartialInfo, total: &Film) -> Opt
         ));
     }
     None
+}
+
+/// What has been merged so far: the sums only (the statistics are read once, at the end).
+struct Total {
+    first: PartialInfo,
+    width: u32,
+    height: u32,
+    sums: Vec<PixelSums>,
+    seen: Vec<bool>,
 }
 
 pub fn run(a: MergeArgs) -> Result<(), Failure> {
@@ -61,28 +75,46 @@ pub fn run(a: MergeArgs) -> Result<(), Failure> {
             a.output.display()
         )));
     }
-    let read = |p: &PathBuf| {
-        partial::read(p).map_err(|e| Failure::bad_input(format!("{}: {e}", p.display())))
-    };
-    let (first, mut total) = read(&a.parts[0])?;
-    let mut seen = vec![false; first.share.count as usize];
-    seen[first.share.index as usize] = true;
-    for p in &a.parts[1..] {
-        let (info, film) = read(p)?;
-        if let Some(why) = mismatch(&first, &film, &info, &total) {
-            return Err(Failure::bad_input(format!("{}: {why}", p.display())));
-        }
-        let i = info.share.index as usize;
-        if seen[i] {
-            return Err(Failure::bad_input(format!(
-                "{}: shard {} is given twice",
-                p.display(),
-                info.share.describe()
-            )));
-        }
-        seen[i] = true;
-        total.merge(&film);
+    let mut total: Option<Total> = None;
+    for p in &a.parts {
+        let at = |e: String| Failure::bad_input(format!("{}: {e}", p.display()));
+        partial::read_with(p, |info, w, h, pixel| {
+            let t = total.get_or_insert_with(|| Total {
+                seen: vec![false; info.share.count as usize],
+                first: info.clone(),
+                width: w,
+                height: h,
+                sums: vec![PixelSums::default(); (w * h) as usize],
+            });
+            if let Some(why) = mismatch(&t.first, (t.width, t.height), &info, (w, h)) {
+                return Err(why);
+            }
+            let i = info.share.index as usize;
+            if t.seen[i] {
+                return Err(format!("shard {} is given twice", info.share.describe()));
+            }
+            t.seen[i] = true;
+            for (k, s) in t.sums.iter_mut().enumerate() {
+                let add = pixel(k);
+                if add.count > 0 {
+                    s.merge(&add);
+                }
+            }
+            Ok(())
+        })
+        .map_err(at)?;
     }
+    let Some(Total {
+        first,
+        width,
+        height,
+        sums,
+        seen,
+    }) = total
+    else {
+        return Err(Failure::bad_input("no partials to merge"));
+    };
+    let total = Film::from_sums(width, height, sums);
     let missing: Vec<u32> = (0..first.share.count)
         .filter(|&i| !seen[i as usize])
         .collect();
