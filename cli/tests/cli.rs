@@ -605,3 +605,76 @@ fn accel_on_the_command_line_overrides_the_file_and_changes_no_pixel() {
         .unwrap();
     assert_eq!(o.status.code(), Some(2));
 }
+
+#[test]
+fn set_size_and_samples_override_the_file() {
+    let stats = |args: &[&str], scene_name: &str| -> serde_json::Value {
+        let json = tmp(&format!(
+            "ov-{}.json",
+            args.join("_").replace(['/', '='], "-")
+        ));
+        let o = bin()
+            .arg("render")
+            .arg(scene(scene_name))
+            .arg("-o")
+            .arg(tmp("ov.png"))
+            .arg("--quiet")
+            .arg("--stats")
+            .arg(&json)
+            .args(args)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap()
+    };
+    let spp = |j: &serde_json::Value| {
+        j["rays"]["primary"].as_f64().unwrap()
+            / (j["width"].as_f64().unwrap() * j["height"].as_f64().unwrap())
+    };
+    // --set: antialiasing on, 16 camera rays a pixel; --size keeps the aspect from one side.
+    let j = stats(&["--set", "aa=1", "--size", "64x"], "sharp-shadows.ray");
+    assert_eq!(
+        (j["width"].as_u64(), j["height"].as_u64()),
+        (Some(64), Some(48))
+    );
+    assert_eq!(spp(&j), 16.0);
+    // --samples: the 5D count; nested, the lens count scaled with the 4x4 grid kept.
+    assert_eq!(
+        spp(&stats(
+            &["--samples", "8", "--size", "16x"],
+            "motion-5d.ray"
+        )),
+        8.0
+    );
+    assert_eq!(
+        spp(&stats(
+            &["--samples", "64", "--size", "16x"],
+            "dof-front.ray"
+        )),
+        64.0
+    );
+    // Overrides are checked as the file is, and named when refused.
+    let refused = |args: &[&str], what: &str| {
+        let o = bin()
+            .arg("render")
+            .arg(scene("sharp-shadows.ray"))
+            .arg("-o")
+            .arg(tmp("ov-bad.png"))
+            .args(args)
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(err.lines().count(), 1, "{err}");
+        assert!(err.contains(what), "{err}");
+    };
+    refused(
+        &["--set", "aa=7"],
+        "--set aa=7: `aa` of <Render> must be 0 or 1",
+    );
+    refused(&["--set", "aaa=1"], "nearest: `aa`");
+    refused(&["--set", "DepthOfField.samples=4"], "no <DepthOfField>");
+    refused(&["--set", "width"], "ATTR=VALUE");
+    refused(&["--size", "0x10"], "width");
+    refused(&["--samples", "4"], "exactly 1");
+}

@@ -49,9 +49,113 @@ pub fn parse_file(path: &Path) -> Result<SceneDesc, LoadError> {
     parse_bytes(path, bytes)
 }
 
+/// An attribute of `<Render>` (`aa`) or of one of its children (`DepthOfField.samples`)
+/// set from the command line, checked by the same rules as the file.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Override {
+    pub attr: String,
+    pub value: String,
+}
+
+impl Override {
+    /// `ATTR=VALUE`.
+    pub fn parse(s: &str) -> Option<Override> {
+        let (attr, value) = s.split_once('=')?;
+        (!attr.trim().is_empty()).then(|| Override {
+            attr: attr.trim().to_string(),
+            value: value.trim().to_string(),
+        })
+    }
+}
+
+/// [`load`] with `<Render>` attributes overridden. An override the rules refuse is named:
+/// `FILE: --set aa=2: ...`.
+pub fn load_with(path: &Path, overrides: &[Override]) -> Result<SceneDesc, LoadError> {
+    if overrides.is_empty() {
+        return load(path);
+    }
+    let bytes = std::fs::read(path)
+        .map_err(|e| LoadError::of_file(path, ErrorKind::Unreadable(e.to_string())))?;
+    let mut desc = match parse_bytes_with(path, bytes.clone(), overrides) {
+        Ok(d) => d,
+        Err(e) => {
+            // The file alone parses: the override is what the rules refuse.
+            parse_bytes(path, bytes)?;
+            let set: Vec<String> = overrides
+                .iter()
+                .map(|o| format!("--set {}={}", o.attr, o.value))
+                .collect();
+            return Err(LoadError::of_file(
+                path,
+                ErrorKind::Invalid(format!("{}: {}", set.join(" "), e.kind)),
+            ));
+        }
+    };
+    crate::scene::loader::load_assets(&mut desc)?;
+    Ok(desc)
+}
+
+/// Puts the overrides into the element tree before it is checked.
+fn apply_overrides<'a>(root: &mut xml::Element<'a>, overrides: &[Override]) -> Result<(), String> {
+    for o in overrides {
+        let (element, attr) = match o.attr.split_once('.') {
+            Some((e, a)) => (e, a),
+            None => ("Render", o.attr.as_str()),
+        };
+        let render = root
+            .children
+            .iter_mut()
+            .find(|c| c.name == "Render")
+            .ok_or("the file has no <Render>")?;
+        let target = if element == "Render" {
+            render
+        } else {
+            render
+                .children
+                .iter_mut()
+                .find(|c| c.name == element)
+                .ok_or(format!(
+                    "the file's <Render> has no <{element}> to set `{attr}` of"
+                ))?
+        };
+        let spec = schema::all_elements()
+            .into_iter()
+            .find(|e| e.name == target.name)
+            .ok_or(format!("<{element}> is not an element of <Render>"))?;
+        let Some(a) = spec.attr(attr) else {
+            let nearest = spec
+                .attrs
+                .iter()
+                .min_by_key(|s| strsim::levenshtein(s.name, attr))
+                .map(|s| format!(" (nearest: `{}`)", s.name))
+                .unwrap_or_default();
+            return Err(format!(
+                "<{}> has no attribute `{attr}`{nearest}",
+                spec.name
+            ));
+        };
+        let pos = target.pos;
+        target.attrs.retain(|x| x.name != a.name);
+        target.attrs.push(xml::Attr {
+            name: a.name,
+            value: o.value.clone(),
+            pos,
+        });
+    }
+    Ok(())
+}
+
 /// Parses RAY text; `path` names it in messages and anchors relative file references.
 /// Models and textures are left unread (see [`crate::scene::loader::load_assets`]).
 pub fn parse_bytes(path: &Path, bytes: Vec<u8>) -> Result<SceneDesc, LoadError> {
+    parse_bytes_with(path, bytes, &[])
+}
+
+fn parse_bytes_with(
+    path: &Path,
+    bytes: Vec<u8>,
+    overrides: &[Override],
+) -> Result<SceneDesc, LoadError> {
     let text = match String::from_utf8(bytes) {
         Ok(t) => t,
         Err(e) => {
@@ -63,8 +167,10 @@ pub fn parse_bytes(path: &Path, bytes: Vec<u8>) -> Result<SceneDesc, LoadError> 
         }
     };
     let src = SourceText::new(path, text);
-    let root =
+    let mut root =
         xml::parse_tree(&src).map_err(|(pos, msg)| src.error_at(pos, ErrorKind::Xml(msg)))?;
+    apply_overrides(&mut root, overrides)
+        .map_err(|m| LoadError::of_file(path, ErrorKind::Invalid(m)))?;
     if root.name != schema::TURBORAY.name {
         let close = strsim::levenshtein(&root.name.to_lowercase(), "turboray") <= 3;
         return Err(src.error_at(

@@ -3,6 +3,7 @@
 pub mod bench;
 pub mod billiard;
 pub mod merge;
+pub mod overrides;
 pub mod render;
 pub mod shard;
 pub mod studio;

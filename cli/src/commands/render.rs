@@ -47,6 +47,17 @@ pub struct RenderArgs {
     /// Frames per second for --frames.
     #[arg(long, default_value_t = 24.0)]
     pub fps: f64,
+    /// Set an attribute of <Render> (`aa=1`) or of its children (`DepthOfField.samples=8`),
+    /// checked as the file is; repeatable.
+    #[arg(long = "set", value_name = "ATTR=VALUE")]
+    pub set: Vec<String>,
+    /// Image size: WxH, or Wx / xH keeping the file's aspect.
+    #[arg(long)]
+    pub size: Option<String>,
+    /// Camera samples per pixel: the 5D count; in nested mode the lens and time counts
+    /// scaled together (the 4×4 antialiasing grid kept).
+    #[arg(long)]
+    pub samples: Option<u32>,
 }
 
 fn progress_bar() -> indicatif::ProgressBar {
@@ -72,7 +83,7 @@ pub fn run(a: RenderArgs) -> Result<(), Failure> {
             a.output.display()
         )));
     }
-    let mut desc = turboray::format::load(&a.scene)?;
+    let mut desc = load_overridden(&a)?;
     if let Some(s) = a.seed {
         desc.render.seed = s;
     }
@@ -128,6 +139,29 @@ pub fn run(a: RenderArgs) -> Result<(), Failure> {
             Ok(())
         }
     }
+}
+
+/// The scene with `--set`, `--size` and `--samples` applied (each checked as the file is).
+fn load_overridden(a: &RenderArgs) -> Result<SceneDesc, Failure> {
+    let mut list = Vec::new();
+    for s in &a.set {
+        list.push(
+            turboray::format::Override::parse(s).ok_or_else(|| {
+                Failure::bad_input(format!("--set {s}: use ATTR=VALUE, e.g. aa=1"))
+            })?,
+        );
+    }
+    if a.size.is_none() && a.samples.is_none() {
+        return Ok(turboray::format::load_with(&a.scene, &list)?);
+    }
+    let first = turboray::format::load_with(&a.scene, &list)?;
+    if let Some(s) = &a.size {
+        list.extend(super::overrides::size(s, &first)?);
+    }
+    if let Some(n) = a.samples {
+        list.extend(super::overrides::samples(n, &first)?);
+    }
+    Ok(turboray::format::load_with(&a.scene, &list)?)
 }
 
 /// Renders `desc` (or its share) to `output`.
