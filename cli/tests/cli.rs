@@ -678,3 +678,54 @@ fn set_size_and_samples_override_the_file() {
     refused(&["--size", "0x10"], "width");
     refused(&["--samples", "4"], "exactly 1");
 }
+
+#[test]
+fn target_error_adds_passes_until_the_estimate_is_reached() {
+    let run = |extra: &[&str]| -> serde_json::Value {
+        let json = tmp(&format!("te-{}.json", extra.len()));
+        let o = bin()
+            .arg("render")
+            .arg(scene("soft-shadows.ray"))
+            .args(["-o"])
+            .arg(tmp("te.png"))
+            .args(["--quiet", "--size", "48x", "--stats"])
+            .arg(&json)
+            .args(extra)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap()
+    };
+    let j = run(&["--target-error", "0.0005", "--min-passes", "2"]);
+    let errors: Vec<f64> = j["error_by_pass"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|e| e.as_f64().unwrap())
+        .collect();
+    let last = *errors.last().unwrap();
+    assert!(last <= 0.0005 && j["error_estimate"].as_f64() == Some(last));
+    if errors.len() > 1 {
+        assert!(errors[errors.len() - 2] > 0.0005, "{errors:?}");
+    }
+    assert_eq!(j["passes"].as_u64().unwrap() as usize, errors.len() + 1);
+    // Adaptive: at least the minimum passes' samples everywhere.
+    let a = run(&[
+        "--target-error",
+        "0.0002",
+        "--adaptive",
+        "--min-passes",
+        "3",
+    ]);
+    assert!(a["samples_per_pixel"]["min"].as_u64().unwrap() >= 3);
+    // Refused combinations.
+    let o = bin()
+        .arg("render")
+        .arg(scene("soft-shadows.ray"))
+        .args(["-o"])
+        .arg(tmp("te.exr"))
+        .args(["--target-error", "0.01", "--shard", "0/2"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+}

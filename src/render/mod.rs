@@ -9,6 +9,7 @@ pub mod light_samples;
 pub mod lights;
 pub mod mask;
 pub mod prediction;
+pub mod progressive;
 pub mod renderer;
 pub mod world;
 

@@ -31,6 +31,8 @@ pub struct RenderJob<'a> {
     pub pixel_stride: u32,
     /// The part of the render to do (a shard's): the whole by default.
     pub share: Share,
+    /// Only the pixels marked here (row-major), when given (adaptive sampling's later passes).
+    pub pixels: Option<&'a [bool]>,
 }
 
 pub struct RenderOutput {
@@ -147,7 +149,13 @@ impl Renderer {
         let cancelled = AtomicBool::new(false);
         let base = hash2(scene.settings.seed, job.pass as u64);
         let stride = job.pixel_stride.max(1);
-        let in_stride = |x: u32, y: u32| x.is_multiple_of(stride) && y.is_multiple_of(stride);
+        let in_stride = |x: u32, y: u32| {
+            x.is_multiple_of(stride)
+                && y.is_multiple_of(stride)
+                && job
+                    .pixels
+                    .is_none_or(|m| m.get((y * w + x) as usize) == Some(&true))
+        };
         let worker = || {
             let mut tr = Tracer::new(scene);
             let mut buf = Vec::with_capacity((TILE * TILE) as usize);

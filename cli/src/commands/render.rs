@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 use turboray::film::partial::{self, PartialInfo};
 use turboray::film::{Share, ShareBy};
+use turboray::render::progressive::{render_to_error, ErrorTarget};
 use turboray::render::{RenderJob, RenderOptions, Renderer};
 use turboray::scene::SceneDesc;
 
@@ -58,6 +59,20 @@ pub struct RenderArgs {
     /// scaled together (the 4×4 antialiasing grid kept).
     #[arg(long)]
     pub samples: Option<u32>,
+    /// Add passes (each with the file's samples, fresh) until the estimated relative RMSE
+    /// is at most this.
+    #[arg(long)]
+    pub target_error: Option<f64>,
+    /// With --target-error: after --min-passes, render further passes only for the pixels
+    /// whose own estimate is above the target.
+    #[arg(long, requires = "target_error")]
+    pub adaptive: bool,
+    /// Passes before the estimate is trusted and before any pixel stops.
+    #[arg(long, default_value_t = 4)]
+    pub min_passes: u32,
+    /// Passes at most with --target-error.
+    #[arg(long, default_value_t = 256)]
+    pub max_passes: u32,
 }
 
 fn progress_bar() -> indicatif::ProgressBar {
@@ -98,6 +113,21 @@ pub fn run(a: RenderArgs) -> Result<(), Failure> {
         Some(spec) => shard::parse_share(spec, by, |k| std::env::var(k).ok())?,
         None => Share::ALL,
     };
+    if let Some(e) = a.target_error {
+        if !(e.is_finite() && e > 0.0) {
+            return Err(Failure::bad_input("--target-error must be a number > 0"));
+        }
+        if a.shard.is_some() {
+            return Err(Failure::bad_input(
+                "--target-error and --shard do not go together (a shard does its share of a fixed render)",
+            ));
+        }
+        if a.min_passes < 2 || a.max_passes < a.min_passes {
+            return Err(Failure::bad_input(
+                "--min-passes must be at least 2 and --max-passes at least --min-passes",
+            ));
+        }
+    }
     if a.shard.is_some() && ext.as_deref() != Some("exr") {
         return Err(Failure::bad_input(format!(
             "{}: a shard writes a partial .exr (merge the partials into a PNG)",
@@ -189,7 +219,29 @@ fn render_one(
         ..RenderJob::default()
     };
     let start = Instant::now();
-    let out = renderer.render(&job).map_err(Failure::failed)?;
+    let mut progressive = None;
+    let out = match a.target_error {
+        None => renderer.render(&job).map_err(Failure::failed)?,
+        Some(target) => {
+            let t = ErrorTarget {
+                target,
+                min_passes: a.min_passes,
+                max_passes: a.max_passes,
+                adaptive: a.adaptive,
+            };
+            let p = render_to_error(renderer, &t).map_err(Failure::failed)?;
+            let out = turboray::render::RenderOutput {
+                film: p.film,
+                counters: p.counters,
+                dynamic_pixels: 0,
+                render_s: p.render_s,
+                threads: renderer.threads(),
+                cancelled: false,
+            };
+            progressive = Some((p.passes, p.error_by_pass));
+            out
+        }
+    };
     let scene = renderer
         .scene()
         .ok_or_else(|| Failure::failed("no scene"))?;
@@ -210,7 +262,18 @@ fn render_one(
         None => turboray::film::output::save(&out.film, output).map_err(Failure::failed)?,
     }
     if let Some(path) = &a.stats {
-        let json = crate::stats::stats_json(scene, &out);
+        let mut json = crate::stats::stats_json(scene, &out);
+        if let Some((passes, errors)) = &progressive {
+            let counts: Vec<u32> = out.film.pixels.iter().map(|p| p.count).collect();
+            json["passes"] = serde_json::json!(passes);
+            json["error_estimate"] = serde_json::json!(errors.last());
+            json["error_by_pass"] = serde_json::json!(errors);
+            json["samples_per_pixel"] = serde_json::json!({
+                "min": counts.iter().min(),
+                "mean": out.film.mean_spp(),
+                "max": counts.iter().max(),
+            });
+        }
         let text =
             serde_json::to_string_pretty(&json).map_err(|e| Failure::failed(e.to_string()))?;
         turboray::film::output::write_atomic(path, text.as_bytes())

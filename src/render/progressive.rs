@@ -1,0 +1,130 @@
+//! Rendering to an error rather than to a sample count: passes with fresh samples (pass 0
+//! is the plain render) until the estimated relative RMSE reaches a target, optionally
+//! spending later passes only on the pixels whose own estimate is still above it (adaptive
+//! sampling, as Cycles' noise threshold).
+//!
+//! The estimate compares two half films, the even and the odd passes (independent by
+//! construction), so it holds for stratified and low-discrepancy samples too, whose
+//! per-sample variance overstates the error of their mean: with A and B a pixel's means
+//! over n_a and n_b samples, E[(A − B)²] = σ² (1/n_a + 1/n_b), so the variance of the whole
+//! mean is (A − B)² · n_a n_b / (n_a + n_b)².
+
+use super::renderer::{RenderJob, Renderer};
+use super::Counters;
+use crate::film::Film;
+
+/// How to render to an error.
+#[derive(Clone, Copy, Debug)]
+pub struct ErrorTarget {
+    /// The relative RMSE to reach (RMSE over pixels and channels over the mean).
+    pub target: f64,
+    /// Passes before any pixel may stop, and before the estimate is trusted.
+    pub min_passes: u32,
+    pub max_passes: u32,
+    /// Stop pixels whose own estimate is below the target.
+    pub adaptive: bool,
+}
+
+/// What rendering to an error produced.
+pub struct Progress {
+    pub film: Film,
+    /// The estimate after each pass from the second on.
+    pub error_by_pass: Vec<f64>,
+    pub passes: u32,
+    pub counters: Counters,
+    pub render_s: f64,
+}
+
+/// Per pixel, the variance of its mean colour (over channels) from the two halves, or
+/// None where a half is empty.
+fn pixel_variance(total: &Film, even: &Film, i: usize) -> Option<f64> {
+    let (t, e) = (&total.sums[i], &even.sums[i]);
+    let (na, nb) = (e.count as f64, (t.count - e.count) as f64);
+    if na == 0.0 || nb == 0.0 {
+        return None;
+    }
+    let scale = crate::film::SCALE;
+    let mut d2 = 0.0;
+    for k in 0..3 {
+        let a = e.rgb[k] as f64 / scale / na;
+        let b = (t.rgb[k] - e.rgb[k]) as f64 / scale / nb;
+        d2 += (a - b) * (a - b);
+    }
+    Some(d2 / 3.0 * na * nb / ((na + nb) * (na + nb)))
+}
+
+/// Mean over pixels and channels of the image.
+fn image_mean(total: &Film) -> f64 {
+    let n = total.pixels.len().max(1) as f64;
+    total
+        .pixels
+        .iter()
+        .map(|p| (p.mean.x + p.mean.y + p.mean.z) as f64 / 3.0)
+        .sum::<f64>()
+        / n
+}
+
+/// The estimated relative RMSE of `total`, given the film of its even passes.
+pub fn relative_error(total: &Film, even: &Film) -> f64 {
+    let mean = image_mean(total);
+    if !(mean > 0.0) {
+        return 0.0;
+    }
+    let n = total.pixels.len().max(1) as f64;
+    let var: f64 = (0..total.pixels.len())
+        .filter_map(|i| pixel_variance(total, even, i))
+        .sum();
+    (var / n).sqrt() / mean
+}
+
+/// Renders passes of the renderer's scene until the target is met (or `max_passes`).
+pub fn render_to_error(r: &Renderer, t: &ErrorTarget) -> Result<Progress, String> {
+    let mut total: Option<Film> = None;
+    let mut even: Option<Film> = None;
+    let mut active: Option<Vec<bool>> = None;
+    let mut out = Progress {
+        film: Film::new(0, 0),
+        error_by_pass: Vec::new(),
+        passes: 0,
+        counters: Counters::default(),
+        render_s: 0.0,
+    };
+    for pass in 0..t.max_passes.max(1) {
+        let job = RenderJob {
+            pass,
+            pixels: active.as_deref(),
+            ..RenderJob::default()
+        };
+        let o = r.render(&job)?;
+        out.counters += o.counters;
+        out.render_s += o.render_s;
+        out.passes = pass + 1;
+        let tot = total.get_or_insert_with(|| Film::new(o.film.width, o.film.height));
+        tot.merge(&o.film);
+        let ev = even.get_or_insert_with(|| Film::new(o.film.width, o.film.height));
+        if pass % 2 == 0 {
+            ev.merge(&o.film);
+        }
+        if pass == 0 {
+            continue;
+        }
+        let err = relative_error(tot, ev);
+        out.error_by_pass.push(err);
+        if out.passes >= t.min_passes.max(2) && err <= t.target {
+            break;
+        }
+        if t.adaptive && out.passes >= t.min_passes.max(2) {
+            // A pixel goes on while its own share of the estimate is above the target.
+            let mean = image_mean(tot);
+            let mask: Vec<bool> = (0..tot.pixels.len())
+                .map(|i| pixel_variance(tot, ev, i).is_none_or(|v| v.sqrt() > t.target * mean))
+                .collect();
+            if !mask.iter().any(|&m| m) {
+                break;
+            }
+            active = Some(mask);
+        }
+    }
+    out.film = total.unwrap_or_else(|| Film::new(0, 0));
+    Ok(out)
+}

@@ -1,0 +1,123 @@
+//! Rendering to an error: the estimate tracks the error measured against a reference, the
+//! target stops the passes at the first one below it, and adaptive sampling spends its
+//! passes on the noisy pixels.
+
+mod common;
+
+use turboray::film::Film;
+use turboray::render::progressive::{render_to_error, ErrorTarget};
+use turboray::render::{RenderJob, RenderOptions, Renderer};
+
+/// soft-shadows.ray, small: area lights over spheres (penumbrae), 4x4 antialiasing.
+fn scene() -> turboray::scene::SceneDesc {
+    let text = std::fs::read_to_string("scenes/soft-shadows.ray")
+        .unwrap()
+        .replace(
+            r#"width="640" height="480""#,
+            r#"width="48" height="36" aa="1""#,
+        );
+    common::parse(&text)
+}
+
+fn renderer() -> Renderer {
+    let mut r = Renderer::new(2).unwrap();
+    r.set_scene(&scene(), &RenderOptions::default());
+    r
+}
+
+/// Relative RMSE of `f` against `reference` (over pixels and channels, over the mean).
+fn measured(f: &Film, reference: &Film) -> f64 {
+    let (mut se, mut sum) = (0.0, 0.0);
+    for (a, b) in f.pixels.iter().zip(&reference.pixels) {
+        for k in 0..3 {
+            se += ((a.mean[k] - b.mean[k]) as f64).powi(2);
+            sum += b.mean[k] as f64;
+        }
+    }
+    let n = (f.pixels.len() * 3) as f64;
+    (se / n).sqrt() / (sum / n)
+}
+
+/// Passes `first..first + n` merged: independent of any test render when `first` is past
+/// its passes.
+fn reference(r: &Renderer, first: u32, n: u32) -> Film {
+    let mut f: Option<Film> = None;
+    for pass in first..first + n {
+        let o = r
+            .render(&RenderJob {
+                pass,
+                ..RenderJob::default()
+            })
+            .unwrap();
+        match &mut f {
+            Some(f) => f.merge(&o.film),
+            None => f = Some(o.film),
+        }
+    }
+    f.unwrap()
+}
+
+#[test]
+fn the_estimate_tracks_the_measured_error_and_the_target_stops_the_passes() {
+    let r = renderer();
+    let reference = reference(&r, 1000, 64);
+    for target in [0.04, 0.02] {
+        let p = render_to_error(
+            &r,
+            &ErrorTarget {
+                target,
+                min_passes: 2,
+                max_passes: 64,
+                adaptive: false,
+            },
+        )
+        .unwrap();
+        let est = *p.error_by_pass.last().unwrap();
+        // The reference's own noise adds to the measurement (passes / 64 of the variance).
+        let truth = measured(&p.film, &reference) / (1.0 + p.passes as f64 / 64.0).sqrt();
+        let ratio = est / truth;
+        assert!(
+            (0.67..=1.5).contains(&ratio),
+            "target {target}: estimate {est}, measured {truth}, ratio {ratio}"
+        );
+        // Stopped at the first pass at or below the target.
+        assert!(est <= target, "{est} > {target}");
+        if p.error_by_pass.len() > 1 {
+            assert!(p.error_by_pass[p.error_by_pass.len() - 2] > target);
+        }
+    }
+}
+
+#[test]
+fn adaptive_sampling_gives_every_pixel_the_minimum_and_the_noisy_ones_more() {
+    let r = renderer();
+    let p = render_to_error(
+        &r,
+        &ErrorTarget {
+            target: 0.003,
+            min_passes: 4,
+            max_passes: 64,
+            adaptive: true,
+        },
+    )
+    .unwrap();
+    let counts: Vec<u32> = p.film.pixels.iter().map(|px| px.count).collect();
+    // Camera samples a pass gives a pixel: the 4x4 grid.
+    let per_pass = 16;
+    let min = *counts.iter().min().unwrap();
+    let max = *counts.iter().max().unwrap();
+    assert!(min >= 4 * per_pass, "min {min}");
+    assert!(max > min, "every pixel took the same: {min}");
+    // Uniform passes of at least as many camera samples in all do no better: the measured
+    // error over 5184 pixel channels is known to about 2 % (its relative standard deviation
+    // is about 1 / sqrt(2 · 5184 / 4) for the correlated channels), so 6 % is three of them.
+    let spent: u64 = counts.iter().map(|&c| c as u64).sum();
+    let passes = (spent as f64 / (counts.len() as f64 * per_pass as f64)).ceil() as u32;
+    let uniform = reference(&r, 0, passes);
+    let truth = reference(&r, 1000, 64);
+    let (ea, eu) = (measured(&p.film, &truth), measured(&uniform, &truth));
+    assert!(
+        ea <= 1.06 * eu,
+        "adaptive {ea} ({spent} samples), uniform {eu} in {passes} passes"
+    );
+}
