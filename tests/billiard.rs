@@ -290,7 +290,11 @@ fn random_table() -> impl Strategy<Value = Shot> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 1000, ..ProptestConfig::default() })]
+    // 1000 tables a run (PROPTEST_CASES asks for more).
+    #![proptest_config(ProptestConfig {
+        cases: std::env::var("PROPTEST_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(1000),
+        ..ProptestConfig::default()
+    })]
     #[test]
     fn random_shots_are_sound(s in random_table()) {
         let tr = simulate(&s).unwrap();
@@ -315,4 +319,25 @@ fn a_ball_struck_along_a_cushion_runs_along_it() {
         assert!(s.pos.y >= p.r - 1e-12, "{:?}", s.pos);
     }
     check_sound(&tr);
+}
+
+#[test]
+fn a_fast_spinning_shot_found_by_the_proptest_stays_sound() {
+    // A case the random tables found: after a run of ever closer contacts (a ball pushing
+    // the one ahead) the two touched with a gap of rounding noise that opened and closed
+    // again unseen, and came to overlap by 0.43 mm at 7.24 s.
+    let mut s = shot(
+        vec![
+            ball("b0", 0.31370824638799755, 0.3657123007009069),
+            ball("b1", 0.6794358024825332, 0.18165390648617197),
+            ball("b2", 1.0547581540159994, 0.4880106554035863),
+            ball("b3", 0.4256362720414824, 0.711352235964557),
+        ],
+        8.855414576559056,
+        302.6261933467254,
+        0.24964025189282843,
+        -0.07591738821774975,
+    );
+    s.table.pockets = false;
+    check_sound(&simulate(&s).unwrap());
 }

@@ -139,9 +139,20 @@ pub fn first_contact(f: &Poly, t_max: f64, touch: f64) -> Option<f64> {
     }
     let crit = roots_in(&d, 0.0, t_max);
     let mut a = 0.0;
+    // Touching at the start: the gap must open past `touch` before a crossing counts;
+    // closing again before that is the same contact, now (its values are rounding noise).
+    let mut opened = f0 > touch;
     for &c in crit.as_slice().iter().chain(std::iter::once(&t_max)) {
         let (fa, fb) = (f.eval(a), f.eval(c));
-        if fa >= 0.0 && fb < 0.0 && !(a == 0.0 && f0 <= touch) {
+        if !opened {
+            if fb < 0.0 && fb.max(fa) <= touch {
+                return Some(0.0);
+            }
+            opened = fb > touch;
+            a = c;
+            continue;
+        }
+        if fa >= 0.0 && fb < 0.0 {
             if fa == 0.0 {
                 return Some(a);
             }
@@ -212,6 +223,14 @@ mod tests {
         assert!(first_contact(&s, 1.0, 1e-15).is_none());
         // Beyond the horizon: none.
         assert!(first_contact(&p, 0.5, 0.0).is_none());
+        // Touching, opening by less than rounding noise, then closing: the same contact,
+        // now (it would otherwise pass unseen).
+        let noise = Poly([0.0, 1e-18, -1.0, 0.0, 0.0]);
+        assert_eq!(first_contact(&noise, 1.0, 1e-15), Some(0.0));
+        // Opening for real first: the later crossing.
+        let real = Poly([0.0, 1.0, -1.0, 0.0, 0.0]);
+        let t = first_contact(&real, 2.0, 1e-15).unwrap();
+        assert!((t - 1.0).abs() < 1e-12 && real.eval(t) >= 0.0);
     }
 
     #[test]

@@ -79,7 +79,7 @@ pub fn simulate(shot: &Shot) -> Result<Trajectory, SimError> {
     });
     s.begin(k, 0.0, struck);
     for i in 0..n {
-        s.predict(i, 0.0, None);
+        s.predict(i, 0.0);
     }
     while let Some((t, next)) = s.earliest() {
         if s.trajectory.events.len() >= MAX_EVENTS {
@@ -108,9 +108,8 @@ impl Solver<'_> {
         self.transition[i] = t + transition_time(&state, &self.shot.params);
     }
 
-    /// Predict ball `i`'s own events and its pairs' from `t` on; `quiet` names a pair whose
-    /// contact just resolved to nothing (resting contact) and is not predicted again.
-    fn predict(&mut self, i: usize, t: f64, quiet: Option<usize>) {
+    /// Predict ball `i`'s own events and its pairs' from `t` on.
+    fn predict(&mut self, i: usize, t: f64) {
         let p = &self.shot.params;
         let n = self.current.len();
         let si = self.state(i, t);
@@ -140,7 +139,7 @@ impl Solver<'_> {
             let sj = self.state(j, t);
             let live = si.motion != Motion::Pocketed && sj.motion != Motion::Pocketed;
             let relative = si.motion.translates() || sj.motion.translates();
-            self.pair[a * n + b] = if live && relative && quiet != Some(j) {
+            self.pair[a * n + b] = if live && relative {
                 let h = self.transition[i].min(self.transition[j]) - t;
                 let (pa, pb) = (
                     Path::of(&self.state(a, t), p),
@@ -201,18 +200,19 @@ impl Solver<'_> {
                 };
                 self.record(t, kind, vec![i]);
                 self.begin(i, t, after);
-                self.predict(i, t, None);
+                self.predict(i, t);
             }
             Next::Cushion(i, c) => {
                 let before = self.state(i, t);
-                let after = collide::cushion(&before, c, &self.shot.table, &p);
+                let mut after = collide::cushion(&before, c, &self.shot.table, &p);
+                if after.vel == before.vel {
+                    // Pressed against the cushion without approaching: a hair's gap.
+                    let (axis, _) = c.contact_line(&self.shot.table, p.r);
+                    after.pos[axis] -= c.normal()[axis] * RESTING_GAP;
+                }
                 self.record(t, EventKind::BallCushion(c), vec![i]);
                 self.begin(i, t, after);
-                self.predict(i, t, None);
-                if after.vel == before.vel {
-                    // Resting against the cushion: nothing to resolve, no new contact.
-                    self.cushion[i] = None;
-                }
+                self.predict(i, t);
             }
             Next::Pocket(i) => {
                 let mut s = self.state(i, t);
@@ -221,30 +221,41 @@ impl Solver<'_> {
                 s.motion = Motion::Pocketed;
                 self.record(t, EventKind::Pocket, vec![i]);
                 self.begin(i, t, s);
-                self.predict(i, t, None);
+                self.predict(i, t);
             }
             Next::Pair(i, j) => {
                 let (a, b) = (self.state(i, t), self.state(j, t));
                 let (mut na, mut nb) = collide::ball_ball(&a, &b, &p);
-                separate(&mut na, &mut nb, p.r);
-                let quiet = na.vel == a.vel && nb.vel == b.vel;
+                // A contact that is not approaching (one ball pressing on the other by
+                // its acceleration) has no impulse to give: open a hair's gap instead, so
+                // the balls meet again with a speed, never through each other.
+                let pressing = na.vel == a.vel && nb.vel == b.vel;
+                separate(
+                    &mut na,
+                    &mut nb,
+                    p.r,
+                    if pressing { RESTING_GAP } else { 0.0 },
+                );
                 self.record(t, EventKind::BallBall, vec![i, j]);
                 self.begin(i, t, na);
                 self.begin(j, t, nb);
-                let q = |o: usize| quiet.then_some(o);
-                self.predict(i, t, q(j));
-                self.predict(j, t, q(i));
+                self.predict(i, t);
+                self.predict(j, t);
             }
         }
     }
 }
 
+/// The gap (m) opened between balls, or a ball and a cushion, pressed together without
+/// approaching (far below the 1e-9 m the tests allow to overlap).
+const RESTING_GAP: f64 = 1e-10;
+
 /// Rounding can leave touching balls a hair inside each other: move both apart along the
-/// line of centres to exactly 2R.
-fn separate(a: &mut BallState, b: &mut BallState, r: f64) {
+/// line of centres to 2R + `gap`.
+fn separate(a: &mut BallState, b: &mut BallState, r: f64, gap: f64) {
     let d = b.pos - a.pos;
     let len = d.length();
-    let overlap = 2.0 * r - len;
+    let overlap = 2.0 * r + gap - len;
     if overlap > 0.0 && len > 0.0 {
         let push = d / len * (0.5 * overlap);
         a.pos -= push;
