@@ -337,7 +337,7 @@ fn stratified_and_sobol_beat_random_at_equal_samples() {
 }
 
 #[test]
-fn sobol_spreads_a_pixels_shadow_samples_over_the_light_across_its_camera_samples() {
+fn sobol_and_stratified_spread_a_pixels_shadow_samples_over_the_light_across_its_camera_samples() {
     // The penumbra point of the test above, seen by 64 identical camera rays (no AA) with
     // one shadow sample each. Independent samples give the binomial variance; with Sobol
     // the 64 samples are one padded sequence over the light, so the variance across seeds
@@ -361,17 +361,23 @@ fn sobol_spreads_a_pixels_shadow_samples_over_the_light_across_its_camera_sample
         (m, var)
     };
     let (m_sobol, var_sobol) = moments(&estimates("sobol"));
+    let (m_strat, var_strat) = moments(&estimates("stratified"));
     let (m_random, var_random) = moments(&estimates("random"));
-    // Both unbiased: each mean within 4 standard errors of the analytic value.
-    for (m, var) in [(m_sobol, var_sobol), (m_random, var_random)] {
+    // All unbiased: each mean within 4 standard errors of the analytic value.
+    for (m, var) in [(m_sobol, var_sobol), (m_strat, var_strat), (m_random, var_random)] {
         let se = (var / seeds as f64).sqrt();
         assert!((m - mean).abs() < 4.0 * se + 1e-4, "{m} vs {mean} ± {se}");
     }
     // Equal variances would put this ratio of two 47-dof sample variances below 1/3 with
-    // probability < 1e-4; the padded sequence is expected near 1/8.
+    // probability < 1e-4; the padded patterns are expected near 1/8. (Stratified pads
+    // only single shadow rays: 64 strata of the light, one a camera ray, in permuted order.)
     assert!(
         var_sobol < var_random / 3.0,
         "sobol variance {var_sobol:.3e}, random {var_random:.3e}"
+    );
+    assert!(
+        var_strat < var_random / 3.0,
+        "stratified variance {var_strat:.3e}, random {var_random:.3e}"
     );
 }
 

@@ -11,11 +11,13 @@ use crate::geometry::robust::offset_ray_origin;
 use crate::geometry::Ray;
 use crate::sampling::warp::orthonormal_basis;
 use crate::sampling::SamplerKind;
-use crate::sampling::{hash2, unit, Pattern};
+use crate::sampling::{hash2, permute, unit, Pattern};
 use crate::scene::{Color, Lobe, MaterialDesc, TextureDesc};
 use glam::Vec3;
 
 const TAG_LIGHT: u64 = 0x4c49_4748;
+/// Keys the permutation of a pixel's stratified shadow-sample blocks.
+const TAG_BLOCKS: u64 = 0x424c_4b53;
 const TAG_REFLECT: u64 = 0x5245_464c;
 const TAG_REFRACT: u64 = 0x5245_4652;
 /// Redraws of a perturbed direction that left on the wrong side, before the ideal is used.
@@ -28,12 +30,14 @@ pub struct Tracer<'a> {
     /// Fraction of each area light's samples cast as probes, when prediction is on.
     pub prediction: Option<f32>,
     pub counters: Counters,
-    /// The camera sample being traced: (pixel key, index of the sample in its pixel).
-    /// With the Sobol sampler, the shadow samples of the camera ray's hit are taken from
-    /// one sequence per pixel and light, at this sample's block of indices (padding,
-    /// Kollig & Keller 2002), so a pixel's shadow samples are stratified over the light
-    /// across all its camera samples rather than within each hit alone.
-    pub camera_sample: Option<(u64, u32)>,
+    /// The camera sample being traced: (pixel key, index of the sample in its pixel, the
+    /// pixel's number of camera samples). With the Sobol and stratified samplers, the
+    /// shadow samples of the camera ray's hit are taken from one pattern per pixel and
+    /// light, at this sample's block of indices (padding, Kollig & Keller 2002; stratified
+    /// blocks permuted against the sample index, so that they do not follow the pixel's
+    /// own strata), so a pixel's shadow samples are stratified over the light across all
+    /// its camera samples rather than within each hit alone.
+    pub camera_sample: Option<(u64, u32, u32)>,
     samples: SampleCache,
     /// Scratch list of the primitives that can block one light from one shading point.
     occluders: Vec<u32>,
@@ -318,16 +322,31 @@ impl<'a> Tracer<'a> {
             let shape = light.at(time);
             let area = light.is_area() && scene.soft_shadows;
             let s = if area { light.samples } else { 1 };
-            // With Sobol, the camera ray's hit takes its block of the pixel's sequence
-            // (see `camera_sample`); other hits draw their own pattern.
-            let (pattern_key, first) = match self.camera_sample {
-                Some((pixel, i)) if depth == 0 && area && self.sampler == SamplerKind::Sobol => i
-                    .checked_mul(s)
-                    .filter(|first| first.checked_add(s).is_some_and(|end| end <= 1 << 16))
-                    .map_or((key, 0), |first| (pixel, first)),
-                _ => (key, 0),
+            // With Sobol or stratified, the camera ray's hit takes its block of the pixel's
+            // pattern (see `camera_sample`); other hits draw their own pattern.
+            let padded = match self.camera_sample {
+                Some((pixel, i, n)) if depth == 0 && area => match self.sampler {
+                    SamplerKind::Sobol => i
+                        .checked_mul(s)
+                        .filter(|first| first.checked_add(s).is_some_and(|end| end <= 1 << 16))
+                        .map(|first| (pixel, first, s)),
+                    // One shadow ray a hit: nothing to stratify within it, so across the
+                    // pixel. (With more, a hit's block is a strip of the pixel's strata:
+                    // measured 9 % less noise on no-dof.ray but 6 % more on dof-front.ray.)
+                    SamplerKind::Stratified if s == 1 => n.checked_mul(s).map(|all| {
+                        let block = permute(i, n, hash2(pixel, TAG_BLOCKS + li as u64));
+                        (pixel, block * s, all)
+                    }),
+                    _ => None,
+                },
+                _ => None,
             };
-            let pattern = Pattern::new(self.sampler, hash2(pattern_key, TAG_LIGHT + li as u64), s);
+            let (pattern_key, first, size) = padded.unwrap_or((key, 0, s));
+            let pattern = Pattern::new(
+                self.sampler,
+                hash2(pattern_key, TAG_LIGHT + li as u64),
+                size,
+            );
             let w = light.color / s as f32;
             let ls = shape.sampler(it.p);
             let view = SampleView {
@@ -442,7 +461,8 @@ impl<'a> Tracer<'a> {
                 }
             }
             let probes = ((fraction * s as f32).round() as u32).clamp(1, s);
-            pattern.spread_indices(probes, &mut cache.probes);
+            // Spread over the hit's own s samples (a padded pattern is larger).
+            Pattern::new(self.sampler, pattern.key, s).spread_indices(probes, &mut cache.probes);
             let (mut lit, mut cast) = (0u32, 0u32);
             for &p in &cache.probes {
                 let e = &mut cache.samples[p as usize];

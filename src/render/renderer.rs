@@ -235,7 +235,7 @@ fn render_pixel(
             .camera
             .ray(x as f32 + s.film[0], y as f32 + s.film[1], s.lens, s.time);
         tr.counters.primary += 1;
-        tr.camera_sample = Some((pk, s.index));
+        tr.camera_sample = Some((pk, s.index, plan.count()));
         let c = tr.trace(&ray, 0, 1.0, hash2(pk, s.index as u64));
         tr.camera_sample = None;
         if c.is_finite() {
