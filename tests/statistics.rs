@@ -364,7 +364,11 @@ fn sobol_and_stratified_spread_a_pixels_shadow_samples_over_the_light_across_its
     let (m_strat, var_strat) = moments(&estimates("stratified"));
     let (m_random, var_random) = moments(&estimates("random"));
     // All unbiased: each mean within 4 standard errors of the analytic value.
-    for (m, var) in [(m_sobol, var_sobol), (m_strat, var_strat), (m_random, var_random)] {
+    for (m, var) in [
+        (m_sobol, var_sobol),
+        (m_strat, var_strat),
+        (m_random, var_random),
+    ] {
         let se = (var / seeds as f64).sqrt();
         assert!((m - mean).abs() < 4.0 * se + 1e-4, "{m} vs {mean} ± {se}");
     }

@@ -61,11 +61,15 @@ fn render_writes_png_and_stats() {
     // The summary line names time, rays and Mrays/s.
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("rays") && err.contains("Mrays/s"), "{err}");
-    // No temporary file is left next to the image.
+    // No temporary file of this render is left next to the image (other tests write
+    // their own into the same folder meanwhile).
     let leftovers: Vec<_> = std::fs::read_dir(out.parent().unwrap())
         .unwrap()
         .filter_map(|e| e.ok())
-        .filter(|e| e.file_name().to_string_lossy().contains(".tmp-"))
+        .filter(|e| {
+            let name = e.file_name().to_string_lossy().into_owned();
+            name.contains(".tmp-") && name.starts_with(".sharp.")
+        })
         .collect();
     assert!(leftovers.is_empty());
 }
