@@ -65,16 +65,7 @@ struct Total {
 }
 
 pub fn run(a: MergeArgs) -> Result<(), Failure> {
-    let ext = a
-        .output
-        .extension()
-        .map(|e| e.to_string_lossy().to_ascii_lowercase());
-    if !matches!(ext.as_deref(), Some("png") | Some("exr")) {
-        return Err(Failure::bad_input(format!(
-            "{}: unsupported output format (use .png or .exr)",
-            a.output.display()
-        )));
-    }
+    super::image_extension(&a.output)?;
     let mut total: Option<Total> = None;
     for p in &a.parts {
         let at = |e: String| Failure::bad_input(format!("{}: {e}", p.display()));

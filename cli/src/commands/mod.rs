@@ -90,3 +90,18 @@ impl AccelArg {
         }
     }
 }
+
+/// The lower-case extension of an image to write, refused unless `.png` or `.exr` (before
+/// any work is done).
+pub fn image_extension(path: &std::path::Path) -> Result<String, crate::Failure> {
+    let ext = path
+        .extension()
+        .map(|e| e.to_string_lossy().to_ascii_lowercase());
+    match ext.as_deref() {
+        Some("png") | Some("exr") => Ok(ext.unwrap_or_default()),
+        _ => Err(crate::Failure::bad_input(format!(
+            "{}: unsupported output format (use .png or .exr)",
+            path.display()
+        ))),
+    }
+}

@@ -88,16 +88,7 @@ fn progress_bar() -> indicatif::ProgressBar {
 
 pub fn run(a: RenderArgs) -> Result<(), Failure> {
     // Refuse an unwritable format before any work is done.
-    let ext = a
-        .output
-        .extension()
-        .map(|e| e.to_string_lossy().to_ascii_lowercase());
-    if !matches!(ext.as_deref(), Some("png") | Some("exr")) {
-        return Err(Failure::bad_input(format!(
-            "{}: unsupported output format (use .png or .exr)",
-            a.output.display()
-        )));
-    }
+    let ext = super::image_extension(&a.output)?;
     let mut desc = load_overridden(&a)?;
     if let Some(s) = a.seed {
         desc.render.seed = s;
@@ -128,7 +119,7 @@ pub fn run(a: RenderArgs) -> Result<(), Failure> {
             ));
         }
     }
-    if a.shard.is_some() && ext.as_deref() != Some("exr") {
+    if a.shard.is_some() && ext != "exr" {
         return Err(Failure::bad_input(format!(
             "{}: a shard writes a partial .exr (merge the partials into a PNG)",
             a.output.display()
