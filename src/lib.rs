@@ -15,3 +15,7 @@ pub mod geometry;
 pub mod render;
 pub mod sampling;
 pub mod scene;
+
+/// A hash of this library's sources (see `build.rs`): what pixels a version makes, for
+/// results cached on disk.
+pub const SOURCE_HASH: &str = env!("TURBORAY_SOURCE_HASH");

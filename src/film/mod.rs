@@ -4,6 +4,7 @@
 //! are exact and any split of the samples (passes, tiles, shards on other machines) adds
 //! up to the same film bit for bit, whatever the order.
 
+pub mod compare;
 pub mod output;
 pub mod partial;
 pub mod share;

@@ -64,17 +64,23 @@ fn image_mean(total: &Film) -> f64 {
         / n
 }
 
+/// The estimated variance of `total`'s pixel means, averaged over pixels and channels,
+/// given the film of its even passes.
+pub fn mean_variance(total: &Film, even: &Film) -> f64 {
+    let n = total.pixels.len().max(1) as f64;
+    let var: f64 = (0..total.pixels.len())
+        .filter_map(|i| pixel_variance(total, even, i))
+        .sum();
+    var / n
+}
+
 /// The estimated relative RMSE of `total`, given the film of its even passes.
 pub fn relative_error(total: &Film, even: &Film) -> f64 {
     let mean = image_mean(total);
     if !(mean > 0.0) {
         return 0.0;
     }
-    let n = total.pixels.len().max(1) as f64;
-    let var: f64 = (0..total.pixels.len())
-        .filter_map(|i| pixel_variance(total, even, i))
-        .sum();
-    (var / n).sqrt() / mean
+    mean_variance(total, even).sqrt() / mean
 }
 
 /// Renders passes of the renderer's scene until the target is met (or `max_passes`).

@@ -2,6 +2,7 @@
 //! size, and kernel throughput. Speed is measured here, never in tests.
 
 pub mod billiard;
+pub mod error;
 
 use crate::Failure;
 use glam::Vec3;

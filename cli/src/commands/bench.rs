@@ -39,6 +39,37 @@ pub enum BenchWhat {
         #[arg(long, default_value_t = 0)]
         threads: usize,
     },
+    /// Speed against error: per scene a reference (cached), then every technique the scene
+    /// can use at doubling samples, against it; writes OUT/REPORT.md, OUT/results.csv and
+    /// OUT/SCENE-error-vs-time.png.
+    Error {
+        #[arg(required = true)]
+        scenes: Vec<PathBuf>,
+        #[arg(long, default_value = "bench-error")]
+        out: PathBuf,
+        /// Seconds of sweep rendering per scene.
+        #[arg(long, default_value_t = 60.0)]
+        budget: f64,
+        /// Seconds of reference rendering per scene (default: the budget); a cached
+        /// reference of fewer seconds is refined.
+        #[arg(long)]
+        reference_budget: Option<f64>,
+        /// Where references are kept (default: $XDG_CACHE_HOME/turboray/references).
+        #[arg(long)]
+        cache: Option<PathBuf>,
+        /// Image size for every scene: WxH, or Wx / xH keeping the file's aspect.
+        #[arg(long)]
+        size: Option<String>,
+        /// Set a <Render> attribute of every scene (as `render --set`); repeatable.
+        #[arg(long = "set", value_name = "ATTR=VALUE")]
+        set: Vec<String>,
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
+        /// Put the summary and a paragraph per technique into this README, between its
+        /// `<!-- bench error: begin -->` and `<!-- bench error: end -->` lines.
+        #[arg(long)]
+        readme: Option<PathBuf>,
+    },
     /// Studio latency: save to first preview frame, and error against time while refining.
     Studio {
         #[arg(default_value = "scenes")]
@@ -70,6 +101,29 @@ pub fn run(what: BenchWhat) -> Result<(), Failure> {
             height,
             threads,
         } => crate::bench::studio(&dir, width, height, threads),
+        BenchWhat::Error {
+            scenes,
+            out,
+            budget,
+            reference_budget,
+            cache,
+            size,
+            set,
+            threads,
+            readme,
+        } => crate::bench::error::run(
+            &scenes,
+            &crate::bench::error::Options {
+                out,
+                cache: cache.unwrap_or_else(crate::bench::error::default_cache),
+                budget,
+                reference_budget: reference_budget.unwrap_or(budget),
+                size,
+                set,
+                threads,
+                readme,
+            },
+        ),
         BenchWhat::Billiard { threads } => crate::bench::billiard::run(threads),
     }?;
     print!("{table}");

@@ -2,8 +2,38 @@
 //! for any attribute of `<Render>` or of its children, `--size`, and `--samples`.
 
 use crate::Failure;
+use std::path::Path;
 use turboray::format::Override;
 use turboray::scene::SceneDesc;
+
+/// The scene with `--set` (each `ATTR=VALUE`), `--size` and `--samples` applied, each
+/// checked as the file is.
+pub fn load(
+    scene: &Path,
+    set: &[String],
+    size_spec: Option<&str>,
+    samples_per_pixel: Option<u32>,
+) -> Result<SceneDesc, Failure> {
+    let mut list = Vec::new();
+    for s in set {
+        list.push(
+            Override::parse(s).ok_or_else(|| {
+                Failure::bad_input(format!("--set {s}: use ATTR=VALUE, e.g. aa=1"))
+            })?,
+        );
+    }
+    if size_spec.is_none() && samples_per_pixel.is_none() {
+        return Ok(turboray::format::load_with(scene, &list)?);
+    }
+    let first = turboray::format::load_with(scene, &list)?;
+    if let Some(s) = size_spec {
+        list.extend(size(s, &first)?);
+    }
+    if let Some(n) = samples_per_pixel {
+        list.extend(samples(n, &first)?);
+    }
+    Ok(turboray::format::load_with(scene, &list)?)
+}
 
 /// `WxH`, `Wx` or `xH` (the missing side from the file's aspect), as overrides.
 pub fn size(spec: &str, desc: &SceneDesc) -> Result<Vec<Override>, Failure> {

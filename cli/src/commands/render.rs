@@ -89,7 +89,7 @@ fn progress_bar() -> indicatif::ProgressBar {
 pub fn run(a: RenderArgs) -> Result<(), Failure> {
     // Refuse an unwritable format before any work is done.
     let ext = super::image_extension(&a.output)?;
-    let mut desc = load_overridden(&a)?;
+    let mut desc = super::overrides::load(&a.scene, &a.set, a.size.as_deref(), a.samples)?;
     if let Some(s) = a.seed {
         desc.render.seed = s;
     }
@@ -160,29 +160,6 @@ pub fn run(a: RenderArgs) -> Result<(), Failure> {
             Ok(())
         }
     }
-}
-
-/// The scene with `--set`, `--size` and `--samples` applied (each checked as the file is).
-fn load_overridden(a: &RenderArgs) -> Result<SceneDesc, Failure> {
-    let mut list = Vec::new();
-    for s in &a.set {
-        list.push(
-            turboray::format::Override::parse(s).ok_or_else(|| {
-                Failure::bad_input(format!("--set {s}: use ATTR=VALUE, e.g. aa=1"))
-            })?,
-        );
-    }
-    if a.size.is_none() && a.samples.is_none() {
-        return Ok(turboray::format::load_with(&a.scene, &list)?);
-    }
-    let first = turboray::format::load_with(&a.scene, &list)?;
-    if let Some(s) = &a.size {
-        list.extend(super::overrides::size(s, &first)?);
-    }
-    if let Some(n) = a.samples {
-        list.extend(super::overrides::samples(n, &first)?);
-    }
-    Ok(turboray::format::load_with(&a.scene, &list)?)
 }
 
 /// Renders `desc` (or its share) to `output`.

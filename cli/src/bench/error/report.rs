@@ -1,0 +1,575 @@
+//! The error benchmark's outputs: `REPORT.md` (a summary, then per scene its curves, the
+//! biased techniques' bias, the speed-only rows and the plot), `results.csv` (every render)
+//! and the README's Benchmarks section.
+
+use super::{Curve, Options, Point, SceneResult};
+use crate::Failure;
+use std::fmt::Write as _;
+use std::path::Path;
+
+pub fn plot_name(scene: &str) -> String {
+    let stem = scene.strip_suffix(".ray").unwrap_or(scene);
+    format!("{stem}-error-vs-time.png")
+}
+
+/// On a curve of (time, error) points, log–log linear between neighbours, the `y` at `x`
+/// (with `by_time`) or the time at error `x` (without); beyond the ends, the end segment's
+/// slope if it falls, else the Monte Carlo rate (error ∝ time^−½). The flag says whether
+/// the value was extrapolated.
+pub fn interpolate(points: &[Point], x: f64, by_time: bool) -> Option<(f64, bool)> {
+    let mut pts: Vec<(f64, f64)> = points
+        .iter()
+        .filter(|p| p.seconds > 0.0 && p.cmp.relative_rmse > 0.0)
+        .map(|p| (p.seconds.ln(), p.cmp.relative_rmse.ln()))
+        .collect();
+    if pts.is_empty() || !(x > 0.0) {
+        return None;
+    }
+    pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let lx = x.ln();
+    // As (input, output) pairs: time → error, or error → time.
+    let pairs: Vec<(f64, f64)> = if by_time {
+        pts
+    } else {
+        let mut p: Vec<_> = pts.into_iter().map(|(t, e)| (e, t)).collect();
+        p.sort_by(|a, b| a.0.total_cmp(&b.0));
+        p
+    };
+    let slope_of = |a: (f64, f64), b: (f64, f64)| {
+        let s = (b.1 - a.1) / (b.0 - a.0);
+        // log e against log t falls at −½ for plain Monte Carlo; log t against log e at −2.
+        let mc = if by_time { -0.5 } else { -2.0 };
+        if s.is_finite() && s < 0.0 {
+            s
+        } else {
+            mc
+        }
+    };
+    for w in pairs.windows(2) {
+        if (w[0].0..=w[1].0).contains(&lx) {
+            let f = if w[1].0 > w[0].0 {
+                (lx - w[0].0) / (w[1].0 - w[0].0)
+            } else {
+                0.0
+            };
+            return Some(((w[0].1 + f * (w[1].1 - w[0].1)).exp(), false));
+        }
+    }
+    let n = pairs.len();
+    let (a, b) = if lx < pairs[0].0 {
+        (pairs[0], if n > 1 { pairs[1] } else { pairs[0] })
+    } else {
+        (
+            if n > 1 { pairs[n - 2] } else { pairs[n - 1] },
+            pairs[n - 1],
+        )
+    };
+    let s = if n > 1 {
+        slope_of(a, b)
+    } else if by_time {
+        -0.5
+    } else {
+        -2.0
+    };
+    let anchor = if lx < pairs[0].0 { a } else { b };
+    Some(((anchor.1 + s * (lx - anchor.0)).exp(), true))
+}
+
+fn thesis(r: &SceneResult) -> Option<&Curve> {
+    r.curves.first()
+}
+
+/// The thesis's error at the file's own samples, and its time.
+fn thesis_at_file(r: &SceneResult) -> Option<&Point> {
+    let t = thesis(r)?;
+    t.points
+        .iter()
+        .find(|p| p.samples >= r.file_samples)
+        .or(t.points.last())
+}
+
+/// A curve's speed-up against the thesis's at the thesis's own error at the file's samples.
+fn speedup_at_file_error(r: &SceneResult, c: &Curve) -> Option<(f64, bool)> {
+    let p = thesis_at_file(r)?;
+    let (t, ex) = interpolate(&c.points, p.cmp.relative_rmse, false)?;
+    Some((p.seconds / t, ex))
+}
+
+/// A point's speed-up against the thesis's curve at its own error.
+fn speedup(r: &SceneResult, p: &Point) -> Option<(f64, bool)> {
+    let (t, ex) = interpolate(&thesis(r)?.points, p.cmp.relative_rmse, false)?;
+    Some((t / p.seconds, ex))
+}
+
+fn fmt_speedup(s: Option<(f64, bool)>) -> String {
+    match s {
+        Some((v, false)) => format!("{v:.2}×"),
+        Some((v, true)) => format!("~{v:.2}×"),
+        None => "—".into(),
+    }
+}
+
+/// The best unbiased variant by speed-up at the thesis's error at the file's samples.
+fn best(r: &SceneResult) -> Option<(&Curve, f64, bool)> {
+    r.curves
+        .iter()
+        .filter(|c| !c.variant.biased())
+        .filter_map(|c| speedup_at_file_error(r, c).map(|(s, e)| (c, s, e)))
+        .max_by(|a, b| a.1.total_cmp(&b.1))
+}
+
+pub fn scene_summary(r: &SceneResult) -> String {
+    if r.deterministic {
+        return format!(
+            "{}: deterministic (no random sample changes a pixel)\n",
+            r.name
+        );
+    }
+    let est = r
+        .estimate
+        .as_ref()
+        .map_or("—".into(), |e| format!("{:.2}", e.estimate / e.measured));
+    match best(r) {
+        Some((c, s, ex)) => format!(
+            "{}: best {} at {}{s:.2}× the thesis's method; estimate / measured {est}\n",
+            r.name,
+            c.variant.name,
+            if ex { "~" } else { "" }
+        ),
+        None => format!("{}: estimate / measured {est}\n", r.name),
+    }
+}
+
+/// One line per scene.
+pub fn summary_table(results: &[SceneResult]) -> String {
+    let mut s = String::from(
+        "| scene | size | thesis's method at the file's samples: rel. RMSE, time | best unbiased variant | its speed-up at that error | estimate / measured | prediction (best): speed-up, bias / noise | motion mask: speed-up, coverage |\n|---|---|---|---|---:|---:|---|---|\n",
+    );
+    for r in results {
+        if r.deterministic {
+            let _ = writeln!(
+                s,
+                "| {} | {}×{} | deterministic | — | — | — | — | — |",
+                r.name, r.width, r.height
+            );
+            continue;
+        }
+        let th = thesis_at_file(r).map_or("—".into(), |p| {
+            format!(
+                "{:.4}, {:.2} s ({} spp)",
+                p.cmp.relative_rmse, p.seconds, p.samples
+            )
+        });
+        let (bname, bs) = match best(r) {
+            Some((c, s, e)) => (c.variant.name.clone(), fmt_speedup(Some((s, e)))),
+            None => ("—".into(), "—".into()),
+        };
+        let est = r
+            .estimate
+            .as_ref()
+            .map_or("—".into(), |e| format!("{:.2}", e.estimate / e.measured));
+        let pred = r
+            .curves
+            .iter()
+            .filter(|c| c.variant.prediction.is_some())
+            .filter_map(|c| speedup_at_file_error(r, c).map(|s| (c, s)))
+            .max_by(|a, b| a.1 .0.total_cmp(&b.1 .0))
+            .map_or("—".into(), |(c, s)| {
+                let b = c
+                    .bias
+                    .map_or("—".into(), |b| format!("{:.4} / {:.4}", b.bias, b.noise));
+                format!(
+                    "{} {}, {b}",
+                    c.variant.name.trim_start_matches("prediction "),
+                    fmt_speedup(Some(s))
+                )
+            });
+        let mask = r
+            .curves
+            .iter()
+            .find(|c| c.variant.mask)
+            .map_or("—".into(), |c| {
+                let cov = c
+                    .points
+                    .last()
+                    .and_then(|p| p.mask_coverage)
+                    .map_or("—".into(), |v| format!("{:.1} %", v * 100.0));
+                format!("{}, {cov}", fmt_speedup(speedup_at_file_error(r, c)))
+            });
+        let _ = writeln!(
+            s,
+            "| {} | {}×{} | {th} | {bname} | {bs} | {est} | {pred} | {mask} |",
+            r.name, r.width, r.height
+        );
+    }
+    s
+}
+
+fn scene_section(r: &SceneResult) -> String {
+    let mut s = format!("## {} ({}×{})\n\n", r.name, r.width, r.height);
+    let rf = &r.reference;
+    let _ = writeln!(
+        s,
+        "Reference: {} passes, {:.1} s of rendering ({}), its own estimated relative RMSE {:.5} (taken out of every error below); key `{}`.\n",
+        rf.passes, rf.seconds, rf.origin, rf.relative_error, rf.key
+    );
+    if r.deterministic {
+        s += "Deterministic: its passes are identical, so every variant's error is 0; speed only.\n\n";
+    }
+    if let (Some(p), Some(e)) = (&r.as_written, &r.estimate) {
+        let _ = writeln!(
+            s,
+            "As written ({} spp, one pass): relative RMSE {:.5} in {:.2} s. The estimate `render --target-error` uses, after {} passes: {:.5} against {:.5} measured (ratio {:.2}).\n",
+            p.samples,
+            p.cmp.relative_rmse,
+            p.seconds,
+            e.passes,
+            e.estimate,
+            e.measured,
+            e.estimate / e.measured
+        );
+    }
+    if !r.curves.is_empty() {
+        let _ = writeln!(s, "![error against time]({})\n", plot_name(&r.name));
+        s += "| variant | spp | time s | primary | shadow | probe | reflected | refracted | mask | reached geometry | Mrays/s | RMSE | rel. RMSE | PSNR dB | speed-up at equal error |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+        for c in &r.curves {
+            for p in &c.points {
+                let k = &p.counters;
+                let _ = writeln!(
+                    s,
+                    "| {} | {} | {:.3} | {} | {} | {} | {} | {} | {} | {} | {:.1} | {:.5} | {:.5} | {:.1} | {} |",
+                    c.variant.name,
+                    p.samples,
+                    p.seconds,
+                    k.primary,
+                    k.shadow,
+                    k.probe,
+                    k.reflected,
+                    k.refracted,
+                    k.mask,
+                    k.reached_geometry(),
+                    k.reached_geometry() as f64 / p.seconds.max(1e-9) / 1e6,
+                    p.cmp.rmse,
+                    p.cmp.relative_rmse,
+                    p.cmp.psnr,
+                    fmt_speedup(speedup(r, p))
+                );
+            }
+        }
+        s += "\n";
+        let biased: Vec<_> = r.curves.iter().filter(|c| c.bias.is_some()).collect();
+        if !biased.is_empty() {
+            s += "Biased techniques at their most samples, two seeds: bias and noise (relative RMSE), beside the thesis's method's error at the same time.\n\n| variant | spp | bias | noise | thesis's error at that time |\n|---|---:|---:|---:|---:|\n";
+            for c in biased {
+                if let (Some(b), Some(p)) = (c.bias, c.points.last()) {
+                    let th = thesis(r)
+                        .and_then(|t| interpolate(&t.points, p.seconds, true))
+                        .map_or("—".into(), |(e, x)| {
+                            format!("{}{e:.5}", if x { "~" } else { "" })
+                        });
+                    let _ = writeln!(
+                        s,
+                        "| {} | {} | {:.5} | {:.5} | {th} |",
+                        c.variant.name, b.samples, b.bias, b.noise
+                    );
+                }
+            }
+            s += "\n";
+        }
+    }
+    let _ = write!(
+        s,
+        "Speed only (the thesis's method at {} spp; the same image is checked):",
+        r.speed_samples
+    );
+    s += "\n\n| configuration | build s | render s | reached geometry | Mrays/s | same image |\n|---|---:|---:|---:|---:|---|\n";
+    for v in &r.speed {
+        let _ = writeln!(
+            s,
+            "| {} | {:.3} | {:.3} | {} | {:.1} | {} |",
+            v.what,
+            v.build_s,
+            v.seconds,
+            v.counters.reached_geometry(),
+            v.counters.reached_geometry() as f64 / v.seconds.max(1e-9) / 1e6,
+            if v.identical { "yes" } else { "**no**" }
+        );
+    }
+    s + "\n"
+}
+
+fn csv(results: &[SceneResult]) -> String {
+    let mut s = String::from(
+        "scene,width,height,variant,samples,seconds,primary,shadow,probe,reflected,refracted,mask,reached_geometry,mrays_per_s,rmse,relative_rmse,psnr,speedup_at_equal_error,extrapolated\n",
+    );
+    for r in results {
+        for c in &r.curves {
+            for p in &c.points {
+                let k = &p.counters;
+                let (sp, ex) = speedup(r, p).map_or((f64::NAN, false), |v| v);
+                let _ = writeln!(
+                    s,
+                    "{},{},{},\"{}\",{},{:.6},{},{},{},{},{},{},{},{:.3},{:.8},{:.8},{:.4},{:.4},{}",
+                    r.name,
+                    r.width,
+                    r.height,
+                    c.variant.name,
+                    p.samples,
+                    p.seconds,
+                    k.primary,
+                    k.shadow,
+                    k.probe,
+                    k.reflected,
+                    k.refracted,
+                    k.mask,
+                    k.reached_geometry(),
+                    k.reached_geometry() as f64 / p.seconds.max(1e-9) / 1e6,
+                    p.cmp.rmse,
+                    p.cmp.relative_rmse,
+                    p.cmp.psnr,
+                    sp,
+                    ex
+                );
+            }
+        }
+    }
+    s
+}
+
+fn command_line(o: &Options, threads: usize) -> String {
+    let mut c = format!(
+        "--budget {} --reference-budget {}",
+        o.budget, o.reference_budget
+    );
+    if let Some(sz) = &o.size {
+        let _ = write!(c, " --size {sz}");
+    }
+    for s in &o.set {
+        let _ = write!(c, " --set {s}");
+    }
+    let _ = write!(c, ", {threads} thread(s)");
+    c
+}
+
+const METHOD: &str = "Errors are relative RMSE against each scene's reference (RMSE over all pixels and channels of the linear image, over the reference's mean), with the reference's own noise taken out; PSNR has a peak of 1. Time is render time (scene build apart). Speed-up at equal error: the thesis's method's time to the same error (random samples, nested loops, no heuristics; interpolated on its log–log curve, `~` where extrapolated) over the variant's time. spp: camera samples per pixel (nested loops without lens or shutter take passes).";
+
+pub fn write(
+    out: &Path,
+    results: &[SceneResult],
+    threads: usize,
+    o: &Options,
+) -> Result<(), Failure> {
+    let mut s = format!(
+        "# Speed against error\n\nMade by `turboray bench error` ({}).\n\n{METHOD}\n\n{}\n",
+        command_line(o, threads),
+        summary_table(results)
+    );
+    for r in results {
+        s += &scene_section(r);
+    }
+    let put = |name: &str, text: &str| {
+        let p = out.join(name);
+        turboray::film::output::write_atomic(&p, text.as_bytes())
+            .map_err(|e| Failure::failed(format!("{}: {e}", p.display())))
+    };
+    put("REPORT.md", &s)?;
+    put("results.csv", &csv(results))
+}
+
+/// The range of a value over scenes, as text.
+fn range(v: &[f64], unit: &str) -> Option<String> {
+    let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    (lo <= hi).then(|| {
+        if (hi - lo).abs() < 0.005 * hi.abs().max(1e-9) {
+            format!("{lo:.2}{unit}")
+        } else {
+            format!("{lo:.2}–{hi:.2}{unit}")
+        }
+    })
+}
+
+/// Speed-ups at the file's error over scenes of the curves `pick` selects.
+fn speedups(results: &[SceneResult], pick: &dyn Fn(&Curve) -> bool) -> Vec<f64> {
+    results
+        .iter()
+        .flat_map(|r| {
+            r.curves
+                .iter()
+                .filter(|c| pick(c))
+                .filter_map(move |c| speedup_at_file_error(r, c).map(|s| s.0))
+        })
+        .collect()
+}
+
+/// The README's Benchmarks section: the summary table and a paragraph per technique.
+pub fn readme_section(out: &Path, results: &[SceneResult], o: &Options, threads: usize) -> String {
+    let mut s = format!(
+        "Speed against error, every bundled scene (`turboray bench error`, {}; the full report with curves and plots is [{}]({})).\n\n{METHOD}\n\n{}\n",
+        command_line(o, threads),
+        out.join("REPORT.md").display(),
+        out.join("REPORT.md").display(),
+        summary_table(results)
+    );
+    let para = |s: &mut String, title: &str, v: Vec<f64>, buys: &str, costs: &str| {
+        if let Some(r) = range(&v, "×") {
+            let _ = writeln!(s, "- **{title}**: {buys} {r} the thesis's method's speed at equal error ({} scene–variant pairs). {costs}", v.len());
+        }
+    };
+    para(
+        &mut s,
+        "Stratified and Sobol samples (nested loops)",
+        speedups(results, &|c| {
+            !c.variant.five_d
+                && !c.variant.biased()
+                && c.variant.sampler != turboray::sampling::SamplerKind::Random
+        }),
+        "The same rays, spread evenly:",
+        "Cost: none per ray.",
+    );
+    para(
+        &mut s,
+        "5D ray tracing",
+        speedups(results, &|c| c.variant.five_d && !c.variant.one_light_ray),
+        "Pixel, lens and shutter drawn as one 5D sample instead of nested loops:",
+        "Cost: none per ray; it needs antialiasing or a lens or a shutter to act on.",
+    );
+    para(
+        &mut s,
+        "5D Sobol with one shadow ray a light",
+        speedups(results, &|c| c.variant.one_light_ray),
+        "The light spread over the camera samples too:",
+        "Cost: more camera rays for the same shadow noise.",
+    );
+    let bias: Vec<f64> = results
+        .iter()
+        .flat_map(|r| r.curves.iter().filter(|c| c.variant.prediction.is_some()))
+        .filter_map(|c| c.bias.map(|b| b.bias / b.noise.max(1e-12)))
+        .collect();
+    para(
+        &mut s,
+        "Shadow prediction (25, 50, 75 % probes)",
+        speedups(results, &|c| c.variant.prediction.is_some()),
+        "Fewer shadow rays where the probes agree:",
+        &format!(
+            "Cost: a bias (the error left at high samples) of {} of its own noise at its most samples.",
+            range(&bias, "×").unwrap_or_else(|| "—".into())
+        ),
+    );
+    let cov: Vec<f64> = results
+        .iter()
+        .flat_map(|r| r.curves.iter().filter(|c| c.variant.mask))
+        .filter_map(|c| {
+            c.points
+                .last()
+                .and_then(|p| p.mask_coverage)
+                .map(|v| v * 100.0)
+        })
+        .collect();
+    para(
+        &mut s,
+        "Motion mask",
+        speedups(results, &|c| c.variant.mask),
+        &format!(
+            "Full time samples only for the pixels it marks moving ({} of the pixels):",
+            range(&cov, " %").unwrap_or_else(|| "—".into())
+        ),
+        "Cost: its mask rays, and a bias where motion it cannot see (reflections, shadows) is cut to one time.",
+    );
+    let ratio = |what: &str| -> Vec<f64> {
+        results
+            .iter()
+            .filter_map(|r| {
+                let b = r
+                    .speed
+                    .iter()
+                    .find(|v| v.what.starts_with("accel bvh,") && !v.what.ends_with("1 thread"))?;
+                let x = r.speed.iter().find(|v| v.what.starts_with(what))?;
+                Some(x.seconds / b.seconds.max(1e-9))
+            })
+            .collect()
+    };
+    if let Some(k) = range(&ratio("accel kdtree"), "×") {
+        let _ = writeln!(s, "- **Structures** (speed only; the images are identical): the kd-tree takes {k} the wide BVH's render time, no structure {}.", range(&ratio("accel none"), "×").unwrap_or_else(|| "—".into()));
+    }
+    if let Some(t) = range(&ratio("accel bvh, 1 thread"), "×") {
+        let _ = writeln!(
+            s,
+            "- **Threads**: one thread takes {t} the time of {threads}."
+        );
+    }
+    let est: Vec<f64> = results
+        .iter()
+        .filter_map(|r| r.estimate.as_ref().map(|e| e.estimate / e.measured))
+        .collect();
+    if let Some(e) = range(&est, "") {
+        let _ = writeln!(s, "- **The error estimate** of `--target-error` and the studio, over the measured error: {e}.");
+    }
+    s
+}
+
+const BEGIN: &str = "<!-- bench error: begin -->";
+const END: &str = "<!-- bench error: end -->";
+
+/// Replaces the README's text between the markers with the section.
+pub fn update_readme(
+    readme: &Path,
+    out: &Path,
+    results: &[SceneResult],
+    o: &Options,
+) -> Result<(), Failure> {
+    let text = std::fs::read_to_string(readme)
+        .map_err(|e| Failure::bad_input(format!("{}: {e}", readme.display())))?;
+    let (Some(a), Some(b)) = (text.find(BEGIN), text.find(END)) else {
+        return Err(Failure::bad_input(format!(
+            "{}: no `{BEGIN}` … `{END}` markers to put the section between",
+            readme.display()
+        )));
+    };
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let threads = if o.threads == 0 { threads } else { o.threads };
+    let rel = out
+        .strip_prefix(readme.parent().unwrap_or(Path::new("")))
+        .unwrap_or(out);
+    let new = format!(
+        "{}{BEGIN}\n{}{END}{}",
+        &text[..a],
+        readme_section(rel, results, o, threads),
+        &text[b + END.len()..]
+    );
+    turboray::film::output::write_atomic(readme, new.as_bytes())
+        .map_err(|e| Failure::failed(format!("{}: {e}", readme.display())))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use turboray::film::compare::Comparison;
+
+    fn point(seconds: f64, e: f64) -> Point {
+        Point {
+            samples: 1,
+            seconds,
+            counters: Default::default(),
+            mask_coverage: None,
+            cmp: Comparison::from_mse(e * e, 1.0),
+        }
+    }
+
+    #[test]
+    fn equal_error_times_come_from_the_log_log_curve() {
+        // error = 0.1 / sqrt(t): at 1 s 0.1, at 4 s 0.05, at 16 s 0.025.
+        let c = [point(1.0, 0.1), point(4.0, 0.05), point(16.0, 0.025)];
+        let (t, ex) = interpolate(&c, 0.05 / 2f64.sqrt(), false).unwrap();
+        assert!((t - 8.0).abs() < 1e-9 && !ex, "{t}");
+        let (e, ex) = interpolate(&c, 2.0, true).unwrap();
+        assert!((e - 0.1 / 2f64.sqrt()).abs() < 1e-9 && !ex);
+        // Beyond the end, the end segment's slope: 0.0125 at 64 s.
+        let (t, ex) = interpolate(&c, 0.0125, false).unwrap();
+        assert!((t - 64.0).abs() < 1e-6 && ex, "{t}");
+        // A rising segment (noise) falls back to the Monte Carlo rate.
+        let flat = [point(1.0, 0.1), point(2.0, 0.11)];
+        let (t, _) = interpolate(&flat, 0.025, false).unwrap();
+        assert!((t - (0.1f64 / 0.025).powi(2)).abs() < 1e-6, "{t}");
+    }
+}
