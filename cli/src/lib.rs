@@ -6,6 +6,7 @@
 pub mod bench;
 pub mod commands;
 mod failure;
+pub mod figures;
 pub mod game;
 pub mod stats;
 pub mod studio;

@@ -82,6 +82,10 @@ pub struct SceneResult {
     pub name: String,
     pub width: u32,
     pub height: u32,
+    /// Pixels of the file's own size (the bench may render smaller).
+    pub file_pixels: u64,
+    /// The thesis's time for this figure, from the scenes folder's README table.
+    pub thesis_time: Option<String>,
     pub file_samples: u32,
     pub reference: reference::Reference,
     /// No sample changes a pixel (no effect draws random numbers).
@@ -322,6 +326,7 @@ fn bench_scene(
     progress: &dyn Fn(String),
 ) -> Result<SceneResult, Failure> {
     let desc = crate::commands::overrides::load(path, &o.set, o.size.as_deref(), None)?;
+    let own = turboray::format::load(path)?;
     let name = path
         .file_name()
         .unwrap_or_default()
@@ -354,9 +359,11 @@ fn bench_scene(
     progress("speed".into());
     let speed = speed_rows(renderer, &desc, o.threads)?;
     Ok(SceneResult {
+        thesis_time: report::thesis_time(path),
         name,
         width: desc.render.width,
         height: desc.render.height,
+        file_pixels: own.render.width as u64 * own.render.height as u64,
         file_samples: t.file_samples,
         reference,
         deterministic,

@@ -20,7 +20,7 @@ fn register_font() {
     });
 }
 
-const COLOURS: [RGBColor; 10] = [
+const COLOURS: [RGBColor; 12] = [
     RGBColor(0, 0, 0),
     RGBColor(31, 119, 180),
     RGBColor(255, 127, 14),
@@ -31,6 +31,8 @@ const COLOURS: [RGBColor; 10] = [
     RGBColor(227, 119, 194),
     RGBColor(127, 127, 127),
     RGBColor(23, 190, 207),
+    RGBColor(188, 189, 34),
+    RGBColor(0, 0, 128),
 ];
 
 /// The bounds of the positive values, widened by a margin on the log scale.
@@ -49,20 +51,6 @@ fn log_range(values: impl Iterator<Item = f64>) -> std::ops::Range<f64> {
         (lo, hi)
     };
     lo / 1.3..hi * 1.3
-}
-
-/// A tick label with two significant digits, without float noise.
-fn tick(v: f64) -> String {
-    if !(v > 0.0) {
-        return "0".into();
-    }
-    let digits = (1 - v.log10().floor() as i32).max(0) as usize;
-    let s = format!("{v:.digits$}");
-    if digits > 0 {
-        s.trim_end_matches('0').trim_end_matches('.').to_string()
-    } else {
-        s
-    }
 }
 
 /// Writes the plot of `curves` for `title` to `path`.
@@ -85,8 +73,8 @@ pub fn error_vs_time(path: &Path, title: &str, curves: &[Curve]) -> Result<(), S
         .configure_mesh()
         .x_labels(10)
         .y_labels(10)
-        .x_label_formatter(&|v| tick(*v))
-        .y_label_formatter(&|v| tick(*v))
+        .x_label_formatter(&|v| crate::figures::two_digits(*v))
+        .y_label_formatter(&|v| crate::figures::two_digits(*v))
         .light_line_style(RGBColor(238, 238, 238))
         .x_desc("render time, s")
         .y_desc("relative RMSE")

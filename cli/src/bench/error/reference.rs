@@ -1,10 +1,11 @@
 //! The reference a scene's errors are measured against: the scene without heuristics (no
-//! shadow prediction, no motion mask), Sobol samples, many passes with fresh samples. It is
+//! shadow prediction, no motion mask), by 5D Sobol samples, many passes with fresh samples. It is
 //! cached on disk as two partial films (its even and its odd passes, so its own noise is
 //! known), keyed by the content of the scene and the files it reads, the settings that
 //! decide its pixels, and the library's source hash; a later run with a larger budget adds
 //! passes to it.
 
+use super::variants::{self, SceneTraits, Variant};
 use crate::commands::shard;
 use crate::Failure;
 use std::path::{Path, PathBuf};
@@ -32,15 +33,26 @@ pub struct Reference {
     pub key: String,
 }
 
-/// The scene as the reference renders it.
+/// Camera samples per pixel of one reference pass.
+const PASS_SAMPLES: std::ops::RangeInclusive<u32> = 16..=256;
+
+/// The scene as the reference renders it: the most efficient unbiased configuration the
+/// sweep has (5D Sobol, one shadow ray a light, no heuristics), which integrates the same
+/// image as every unbiased variant; the file's count of camera samples a pass, within
+/// 16..=256.
 pub fn reference_desc(desc: &SceneDesc) -> SceneDesc {
-    let mut d = desc.clone();
-    d.render.sampler = SamplerKind::Sobol;
-    d.render.soft_shadows = None;
-    if let Some(m) = &mut d.render.motion_blur {
-        m.fast = false;
-    }
-    d
+    let v = Variant {
+        name: "reference".into(),
+        five_d: true,
+        sampler: SamplerKind::Sobol,
+        prediction: None,
+        mask: false,
+        one_light_ray: true,
+    };
+    let n = SceneTraits::of(desc)
+        .file_samples
+        .clamp(*PASS_SAMPLES.start(), *PASS_SAMPLES.end());
+    variants::configure(desc, &v, n).0
 }
 
 fn fnv(h: u64, bytes: &[u8]) -> u64 {
@@ -160,6 +172,10 @@ pub fn obtain(
             meta.passes += 1;
             meta.seconds += out.render_s;
             on_pass(meta.passes, meta.seconds);
+            // Two equal passes: nothing in the scene draws a random number.
+            if meta.passes == 2 && even.as_ref().map(|f| &f.sums) == odd.as_ref().map(|f| &f.sums) {
+                break;
+            }
         }
         std::fs::create_dir_all(cache)
             .map_err(|e| Failure::failed(format!("{}: {e}", cache.display())))?;

@@ -12,11 +12,41 @@ pub fn plot_name(scene: &str) -> String {
     format!("{stem}-error-vs-time.png")
 }
 
-/// On a curve of (time, error) points, log–log linear between neighbours, the `y` at `x`
-/// (with `by_time`) or the time at error `x` (without); beyond the ends, the end segment's
-/// slope if it falls, else the Monte Carlo rate (error ∝ time^−½). The flag says whether
-/// the value was extrapolated.
-pub fn interpolate(points: &[Point], x: f64, by_time: bool) -> Option<(f64, bool)> {
+/// How a value read off a curve was found.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Mark {
+    Interpolated,
+    Extrapolated,
+    /// An upper bound: the curve's first point was already past the error asked.
+    AtMost,
+    AtLeast,
+}
+
+impl Mark {
+    pub fn prefix(self) -> &'static str {
+        match self {
+            Mark::Interpolated => "",
+            Mark::Extrapolated => "~",
+            Mark::AtMost => "≤",
+            Mark::AtLeast => "≥",
+        }
+    }
+
+    /// The mark of 1 / value.
+    fn inverse(self) -> Mark {
+        match self {
+            Mark::AtMost => Mark::AtLeast,
+            Mark::AtLeast => Mark::AtMost,
+            m => m,
+        }
+    }
+}
+
+/// On a curve of (time, error) points, log–log linear between neighbours, the error at
+/// time `x` (with `by_time`) or the time to error `x` (without). Beyond the ends, the end
+/// segment's slope if it falls, else the Monte Carlo rate (error ∝ time^−½); but the time
+/// to an error above every error of the curve is bounded by its first point's.
+pub fn interpolate(points: &[Point], x: f64, by_time: bool) -> Option<(f64, Mark)> {
     let mut pts: Vec<(f64, f64)> = points
         .iter()
         .filter(|p| p.seconds > 0.0 && p.cmp.relative_rmse > 0.0)
@@ -52,10 +82,13 @@ pub fn interpolate(points: &[Point], x: f64, by_time: bool) -> Option<(f64, bool
             } else {
                 0.0
             };
-            return Some(((w[0].1 + f * (w[1].1 - w[0].1)).exp(), false));
+            return Some(((w[0].1 + f * (w[1].1 - w[0].1)).exp(), Mark::Interpolated));
         }
     }
     let n = pairs.len();
+    if !by_time && lx > pairs[n - 1].0 {
+        return Some((pairs[n - 1].1.exp(), Mark::AtMost));
+    }
     let (a, b) = if lx < pairs[0].0 {
         (pairs[0], if n > 1 { pairs[1] } else { pairs[0] })
     } else {
@@ -72,7 +105,7 @@ pub fn interpolate(points: &[Point], x: f64, by_time: bool) -> Option<(f64, bool
         -2.0
     };
     let anchor = if lx < pairs[0].0 { a } else { b };
-    Some(((anchor.1 + s * (lx - anchor.0)).exp(), true))
+    Some(((anchor.1 + s * (lx - anchor.0)).exp(), Mark::Extrapolated))
 }
 
 fn thesis(r: &SceneResult) -> Option<&Curve> {
@@ -89,28 +122,24 @@ fn thesis_at_file(r: &SceneResult) -> Option<&Point> {
 }
 
 /// A curve's speed-up against the thesis's at the thesis's own error at the file's samples.
-fn speedup_at_file_error(r: &SceneResult, c: &Curve) -> Option<(f64, bool)> {
+fn speedup_at_file_error(r: &SceneResult, c: &Curve) -> Option<(f64, Mark)> {
     let p = thesis_at_file(r)?;
-    let (t, ex) = interpolate(&c.points, p.cmp.relative_rmse, false)?;
-    Some((p.seconds / t, ex))
+    let (t, m) = interpolate(&c.points, p.cmp.relative_rmse, false)?;
+    Some((p.seconds / t, m.inverse()))
 }
 
 /// A point's speed-up against the thesis's curve at its own error.
-fn speedup(r: &SceneResult, p: &Point) -> Option<(f64, bool)> {
-    let (t, ex) = interpolate(&thesis(r)?.points, p.cmp.relative_rmse, false)?;
-    Some((t / p.seconds, ex))
+fn speedup(r: &SceneResult, p: &Point) -> Option<(f64, Mark)> {
+    let (t, m) = interpolate(&thesis(r)?.points, p.cmp.relative_rmse, false)?;
+    Some((t / p.seconds, m))
 }
 
-fn fmt_speedup(s: Option<(f64, bool)>) -> String {
-    match s {
-        Some((v, false)) => format!("{v:.2}×"),
-        Some((v, true)) => format!("~{v:.2}×"),
-        None => "—".into(),
-    }
+fn fmt_speedup(s: Option<(f64, Mark)>) -> String {
+    s.map_or("—".into(), |(v, m)| format!("{}{v:.2}×", m.prefix()))
 }
 
 /// The best unbiased variant by speed-up at the thesis's error at the file's samples.
-fn best(r: &SceneResult) -> Option<(&Curve, f64, bool)> {
+fn best(r: &SceneResult) -> Option<(&Curve, f64, Mark)> {
     r.curves
         .iter()
         .filter(|c| !c.variant.biased())
@@ -134,7 +163,7 @@ pub fn scene_summary(r: &SceneResult) -> String {
             "{}: best {} at {}{s:.2}× the thesis's method; estimate / measured {est}\n",
             r.name,
             c.variant.name,
-            if ex { "~" } else { "" }
+            ex.prefix()
         ),
         None => format!("{}: estimate / measured {est}\n", r.name),
     }
@@ -205,6 +234,66 @@ pub fn summary_table(results: &[SceneResult]) -> String {
     s
 }
 
+/// The thesis's time for a scene: the last column of its row in the table of the
+/// `README.md` beside it (rows name their scenes in backticks), if there is one.
+pub fn thesis_time(scene: &Path) -> Option<String> {
+    let name = scene.file_name()?.to_string_lossy().into_owned();
+    let text = std::fs::read_to_string(scene.with_file_name("README.md")).ok()?;
+    text.lines()
+        .filter(|l| l.starts_with("| `"))
+        .find(|l| {
+            l.split('|')
+                .nth(1)
+                .is_some_and(|c| c.contains(&format!("`{name}`")))
+        })
+        .and_then(|l| l.trim_end_matches('|').rsplit('|').next())
+        .map(|t| t.trim().to_string())
+        .filter(|t| !t.is_empty() && t != "—")
+}
+
+/// Equal error on the full frame: per scene, the thesis's time, the thesis's method here
+/// at its settings, and the best variant's time to the same error and to the error of the
+/// file as written, scaled from the bench's size to the file's by pixels (time per pixel
+/// and error per pixel do not depend on the frame's size); and the best time to 1 %.
+pub fn equal_error_table(results: &[SceneResult]) -> String {
+    let mut s = String::from(
+        "| scene | thesis (2009) | thesis's method here, its settings | best unbiased variant | its time to that error | file as written: rel. RMSE, time | best to that error | best to 1 % rel. RMSE (bench size) |\n|---|---:|---:|---|---:|---:|---:|---:|\n",
+    );
+    for r in results.iter().filter(|r| !r.deterministic) {
+        let scale = r.file_pixels as f64 / (r.width as u64 * r.height as u64).max(1) as f64;
+        let (Some(th), Some((c, _, _))) = (thesis_at_file(r), best(r)) else {
+            continue;
+        };
+        let secs = |t: f64, m: Mark| format!("{}{:.2} s", m.prefix(), t * scale);
+        let at =
+            |e: f64| interpolate(&c.points, e, false).map_or("—".into(), |(t, ex)| secs(t, ex));
+        let written = r.as_written.as_ref().map_or(("—".into(), "—".into()), |p| {
+            (
+                format!(
+                    "{:.4}, {}",
+                    p.cmp.relative_rmse,
+                    secs(p.seconds, Mark::Interpolated)
+                ),
+                at(p.cmp.relative_rmse),
+            )
+        });
+        let one = interpolate(&c.points, 0.01, false)
+            .map_or("—".into(), |(t, m)| format!("{}{t:.2} s", m.prefix()));
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} | {} | {} | {one} |",
+            r.name,
+            r.thesis_time.as_deref().unwrap_or("—"),
+            secs(th.seconds, Mark::Interpolated),
+            c.variant.name,
+            at(th.cmp.relative_rmse),
+            written.0,
+            written.1
+        );
+    }
+    s
+}
+
 fn scene_section(r: &SceneResult) -> String {
     let mut s = format!("## {} ({}×{})\n\n", r.name, r.width, r.height);
     let rf = &r.reference;
@@ -264,9 +353,7 @@ fn scene_section(r: &SceneResult) -> String {
                 if let (Some(b), Some(p)) = (c.bias, c.points.last()) {
                     let th = thesis(r)
                         .and_then(|t| interpolate(&t.points, p.seconds, true))
-                        .map_or("—".into(), |(e, x)| {
-                            format!("{}{e:.5}", if x { "~" } else { "" })
-                        });
+                        .map_or("—".into(), |(e, x)| format!("{}{e:.5}", x.prefix()));
                     let _ = writeln!(
                         s,
                         "| {} | {} | {:.5} | {:.5} | {th} |",
@@ -300,16 +387,16 @@ fn scene_section(r: &SceneResult) -> String {
 
 fn csv(results: &[SceneResult]) -> String {
     let mut s = String::from(
-        "scene,width,height,variant,samples,seconds,primary,shadow,probe,reflected,refracted,mask,reached_geometry,mrays_per_s,rmse,relative_rmse,psnr,speedup_at_equal_error,extrapolated\n",
+        "scene,width,height,variant,samples,seconds,primary,shadow,probe,reflected,refracted,mask,reached_geometry,mrays_per_s,rmse,relative_rmse,psnr,speedup_at_equal_error,speedup_mark\n",
     );
     for r in results {
         for c in &r.curves {
             for p in &c.points {
                 let k = &p.counters;
-                let (sp, ex) = speedup(r, p).map_or((f64::NAN, false), |v| v);
+                let (sp, m) = speedup(r, p).map_or((f64::NAN, ""), |(v, m)| (v, m.prefix()));
                 let _ = writeln!(
                     s,
-                    "{},{},{},\"{}\",{},{:.6},{},{},{},{},{},{},{},{:.3},{:.8},{:.8},{:.4},{:.4},{}",
+                    "{},{},{},\"{}\",{},{:.6},{},{},{},{},{},{},{},{:.3},{:.8},{:.8},{:.4},{:.4},\"{}\"",
                     r.name,
                     r.width,
                     r.height,
@@ -328,7 +415,7 @@ fn csv(results: &[SceneResult]) -> String {
                     p.cmp.relative_rmse,
                     p.cmp.psnr,
                     sp,
-                    ex
+                    m
                 );
             }
         }
@@ -351,7 +438,9 @@ fn command_line(o: &Options, threads: usize) -> String {
     c
 }
 
-const METHOD: &str = "Errors are relative RMSE against each scene's reference (RMSE over all pixels and channels of the linear image, over the reference's mean), with the reference's own noise taken out; PSNR has a peak of 1. Time is render time (scene build apart). Speed-up at equal error: the thesis's method's time to the same error (random samples, nested loops, no heuristics; interpolated on its log–log curve, `~` where extrapolated) over the variant's time. spp: camera samples per pixel (nested loops without lens or shutter take passes).";
+const METHOD: &str = "Errors are relative RMSE against each scene's reference (RMSE over all pixels and channels of the linear image, over the reference's mean), with the reference's own noise taken out; PSNR has a peak of 1. Time is render time (scene build apart). Speed-up at equal error: the thesis's method's time to the same error (random samples, nested loops, no heuristics; interpolated on its log–log curve, `~` where extrapolated, `≤`/`≥` where the variant's fewest samples already beat the error, which bounds its time) over the variant's time. spp: camera samples per pixel (nested loops without lens or shutter take passes).";
+
+const EQUAL: &str = "Times on the file's own frame size, scaled from the bench's by the count of pixels (`~` where a curve was extrapolated); the thesis's times are from its AthlonXP 2600 of 2009.";
 
 pub fn write(
     out: &Path,
@@ -360,9 +449,10 @@ pub fn write(
     o: &Options,
 ) -> Result<(), Failure> {
     let mut s = format!(
-        "# Speed against error\n\nMade by `turboray bench error` ({}).\n\n{METHOD}\n\n{}\n",
+        "# Speed against error\n\nMade by `turboray bench error` ({}).\n\n{METHOD}\n\n{}\n## Equal error on the full frame\n\n{EQUAL}\n\n{}\n",
         command_line(o, threads),
-        summary_table(results)
+        summary_table(results),
+        equal_error_table(results)
     );
     for r in results {
         s += &scene_section(r);
@@ -410,6 +500,11 @@ pub fn readme_section(out: &Path, results: &[SceneResult], o: &Options, threads:
         out.join("REPORT.md").display(),
         out.join("REPORT.md").display(),
         summary_table(results)
+    );
+    let _ = write!(
+        s,
+        "Equal error on the full frame. {EQUAL}\n\n{}\n",
+        equal_error_table(results)
     );
     let para = |s: &mut String, title: &str, v: Vec<f64>, buys: &str, costs: &str| {
         if let Some(r) = range(&v, "×") {
@@ -560,16 +655,19 @@ mod tests {
     fn equal_error_times_come_from_the_log_log_curve() {
         // error = 0.1 / sqrt(t): at 1 s 0.1, at 4 s 0.05, at 16 s 0.025.
         let c = [point(1.0, 0.1), point(4.0, 0.05), point(16.0, 0.025)];
-        let (t, ex) = interpolate(&c, 0.05 / 2f64.sqrt(), false).unwrap();
-        assert!((t - 8.0).abs() < 1e-9 && !ex, "{t}");
-        let (e, ex) = interpolate(&c, 2.0, true).unwrap();
-        assert!((e - 0.1 / 2f64.sqrt()).abs() < 1e-9 && !ex);
+        let (t, m) = interpolate(&c, 0.05 / 2f64.sqrt(), false).unwrap();
+        assert!((t - 8.0).abs() < 1e-9 && m == Mark::Interpolated, "{t}");
+        let (e, m) = interpolate(&c, 2.0, true).unwrap();
+        assert!((e - 0.1 / 2f64.sqrt()).abs() < 1e-9 && m == Mark::Interpolated);
         // Beyond the end, the end segment's slope: 0.0125 at 64 s.
-        let (t, ex) = interpolate(&c, 0.0125, false).unwrap();
-        assert!((t - 64.0).abs() < 1e-6 && ex, "{t}");
+        let (t, m) = interpolate(&c, 0.0125, false).unwrap();
+        assert!((t - 64.0).abs() < 1e-6 && m == Mark::Extrapolated, "{t}");
+        // An error the first point already beats: at most its time.
+        assert_eq!(interpolate(&c, 0.2, false), Some((1.0, Mark::AtMost)));
         // A rising segment (noise) falls back to the Monte Carlo rate.
         let flat = [point(1.0, 0.1), point(2.0, 0.11)];
         let (t, _) = interpolate(&flat, 0.025, false).unwrap();
+        assert_eq!(Mark::AtMost.inverse(), Mark::AtLeast);
         assert!((t - (0.1f64 / 0.025).powi(2)).abs() < 1e-6, "{t}");
     }
 }

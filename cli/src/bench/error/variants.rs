@@ -47,7 +47,6 @@ pub struct SceneTraits {
     pub area_lights: bool,
     /// Camera samples per pixel as the file asks (5D count, or grid × lens × time).
     pub file_samples: u32,
-    pub file_five_d: bool,
 }
 
 impl SceneTraits {
@@ -66,20 +65,19 @@ impl SceneTraits {
             } else {
                 grid * lens.unwrap_or(1) * time.unwrap_or(1)
             },
-            file_five_d: r.raytrace5d,
         }
     }
 
-    /// 5D spreads the pixel, lens and shutter over one set of samples; it integrates the
-    /// same image as the nested loops only where the nested loops antialias (a 5D file
-    /// counts as such).
+    /// 5D spreads the pixel (with antialiasing), lens and shutter over one set of samples,
+    /// integrating the same image as the nested loops; without any of the three it would
+    /// only repeat one camera ray.
     pub fn five_d_applies(&self) -> bool {
-        self.file_five_d || self.aa
+        self.aa || self.lens.is_some() || self.time.is_some()
     }
 
     /// The fewest camera samples per pixel the nested loops can cast.
     pub fn nested_minimum(&self) -> u32 {
-        if self.aa || self.file_five_d {
+        if self.aa {
             16
         } else {
             1
@@ -164,9 +162,6 @@ pub fn configure(desc: &SceneDesc, v: &Variant, samples: u32) -> (SceneDesc, u32
         r.samples = samples.max(1);
     } else {
         r.raytrace5d = false;
-        if t.file_five_d {
-            r.aa = true;
-        }
         let grid = if r.aa { 16 } else { 1 };
         let per_grid = (samples / grid).max(1);
         match (&mut r.depth_of_field, &mut r.motion_blur) {
