@@ -304,6 +304,9 @@ fn shown(t0: Instant) -> App {
     let mut stats = PreviewStats {
         spp: 16.0,
         error: 0.0123,
+        relative_error: Some(0.0123),
+        curve: vec![(0.05, 0.05), (0.2, 0.025), (0.5, 0.0123)],
+        calibration: Some((0.1, 0.02)),
         render_s: 0.5,
         build_s: 0.002,
         pixels: 1564,
@@ -515,4 +518,169 @@ fn the_preview_keeps_its_pool_and_geometry_across_passes_and_toggles() {
     assert_eq!(last.builds.scenes, 4);
     drop(requests);
     worker.join().unwrap();
+}
+
+#[test]
+fn screen_convergence_chart_at_120x40() {
+    let app = shown(Instant::now());
+    insta::assert_debug_snapshot!(draw(&app, 120, 40).backend());
+}
+
+#[test]
+fn the_forecast_scales_the_calibration_by_error_squared_and_pixels() {
+    let app = shown(Instant::now());
+    let d = app.desc().unwrap();
+    let pixels = (d.render.width * d.render.height) as f64;
+    // Two passes of the file's settings took 0.1 s for 2 % on 1564 pixels: 1 % needs
+    // (2 / 1)² × 2 = 8 passes of 0.05 s each, scaled to the file's pixels.
+    let per_pass = 0.05 * pixels / 1564.0;
+    assert!((app.forecast_seconds().unwrap() - 8.0 * per_pass).abs() < 1e-9 * per_pass);
+    let jobs = shown(Instant::now()).with_target_error(Some(0.002));
+    assert_eq!(jobs.forecast_target(), 0.002);
+    assert!((jobs.forecast_seconds().unwrap() - 200.0 * per_pass).abs() < 1e-9 * per_pass);
+    // A target the calibration already meets still takes a job's minimum passes.
+    let easy = shown(Instant::now()).with_target_error(Some(0.5));
+    let min = turboray_cli::studio::worker::JOB_MIN_PASSES as f64;
+    assert!((easy.forecast_seconds().unwrap() - min * per_pass).abs() < 1e-9 * per_pass);
+    // No calibration yet: no forecast.
+    let (bare, _) = loaded(Instant::now());
+    assert_eq!(bare.forecast_seconds(), None);
+}
+
+/// The preview's error is the two-half estimate of `render --target-error`, and its curve
+/// grows with every frame; a job with a target error renders what `render_to_error` does.
+#[test]
+fn the_preview_estimates_like_render_and_a_job_renders_to_its_target() {
+    use std::sync::atomic::{AtomicBool, AtomicU64};
+    use turboray::render::progressive::{render_to_error, ErrorTarget};
+    use turboray::render::Renderer;
+    use turboray_cli::studio::worker::{self, JobRequest, PreviewRequest};
+    let mut desc = parse(&scene_text());
+    desc.render.width = 48;
+    desc.render.height = 36;
+    let desc = Arc::new(desc);
+    let (requests, inbox) = std::sync::mpsc::channel();
+    let (events, reports) = std::sync::mpsc::channel();
+    let current = Arc::new(AtomicU64::new(1));
+    let busy = Arc::new(AtomicBool::new(false));
+    let w = std::thread::spawn({
+        let (current, busy, events) = (current.clone(), busy.clone(), events.clone());
+        move || worker::preview_loop(inbox, current, busy, 2, events)
+    });
+    requests
+        .send(PreviewRequest {
+            generation: 1,
+            desc: Arc::clone(&desc),
+            toggles: Toggles::default(),
+            width: 24,
+            height: 18,
+        })
+        .unwrap();
+    let mut last: Option<Box<PreviewStats>> = None;
+    while last.as_ref().is_none_or(|s| s.passes < 8) {
+        if let Event::Preview { stats, .. } = reports.recv_timeout(Duration::from_secs(60)).unwrap()
+        {
+            if stats.passes < 2 {
+                assert_eq!(stats.relative_error, None);
+            }
+            if let Some(prev) = &last {
+                assert!(stats.curve.len() >= prev.curve.len());
+            }
+            last = Some(stats);
+        }
+    }
+    let stats = last.unwrap();
+    // Once converged, two passes of the file's own settings calibrate the forecast.
+    let calibration = loop {
+        if let Event::Preview { stats, .. } =
+            reports.recv_timeout(Duration::from_secs(120)).unwrap()
+        {
+            if let Some(c) = stats.calibration {
+                break c;
+            }
+        }
+    };
+    let mut full = (*desc).clone();
+    full.render.width = 24;
+    full.render.height = 18;
+    let (fd, fo) = Toggles::default().apply(&full);
+    let mut cr = Renderer::new(2).unwrap();
+    cr.set_scene(&fd, &fo);
+    let two = render_to_error(
+        &cr,
+        &ErrorTarget {
+            target: 0.0,
+            min_passes: 2,
+            max_passes: 2,
+            adaptive: false,
+        },
+    )
+    .unwrap();
+    assert_eq!(Some(calibration.1), two.error_by_pass.last().copied());
+    // The same passes rendered here give the same estimate.
+    let (d, o) = worker::preview_desc(&desc, &Toggles::default(), 24, 18);
+    let mut r = Renderer::new(2).unwrap();
+    r.set_scene(&d, &o);
+    let p = render_to_error(
+        &r,
+        &ErrorTarget {
+            target: 0.0,
+            min_passes: stats.passes,
+            max_passes: stats.passes,
+            adaptive: false,
+        },
+    )
+    .unwrap();
+    assert_eq!(stats.relative_error, p.error_by_pass.last().copied());
+    assert_eq!(stats.curve.last().map(|c| c.1), stats.relative_error);
+    drop(requests);
+    w.join().unwrap();
+    // A job to 5 %: the image of render_to_error at that target.
+    let out = std::env::temp_dir().join(format!("turboray-job-target-{}.png", std::process::id()));
+    let (jobs, jinbox) = std::sync::mpsc::channel();
+    let jw = std::thread::spawn(move || worker::job_loop(jinbox, busy, events));
+    jobs.send(JobRequest {
+        id: 7,
+        desc: Arc::clone(&desc),
+        toggles: Toggles::default(),
+        output: out.clone(),
+        cancel: Arc::new(AtomicBool::new(false)),
+        target_error: Some(0.05),
+    })
+    .unwrap();
+    let mut fractions = Vec::new();
+    loop {
+        match reports.recv_timeout(Duration::from_secs(120)).unwrap() {
+            Event::Job {
+                state: JobState::Running { done, .. },
+                ..
+            } => fractions.push(done),
+            Event::Job {
+                state: JobState::Done { .. },
+                ..
+            } => break,
+            Event::Job { state, .. } => panic!("{state:?}"),
+            _ => {}
+        }
+    }
+    drop(jobs);
+    jw.join().unwrap();
+    assert!(
+        fractions.len() >= worker::JOB_MIN_PASSES as usize,
+        "{fractions:?}"
+    );
+    // The last pass met the target: its progress is whole.
+    assert_eq!(fractions.last(), Some(&1.0), "{fractions:?}");
+    let (d, o) = Toggles::default().apply(&desc);
+    r.set_scene(&d, &o);
+    let t = ErrorTarget {
+        target: 0.05,
+        min_passes: worker::JOB_MIN_PASSES,
+        max_passes: worker::JOB_MAX_PASSES,
+        adaptive: false,
+    };
+    let direct = render_to_error(&r, &t).unwrap();
+    let png = image::open(&out).unwrap().to_rgb8();
+    assert_eq!(png.as_raw(), &direct.film.to_rgb8());
+    let _ = std::fs::remove_file(&out);
 }

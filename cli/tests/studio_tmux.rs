@@ -124,7 +124,7 @@ fn studio_in_tmux() {
     }
     // Let refinement finish before the image is compared below.
     s.wait("the blue preview to converge", 20, |t| {
-        t.contains("error 0.0000")
+        t.contains("error 0.00 %")
     });
     // And the screen to settle (a capture can fall between a frame's writes).
     let t = Instant::now();

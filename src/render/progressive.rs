@@ -33,6 +33,7 @@ pub struct Progress {
     pub passes: u32,
     pub counters: Counters,
     pub render_s: f64,
+    pub cancelled: bool,
 }
 
 /// Per pixel, the variance of its mean colour (over channels) from the two halves, or
@@ -85,6 +86,18 @@ pub fn relative_error(total: &Film, even: &Film) -> f64 {
 
 /// Renders passes of the renderer's scene until the target is met (or `max_passes`).
 pub fn render_to_error(r: &Renderer, t: &ErrorTarget) -> Result<Progress, String> {
+    render_to_error_with(r, t, None, &|_, _| {})
+}
+
+/// [`render_to_error`], stopped between tiles when `cancel` says so (the progress so far
+/// is returned, `cancelled` set), and `after_pass` told of each pass (passes done, the
+/// estimate from the second pass on).
+pub fn render_to_error_with(
+    r: &Renderer,
+    t: &ErrorTarget,
+    cancel: Option<&(dyn Fn() -> bool + Sync)>,
+    after_pass: &dyn Fn(u32, Option<f64>),
+) -> Result<Progress, String> {
     let mut total: Option<Film> = None;
     let mut even: Option<Film> = None;
     let mut active: Option<Vec<bool>> = None;
@@ -94,14 +107,20 @@ pub fn render_to_error(r: &Renderer, t: &ErrorTarget) -> Result<Progress, String
         passes: 0,
         counters: Counters::default(),
         render_s: 0.0,
+        cancelled: false,
     };
     for pass in 0..t.max_passes.max(1) {
         let job = RenderJob {
             pass,
             pixels: active.as_deref(),
+            cancel,
             ..RenderJob::default()
         };
         let o = r.render(&job)?;
+        if o.cancelled {
+            out.cancelled = true;
+            break;
+        }
         out.counters += o.counters;
         out.render_s += o.render_s;
         out.passes = pass + 1;
@@ -112,10 +131,12 @@ pub fn render_to_error(r: &Renderer, t: &ErrorTarget) -> Result<Progress, String
             ev.merge(&o.film);
         }
         if pass == 0 {
+            after_pass(1, None);
             continue;
         }
         let err = relative_error(tot, ev);
         out.error_by_pass.push(err);
+        after_pass(out.passes, Some(err));
         if out.passes >= t.min_passes.max(2) && err <= t.target {
             break;
         }

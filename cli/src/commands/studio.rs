@@ -21,6 +21,10 @@ pub struct StudioArgs {
     /// times are also polled every second, for file systems that do not notify).
     #[arg(long)]
     pub no_poll: bool,
+    /// Queued renders add passes until their estimated relative RMSE is at most this
+    /// (default: the file's one pass); the stats pane shows the time expected for it.
+    #[arg(long)]
+    pub target_error: Option<f64>,
 }
 
 pub fn run(a: StudioArgs) -> Result<(), Failure> {
@@ -34,12 +38,18 @@ pub fn run(a: StudioArgs) -> Result<(), Failure> {
             )))
         }
     };
+    if let Some(e) = a.target_error {
+        if !(e.is_finite() && e > 0.0) {
+            return Err(Failure::bad_input("--target-error must be a number > 0"));
+        }
+    }
     crate::studio::run(StudioOptions {
         scene: a.scene,
         out_dir: a.out_dir,
         color,
         threads: a.threads,
         poll: !a.no_poll,
+        target_error: a.target_error,
     })
     .map_err(|e| match e {
         StudioError::NoScene(m) => Failure::bad_input(m),

@@ -144,6 +144,7 @@ impl Shell {
                         toggles: Default::default(),
                         output: output.clone(),
                         cancel,
+                        target_error: None,
                     });
                 }
                 queue.push_back(Event::JobNamed { id, output, scene });

@@ -25,7 +25,16 @@ pub enum KeyInput {
 pub struct PreviewStats {
     pub counters: Counters,
     pub spp: f64,
+    /// Standard error of a pixel's mean luminance, RMS over pixels (refinement stops on it).
     pub error: f64,
+    /// The estimated relative RMSE of the image (from its even and odd passes; from the
+    /// second pass on).
+    pub relative_error: Option<f64>,
+    /// (render seconds, relative error) after each frame, for the convergence chart.
+    pub curve: Vec<(f64, f64)>,
+    /// (render seconds, relative error) of two passes of the file's own settings at the
+    /// preview's size, once the preview has converged: what the forecast scales.
+    pub calibration: Option<(f64, f64)>,
     pub render_s: f64,
     pub build_s: f64,
     pub accel: AccelStats,

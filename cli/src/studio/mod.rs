@@ -54,6 +54,8 @@ pub struct StudioOptions {
     pub threads: usize,
     /// Poll sizes and modification times as well as listening to notifications.
     pub poll: bool,
+    /// Queued renders add passes until their estimated relative RMSE is this.
+    pub target_error: Option<f64>,
 }
 
 /// How often the clock ticks (timers are checked on ticks).
@@ -146,6 +148,7 @@ struct Shell {
     /// Every output a job was given (a later job must not take one whose file is not
     /// written yet).
     outputs: Vec<PathBuf>,
+    target_error: Option<f64>,
 }
 
 impl Shell {
@@ -197,6 +200,7 @@ impl Shell {
                         toggles,
                         output: output.clone(),
                         cancel,
+                        target_error: self.target_error,
                     });
                 }
                 queue.push_back(Event::JobNamed { id, output });
@@ -241,7 +245,8 @@ pub fn run(opts: StudioOptions) -> Result<(), StudioError> {
             notifications,
             poll,
         },
-    );
+    )
+    .with_target_error(opts.target_error);
     let mut shell = Shell {
         out_dir: opts
             .out_dir
@@ -256,6 +261,7 @@ pub fn run(opts: StudioOptions) -> Result<(), StudioError> {
         watcher,
         workers: Workers::start(opts.threads, &tx)?,
         outputs: Vec::new(),
+        target_error: opts.target_error,
     };
     let mut term = Terminal::start(tx.clone(), terminal_event)
         .map_err(|e| StudioError::Failed(format!("cannot set up the terminal: {e}")))?;

@@ -10,6 +10,7 @@ use std::sync::mpsc::{Receiver, Sender};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 use turboray::film::Film;
+use turboray::render::progressive::{self, ErrorTarget};
 use turboray::render::{Counters, RenderJob, RenderOptions, Renderer};
 use turboray::scene::SceneDesc;
 
@@ -82,11 +83,17 @@ pub fn preview_loop(
         renderer.set_scene(&desc, &options);
         let build_s = build_start.elapsed().as_secs_f64();
         let mut film: Option<Film> = None;
+        // The even passes apart: with the whole, they give the estimate of the relative
+        // RMSE `render --target-error` uses.
+        let mut even: Option<Film> = None;
+        let mut curve: Vec<(f64, f64)> = Vec::new();
         let mut counters = Counters::default();
         let mut render_s = 0.0;
         let mut dynamic_pixels = 0;
         let mut pass = 0u32;
         let mut batch = 1u32;
+        let mut last_stats: Option<PreviewStats> = None;
+        let mut converged = false;
         'passes: loop {
             if stale() {
                 break;
@@ -123,6 +130,12 @@ pub fn preview_loop(
                 counters += out.counters;
                 render_s += out.render_s;
                 dynamic_pixels = out.dynamic_pixels;
+                if pass.is_multiple_of(2) {
+                    match &mut even {
+                        Some(f) => f.merge(&out.film),
+                        None => even = Some(out.film.clone()),
+                    }
+                }
                 match &mut film {
                     Some(f) => f.merge(&out.film),
                     None => film = Some(out.film),
@@ -134,10 +147,20 @@ pub fn preview_loop(
             };
             let spp = f.mean_spp();
             let stats_error = f.estimated_error();
+            let relative_error = match (&even, pass >= 2) {
+                (Some(e), true) => Some(progressive::relative_error(f, e)),
+                _ => None,
+            };
+            if let Some(e) = relative_error {
+                curve.push((render_s, e));
+            }
             let stats = PreviewStats {
                 counters,
                 spp,
                 error: stats_error,
+                relative_error,
+                curve: curve.clone(),
+                calibration: None,
                 render_s,
                 build_s,
                 accel: scene.world.surfaces.geom.stats(),
@@ -149,19 +172,73 @@ pub fn preview_loop(
             let ev = Event::Preview {
                 generation: gen,
                 image: PreviewImage::from_film(f),
-                stats: Box::new(stats),
+                stats: Box::new(stats.clone()),
             };
             if events.send(ev).is_err() {
                 return;
             }
+            last_stats = Some(stats);
             // Done when the samples stop mattering: the estimated error is below half an
             // 8-bit step (a scene without random effects reaches 0 at once).
             if spp >= PREVIEW_MAX_SPP || (pass >= 4 && stats_error < PREVIEW_TARGET_ERROR) {
+                converged = true;
                 break;
             }
             batch = (batch * 2).min(16);
         }
+        // Then the file's own settings, two passes at the preview's size, measure what a
+        // queued render's samples cost and buy (the capped preview says neither).
+        if let (true, Some(mut stats), Some(f)) = (converged, last_stats, &film) {
+            if let Some(c) = calibrate(&mut renderer, &req, &current) {
+                stats.calibration = Some(c);
+                let ev = Event::Preview {
+                    generation: gen,
+                    image: PreviewImage::from_film(f),
+                    stats: Box::new(stats),
+                };
+                if events.send(ev).is_err() {
+                    return;
+                }
+            }
+        }
     }
+}
+
+/// Passes of a job rendered to a target error: at least (before the estimate is trusted),
+/// at most.
+pub const JOB_MIN_PASSES: u32 = 4;
+pub const JOB_MAX_PASSES: u32 = 256;
+
+/// Two passes of the file's own settings (uncapped) at the preview's size: their render
+/// seconds and estimated relative RMSE, or None when stopped by a newer request.
+fn calibrate(
+    renderer: &mut Renderer,
+    req: &PreviewRequest,
+    current: &AtomicU64,
+) -> Option<(f64, f64)> {
+    let (mut desc, options) = req.toggles.apply(&req.desc);
+    desc.render.width = req.width.max(1);
+    desc.render.height = req.height.max(1);
+    renderer.set_scene(&desc, &options);
+    let cancel = || current.load(Ordering::Relaxed) != req.generation;
+    let mut halves = Vec::new();
+    let mut seconds = 0.0;
+    for pass in 0..2 {
+        let job = RenderJob {
+            pass,
+            cancel: Some(&cancel),
+            ..RenderJob::default()
+        };
+        let out = renderer.render(&job).ok()?;
+        if out.cancelled {
+            return None;
+        }
+        seconds += out.render_s;
+        halves.push(out.film);
+    }
+    let mut total = halves[0].clone();
+    total.merge(&halves[1]);
+    Some((seconds, progressive::relative_error(&total, &halves[0])))
 }
 
 /// The first `STEM-NNN.png` in `dir` that is neither on disk nor in `taken`.
@@ -179,6 +256,8 @@ pub struct JobRequest {
     pub toggles: Toggles,
     pub output: PathBuf,
     pub cancel: Arc<AtomicBool>,
+    /// Render passes until the estimated relative RMSE is this (else the file's one pass).
+    pub target_error: Option<f64>,
 }
 
 /// Runs queued jobs in order until the channel closes, on a renderer kept while the
@@ -231,21 +310,55 @@ fn run_job(job: &JobRequest, renderer: &mut Option<Renderer>, events: &Sender<Ev
         });
     };
     let cancel = || job.cancel.load(Ordering::Relaxed);
-    let rj = RenderJob {
-        pass: 0,
-        progress: Some(&progress),
-        cancel: Some(&cancel),
-        ..RenderJob::default()
+    let film = match job.target_error {
+        None => {
+            let rj = RenderJob {
+                pass: 0,
+                progress: Some(&progress),
+                cancel: Some(&cancel),
+                ..RenderJob::default()
+            };
+            match renderer.render(&rj) {
+                Err(e) => return JobState::Failed(e),
+                Ok(out) if out.cancelled => return JobState::Cancelled,
+                Ok(out) => out.film,
+            }
+        }
+        Some(target) => {
+            let t = ErrorTarget {
+                target,
+                min_passes: JOB_MIN_PASSES,
+                max_passes: JOB_MAX_PASSES,
+                adaptive: false,
+            };
+            // Progress is the estimate's way to the target: error ∝ passes^−½.
+            let after_pass = |passes: u32, error: Option<f64>| {
+                let frac = match error {
+                    Some(e) if e > 0.0 => (target / e).powi(2).min(1.0),
+                    _ => 0.0,
+                }
+                .max(passes as f64 / JOB_MAX_PASSES as f64);
+                let el = start.elapsed().as_secs_f64();
+                let _ = events.send(Event::Job {
+                    id: job.id,
+                    state: JobState::Running {
+                        done: frac,
+                        eta_s: (frac > 0.0).then(|| el * (1.0 - frac) / frac),
+                    },
+                });
+            };
+            match progressive::render_to_error_with(renderer, &t, Some(&cancel), &after_pass) {
+                Err(e) => return JobState::Failed(e),
+                Ok(p) if p.cancelled => return JobState::Cancelled,
+                Ok(p) => p.film,
+            }
+        }
     };
-    match renderer.render(&rj) {
-        Err(e) => JobState::Failed(e),
-        Ok(out) if out.cancelled => JobState::Cancelled,
-        Ok(out) => match turboray::film::output::save(&out.film, &job.output) {
-            Ok(()) => JobState::Done {
-                path: job.output.clone(),
-                seconds: start.elapsed().as_secs_f64(),
-            },
-            Err(e) => JobState::Failed(e),
+    match turboray::film::output::save(&film, &job.output) {
+        Ok(()) => JobState::Done {
+            path: job.output.clone(),
+            seconds: start.elapsed().as_secs_f64(),
         },
+        Err(e) => JobState::Failed(e),
     }
 }

@@ -15,6 +15,8 @@ use turboray::scene::SceneDesc;
 /// A save can leave a half-written file for a moment: a refused read is tried once more
 /// after this.
 pub const RETRY_AFTER: Duration = Duration::from_millis(150);
+/// The stats pane forecasts the time to this relative RMSE when jobs have no target.
+pub const DEFAULT_FORECAST_TARGET: f64 = 0.01;
 /// A resize restarts the preview once the size has settled this long.
 pub const RESIZE_SETTLE: Duration = Duration::from_millis(100);
 
@@ -65,6 +67,8 @@ pub struct App {
     retry_at: Option<Instant>,
     resize_at: Option<Instant>,
     dirty: bool,
+    /// Queued renders' target error, if they render to one.
+    target_error: Option<f64>,
 }
 
 impl App {
@@ -91,7 +95,41 @@ impl App {
             retry_at: None,
             resize_at: None,
             dirty: true,
+            target_error: None,
         }
+    }
+
+    /// Queued renders render to this estimated relative RMSE (the stats pane's forecast
+    /// then aims at it).
+    pub fn with_target_error(mut self, target: Option<f64>) -> App {
+        self.target_error = target;
+        self
+    }
+
+    /// The relative RMSE the forecast aims at: the jobs' target, else 1 %.
+    pub fn forecast_target(&self) -> f64 {
+        self.target_error.unwrap_or(DEFAULT_FORECAST_TARGET)
+    }
+
+    /// The render seconds a queued render is expected to need for the forecast target,
+    /// from two passes of the file's settings at the preview's size: error falls as the
+    /// root of the passes, time per pass grows with the pixels, and a render to a target
+    /// takes at least its minimum passes.
+    pub fn forecast_seconds(&self) -> Option<f64> {
+        let desc = self.desc.as_ref()?;
+        let (t, e) = self.stats.calibration?;
+        if !(e > 0.0 && t > 0.0) || self.stats.pixels == 0 {
+            return None;
+        }
+        let pixels = desc.render.width as f64 * desc.render.height as f64;
+        let per_pass = t / 2.0 * pixels / self.stats.pixels as f64;
+        let passes = 2.0 * (e / self.forecast_target()).powi(2);
+        let min = if self.target_error.is_some() {
+            super::worker::JOB_MIN_PASSES as f64
+        } else {
+            1.0
+        };
+        Some(per_pass * passes.max(min))
     }
 
     pub fn scene_path(&self) -> &std::path::Path {

@@ -7,12 +7,35 @@ use super::super::toggles::Effect;
 use super::App;
 use ratatui::layout::{Constraint, Direction, Layout, Rect};
 use ratatui::style::{Color, Modifier, Style};
+use ratatui::symbols;
 use ratatui::text::{Line, Span};
-use ratatui::widgets::{Block, Borders, Clear, Paragraph, Wrap};
+use ratatui::widgets::{Axis, Block, Borders, Chart, Clear, Dataset, GraphType, Paragraph, Wrap};
 use ratatui::Frame;
 
 /// Width of the stats pane, in cells.
 pub const SIDE_WIDTH: u16 = 32;
+/// Height of the convergence chart, in cells.
+const CHART_ROWS: u16 = 5;
+/// Job rows the chart must leave room for.
+const MIN_JOB_ROWS: u16 = 3;
+
+/// A relative error as a percentage, or a dash before there is an estimate.
+fn percent(e: Option<f64>) -> String {
+    e.map_or("—".into(), |e| format!("{:.2} %", e * 100.0))
+}
+
+/// Seconds as `850 ms`, `12 s`, `4.2 min` or `3.1 h`.
+fn duration(s: f64) -> String {
+    if s < 1.0 {
+        format!("{:.0} ms", s * 1e3)
+    } else if s < 120.0 {
+        format!("{s:.0} s")
+    } else if s < 7200.0 {
+        format!("{:.1} min", s / 60.0)
+    } else {
+        format!("{:.1} h", s / 3600.0)
+    }
+}
 
 impl App {
     /// Draws the whole screen.
@@ -71,14 +94,14 @@ impl App {
             )),
             (Some(e), _) => Line::from(Span::styled(e.clone(), Style::default().fg(Color::Red))),
             (None, _) => Line::from(format!(
-                "{} · {:.0} spp · error {:.4} · {} · ? help",
+                "{} · {:.0} spp · error {} · {} · ? help",
                 if self.watching.notifications {
                     "watching"
                 } else {
                     "polling"
                 },
                 self.stats.spp,
-                self.stats.error,
+                percent(self.stats.relative_error),
                 self.color.name()
             )),
         }
@@ -118,7 +141,11 @@ impl App {
                 c.reflected, c.refracted, c.mask
             )),
             Line::from(format!(" {mrays:.1} Mrays/s · {:.2} s", st.render_s)),
-            Line::from(format!(" {:.0} spp · err {:.4}", st.spp, st.error)),
+            Line::from(format!(
+                " {:.0} spp · err {}",
+                st.spp,
+                percent(st.relative_error)
+            )),
             Line::from(format!(
                 " mask {:.1}% · {} {} · {:.0} ms",
                 pct(st.dynamic_pixels, st.pixels),
@@ -129,10 +156,95 @@ impl App {
         ]
     }
 
+    /// The forecast line: the time a full-size render needs for the target error.
+    fn forecast_line(&self) -> Line<'static> {
+        let target = format!("{:.1} %", self.forecast_target() * 100.0);
+        let who = if self.target_error.is_some() {
+            "jobs to"
+        } else {
+            "full to"
+        };
+        Line::from(match self.forecast_seconds() {
+            Some(s) => format!(" {who} {target}: ≈ {}", duration(s)),
+            None => format!(" {who} {target}: …"),
+        })
+    }
+
+    /// Estimated error against render time of the current preview, log–log.
+    fn draw_chart(&self, f: &mut Frame, area: Rect) {
+        let pts: Vec<(f64, f64)> = self
+            .stats
+            .curve
+            .iter()
+            .filter(|(t, e)| *t > 0.0 && *e > 0.0)
+            .map(|(t, e)| (t.log10(), e.log10()))
+            .collect();
+        let bounds = |v: &mut dyn Iterator<Item = f64>| {
+            let (lo, hi) = v.fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), x| {
+                (l.min(x), h.max(x))
+            });
+            if lo <= hi {
+                [lo - 0.05, hi.max(lo + 0.1) + 0.05]
+            } else {
+                [0.0, 1.0]
+            }
+        };
+        let xb = bounds(&mut pts.iter().map(|p| p.0));
+        let yb = bounds(&mut pts.iter().map(|p| p.1));
+        let label = |v: f64, unit: &str| {
+            Span::raw(format!(
+                "{}{unit}",
+                crate::figures::two_digits(10f64.powf(v))
+            ))
+        };
+        let data = vec![Dataset::default()
+            .marker(symbols::Marker::Braille)
+            .graph_type(GraphType::Line)
+            .style(Style::default().fg(Color::Cyan))
+            .data(&pts)];
+        let chart = Chart::new(data)
+            .x_axis(
+                Axis::default()
+                    .bounds(xb)
+                    .labels([label(xb[0], "s"), label(xb[1], "s")]),
+            )
+            .y_axis(
+                Axis::default()
+                    .bounds(yb)
+                    .labels([label(yb[0], ""), label(yb[1], "")]),
+            );
+        f.render_widget(chart, area);
+    }
+
     fn draw_side(&self, f: &mut Frame, area: Rect) {
         let bold = Style::default().add_modifier(Modifier::BOLD);
-        let mut lines = self.stat_lines();
-        lines.push(Line::from(Span::styled("effects", bold)));
+        let block = Block::default().borders(Borders::ALL).title(" stats ");
+        let inner = block.inner(area);
+        f.render_widget(block, area);
+        let mut top = self.stat_lines();
+        top.push(self.forecast_line());
+        let effects = self.desc.as_ref().map_or(0, |_| Effect::ALL.len()) as u16;
+        // The chart only where the effects and a few jobs still fit under it.
+        let chart_rows =
+            if inner.height >= top.len() as u16 + CHART_ROWS + effects + 2 + MIN_JOB_ROWS {
+                CHART_ROWS
+            } else {
+                0
+            };
+        let parts = Layout::default()
+            .direction(Direction::Vertical)
+            .constraints([
+                Constraint::Length(top.len() as u16),
+                Constraint::Length(chart_rows),
+                Constraint::Min(0),
+            ])
+            .split(inner);
+        f.render_widget(Paragraph::new(top), parts[0]);
+        if chart_rows > 0 {
+            self.draw_chart(f, parts[1]);
+        }
+        let area = parts[2];
+        let mut lines = vec![Line::from(Span::styled("effects", bold))];
         if let Some(d) = &self.desc {
             for e in Effect::ALL {
                 let st = self.toggles.state(d, e);
@@ -153,7 +265,7 @@ impl App {
             bold,
         )));
         // The rows left show a window of the jobs that holds the selected one.
-        let room = (area.height.saturating_sub(2) as usize).saturating_sub(lines.len());
+        let room = (area.height as usize).saturating_sub(lines.len());
         let first = (self.selected + 1).saturating_sub(room.max(1));
         for (i, j) in self.jobs.iter().enumerate().skip(first).take(room) {
             let name = j.output.as_ref().map_or("…".into(), |o| {
@@ -175,8 +287,7 @@ impl App {
             let marker = if i == self.selected { '>' } else { ' ' };
             lines.push(Line::from(format!("{marker}{name} {st}")));
         }
-        let block = Block::default().borders(Borders::ALL).title(" stats ");
-        f.render_widget(Paragraph::new(lines).block(block), area);
+        f.render_widget(Paragraph::new(lines), area);
     }
 
     fn draw_help(&self, f: &mut Frame, area: Rect) {
