@@ -1,6 +1,6 @@
 //! Rendering to an error rather than to a sample count: passes with fresh samples (pass 0
 //! is the plain render) until the estimated relative RMSE reaches a target, optionally
-//! spending later passes only on the pixels whose own estimate is still above it (adaptive
+//! spending later passes only on the pixels whose estimate is still above it (adaptive
 //! sampling, as Cycles' noise threshold).
 //!
 //! The estimate compares two half films, the even and the odd passes (independent by
@@ -21,7 +21,7 @@ pub struct ErrorTarget {
     /// Passes before any pixel may stop, and before the estimate is trusted.
     pub min_passes: u32,
     pub max_passes: u32,
-    /// Stop pixels whose own estimate is below the target.
+    /// Stop pixels whose estimate (over their 3×3 neighbourhood) is below the target.
     pub adaptive: bool,
 }
 
@@ -52,6 +52,30 @@ fn pixel_variance(total: &Film, even: &Film, i: usize) -> Option<f64> {
         d2 += (a - b) * (a - b);
     }
     Some(d2 / 3.0 * na * nb / ((na + nb) * (na + nb)))
+}
+
+/// The pixels whose estimate is above `threshold` (an RMSE): a pixel's estimate is the
+/// mean of the two-half variances over its 3×3 neighbourhood, since one pixel's two halves
+/// are too few to stop on (a lucky start would end a noisy pixel).
+fn noisy_pixels(total: &Film, even: &Film, threshold: f64) -> Vec<bool> {
+    let (w, h) = (total.width as usize, total.height as usize);
+    let var: Vec<Option<f64>> = (0..w * h).map(|i| pixel_variance(total, even, i)).collect();
+    let limit = threshold * threshold;
+    (0..w * h)
+        .map(|i| {
+            let (x, y) = (i % w, i / w);
+            let (mut sum, mut n) = (0.0, 0u32);
+            for yy in y.saturating_sub(1)..(y + 2).min(h) {
+                for xx in x.saturating_sub(1)..(x + 2).min(w) {
+                    if let Some(v) = var[yy * w + xx] {
+                        sum += v;
+                        n += 1;
+                    }
+                }
+            }
+            var[i].is_none() || n == 0 || sum / n as f64 > limit
+        })
+        .collect()
 }
 
 /// Mean over pixels and channels of the image.
@@ -141,11 +165,8 @@ pub fn render_to_error_with(
             break;
         }
         if t.adaptive && out.passes >= t.min_passes.max(2) {
-            // A pixel goes on while its own share of the estimate is above the target.
             let mean = image_mean(tot);
-            let mask: Vec<bool> = (0..tot.pixels.len())
-                .map(|i| pixel_variance(tot, ev, i).is_none_or(|v| v.sqrt() > t.target * mean))
-                .collect();
+            let mask = noisy_pixels(tot, ev, t.target * mean);
             if !mask.iter().any(|&m| m) {
                 break;
             }
@@ -154,4 +175,43 @@ pub fn render_to_error_with(
     }
     out.film = total.unwrap_or_else(|| Film::new(0, 0));
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::film::PixelSums;
+    use glam::Vec3;
+
+    /// A film of one sample a pixel, of value `f(x, y)`.
+    fn film(w: u32, h: u32, f: impl Fn(u32, u32) -> f32) -> Film {
+        let mut out = Film::new(w, h);
+        for y in 0..h {
+            for x in 0..w {
+                let mut s = PixelSums::default();
+                s.add(Vec3::splat(f(x, y)));
+                out.set((y * w + x) as usize, s);
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn a_pixel_stops_on_its_neighbourhood_not_on_a_lucky_start() {
+        // Left half noisy (the halves differ by 0.2), right half quiet (equal halves);
+        // pixel (1, 2) in the noisy half had equal halves by luck.
+        let lucky = |x: u32, y: u32| (x, y) == (1, 2);
+        let even = film(8, 5, |_, _| 0.5);
+        let odd = film(8, 5, |x, y| if x < 4 && !lucky(x, y) { 0.7 } else { 0.5 });
+        let mut total = even.clone();
+        total.merge(&odd);
+        // Each noisy pixel's variance: 0.2² · 1·1/(2²) = 0.01, an RMSE of 0.1.
+        let active = noisy_pixels(&total, &even, 0.05);
+        let at = |x: u32, y: u32| active[(y * 8 + x) as usize];
+        assert!(at(1, 2), "a lucky pixel amid noise must go on");
+        assert!(at(0, 0) && at(2, 4));
+        assert!(!at(6, 1) && !at(7, 4), "the quiet half stops");
+        // Its own estimate alone would have stopped it.
+        assert_eq!(pixel_variance(&total, &even, 2 * 8 + 1), Some(0.0));
+    }
 }

@@ -64,7 +64,7 @@ pub struct RenderArgs {
     #[arg(long)]
     pub target_error: Option<f64>,
     /// With --target-error: after --min-passes, render further passes only for the pixels
-    /// whose own estimate is above the target.
+    /// whose estimate (over their 3×3 neighbourhood) is above the target.
     #[arg(long, requires = "target_error")]
     pub adaptive: bool,
     /// Passes before the estimate is trusted and before any pixel stops.
