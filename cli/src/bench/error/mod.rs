@@ -22,6 +22,9 @@ use variants::{SceneTraits, Variant};
 const MAX_SAMPLES: u32 = 16_384;
 /// Passes of the scene as written whose two halves give the estimate checked.
 const ESTIMATE_PASSES: u32 = 4;
+/// Passes of a to-target render: at least (no pixel stops before), at most.
+const TO_TARGET_MIN_PASSES: u32 = 4;
+const TO_TARGET_MAX_PASSES: u32 = 512;
 
 pub struct Options {
     pub out: PathBuf,
@@ -148,6 +151,62 @@ fn first_samples(t: &SceneTraits, v: &Variant) -> u32 {
     }
     // A count under the floor (a file below the grid) is raised to it.
     s.max(floor)
+}
+
+/// A to-target variant: the file as written rendered to targets falling by √2 from the
+/// estimate of its minimum passes, within the budget.
+fn sweep_to_target(
+    renderer: &mut Renderer,
+    desc: &SceneDesc,
+    reference: &reference::Reference,
+    v: &Variant,
+    budget: f64,
+    progress: &dyn Fn(String),
+) -> Result<Curve, Failure> {
+    let adaptive = v.to_target == Some(true);
+    // Passes of the file's settings, at most as many camera samples a pass as the speed
+    // rows take, so that the minimum passes stay within a budget.
+    let t = SceneTraits::of(desc);
+    let (mut d, passes) = variants::configure(desc, &Variant::as_written(desc), speed_samples(&t));
+    debug_assert_eq!(passes, 1);
+    d.render.seed = d.render.seed.wrapping_add(700_000 + adaptive as u64);
+    renderer.set_scene(&d, &RenderOptions::default());
+    // The first target is met by the minimum passes; each next one is √2 below the
+    // estimate reached.
+    let (mut points, mut spent, mut target) = (Vec::new(), 0.0, f64::INFINITY);
+    let pixels = (desc.render.width * desc.render.height) as f64;
+    loop {
+        progress(format!("{} to {target:.4}", v.name));
+        let t = progressive::ErrorTarget {
+            target,
+            min_passes: TO_TARGET_MIN_PASSES,
+            max_passes: TO_TARGET_MAX_PASSES,
+            adaptive,
+        };
+        let p = progressive::render_to_error(renderer, &t).map_err(Failure::failed)?;
+        spent += p.render_s;
+        let spp: f64 = p.film.pixels.iter().map(|x| x.count as f64).sum::<f64>() / pixels;
+        points.push(Point {
+            samples: spp.round() as u32,
+            seconds: p.render_s,
+            counters: p.counters,
+            mask_coverage: None,
+            cmp: compare::compare(&p.film, &reference.total, reference.variance),
+        });
+        let reached = p.error_by_pass.last().copied().unwrap_or(0.0);
+        if p.passes >= TO_TARGET_MAX_PASSES
+            || !(reached > 0.0)
+            || (points.len() >= 2 && spent + 2.0 * p.render_s > budget)
+        {
+            break;
+        }
+        target = reached.min(target) / std::f64::consts::SQRT_2;
+    }
+    Ok(Curve {
+        variant: v.clone(),
+        points,
+        bias: None,
+    })
 }
 
 fn sweep_variant(
@@ -347,14 +406,15 @@ fn bench_scene(
         progress("as written".into());
         let (p, e) = as_written(renderer, &desc, &reference)?;
         as_written_point = Some(p);
-        estimate = Some(e);
         let sweep = variants::sweep(&t);
         let share = o.budget / sweep.len() as f64;
         for (i, v) in sweep.iter().enumerate() {
-            curves.push(sweep_variant(
-                renderer, &desc, &reference, v, i, share, progress,
-            )?);
+            curves.push(match v.to_target {
+                Some(_) => sweep_to_target(renderer, &desc, &reference, v, share, progress)?,
+                None => sweep_variant(renderer, &desc, &reference, v, i, share, progress)?,
+            });
         }
+        estimate = Some(e);
     }
     progress("speed".into());
     let speed = speed_rows(renderer, &desc, o.threads)?;

@@ -138,11 +138,11 @@ fn fmt_speedup(s: Option<(f64, Mark)>) -> String {
     s.map_or("—".into(), |(v, m)| format!("{}{v:.2}×", m.prefix()))
 }
 
-/// The best unbiased variant by speed-up at the thesis's error at the file's samples.
+/// The best unbiased variant (of the sweep at doubling samples) by speed-up at the thesis's error at the file's samples.
 fn best(r: &SceneResult) -> Option<(&Curve, f64, Mark)> {
     r.curves
         .iter()
-        .filter(|c| !c.variant.biased())
+        .filter(|c| !c.variant.biased() && c.variant.to_target.is_none())
         .filter_map(|c| speedup_at_file_error(r, c).map(|(s, e)| (c, s, e)))
         .max_by(|a, b| a.1.total_cmp(&b.1))
 }
@@ -169,16 +169,39 @@ pub fn scene_summary(r: &SceneResult) -> String {
     }
 }
 
+/// Adaptive sampling's speed-ups over uniform passes of the file as written at equal
+/// error, at each of its points past the minimum passes (which are uniform too).
+fn adaptive_gains(r: &SceneResult) -> Vec<(f64, Mark)> {
+    let find = |a: bool| r.curves.iter().find(|c| c.variant.to_target == Some(a));
+    let (Some(u), Some(a)) = (find(false), find(true)) else {
+        return Vec::new();
+    };
+    a.points
+        .iter()
+        .skip(1)
+        .filter_map(|p| {
+            let (t, m) = interpolate(&u.points, p.cmp.relative_rmse, false)?;
+            Some((t / p.seconds, m))
+        })
+        .collect()
+}
+
+/// The range of adaptive sampling's speed-ups, as text.
+fn adaptive_range(r: &SceneResult) -> String {
+    let g: Vec<f64> = adaptive_gains(r).iter().map(|g| g.0).collect();
+    range(&g, "×").unwrap_or_else(|| "—".into())
+}
+
 /// One line per scene.
 pub fn summary_table(results: &[SceneResult]) -> String {
     let mut s = String::from(
-        "| scene | size | thesis's method at the file's samples: rel. RMSE, time | best unbiased variant | its speed-up at that error | estimate / measured | prediction (best): speed-up, bias / noise | motion mask: speed-up, coverage |\n|---|---|---|---|---:|---:|---|---|\n",
+        "| scene | size | thesis's method at the file's samples: rel. RMSE, time | best unbiased variant | its speed-up at that error | estimate / measured | prediction (best): speed-up, bias / noise | motion mask: speed-up, coverage | adaptive over uniform |\n|---|---|---|---|---:|---:|---|---|---:|\n",
     );
     for r in results {
         if r.deterministic {
             let _ = writeln!(
                 s,
-                "| {} | {}×{} | deterministic | — | — | — | — | — |",
+                "| {} | {}×{} | deterministic | — | — | — | — | — | — |",
                 r.name, r.width, r.height
             );
             continue;
@@ -227,8 +250,11 @@ pub fn summary_table(results: &[SceneResult]) -> String {
             });
         let _ = writeln!(
             s,
-            "| {} | {}×{} | {th} | {bname} | {bs} | {est} | {pred} | {mask} |",
-            r.name, r.width, r.height
+            "| {} | {}×{} | {th} | {bname} | {bs} | {est} | {pred} | {mask} | {} |",
+            r.name,
+            r.width,
+            r.height,
+            adaptive_range(r)
         );
     }
     s
@@ -571,6 +597,13 @@ pub fn readme_section(out: &Path, results: &[SceneResult], o: &Options, threads:
         ),
         "Cost: its mask rays, and a bias where motion it cannot see (reflections, shadows) is cut to one time.",
     );
+    let gains: Vec<f64> = results
+        .iter()
+        .flat_map(|r| adaptive_gains(r).into_iter().map(|g| g.0))
+        .collect();
+    if let Some(g) = range(&gains, "×") {
+        let _ = writeln!(s, "- **Adaptive sampling** (`render --target-error E --adaptive`): further passes only for the pixels whose estimate (over their 3×3 neighbourhood) is above E, after 4 passes for all: {g} the speed of uniform passes to the same error, over its points. Cost: none per ray; the even/odd estimate per pixel.");
+    }
     let ratio = |what: &str| -> Vec<f64> {
         results
             .iter()

@@ -17,6 +17,9 @@ pub struct Variant {
     pub mask: bool,
     /// One shadow ray per area light and hit (5D spreads the light over camera samples).
     pub one_light_ray: bool,
+    /// The file as written, rendered to a sequence of target errors (`render
+    /// --target-error`), adaptively or not; the other fields are then unused.
+    pub to_target: Option<bool>,
 }
 
 impl Variant {
@@ -29,6 +32,21 @@ impl Variant {
             prediction: None,
             mask: false,
             one_light_ray: false,
+            to_target: None,
+        }
+    }
+
+    /// The file's own configuration.
+    pub fn as_written(desc: &SceneDesc) -> Variant {
+        let r = &desc.render;
+        Variant {
+            name: "as written".into(),
+            five_d: r.raytrace5d,
+            sampler: r.sampler,
+            prediction: r.soft_shadows.as_ref().map(|s| s.prediction),
+            mask: r.motion_blur.as_ref().is_some_and(|m| m.fast),
+            one_light_ray: false,
+            to_target: None,
         }
     }
 
@@ -126,6 +144,12 @@ pub fn sweep(t: &SceneTraits) -> Vec<Variant> {
     }
     if t.time.is_some() {
         out.push(named("motion mask", &|v| v.mask = true));
+    }
+    for (name, adaptive) in [
+        ("as written, to target", false),
+        ("as written, adaptive", true),
+    ] {
+        out.push(named(name, &|v| v.to_target = Some(adaptive)));
     }
     out
 }
