@@ -469,11 +469,11 @@ pub fn run(scenes: &[PathBuf], o: &Options) -> Result<String, Failure> {
         }
         eprint!("{}", report::scene_summary(&r));
         results.push(r);
+        // After every scene, so a long run's finished scenes can be read (and kept).
+        report::write(&o.out, &results, renderer.threads(), o)?;
         bar.inc(1);
     }
     bar.finish_and_clear();
-    let threads = renderer.threads();
-    report::write(&o.out, &results, threads, o)?;
     if let Some(readme) = &o.readme {
         report::update_readme(readme, &o.out, &results, o)?;
     }

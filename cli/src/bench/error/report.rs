@@ -44,8 +44,8 @@ impl Mark {
 
 /// On a curve of (time, error) points, log–log linear between neighbours, the error at
 /// time `x` (with `by_time`) or the time to error `x` (without). Beyond the ends, the end
-/// segment's slope if it falls, else the Monte Carlo rate (error ∝ time^−½); but the time
-/// to an error above every error of the curve is bounded by its first point's.
+/// segment's slope if it falls, else the Monte Carlo rate (error ∝ time^−½): a rate, for
+/// speed-ups at equal error, even where it is below the curve's first point.
 pub fn interpolate(points: &[Point], x: f64, by_time: bool) -> Option<(f64, Mark)> {
     let mut pts: Vec<(f64, f64)> = points
         .iter()
@@ -86,9 +86,6 @@ pub fn interpolate(points: &[Point], x: f64, by_time: bool) -> Option<(f64, Mark
         }
     }
     let n = pairs.len();
-    if !by_time && lx > pairs[n - 1].0 {
-        return Some((pairs[n - 1].1.exp(), Mark::AtMost));
-    }
     let (a, b) = if lx < pairs[0].0 {
         (pairs[0], if n > 1 { pairs[1] } else { pairs[0] })
     } else {
@@ -106,6 +103,20 @@ pub fn interpolate(points: &[Point], x: f64, by_time: bool) -> Option<(f64, Mark
     };
     let anchor = if lx < pairs[0].0 { a } else { b };
     Some(((anchor.1 + s * (lx - anchor.0)).exp(), Mark::Extrapolated))
+}
+
+/// The time a curve takes to reach error `e`: as [`interpolate`], but an error above every
+/// error of the curve is reached by its first point, whose time bounds it (a render
+/// cannot take less than its fewest samples).
+pub fn time_to(points: &[Point], e: f64) -> Option<(f64, Mark)> {
+    let first = points
+        .iter()
+        .filter(|p| p.seconds > 0.0 && p.cmp.relative_rmse > 0.0)
+        .max_by(|a, b| a.cmp.relative_rmse.total_cmp(&b.cmp.relative_rmse))?;
+    if e > first.cmp.relative_rmse {
+        return Some((first.seconds, Mark::AtMost));
+    }
+    interpolate(points, e, false)
 }
 
 fn thesis(r: &SceneResult) -> Option<&Curve> {
@@ -291,8 +302,7 @@ pub fn equal_error_table(results: &[SceneResult]) -> String {
             continue;
         };
         let secs = |t: f64, m: Mark| format!("{}{:.2} s", m.prefix(), t * scale);
-        let at =
-            |e: f64| interpolate(&c.points, e, false).map_or("—".into(), |(t, ex)| secs(t, ex));
+        let at = |e: f64| time_to(&c.points, e).map_or("—".into(), |(t, m)| secs(t, m));
         let written = r.as_written.as_ref().map_or(("—".into(), "—".into()), |p| {
             (
                 format!(
@@ -303,7 +313,7 @@ pub fn equal_error_table(results: &[SceneResult]) -> String {
                 at(p.cmp.relative_rmse),
             )
         });
-        let one = interpolate(&c.points, 0.01, false)
+        let one = time_to(&c.points, 0.01)
             .map_or("—".into(), |(t, m)| format!("{}{t:.2} s", m.prefix()));
         let _ = writeln!(
             s,
@@ -464,9 +474,9 @@ fn command_line(o: &Options, threads: usize) -> String {
     c
 }
 
-const METHOD: &str = "Errors are relative RMSE against each scene's reference (RMSE over all pixels and channels of the linear image, over the reference's mean), with the reference's own noise taken out; PSNR has a peak of 1. Time is render time (scene build apart). Speed-up at equal error: the thesis's method's time to the same error (random samples, nested loops, no heuristics; interpolated on its log–log curve, `~` where extrapolated, `≤`/`≥` where the variant's fewest samples already beat the error, which bounds its time) over the variant's time. spp: camera samples per pixel (nested loops without lens or shutter take passes).";
+const METHOD: &str = "Errors are relative RMSE against each scene's reference (RMSE over all pixels and channels of the linear image, over the reference's mean), with the reference's own noise taken out; PSNR has a peak of 1. Time is render time (scene build apart). Speed-up at equal error: the thesis's method's time to the same error (random samples, nested loops, no heuristics; interpolated on its log–log curve, `~` where extrapolated) over the variant's time. spp: camera samples per pixel (nested loops without lens or shutter take passes).";
 
-const EQUAL: &str = "Times on the file's own frame size, scaled from the bench's by the count of pixels (`~` where a curve was extrapolated); the thesis's times are from its AthlonXP 2600 of 2009.";
+const EQUAL: &str = "Times on the file's own frame size, scaled from the bench's by the count of pixels (`~` where a curve was extrapolated, `≤` where the variant's fewest samples already reach the error); the thesis's times are from its AthlonXP 2600 of 2009.";
 
 pub fn write(
     out: &Path,
@@ -695,8 +705,10 @@ mod tests {
         // Beyond the end, the end segment's slope: 0.0125 at 64 s.
         let (t, m) = interpolate(&c, 0.0125, false).unwrap();
         assert!((t - 64.0).abs() < 1e-6 && m == Mark::Extrapolated, "{t}");
-        // An error the first point already beats: at most its time.
-        assert_eq!(interpolate(&c, 0.2, false), Some((1.0, Mark::AtMost)));
+        // An error the first point already beats: a rate for speed-ups, a bound for times.
+        let (t, m) = interpolate(&c, 0.2, false).unwrap();
+        assert!((t - 0.25).abs() < 1e-9 && m == Mark::Extrapolated, "{t}");
+        assert_eq!(time_to(&c, 0.2), Some((1.0, Mark::AtMost)));
         // A rising segment (noise) falls back to the Monte Carlo rate.
         let flat = [point(1.0, 0.1), point(2.0, 0.11)];
         let (t, _) = interpolate(&flat, 0.025, false).unwrap();
