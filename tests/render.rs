@@ -390,3 +390,72 @@ fn render_desc_with(
         .unwrap();
     (scene, out)
 }
+
+/// The studio's zoom renders a window of the frame: its pixels are the whole render's, bit
+/// for bit, in nested and 5D mode (motion mask and prediction on), on 1 and 3 threads, for
+/// windows across tile edges and at the frame's edge, and on a later pass.
+#[test]
+fn a_crop_window_renders_the_same_pixels_as_the_whole_frame() {
+    use turboray::render::{Crop, RenderJob, Renderer};
+    for five_d in ["0", "1"] {
+        let text = effects_scene()
+            .replace(
+                "SAMPLER",
+                &format!(r#"sampler="sobol" raytrace5d="{five_d}" samples="6""#),
+            )
+            .replace(r#"width="48" height="36""#, r#"width="70" height="40""#);
+        let desc = parse(&text);
+        for threads in [1, 3] {
+            let mut r = Renderer::new(threads).unwrap();
+            r.set_scene(&desc, &Default::default());
+            for pass in [0, 3] {
+                let full = r
+                    .render(&RenderJob {
+                        pass,
+                        ..Default::default()
+                    })
+                    .unwrap()
+                    .film;
+                for c in [
+                    Crop {
+                        x: 5,
+                        y: 3,
+                        width: 11,
+                        height: 7,
+                    },
+                    Crop {
+                        x: 20,
+                        y: 25,
+                        width: 30,
+                        height: 15,
+                    },
+                    Crop {
+                        x: 60,
+                        y: 30,
+                        width: 40,
+                        height: 40,
+                    },
+                ] {
+                    let job = RenderJob {
+                        pass,
+                        crop: Some(c),
+                        ..Default::default()
+                    };
+                    let part = r.render(&job).unwrap().film;
+                    let c = c.within(70, 40);
+                    assert_eq!((part.width, part.height), (c.width, c.height));
+                    for y in 0..c.height {
+                        for x in 0..c.width {
+                            let want = full.sums[((y + c.y) * 70 + x + c.x) as usize];
+                            assert_eq!(
+                                part.sums[(y * c.width + x) as usize],
+                                want,
+                                "5d={five_d} threads={threads} pass={pass} {c:?} at {x},{y}"
+                            );
+                        }
+                    }
+                }
+            }
+        }
+    }
+}

@@ -14,5 +14,5 @@ pub mod renderer;
 pub mod world;
 
 pub use counters::Counters;
-pub use renderer::{Builds, RenderJob, RenderOutput, Renderer, TILE};
+pub use renderer::{Builds, Crop, RenderJob, RenderOutput, Renderer, TILE};
 pub use world::{RenderOptions, RenderScene};

@@ -31,8 +31,45 @@ pub struct RenderJob<'a> {
     pub pixel_stride: u32,
     /// The part of the render to do (a shard's): the whole by default.
     pub share: Share,
-    /// Only the pixels marked here (row-major), when given (adaptive sampling's later passes).
+    /// Only the pixels marked here (row-major over the rendered window), when given
+    /// (adaptive sampling's later passes).
     pub pixels: Option<&'a [bool]>,
+    /// Only this window of the image, into a film of its size; its pixels are those of
+    /// the whole render bit for bit (the studio's zoom).
+    pub crop: Option<Crop>,
+}
+
+/// A window of the image in the whole frame's pixel coordinates.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Crop {
+    pub x: u32,
+    pub y: u32,
+    pub width: u32,
+    pub height: u32,
+}
+
+impl Crop {
+    /// The whole of a `width` × `height` frame.
+    pub fn whole(width: u32, height: u32) -> Crop {
+        Crop {
+            x: 0,
+            y: 0,
+            width,
+            height,
+        }
+    }
+
+    /// The part of this window inside a `width` × `height` frame.
+    pub fn within(self, width: u32, height: u32) -> Crop {
+        let x = self.x.min(width);
+        let y = self.y.min(height);
+        Crop {
+            x,
+            y,
+            width: self.width.min(width - x),
+            height: self.height.min(height - y),
+        }
+    }
 }
 
 pub struct RenderOutput {
@@ -135,9 +172,13 @@ impl Renderer {
             (Some(sh), true) => Some(self.pool.install(|| mask::build(scene, sh, &mut counters))),
             _ => None,
         };
-        let (w, h) = (scene.camera.width, scene.camera.height);
+        let frame = Crop::whole(scene.camera.width, scene.camera.height);
+        let win = job
+            .crop
+            .map_or(frame, |c| c.within(frame.width, frame.height));
+        let (w, h) = (win.width, win.height);
         let tiles_x = w.div_ceil(TILE);
-        // The tiles of this share, in row-major order.
+        // The tiles of this share, in row-major order over the window.
         let tiles: Vec<usize> = (0..(tiles_x * h.div_ceil(TILE)) as usize)
             .filter(|&t| job.share.has_tile(t))
             .collect();
@@ -149,9 +190,10 @@ impl Renderer {
         let cancelled = AtomicBool::new(false);
         let base = hash2(scene.settings.seed, job.pass as u64);
         let stride = job.pixel_stride.max(1);
+        // (x, y) in the window; the stride counts in the frame.
         let in_stride = |x: u32, y: u32| {
-            x.is_multiple_of(stride)
-                && y.is_multiple_of(stride)
+            (x + win.x).is_multiple_of(stride)
+                && (y + win.y).is_multiple_of(stride)
                 && job
                     .pixels
                     .is_none_or(|m| m.get((y * w + x) as usize) == Some(&true))
@@ -177,8 +219,9 @@ impl Renderer {
                             buf.push(Default::default());
                             continue;
                         }
-                        let marked = mask.as_ref().is_none_or(|m| m.is_marked(x, y));
-                        buf.push(render_pixel(&mut tr, x, y, marked, base, job.share));
+                        let (fx, fy) = (x + win.x, y + win.y);
+                        let marked = mask.as_ref().is_none_or(|m| m.is_marked(fx, fy));
+                        buf.push(render_pixel(&mut tr, fx, fy, marked, base, job.share));
                     }
                 }
                 {
