@@ -167,7 +167,7 @@ fn effect_keys_toggle_only_what_the_scene_uses() {
         .iter()
         .any(is_preview));
     assert!(app.toggles().is_on(Toggle::Antialiasing));
-    assert!(app.update(Event::Key(KeyInput::Char('z')), t0).is_empty());
+    assert!(app.update(Event::Key(KeyInput::Char('j')), t0).is_empty());
 }
 
 #[test]
@@ -488,6 +488,7 @@ fn the_preview_keeps_its_pool_and_geometry_across_passes_and_toggles() {
                 toggles,
                 width: 40,
                 height: 30,
+                crop: None,
             })
             .unwrap();
         loop {
@@ -574,6 +575,7 @@ fn the_preview_estimates_like_render_and_a_job_renders_to_its_target() {
             toggles: Toggles::default(),
             width: 24,
             height: 18,
+            crop: None,
         })
         .unwrap();
     let mut last: Option<Box<PreviewStats>> = None;
@@ -683,4 +685,82 @@ fn the_preview_estimates_like_render_and_a_job_renders_to_its_target() {
     let png = image::open(&out).unwrap().to_rgb8();
     assert_eq!(png.as_raw(), &direct.film.to_rgb8());
     let _ = std::fs::remove_file(&out);
+}
+
+/// The preview request of the effects (the last one).
+fn preview_request(fx: &[Effect]) -> (u32, u32, Option<turboray::render::Crop>) {
+    fx.iter()
+        .rev()
+        .find_map(|e| match e {
+            Effect::RenderPreview {
+                width,
+                height,
+                crop,
+                ..
+            } => Some((*width, *height, *crop)),
+            _ => None,
+        })
+        .expect("a preview request")
+}
+
+#[test]
+fn zoom_keys_render_a_window_of_a_larger_frame() {
+    use turboray::render::Crop;
+    let t0 = Instant::now();
+    let (mut app, fx) = loaded(t0);
+    let (w, h, crop) = preview_request(&fx);
+    assert_eq!(crop, None);
+    // z: the frame twice as large, the pane's window at its centre.
+    let (fw, fh, c) = preview_request(&app.update(Event::Key(KeyInput::Char('z')), t0));
+    assert_eq!((fw, fh), (2 * w, 2 * h));
+    let c = c.unwrap();
+    assert_eq!((c.width, c.height), (w, h));
+    assert!((c.x as i64 - (w / 2) as i64).abs() <= 1 && (c.y as i64 - (h / 2) as i64).abs() <= 1);
+    // +: four times; an arrow moves the window by a quarter of it.
+    let (fw, _, c4) = preview_request(&app.update(Event::Key(KeyInput::Char('+')), t0));
+    assert_eq!(fw, 4 * w);
+    let (_, _, moved) = preview_request(&app.update(Event::Key(KeyInput::Right), t0));
+    let (c4, moved) = (c4.unwrap(), moved.unwrap());
+    assert!(
+        (moved.x as i64 - c4.x as i64 - (w / 4) as i64).abs() <= 1,
+        "{c4:?} {moved:?}"
+    );
+    assert_eq!(moved.y, c4.y);
+    // Panning stops at the frame's edge.
+    for _ in 0..40 {
+        app.update(Event::Key(KeyInput::Left), t0);
+        app.update(Event::Key(KeyInput::Up), t0);
+    }
+    let (_, _, edge) = preview_request(&app.update(Event::Key(KeyInput::Up), t0));
+    assert_eq!(edge.map(|c| (c.x, c.y)), Some((0, 0)));
+    // While zoomed, ↑ ↓ pan rather than select a job.
+    assert_eq!(app.selected(), 0);
+    // -: back to ×2, again: the whole frame; 0 from any zoom too.
+    let (fw, _, _) = preview_request(&app.update(Event::Key(KeyInput::Char('-')), t0));
+    assert_eq!(fw, 2 * w);
+    let (fw, _, none) = preview_request(&app.update(Event::Key(KeyInput::Char('-')), t0));
+    assert_eq!((fw, none), (w, None));
+    app.update(Event::Key(KeyInput::Char('z')), t0);
+    app.update(Event::Key(KeyInput::Char('+')), t0);
+    let (fw, _, none) = preview_request(&app.update(Event::Key(KeyInput::Char('0')), t0));
+    assert_eq!((fw, none), (w, None));
+    assert_eq!(app.zoom(), None);
+    // The biggest zoom still fits the window in its frame.
+    app.update(Event::Key(KeyInput::Char('z')), t0);
+    for _ in 0..10 {
+        app.update(Event::Key(KeyInput::Char('+')), t0);
+    }
+    let (fw, fh, c) = preview_request(&app.update(Event::Key(KeyInput::Right), t0));
+    let c: Crop = c.unwrap();
+    assert_eq!(fw, w * turboray_cli::studio::app::ZOOM_MAX);
+    assert!(c.x + c.width <= fw && c.y + c.height <= fh);
+}
+
+#[test]
+fn screen_zoomed() {
+    let t0 = Instant::now();
+    let mut app = shown(t0);
+    app.update(Event::Key(KeyInput::Char('z')), t0);
+    app.update(Event::Key(KeyInput::Char('+')), t0);
+    insta::assert_debug_snapshot!(draw(&app, 80, 24).backend());
 }

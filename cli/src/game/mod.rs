@@ -113,6 +113,7 @@ impl Shell {
                         toggles: Default::default(),
                         width,
                         height,
+                        crop: None,
                     });
                 }
             }

@@ -7,7 +7,7 @@ use super::toggles::Toggles;
 use std::path::PathBuf;
 use std::sync::Arc;
 use turboray::accel::AccelStats;
-use turboray::render::{Builds, Counters};
+use turboray::render::{Builds, Counters, Crop};
 use turboray::scene::SceneDesc;
 
 /// The keys the studio understands, independent of the terminal library.
@@ -18,6 +18,8 @@ pub enum KeyInput {
     Esc,
     Up,
     Down,
+    Left,
+    Right,
 }
 
 /// What the latest preview frame measured.
@@ -102,8 +104,11 @@ pub enum Effect {
         generation: u64,
         desc: Arc<SceneDesc>,
         toggles: Toggles,
+        /// The frame rendered (larger than the pane when zoomed)...
         width: u32,
         height: u32,
+        /// ...and the window of it shown, when zoomed.
+        crop: Option<Crop>,
     },
     /// Render this snapshot at full quality, to a new file next to the scene (or in
     /// `--out-dir`), reported by `Event::JobNamed` and then `Event::Job`.

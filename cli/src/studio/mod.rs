@@ -39,6 +39,8 @@ fn terminal_event(input: Input) -> Option<Event> {
                 KeyCode::Esc => KeyInput::Esc,
                 KeyCode::Up => KeyInput::Up,
                 KeyCode::Down => KeyInput::Down,
+                KeyCode::Left => KeyInput::Left,
+                KeyCode::Right => KeyInput::Right,
                 _ => return None,
             }))
         }
@@ -176,6 +178,7 @@ impl Shell {
                 toggles,
                 width,
                 height,
+                crop,
             } => {
                 self.workers.generation.store(generation, Ordering::Relaxed);
                 if let Some((tx, _)) = &self.workers.preview {
@@ -185,6 +188,7 @@ impl Shell {
                         toggles,
                         width,
                         height,
+                        crop,
                     });
                 }
             }

@@ -11,7 +11,7 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 use turboray::film::Film;
 use turboray::render::progressive::{self, ErrorTarget};
-use turboray::render::{Counters, RenderJob, RenderOptions, Renderer};
+use turboray::render::{Counters, Crop, RenderJob, RenderOptions, Renderer};
 use turboray::scene::SceneDesc;
 
 /// A preview to render: the toggled description at the preview's size.
@@ -21,6 +21,8 @@ pub struct PreviewRequest {
     pub toggles: Toggles,
     pub width: u32,
     pub height: u32,
+    /// Only this window of the `width` × `height` frame (the zoom).
+    pub crop: Option<Crop>,
 }
 
 /// Every effect's samples are cut to this for preview passes; passes then accumulate.
@@ -119,6 +121,7 @@ pub fn preview_loop(
                     pass,
                     progress: None,
                     cancel: Some(&cancel),
+                    crop: req.crop,
                     ..RenderJob::default()
                 };
                 let Ok(out) = renderer.render(&job) else {
@@ -227,6 +230,7 @@ fn calibrate(
         let job = RenderJob {
             pass,
             cancel: Some(&cancel),
+            crop: req.crop,
             ..RenderJob::default()
         };
         let out = renderer.render(&job).ok()?;

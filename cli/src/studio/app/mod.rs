@@ -10,6 +10,7 @@ use super::toggles::{Effect as Toggle, Toggles};
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
+use turboray::render::Crop;
 use turboray::scene::SceneDesc;
 
 /// A save can leave a half-written file for a moment: a refused read is tried once more
@@ -69,6 +70,46 @@ pub struct App {
     dirty: bool,
     /// Queued renders' target error, if they render to one.
     target_error: Option<f64>,
+    zoom: Option<Zoom>,
+}
+
+/// A zoomed view: the frame rendered `scale` times the pane's pixels across, and the
+/// pane's window of it around a centre (fractions of the frame).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Zoom {
+    pub scale: u32,
+    pub cx: f64,
+    pub cy: f64,
+}
+
+/// Zoom factors: ×2 on `z`, doubled by `+` and halved by `-` within these.
+pub const ZOOM_MIN: u32 = 2;
+pub const ZOOM_MAX: u32 = 64;
+
+impl Zoom {
+    /// The rendered frame and the window shown, for a pane of `w` × `h` pixels.
+    pub fn window(&self, w: u32, h: u32) -> (u32, u32, Crop) {
+        let (fw, fh) = (w * self.scale, h * self.scale);
+        let place = |c: f64, full: u32, size: u32| {
+            let x = (c * full as f64 - size as f64 / 2.0).round();
+            x.clamp(0.0, (full - size) as f64) as u32
+        };
+        let crop = Crop {
+            x: place(self.cx, fw, w),
+            y: place(self.cy, fh, h),
+            width: w,
+            height: h,
+        };
+        (fw, fh, crop)
+    }
+
+    /// Moved by a quarter of the window, kept inside the frame.
+    fn pan(&mut self, dx: f64, dy: f64) {
+        let half = 0.5 / self.scale as f64;
+        let step = 0.25 / self.scale as f64;
+        self.cx = (self.cx + dx * step).clamp(half, 1.0 - half);
+        self.cy = (self.cy + dy * step).clamp(half, 1.0 - half);
+    }
 }
 
 impl App {
@@ -96,7 +137,12 @@ impl App {
             resize_at: None,
             dirty: true,
             target_error: None,
+            zoom: None,
         }
+    }
+
+    pub fn zoom(&self) -> Option<Zoom> {
+        self.zoom
     }
 
     /// Queued renders render to this estimated relative RMSE (the stats pane's forecast
@@ -200,12 +246,20 @@ impl App {
         self.generation += 1;
         let (cols, rows) = App::preview_cells(self.size.0, self.size.1);
         let (width, height) = fit(desc.render.width, desc.render.height, cols, rows);
+        let (width, height, crop) = match self.zoom {
+            Some(z) => {
+                let (w, h, c) = z.window(width, height);
+                (w, h, Some(c))
+            }
+            None => (width, height, None),
+        };
         vec![Effect::RenderPreview {
             generation: self.generation,
             desc: desc.clone(),
             toggles: self.toggles,
             width,
             height,
+            crop,
         }]
     }
 
@@ -355,6 +409,48 @@ impl App {
                 }
                 _ => Vec::new(),
             },
+            KeyInput::Char('z') if self.zoom.is_none() => {
+                self.zoom = Some(Zoom {
+                    scale: ZOOM_MIN,
+                    cx: 0.5,
+                    cy: 0.5,
+                });
+                self.render_preview()
+            }
+            KeyInput::Char('0') | KeyInput::Char('z') => {
+                if self.zoom.take().is_some() {
+                    self.render_preview()
+                } else {
+                    Vec::new()
+                }
+            }
+            KeyInput::Char(c @ ('+' | '=' | '-')) => match &mut self.zoom {
+                Some(z) => {
+                    let scale = if c == '-' { z.scale / 2 } else { z.scale * 2 };
+                    if scale < ZOOM_MIN {
+                        self.zoom = None;
+                    } else {
+                        z.scale = scale.min(ZOOM_MAX);
+                        z.pan(0.0, 0.0);
+                    }
+                    self.render_preview()
+                }
+                None => Vec::new(),
+            },
+            KeyInput::Up | KeyInput::Down | KeyInput::Left | KeyInput::Right
+                if self.zoom.is_some() =>
+            {
+                let (dx, dy) = match c {
+                    KeyInput::Left => (-1.0, 0.0),
+                    KeyInput::Right => (1.0, 0.0),
+                    KeyInput::Up => (0.0, -1.0),
+                    _ => (0.0, 1.0),
+                };
+                if let Some(z) = &mut self.zoom {
+                    z.pan(dx, dy);
+                }
+                self.render_preview()
+            }
             KeyInput::Up => {
                 self.selected = self.selected.saturating_sub(1);
                 Vec::new()
@@ -365,6 +461,7 @@ impl App {
                 }
                 Vec::new()
             }
+            KeyInput::Left | KeyInput::Right => Vec::new(),
             KeyInput::Char(ch) => match Toggle::from_key(ch) {
                 Some(e) if self.desc.as_ref().is_some_and(|d| Toggles::available(d, e)) => {
                     self.toggles.toggle(e);

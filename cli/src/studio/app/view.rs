@@ -57,13 +57,27 @@ impl App {
             .direction(Direction::Horizontal)
             .constraints([Constraint::Min(20), Constraint::Length(SIDE_WIDTH)])
             .split(rows[0]);
-        let title = format!(
-            " {} ",
-            self.scene_path
-                .file_name()
-                .unwrap_or_default()
-                .to_string_lossy()
-        );
+        let name = self
+            .scene_path
+            .file_name()
+            .unwrap_or_default()
+            .to_string_lossy()
+            .into_owned();
+        let title = match self.zoom {
+            Some(z) => {
+                let (cols, rows) = App::preview_cells(self.size.0, self.size.1);
+                let d = self
+                    .desc
+                    .as_ref()
+                    .map(|d| (d.render.width, d.render.height));
+                let (w, h) = d.map_or((1, 1), |(w, h)| {
+                    super::super::preview::fit(w, h, cols, rows)
+                });
+                let (fw, fh, c) = z.window(w, h);
+                format!(" {name} · ×{} at {},{} of {fw}×{fh} ", z.scale, c.x, c.y)
+            }
+            None => format!(" {name} "),
+        };
         let block = Block::default().borders(Borders::ALL).title(title);
         let inner = block.inner(cols[0]);
         f.render_widget(block, cols[0]);
@@ -292,7 +306,7 @@ impl App {
 
     fn draw_help(&self, f: &mut Frame, area: Rect) {
         let w = 44.min(area.width);
-        let h = 20.min(area.height);
+        let h = 22.min(area.height);
         let r = Rect::new(
             area.x + (area.width - w) / 2,
             area.y + (area.height - h) / 2,
@@ -311,6 +325,8 @@ impl App {
             })
             .collect();
         lines.extend([
+            Line::from(" z  zoom in (again: out) · + -  scale"),
+            Line::from(" arrows  pan the zoom · 0  whole frame"),
             Line::from(" Enter  queue a full render"),
             Line::from(" x  cancel the selected job"),
             Line::from(" ↑ ↓  select a job"),
