@@ -764,3 +764,76 @@ fn screen_zoomed() {
     app.update(Event::Key(KeyInput::Char('+')), t0);
     insta::assert_debug_snapshot!(draw(&app, 80, 24).backend());
 }
+
+#[test]
+fn v_shows_a_finished_render_and_esc_goes_back() {
+    let t0 = Instant::now();
+    let mut app = shown(t0);
+    for (id, state) in [
+        (
+            1,
+            JobState::Done {
+                path: "/s/scene-001.png".into(),
+                seconds: 12.5,
+            },
+        ),
+        (2, JobState::Queued),
+    ] {
+        app.update(Event::Key(KeyInput::Enter), t0);
+        app.update(
+            Event::JobNamed {
+                id,
+                output: format!("/s/scene-{id:03}.png").into(),
+            },
+            t0,
+        );
+        app.update(Event::Job { id, state }, t0);
+    }
+    // The selected job (the last) is not finished: nothing to show.
+    assert!(app.update(Event::Key(KeyInput::Char('v')), t0).is_empty());
+    app.update(Event::Key(KeyInput::Up), t0);
+    assert_eq!(
+        app.update(Event::Key(KeyInput::Char('v')), t0),
+        vec![Effect::LoadImage {
+            id: 1,
+            path: "/s/scene-001.png".into()
+        }]
+    );
+    // An 8×4 render: red left half, blue right half.
+    let rgb = (0..32)
+        .flat_map(|i| if i % 8 < 4 { [255, 0, 0] } else { [0, 0, 255] })
+        .collect();
+    let image = Arc::new(PreviewImage {
+        width: 8,
+        height: 4,
+        rgb,
+    });
+    app.update(
+        Event::ImageLoaded {
+            id: 1,
+            image: Ok(image.clone()),
+        },
+        t0,
+    );
+    let v = app.viewing().expect("viewing");
+    assert_eq!(
+        (v.name.as_str(), v.seconds, &v.image),
+        ("scene-001.png", 12.5, &image)
+    );
+    insta::assert_debug_snapshot!(draw(&app, 80, 24).backend());
+    // Esc goes back to the preview, and does not quit.
+    assert!(app.update(Event::Key(KeyInput::Esc), t0).is_empty());
+    assert!(app.viewing().is_none());
+    // A file that cannot be read says so.
+    app.update(
+        Event::ImageLoaded {
+            id: 1,
+            image: Err("/s/scene-001.png: gone".into()),
+        },
+        t0,
+    );
+    assert_eq!(
+        app.error(),
+        Some("cannot show the render: /s/scene-001.png: gone")
+    );
+}

@@ -87,6 +87,11 @@ pub enum Event {
         id: u64,
         state: JobState,
     },
+    /// A finished job's image, read for viewing.
+    ImageLoaded {
+        id: u64,
+        image: Result<Arc<PreviewImage>, String>,
+    },
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -118,5 +123,10 @@ pub enum Effect {
         toggles: Toggles,
     },
     CancelJob(u64),
+    /// Read a finished job's image and report `Event::ImageLoaded`.
+    LoadImage {
+        id: u64,
+        path: PathBuf,
+    },
     Quit,
 }

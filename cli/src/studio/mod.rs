@@ -18,7 +18,7 @@ pub mod worker;
 use crate::tui::{Input, KeyCode, Terminal};
 use app::{App, Watching};
 use event::{Effect, Event};
-use preview::ColorMode;
+use preview::{ColorMode, PreviewImage};
 use std::collections::{HashMap, VecDeque};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -208,6 +208,19 @@ impl Shell {
                     });
                 }
                 queue.push_back(Event::JobNamed { id, output });
+            }
+            Effect::LoadImage { id, path } => {
+                let image = image::open(&path)
+                    .map(|i| {
+                        let i = i.to_rgb8();
+                        Arc::new(PreviewImage {
+                            width: i.width(),
+                            height: i.height(),
+                            rgb: i.into_raw(),
+                        })
+                    })
+                    .map_err(|e| format!("{}: {e}", path.display()));
+                queue.push_back(Event::ImageLoaded { id, image });
             }
             Effect::CancelJob(id) => {
                 if let Some(c) = self.workers.cancels.get(&id) {

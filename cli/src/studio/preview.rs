@@ -46,6 +46,44 @@ impl PreviewImage {
         }
     }
 
+    /// Reduced to fit `cols` × `rows` half-block cells (each pixel the mean of the
+    /// pixels it covers); an image that fits already is returned as it is.
+    pub fn fitted(&self, cols: u16, rows: u16) -> PreviewImage {
+        let (w, h) = fit(self.width.max(1), self.height.max(1), cols, rows);
+        if self.width <= w && self.height <= h {
+            return self.clone();
+        }
+        let mut rgb = Vec::with_capacity((w * h * 3) as usize);
+        for y in 0..h {
+            let (y0, y1) = (
+                y * self.height / h,
+                ((y + 1) * self.height / h).max(y * self.height / h + 1),
+            );
+            for x in 0..w {
+                let (x0, x1) = (
+                    x * self.width / w,
+                    ((x + 1) * self.width / w).max(x * self.width / w + 1),
+                );
+                let mut sum = [0u64; 3];
+                for yy in y0..y1 {
+                    for xx in x0..x1 {
+                        let c = self.at(xx, yy);
+                        for k in 0..3 {
+                            sum[k] += c[k] as u64;
+                        }
+                    }
+                }
+                let n = ((y1 - y0) * (x1 - x0)) as u64;
+                rgb.extend(sum.iter().map(|s| ((s + n / 2) / n) as u8));
+            }
+        }
+        PreviewImage {
+            width: w,
+            height: h,
+            rgb,
+        }
+    }
+
     fn at(&self, x: u32, y: u32) -> [u8; 3] {
         let i = ((y * self.width + x) * 3) as usize;
         [self.rgb[i], self.rgb[i + 1], self.rgb[i + 2]]
@@ -142,6 +180,28 @@ mod tests {
         assert_eq!(fit(800, 600, 80, 30), (80, 60));
         assert_eq!(fit(800, 600, 200, 30), (80, 60));
         assert_eq!(fit(640, 480, 40, 100), (40, 30));
+    }
+
+    #[test]
+    fn a_fitted_image_is_the_mean_of_the_pixels_it_covers() {
+        // 4×4: each 2×2 block one value, 0, 40, 80, 120 (+1, +2 on green and blue).
+        let rgb: Vec<u8> = (0..16u32)
+            .flat_map(|i| {
+                let v = (((i % 4) / 2 + 2 * ((i / 4) / 2)) * 40) as u8;
+                [v, v + 1, v + 2]
+            })
+            .collect();
+        let img = PreviewImage {
+            width: 4,
+            height: 4,
+            rgb,
+        };
+        // Two cells across, one row: 2×2 pixels.
+        let f = img.fitted(2, 1);
+        assert_eq!((f.width, f.height), (2, 2));
+        assert_eq!(f.rgb, vec![0, 1, 2, 40, 41, 42, 80, 81, 82, 120, 121, 122]);
+        // One that fits is left alone.
+        assert_eq!(img.fitted(10, 10), img);
     }
 
     #[test]

@@ -71,6 +71,17 @@ pub struct App {
     /// Queued renders' target error, if they render to one.
     target_error: Option<f64>,
     zoom: Option<Zoom>,
+    /// A finished job's image shown instead of the preview.
+    viewing: Option<Viewing>,
+}
+
+/// A finished render on screen (`v`; `Esc` goes back to the preview).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Viewing {
+    pub id: u64,
+    pub name: String,
+    pub seconds: f64,
+    pub image: Arc<PreviewImage>,
 }
 
 /// A zoomed view: the frame rendered `scale` times the pane's pixels across, and the
@@ -138,7 +149,12 @@ impl App {
             dirty: true,
             target_error: None,
             zoom: None,
+            viewing: None,
         }
+    }
+
+    pub fn viewing(&self) -> Option<&Viewing> {
+        self.viewing.as_ref()
     }
 
     pub fn zoom(&self) -> Option<Zoom> {
@@ -326,6 +342,34 @@ impl App {
                 }
                 Vec::new()
             }
+            Event::ImageLoaded { id, image } => {
+                self.dirty = true;
+                let done = self
+                    .jobs
+                    .iter()
+                    .find(|j| j.id == id)
+                    .and_then(|j| match &j.state {
+                        JobState::Done { path, seconds } => Some((path.clone(), *seconds)),
+                        _ => None,
+                    });
+                match (image, done) {
+                    (Ok(image), Some((path, seconds))) => {
+                        self.viewing = Some(Viewing {
+                            id,
+                            name: path
+                                .file_name()
+                                .unwrap_or_default()
+                                .to_string_lossy()
+                                .into_owned(),
+                            seconds,
+                            image,
+                        });
+                    }
+                    (Err(e), _) => self.error = Some(format!("cannot show the render: {e}")),
+                    _ => {}
+                }
+                Vec::new()
+            }
             Event::Job { id, state } => {
                 if let Some(j) = self.jobs.iter_mut().find(|j| j.id == id) {
                     // A cancelled job stays cancelled whatever its worker reports afterwards.
@@ -371,7 +415,22 @@ impl App {
             self.help = false;
             return Vec::new();
         }
+        if self.viewing.is_some() && c == KeyInput::Esc {
+            self.viewing = None;
+            return Vec::new();
+        }
         match c {
+            KeyInput::Char('v') => match self.jobs.get(self.selected) {
+                Some(Job {
+                    id,
+                    state: JobState::Done { path, .. },
+                    ..
+                }) => vec![Effect::LoadImage {
+                    id: *id,
+                    path: path.clone(),
+                }],
+                _ => Vec::new(),
+            },
             KeyInput::Char('q') | KeyInput::Esc => {
                 if self.unfinished_jobs() > 0 {
                     self.confirm_quit = true;

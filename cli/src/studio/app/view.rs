@@ -63,8 +63,9 @@ impl App {
             .unwrap_or_default()
             .to_string_lossy()
             .into_owned();
-        let title = match self.zoom {
-            Some(z) => {
+        let title = match (&self.viewing, self.zoom) {
+            (Some(v), _) => format!(" {} · {:.1} s · Esc back ", v.name, v.seconds),
+            (None, Some(z)) => {
                 let (cols, rows) = App::preview_cells(self.size.0, self.size.1);
                 let d = self
                     .desc
@@ -76,14 +77,22 @@ impl App {
                 let (fw, fh, c) = z.window(w, h);
                 format!(" {name} · ×{} at {},{} of {fw}×{fh} ", z.scale, c.x, c.y)
             }
-            None => format!(" {name} "),
+            (None, None) => format!(" {name} "),
         };
         let block = Block::default().borders(Borders::ALL).title(title);
         let inner = block.inner(cols[0]);
         f.render_widget(block, cols[0]);
+        let shown;
+        let image = match &self.viewing {
+            Some(v) => {
+                shown = v.image.fitted(inner.width, inner.height);
+                &shown
+            }
+            None => &self.image,
+        };
         f.render_widget(
             Preview {
-                image: &self.image,
+                image,
                 mode: self.color,
             },
             inner,
@@ -306,7 +315,7 @@ impl App {
 
     fn draw_help(&self, f: &mut Frame, area: Rect) {
         let w = 44.min(area.width);
-        let h = 22.min(area.height);
+        let h = 23.min(area.height);
         let r = Rect::new(
             area.x + (area.width - w) / 2,
             area.y + (area.height - h) / 2,
@@ -328,6 +337,7 @@ impl App {
             Line::from(" z  zoom in (again: out) · + -  scale"),
             Line::from(" arrows  pan the zoom · 0  whole frame"),
             Line::from(" Enter  queue a full render"),
+            Line::from(" v  show the selected finished render"),
             Line::from(" x  cancel the selected job"),
             Line::from(" ↑ ↓  select a job"),
             Line::from(" ?  this help (any key closes)"),
