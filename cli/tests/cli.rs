@@ -610,6 +610,24 @@ fn accel_on_the_command_line_overrides_the_file_and_changes_no_pixel() {
     assert_eq!(o.status.code(), Some(2));
 }
 
+/// `render` of a bundled scene with `args`, quiet, to `out` in the temporary folder; its
+/// stats JSON (written to `json`).
+fn render_stats(scene_name: &str, out: &str, json: &Path, args: &[&str]) -> serde_json::Value {
+    let o = bin()
+        .arg("render")
+        .arg(scene(scene_name))
+        .arg("-o")
+        .arg(tmp(out))
+        .arg("--quiet")
+        .arg("--stats")
+        .arg(json)
+        .args(args)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    serde_json::from_str(&std::fs::read_to_string(json).unwrap()).unwrap()
+}
+
 #[test]
 fn set_size_and_samples_override_the_file() {
     let stats = |args: &[&str], scene_name: &str| -> serde_json::Value {
@@ -617,19 +635,7 @@ fn set_size_and_samples_override_the_file() {
             "ov-{}.json",
             args.join("_").replace(['/', '='], "-")
         ));
-        let o = bin()
-            .arg("render")
-            .arg(scene(scene_name))
-            .arg("-o")
-            .arg(tmp("ov.png"))
-            .arg("--quiet")
-            .arg("--stats")
-            .arg(&json)
-            .args(args)
-            .output()
-            .unwrap();
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap()
+        render_stats(scene_name, "ov.png", &json, args)
     };
     let spp = |j: &serde_json::Value| {
         j["rays"]["primary"].as_f64().unwrap()
@@ -687,18 +693,12 @@ fn set_size_and_samples_override_the_file() {
 fn target_error_adds_passes_until_the_estimate_is_reached() {
     let run = |extra: &[&str]| -> serde_json::Value {
         let json = tmp(&format!("te-{}.json", extra.len()));
-        let o = bin()
-            .arg("render")
-            .arg(scene("soft-shadows.ray"))
-            .args(["-o"])
-            .arg(tmp("te.png"))
-            .args(["--quiet", "--size", "48x", "--stats"])
-            .arg(&json)
-            .args(extra)
-            .output()
-            .unwrap();
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap()
+        render_stats(
+            "soft-shadows.ray",
+            "te.png",
+            &json,
+            &[&["--size", "48x"], extra].concat(),
+        )
     };
     let j = run(&["--target-error", "0.0005", "--min-passes", "2"]);
     let errors: Vec<f64> = j["error_by_pass"]

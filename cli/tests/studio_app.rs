@@ -364,6 +364,26 @@ fn screen_help() {
     insta::assert_snapshot!(draw(&app, 80, 24).backend());
 }
 
+/// Queues a job with Enter, names it `/s/scene-ID.png` and reports `state` for it.
+fn queue_job(app: &mut App, id: u64, state: JobState, t0: Instant) {
+    app.update(Event::Key(KeyInput::Enter), t0);
+    app.update(
+        Event::JobNamed {
+            id,
+            output: format!("/s/scene-{id:03}.png").into(),
+        },
+        t0,
+    );
+    app.update(Event::Job { id, state }, t0);
+}
+
+/// Jobs 1, 2, ... in these states.
+fn queue_jobs(app: &mut App, states: impl IntoIterator<Item = JobState>, t0: Instant) {
+    for (k, state) in states.into_iter().enumerate() {
+        queue_job(app, k as u64 + 1, state, t0);
+    }
+}
+
 #[test]
 fn screen_job_queue() {
     let t0 = Instant::now();
@@ -380,18 +400,7 @@ fn screen_job_queue() {
         JobState::Queued,
         JobState::Failed("disk full".into()),
     ];
-    for (k, state) in states.into_iter().enumerate() {
-        let id = k as u64 + 1;
-        app.update(Event::Key(KeyInput::Enter), t0);
-        app.update(
-            Event::JobNamed {
-                id,
-                output: format!("/s/scene-{id:03}.png").into(),
-            },
-            t0,
-        );
-        app.update(Event::Job { id, state }, t0);
-    }
+    queue_jobs(&mut app, states, t0);
     app.update(Event::Key(KeyInput::Enter), t0);
     app.update(Event::Key(KeyInput::Char('x')), t0);
     app.update(Event::Key(KeyInput::Up), t0);
@@ -779,15 +788,7 @@ fn v_shows_a_finished_render_and_esc_goes_back() {
         ),
         (2, JobState::Queued),
     ] {
-        app.update(Event::Key(KeyInput::Enter), t0);
-        app.update(
-            Event::JobNamed {
-                id,
-                output: format!("/s/scene-{id:03}.png").into(),
-            },
-            t0,
-        );
-        app.update(Event::Job { id, state }, t0);
+        queue_job(&mut app, id, state, t0);
     }
     // The selected job (the last) is not finished: nothing to show.
     assert!(app.update(Event::Key(KeyInput::Char('v')), t0).is_empty());

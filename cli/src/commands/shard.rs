@@ -97,7 +97,8 @@ pub fn output_path(pattern: &Path, frame: Option<u32>, shard: Option<u32>) -> Pa
 }
 
 /// FNV-1a, 64 bits: a content hash that is the same on every machine and version.
-fn fnv1a(mut h: u64, bytes: &[u8]) -> u64 {
+/// FNV-1a over `bytes`, from `h` (0xcbf2_9ce4_8422_2325 to start).
+pub fn fnv1a(mut h: u64, bytes: &[u8]) -> u64 {
     for &b in bytes {
         h ^= b as u64;
         h = h.wrapping_mul(0x100_0000_01b3);

@@ -56,22 +56,16 @@ pub fn reference_desc(desc: &SceneDesc) -> SceneDesc {
     variants::configure(desc, &v, n).0
 }
 
-fn fnv(h: u64, bytes: &[u8]) -> u64 {
-    bytes
-        .iter()
-        .fold(h, |h, &b| (h ^ b as u64).wrapping_mul(0x0100_0000_01b3))
-}
-
 /// The cache key of the reference of `desc` (read from `scene`).
 pub fn key(scene: &Path, desc: &SceneDesc) -> Result<String, Failure> {
     let r = reference_desc(desc);
-    let mut h = fnv(
+    let mut h = shard::fnv1a(
         0xcbf2_9ce4_8422_2325,
         shard::scene_identity(scene, &r)?.as_bytes(),
     );
-    h = fnv(h, shard::settings_identity(&r).as_bytes());
-    h = fnv(h, &r.render.seed.to_le_bytes());
-    h = fnv(h, turboray::SOURCE_HASH.as_bytes());
+    h = shard::fnv1a(h, shard::settings_identity(&r).as_bytes());
+    h = shard::fnv1a(h, &r.render.seed.to_le_bytes());
+    h = shard::fnv1a(h, turboray::SOURCE_HASH.as_bytes());
     Ok(format!("{h:016x}"))
 }
 
