@@ -30,9 +30,32 @@ impl Terminal {
         events: Sender<E>,
         map: fn(Input) -> Option<E>,
     ) -> std::io::Result<Terminal> {
-        let inner = ratatui::try_init()?;
-        let stop = Arc::new(AtomicBool::new(false));
-        let flag = stop.clone();
+        let mut t = Terminal::open()?;
+        t.listen(events, map)?;
+        Ok(t)
+    }
+
+    /// Takes over the terminal (raw mode, the alternate screen) without reading its input
+    /// yet, so that the program can ask the terminal something first.
+    pub fn open() -> std::io::Result<Terminal> {
+        Ok(Terminal {
+            inner: ratatui::try_init()?,
+            stop: Arc::new(AtomicBool::new(false)),
+            input: None,
+            restored: false,
+        })
+    }
+
+    /// Starts the input thread (once).
+    pub fn listen<E: Send + 'static>(
+        &mut self,
+        events: Sender<E>,
+        map: fn(Input) -> Option<E>,
+    ) -> std::io::Result<()> {
+        if self.input.is_some() {
+            return Ok(());
+        }
+        let flag = self.stop.clone();
         let input = std::thread::Builder::new()
             .name("input".into())
             .spawn(move || {
@@ -54,20 +77,16 @@ impl Terminal {
                     }
                 }
             });
-        let mut t = Terminal {
-            inner,
-            stop,
-            input: None,
-            restored: false,
-        };
         match input {
-            Ok(h) => t.input = Some(h),
+            Ok(h) => {
+                self.input = Some(h);
+                Ok(())
+            }
             Err(e) => {
-                t.stop();
-                return Err(e);
+                self.stop();
+                Err(e)
             }
         }
-        Ok(t)
     }
 
     /// The size in cells.

@@ -247,6 +247,8 @@ fn the_render_dialog_previews_scrubs_and_queues() {
         state: JobState::Done {
             path: PathBuf::from("/tmp/x.png"),
             seconds: 1.5,
+            rays: 1_234_567,
+            error: Some(0.0123),
         },
     });
     assert!(g.message.contains("1.5 s"));

@@ -392,6 +392,8 @@ fn screen_job_queue() {
         JobState::Done {
             path: "/s/scene-001.png".into(),
             seconds: 12.5,
+            rays: 1_234_567,
+            error: Some(0.0123),
         },
         JobState::Running {
             done: 0.42,
@@ -784,6 +786,8 @@ fn v_shows_a_finished_render_and_esc_goes_back() {
             JobState::Done {
                 path: "/s/scene-001.png".into(),
                 seconds: 12.5,
+                rays: 1_234_567,
+                error: Some(0.0123),
             },
         ),
         (2, JobState::Queued),
@@ -837,4 +841,212 @@ fn v_shows_a_finished_render_and_esc_goes_back() {
         app.error(),
         Some("cannot show the render: /s/scene-001.png: gone")
     );
+}
+
+fn flat(w: u32, h: u32, c: [u8; 3]) -> PreviewImage {
+    PreviewImage {
+        width: w,
+        height: h,
+        rgb: c
+            .iter()
+            .copied()
+            .cycle()
+            .take((w * h * 3) as usize)
+            .collect(),
+    }
+}
+
+/// A preview frame of the current generation.
+fn preview_frame(app: &mut App, image: PreviewImage, relative_error: f64, t0: Instant) {
+    let stats = PreviewStats {
+        relative_error: Some(relative_error),
+        ..PreviewStats::default()
+    };
+    app.update(
+        Event::Preview {
+            generation: app.generation(),
+            image,
+            stats: Box::new(stats),
+        },
+        t0,
+    );
+}
+
+#[test]
+fn b_pins_what_is_shown_and_a_toggle_changes_a_but_not_b() {
+    use turboray_cli::studio::app::compare::CompareMode;
+    let t0 = Instant::now();
+    let (mut app, _) = loaded(t0);
+    let (w, h) = (46, 34);
+    let grey = flat(w, h, [100, 100, 100]);
+    preview_frame(&mut app, grey.clone(), 0.02, t0);
+    // b pins the preview, renders nothing, and shows a wipe.
+    assert!(app.update(Event::Key(KeyInput::Char('b')), t0).is_empty());
+    let c = app.compare().expect("pinned");
+    assert_eq!((c.b.label.as_str(), c.b.error), ("preview", Some(0.02)));
+    assert_eq!(*c.b.image, grey);
+    assert_eq!(c.mode, CompareMode::Wipe);
+    // A toggle renders a new A; B stays as it was.
+    let fx = app.update(Event::Key(KeyInput::Char('a')), t0);
+    assert!(fx.iter().any(is_preview));
+    let white = flat(w, h, [250, 250, 250]);
+    preview_frame(&mut app, white.clone(), 0.05, t0);
+    assert_eq!(app.image(), &white);
+    assert_eq!(*app.compare().unwrap().b.image, grey);
+    let shown = app.shown_image(46, 34);
+    assert_eq!(shown.at(0, 0), [250; 3], "A on the left");
+    assert_eq!(shown.at(45, 33), [100; 3], "B on the right");
+    // | cycles: side by side, difference ×4 (|250 − 100|·4 clamps to 255), wipe.
+    app.update(Event::Key(KeyInput::Char('|')), t0);
+    assert_eq!(app.compare().unwrap().mode, CompareMode::SideBySide);
+    app.update(Event::Key(KeyInput::Char('|')), t0);
+    assert_eq!(app.compare().unwrap().mode, CompareMode::Difference);
+    assert!(app.shown_image(46, 34).rgb.iter().all(|&v| v == 255));
+    insta::assert_debug_snapshot!("screen_compare_difference", draw(&app, 80, 24).backend());
+    app.update(Event::Key(KeyInput::Char('|')), t0);
+    assert_eq!(app.compare().unwrap().mode, CompareMode::Wipe);
+    insta::assert_debug_snapshot!("screen_compare_wipe", draw(&app, 80, 24).backend());
+    // b again unpins; pinned again, Esc unpins without quitting.
+    app.update(Event::Key(KeyInput::Char('b')), t0);
+    assert!(app.compare().is_none());
+    app.update(Event::Key(KeyInput::Char('b')), t0);
+    assert_eq!(app.update(Event::Key(KeyInput::Esc), t0), vec![]);
+    assert!(app.compare().is_none());
+    assert_eq!(
+        app.update(Event::Key(KeyInput::Esc), t0),
+        vec![Effect::Quit]
+    );
+}
+
+#[test]
+fn a_finished_render_pinned_as_b_is_compared_with_the_preview() {
+    let t0 = Instant::now();
+    let (mut app, _) = loaded(t0);
+    preview_frame(&mut app, flat(46, 34, [100, 100, 100]), 0.02, t0);
+    let done = JobState::Done {
+        path: "/s/scene-001.png".into(),
+        seconds: 3.0,
+        rays: 10,
+        error: Some(0.004),
+    };
+    queue_job(&mut app, 1, done, t0);
+    app.update(Event::Key(KeyInput::Char('v')), t0);
+    let image = Arc::new(flat(92, 68, [20, 40, 60]));
+    app.update(
+        Event::ImageLoaded {
+            id: 1,
+            image: Ok(image),
+        },
+        t0,
+    );
+    app.update(Event::Key(KeyInput::Char('b')), t0);
+    let c = app.compare().unwrap();
+    assert_eq!(
+        (c.b.label.as_str(), c.b.error),
+        ("scene-001.png", Some(0.004))
+    );
+    // Shown at the pane's pixels, as the view showed it.
+    assert_eq!((c.b.image.width, c.b.image.height), (46, 34));
+    // Back to the live preview: A is the preview, B the render.
+    app.update(Event::Key(KeyInput::Esc), t0);
+    assert!(app.viewing().is_none() && app.compare().is_some());
+    let shown = app.shown_image(46, 34);
+    assert_eq!((shown.at(0, 0), shown.at(45, 0)), ([100; 3], [20, 40, 60]));
+}
+
+#[test]
+fn a_finished_render_zooms_and_pans_without_rendering() {
+    let t0 = Instant::now();
+    let (mut app, _) = loaded(t0);
+    let done = JobState::Done {
+        path: "/s/scene-001.png".into(),
+        seconds: 3.0,
+        rays: 10,
+        error: None,
+    };
+    queue_job(&mut app, 1, done, t0);
+    app.update(Event::Key(KeyInput::Char('v')), t0);
+    // 184×136: each pixel's red is its x, green its y.
+    let rgb = (0..136u32)
+        .flat_map(|y| (0..184u32).flat_map(move |x| [x as u8, y as u8, 0]))
+        .collect();
+    let image = Arc::new(PreviewImage {
+        width: 184,
+        height: 136,
+        rgb,
+    });
+    app.update(
+        Event::ImageLoaded {
+            id: 1,
+            image: Ok(image),
+        },
+        t0,
+    );
+    // Whole: 184×136 reduced into the 46×34 pane.
+    assert_eq!(app.shown_image(46, 34).width, 46);
+    for (key, scale) in [('z', 2), ('+', 4)] {
+        assert!(app.update(Event::Key(KeyInput::Char(key)), t0).is_empty());
+        assert_eq!(app.viewing().unwrap().zoom.map(|z| z.scale), Some(scale));
+    }
+    // ×4: the middle 46×34 of the render at 1:1.
+    let s = app.shown_image(46, 34);
+    assert_eq!((s.width, s.height), (46, 34));
+    assert_eq!(s.at(0, 0), [69, 51, 0]);
+    // A pan moves by a quarter of the window.
+    assert!(app.update(Event::Key(KeyInput::Left), t0).is_empty());
+    assert_eq!(app.shown_image(46, 34).at(0, 0), [58, 51, 0]);
+    // ×8 enlarges: each render pixel two pane pixels across.
+    app.update(Event::Key(KeyInput::Char('+')), t0);
+    let s = app.shown_image(46, 34);
+    assert_eq!(s.at(0, 0), s.at(1, 0));
+    assert_ne!(s.at(1, 0), s.at(2, 0));
+    insta::assert_debug_snapshot!(
+        "screen_finished_render_zoomed",
+        draw(&app, 80, 24).backend()
+    );
+    app.update(Event::Key(KeyInput::Char('0')), t0);
+    assert!(app.viewing().unwrap().zoom.is_none());
+}
+
+#[test]
+fn with_a_graphics_protocol_the_first_frame_is_coarse_then_the_pane_s_pixels_follow() {
+    let t0 = Instant::now();
+    let mut app = App::new(
+        PathBuf::from("/s/scene.ray"),
+        ColorMode::TrueColor,
+        WATCHING,
+    )
+    .with_cell_pixels(Some((10, 20)));
+    app.update(Event::Started, t0);
+    let fx = app.update(Event::Loaded(Ok(Arc::new(parse(&scene_text())))), t0);
+    let size = |fx: &[Effect]| match fx {
+        [Effect::RenderPreview { width, height, .. }] => (*width, *height),
+        other => panic!("{other:?}"),
+    };
+    // 80×24: a 46×21-cell pane; first at half-block size, as without graphics.
+    assert_eq!(size(&fx), (46, 34));
+    assert_eq!(app.pane_pixels(80, 24), (460, 420));
+    let fx = app.update(
+        Event::Preview {
+            generation: 1,
+            image: flat(46, 34, [7, 8, 9]),
+            stats: Box::default(),
+        },
+        t0,
+    );
+    // Shown enlarged to the pane while the pane's pixels are rendered.
+    assert_eq!(size(&fx), (460, 345));
+    let shown = app.shown_image(460, 420);
+    assert_eq!((shown.width, shown.height), (460, 340));
+    assert_eq!(shown.at(459, 339), [7, 8, 9]);
+    let fx = app.update(
+        Event::Preview {
+            generation: 2,
+            image: flat(460, 345, [1, 2, 3]),
+            stats: Box::default(),
+        },
+        t0,
+    );
+    assert!(fx.is_empty(), "{fx:?}");
+    assert_eq!(app.shown_image(460, 420).width, 460);
 }

@@ -56,6 +56,127 @@ fn channel_sums(colors: &str) -> [u64; 3] {
     sums
 }
 
+/// The preview pane's cells: per row (half-block rows only), each cell's (foreground,
+/// background) colour as tmux's capture shows them.
+type Rgb = [u8; 3];
+fn preview_cells(s: &Session) -> Vec<Vec<(Rgb, Rgb)>> {
+    let mut rows = Vec::new();
+    for line in s.screen_colors().lines().filter(|l| l.contains('▀')) {
+        let (mut fg, mut bg) = ([0u8; 3], [0u8; 3]);
+        let mut row = Vec::new();
+        let mut rest = line;
+        while let Some(c) = rest.chars().next() {
+            if let Some(sgr) = rest.strip_prefix("\x1b[") {
+                let end = sgr.find('m').unwrap_or(sgr.len());
+                let v: Vec<u32> = sgr[..end]
+                    .split(';')
+                    .filter_map(|x| x.parse().ok())
+                    .collect();
+                let mut i = 0;
+                while i < v.len() {
+                    match v[i] {
+                        38 | 48 if v.get(i + 1) == Some(&2) && i + 4 < v.len() => {
+                            let c = [v[i + 2] as u8, v[i + 3] as u8, v[i + 4] as u8];
+                            if v[i] == 38 {
+                                fg = c
+                            } else {
+                                bg = c
+                            }
+                            i += 5;
+                        }
+                        _ => i += 1,
+                    }
+                }
+                rest = &sgr[(end + 1).min(sgr.len())..];
+                continue;
+            }
+            if c == '▀' {
+                row.push((fg, bg));
+            }
+            rest = &rest[c.len_utf8()..];
+        }
+        rows.push(row);
+    }
+    rows
+}
+
+/// Zoom in and pan (the pixels change, the title says the window), show the finished job,
+/// pin it as B, and toggle an effect: A changes, B right of the wipe does not.
+fn zoom_view_and_compare(s: &Session) {
+    let title = |t: &str| t.lines().next().unwrap_or("").to_string();
+    let settle = || {
+        let t = Instant::now();
+        loop {
+            let a = preview_cells(s);
+            std::thread::sleep(Duration::from_millis(400));
+            if preview_cells(s) == a {
+                return a;
+            }
+            assert!(
+                t.elapsed() < Duration::from_secs(30),
+                "the preview never settled"
+            );
+        }
+    };
+    // Waits for the pixels to change from `from` (what a key asked for), then to settle.
+    let changed = |what: &str, from: &Vec<Vec<(Rgb, Rgb)>>| {
+        let t = Instant::now();
+        while preview_cells(s) == *from {
+            assert!(
+                t.elapsed() < Duration::from_secs(30),
+                "{what} changed no pixel"
+            );
+            std::thread::sleep(Duration::from_millis(100));
+        }
+        settle()
+    };
+    let whole = settle();
+    s.keys("z");
+    let zoomed_title = s.wait("the zoom", 10, |t| title(t).contains("×2 at"));
+    let zoomed = changed("zooming in", &whole);
+    s.keys("Left");
+    s.wait("the pan", 10, |t| {
+        title(t).contains("×2 at") && title(t) != title(&zoomed_title)
+    });
+    changed("panning", &zoomed);
+    s.keys("0");
+    s.wait("the whole frame", 10, |t| !title(t).contains("×2"));
+
+    // The finished job, with its stats under the pane.
+    s.keys("v");
+    let viewed = s.wait("the finished render", 10, |t| {
+        title(t).contains("s-001.png · Esc back")
+    });
+    assert!(viewed.contains("rays · err"), "{viewed}");
+    s.keys("b");
+    s.wait("B pinned", 10, |t| t.contains("B s-001.png"));
+    s.keys("Escape");
+    s.wait("A live against B", 10, |t| t.contains("A live"));
+    let before = settle();
+    // The white divider column: A to its left, B to its right.
+    let split = before[0]
+        .iter()
+        .position(|&(f, b)| f == [255; 3] && b == [255; 3])
+        .expect("the wipe's divider");
+    let halves = |cells: &Vec<Vec<(Rgb, Rgb)>>| {
+        let a: Vec<_> = cells.iter().map(|r| r[..split].to_vec()).collect();
+        let b: Vec<_> = cells.iter().map(|r| r[split..].to_vec()).collect();
+        (a, b)
+    };
+    s.keys("d");
+    s.wait("depth of field off", 10, |t| {
+        t.lines()
+            .find(|l| l.contains("d depth of field"))
+            .is_some_and(|l| l.contains(" off"))
+    });
+    let after = changed("the toggle", &before);
+    let ((a0, b0), (a1, b1)) = (halves(&before), halves(&after));
+    assert!(a0 != a1, "the toggle changes A");
+    assert!(b0 == b1, "the toggle leaves B as it was");
+    s.keys("b");
+    s.wait("B unpinned", 10, |t| !t.contains("A live"));
+}
+
 fn preview_colors(s: &Session) -> String {
     // Only the preview pane's escapes: the lines carry the half-blocks.
     s.screen_colors()
@@ -224,6 +345,8 @@ fn studio_in_tmux() {
         std::fs::read(&cli).unwrap(),
     );
     assert!(job == cli, "the studio's render differs from the CLI's");
+
+    zoom_view_and_compare(&s);
 
     // Quit restores the terminal and ends the program.
     s.keys("q");

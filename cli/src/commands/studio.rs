@@ -25,6 +25,13 @@ pub struct StudioArgs {
     /// (default: the file's one pass); the stats pane shows the time expected for it.
     #[arg(long)]
     pub target_error: Option<f64>,
+    /// How the preview is drawn: auto (ask the terminal), kitty, sixel, iterm2 or
+    /// halfblocks. A graphics protocol shows the preview at the pane's pixels.
+    #[arg(long, default_value = "auto")]
+    pub graphics: String,
+    /// Redraws a second at most (default 60, or 15 over SSH and inside tmux).
+    #[arg(long)]
+    pub max_fps: Option<u32>,
 }
 
 pub fn run(a: StudioArgs) -> Result<(), Failure> {
@@ -43,6 +50,13 @@ pub fn run(a: StudioArgs) -> Result<(), Failure> {
             return Err(Failure::bad_input("--target-error must be a number > 0"));
         }
     }
+    let graphics = a
+        .graphics
+        .parse()
+        .map_err(|e| Failure::bad_input(format!("--graphics {e}")))?;
+    if a.max_fps == Some(0) {
+        return Err(Failure::bad_input("--max-fps must be at least 1"));
+    }
     crate::studio::run(StudioOptions {
         scene: a.scene,
         out_dir: a.out_dir,
@@ -50,6 +64,8 @@ pub fn run(a: StudioArgs) -> Result<(), Failure> {
         threads: a.threads,
         poll: !a.no_poll,
         target_error: a.target_error,
+        graphics,
+        max_fps: a.max_fps,
     })
     .map_err(|e| match e {
         StudioError::NoScene(m) => Failure::bad_input(m),

@@ -236,7 +236,7 @@ impl Game {
             }
             Event::Job { id, state } => {
                 if let Some(j) = self.jobs.iter_mut().find(|j| j.id == id) {
-                    if let JobState::Done { path, seconds } = &state {
+                    if let JobState::Done { path, seconds, .. } = &state {
                         self.message = format!("rendered {} in {seconds:.1} s", path.display());
                     }
                     if let JobState::Failed(why) = &state {

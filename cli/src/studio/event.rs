@@ -50,8 +50,19 @@ pub struct PreviewStats {
 #[derive(Clone, Debug, PartialEq)]
 pub enum JobState {
     Queued,
-    Running { done: f64, eta_s: Option<f64> },
-    Done { path: PathBuf, seconds: f64 },
+    Running {
+        done: f64,
+        eta_s: Option<f64>,
+    },
+    Done {
+        path: PathBuf,
+        seconds: f64,
+        /// Every ray the render cast.
+        rays: u64,
+        /// Its estimated relative RMSE: the two-half estimate of a render to a target, else
+        /// from its pixels' sample variance (None with one sample a pixel).
+        error: Option<f64>,
+    },
     Failed(String),
     Cancelled,
 }

@@ -10,7 +10,9 @@
 
 pub mod app;
 pub mod event;
+pub mod graphics;
 pub mod preview;
+pub mod redraw;
 pub mod toggles;
 pub mod watch;
 pub mod worker;
@@ -58,6 +60,9 @@ pub struct StudioOptions {
     pub poll: bool,
     /// Queued renders add passes until their estimated relative RMSE is this.
     pub target_error: Option<f64>,
+    pub graphics: graphics::GraphicsChoice,
+    /// Redraws a second at most (None: by the link, see `graphics::default_max_fps`).
+    pub max_fps: Option<u32>,
 }
 
 /// How often the clock ticks (timers are checked on ticks).
@@ -255,6 +260,18 @@ pub fn run(opts: StudioOptions) -> Result<(), StudioError> {
     // Polling backs the notifications up (every second), or replaces them (4 per second).
     let poll = (opts.poll || !notifications)
         .then(|| Duration::from_millis(if notifications { 1000 } else { 250 }));
+    let mut term = Terminal::open()
+        .map_err(|e| StudioError::Failed(format!("cannot set up the terminal: {e}")))?;
+    let env = graphics::TermEnv::from_env();
+    // The terminal is asked before the input thread reads its answers as keys.
+    let decision = match opts.graphics {
+        graphics::GraphicsChoice::Halfblocks => graphics::Decision::HALFBLOCKS,
+        choice => {
+            let answer = graphics::ask_terminal(env.tmux);
+            graphics::decide(choice, answer.as_deref(), &env, graphics::tty_cell_size())
+        }
+    };
+    let mut gfx = graphics::Graphics::new(decision);
     let mut app = App::new(
         scene.clone(),
         opts.color.unwrap_or_else(ColorMode::detect),
@@ -263,7 +280,9 @@ pub fn run(opts: StudioOptions) -> Result<(), StudioError> {
             poll,
         },
     )
-    .with_target_error(opts.target_error);
+    .with_target_error(opts.target_error)
+    .with_cell_pixels(decision.cell_px)
+    .with_graphics_name(decision.name());
     let mut shell = Shell {
         out_dir: opts
             .out_dir
@@ -280,10 +299,14 @@ pub fn run(opts: StudioOptions) -> Result<(), StudioError> {
         outputs: Vec::new(),
         target_error: opts.target_error,
     };
-    let mut term = Terminal::start(tx.clone(), terminal_event)
-        .map_err(|e| StudioError::Failed(format!("cannot set up the terminal: {e}")))?;
+    term.listen(tx.clone(), terminal_event)
+        .map_err(|e| StudioError::Failed(format!("cannot read the terminal: {e}")))?;
     drop(tx);
-    let result = event_loop(&mut app, &mut shell, &mut term, &rx);
+    let cap = redraw::RedrawCap::new(
+        opts.max_fps
+            .unwrap_or_else(|| graphics::default_max_fps(&env)),
+    );
+    let result = event_loop(&mut app, &mut shell, &mut term, &rx, cap, gfx.as_mut());
     drop(shell.watcher.take());
     shell.workers.stop();
     term.stop();
@@ -296,6 +319,8 @@ fn event_loop(
     shell: &mut Shell,
     term: &mut Terminal,
     rx: &mpsc::Receiver<Event>,
+    mut cap: redraw::RedrawCap,
+    mut gfx: Option<&mut graphics::Graphics>,
 ) -> Result<(), StudioError> {
     let (width, height) = term.size();
     let mut queue = VecDeque::from([Event::Resize { width, height }, Event::Started]);
@@ -313,11 +338,19 @@ fn event_loop(
                 }
             }
         }
-        if app.take_dirty() {
-            term.draw(|f| app.draw(f))
+        // A frame when something changed and the cap allows; otherwise the loop wakes
+        // when it does, so the latest state is always drawn.
+        if app.is_dirty() && cap.take(Instant::now()) {
+            app.take_dirty();
+            term.draw(|f| app.draw_with(f, gfx.as_deref_mut()))
                 .map_err(|e| StudioError::Failed(format!("cannot draw: {e}")))?;
         }
-        match rx.recv_timeout(TICK) {
+        let wait = if app.is_dirty() {
+            cap.wait(Instant::now()).min(TICK)
+        } else {
+            TICK
+        };
+        match rx.recv_timeout(wait) {
             Ok(ev) => {
                 if let Event::Job { id, state } = &ev {
                     if !matches!(state, event::JobState::Running { .. }) {

@@ -49,21 +49,35 @@ impl PreviewImage {
     /// Reduced to fit `cols` × `rows` half-block cells (each pixel the mean of the
     /// pixels it covers); an image that fits already is returned as it is.
     pub fn fitted(&self, cols: u16, rows: u16) -> PreviewImage {
-        let (w, h) = fit(self.width.max(1), self.height.max(1), cols, rows);
+        self.fitted_box(cols as u32, 2 * rows as u32)
+    }
+
+    /// Reduced to fit a box of `bw` × `bh` pixels, the aspect kept; left alone if it fits.
+    pub fn fitted_box(&self, bw: u32, bh: u32) -> PreviewImage {
+        let (w, h) = fit_box(self.width.max(1), self.height.max(1), bw, bh);
         if self.width <= w && self.height <= h {
             return self.clone();
         }
+        self.resized(w, h)
+    }
+
+    /// Resampled to `w` × `h`: each pixel the mean of the pixels it covers when smaller,
+    /// the pixel under it (whole blocks, no blur) when larger.
+    pub fn resized(&self, w: u32, h: u32) -> PreviewImage {
+        let (w, h) = (w.max(1), h.max(1));
+        if self.width == 0 || self.height == 0 {
+            return PreviewImage::default();
+        }
+        let span = |i: u32, out: u32, full: u32| {
+            let a = (i as u64 * full as u64 / out as u64) as u32;
+            let b = ((i as u64 + 1) * full as u64 / out as u64) as u32;
+            (a, b.max(a + 1).min(full))
+        };
         let mut rgb = Vec::with_capacity((w * h * 3) as usize);
         for y in 0..h {
-            let (y0, y1) = (
-                y * self.height / h,
-                ((y + 1) * self.height / h).max(y * self.height / h + 1),
-            );
+            let (y0, y1) = span(y, h, self.height);
             for x in 0..w {
-                let (x0, x1) = (
-                    x * self.width / w,
-                    ((x + 1) * self.width / w).max(x * self.width / w + 1),
-                );
+                let (x0, x1) = span(x, w, self.width);
                 let mut sum = [0u64; 3];
                 for yy in y0..y1 {
                     for xx in x0..x1 {
@@ -84,7 +98,22 @@ impl PreviewImage {
         }
     }
 
-    fn at(&self, x: u32, y: u32) -> [u8; 3] {
+    /// The pixels of `crop` (clipped to the image).
+    pub fn window(&self, crop: turboray::render::Crop) -> PreviewImage {
+        let c = crop.within(self.width, self.height);
+        let mut rgb = Vec::with_capacity((c.width * c.height * 3) as usize);
+        for y in c.y..c.y + c.height {
+            let row = ((y * self.width + c.x) * 3) as usize;
+            rgb.extend_from_slice(&self.rgb[row..row + (c.width * 3) as usize]);
+        }
+        PreviewImage {
+            width: c.width,
+            height: c.height,
+            rgb,
+        }
+    }
+
+    pub fn at(&self, x: u32, y: u32) -> [u8; 3] {
         let i = ((y * self.width + x) * 3) as usize;
         [self.rgb[i], self.rgb[i + 1], self.rgb[i + 2]]
     }
@@ -122,7 +151,12 @@ pub fn ansi256(c: [u8; 3]) -> u8 {
 
 /// Size in pixels that fits `cols × 2·rows` with the image's aspect ratio.
 pub fn fit(width: u32, height: u32, cols: u16, rows: u16) -> (u32, u32) {
-    let (cw, ch) = (cols as f64, 2.0 * rows as f64);
+    fit_box(width, height, cols as u32, 2 * rows as u32)
+}
+
+/// Size in pixels that fits a `bw` × `bh` box with the image's aspect ratio.
+pub fn fit_box(width: u32, height: u32, bw: u32, bh: u32) -> (u32, u32) {
+    let (cw, ch) = (bw as f64, bh as f64);
     if cw < 1.0 || ch < 1.0 {
         return (1, 1);
     }
@@ -202,6 +236,32 @@ mod tests {
         assert_eq!(f.rgb, vec![0, 1, 2, 40, 41, 42, 80, 81, 82, 120, 121, 122]);
         // One that fits is left alone.
         assert_eq!(img.fitted(10, 10), img);
+    }
+
+    #[test]
+    fn resizing_up_repeats_pixels_and_a_window_takes_its_pixels() {
+        let img = PreviewImage {
+            width: 2,
+            height: 1,
+            rgb: vec![10, 20, 30, 200, 210, 220],
+        };
+        let big = img.resized(4, 2);
+        assert_eq!((big.width, big.height), (4, 2));
+        for y in 0..2 {
+            assert_eq!(big.at(0, y), [10, 20, 30]);
+            assert_eq!(big.at(1, y), [10, 20, 30]);
+            assert_eq!(big.at(2, y), [200, 210, 220]);
+            assert_eq!(big.at(3, y), [200, 210, 220]);
+        }
+        let crop = turboray::render::Crop {
+            x: 2,
+            y: 1,
+            width: 5,
+            height: 5,
+        };
+        let w = big.window(crop);
+        assert_eq!((w.width, w.height), (2, 1), "clipped to the image");
+        assert_eq!(w.rgb, vec![200, 210, 220, 200, 210, 220]);
     }
 
     #[test]

@@ -314,7 +314,7 @@ fn run_job(job: &JobRequest, renderer: &mut Option<Renderer>, events: &Sender<Ev
         });
     };
     let cancel = || job.cancel.load(Ordering::Relaxed);
-    let film = match job.target_error {
+    let (film, rays, error) = match job.target_error {
         None => {
             let rj = RenderJob {
                 pass: 0,
@@ -325,7 +325,10 @@ fn run_job(job: &JobRequest, renderer: &mut Option<Renderer>, events: &Sender<Ev
             match renderer.render(&rj) {
                 Err(e) => return JobState::Failed(e),
                 Ok(out) if out.cancelled => return JobState::Cancelled,
-                Ok(out) => out.film,
+                Ok(out) => {
+                    let error = sample_variance_error(&out.film);
+                    (out.film, out.counters.total(), error)
+                }
             }
         }
         Some(target) => {
@@ -354,7 +357,10 @@ fn run_job(job: &JobRequest, renderer: &mut Option<Renderer>, events: &Sender<Ev
             match progressive::render_to_error_with(renderer, &t, Some(&cancel), &after_pass) {
                 Err(e) => return JobState::Failed(e),
                 Ok(p) if p.cancelled => return JobState::Cancelled,
-                Ok(p) => p.film,
+                Ok(p) => {
+                    let error = p.error_by_pass.last().copied();
+                    (p.film, p.counters.total(), error)
+                }
             }
         }
     };
@@ -362,7 +368,25 @@ fn run_job(job: &JobRequest, renderer: &mut Option<Renderer>, events: &Sender<Ev
         Ok(()) => JobState::Done {
             path: job.output.clone(),
             seconds: start.elapsed().as_secs_f64(),
+            rays,
+            error,
         },
         Err(e) => JobState::Failed(e),
     }
+}
+
+/// A one-pass image's relative error from its pixels' sample variance: the RMS standard
+/// error of their mean luminance over the image's mean luminance (None when no pixel has
+/// two samples or the image is black).
+pub fn sample_variance_error(film: &turboray::film::Film) -> Option<f64> {
+    let n = film.width as f64 * film.height as f64;
+    if film.pixels.iter().all(|p| p.count < 2) || n == 0.0 {
+        return None;
+    }
+    let mean = (0..film.height)
+        .flat_map(|y| (0..film.width).map(move |x| (x, y)))
+        .map(|(x, y)| turboray::film::luminance(film.get(x, y)) as f64)
+        .sum::<f64>()
+        / n;
+    (mean > 0.0).then(|| film.estimated_error() / mean)
 }

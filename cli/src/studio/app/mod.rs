@@ -2,11 +2,13 @@
 //! and returns the effects to carry out; it reads no file and starts no thread, so tests
 //! drive it without a terminal. Drawing is in [`view`].
 
+pub mod compare;
 pub mod view;
 
 use super::event::{Effect, Event, JobState, KeyInput, PreviewStats};
-use super::preview::{fit, ColorMode, PreviewImage};
+use super::preview::{fit_box, ColorMode, PreviewImage};
 use super::toggles::{Effect as Toggle, Toggles};
+use compare::{Compare, CompareMode, Pinned};
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -73,6 +75,15 @@ pub struct App {
     zoom: Option<Zoom>,
     /// A finished job's image shown instead of the preview.
     viewing: Option<Viewing>,
+    /// An image pinned as B, drawn against what is shown (A).
+    compare: Option<Compare>,
+    /// Pixels of a terminal cell when the preview is drawn with a graphics protocol
+    /// (None: half-blocks, two pixels a cell).
+    cell_px: Option<(u16, u16)>,
+    /// How the preview is drawn, for the status line.
+    graphics: &'static str,
+    /// The current preview request is the coarse first frame of a graphics preview.
+    coarse: bool,
 }
 
 /// A finished render on screen (`v`; `Esc` goes back to the preview).
@@ -81,7 +92,12 @@ pub struct Viewing {
     pub id: u64,
     pub name: String,
     pub seconds: f64,
+    pub rays: u64,
+    pub error: Option<f64>,
+    /// The whole render, at its own size.
     pub image: Arc<PreviewImage>,
+    /// Zoomed into the render (its own pixels, enlarged past 1:1 as blocks).
+    pub zoom: Option<Zoom>,
 }
 
 /// A zoomed view: the frame rendered `scale` times the pane's pixels across, and the
@@ -112,6 +128,22 @@ impl Zoom {
             height: h,
         };
         (fw, fh, crop)
+    }
+
+    /// The window of a `width` × `height` image a zoomed view of it shows: 1/scale of it
+    /// across, around the centre.
+    pub fn image_window(&self, width: u32, height: u32) -> Crop {
+        let (w, h) = ((width / self.scale).max(1), (height / self.scale).max(1));
+        let place = |c: f64, full: u32, size: u32| {
+            let x = (c * full as f64 - size as f64 / 2.0).round();
+            x.clamp(0.0, (full - size) as f64) as u32
+        };
+        Crop {
+            x: place(self.cx, width, w),
+            y: place(self.cy, height, h),
+            width: w,
+            height: h,
+        }
     }
 
     /// Moved by a quarter of the window, kept inside the frame.
@@ -150,6 +182,67 @@ impl App {
             target_error: None,
             zoom: None,
             viewing: None,
+            compare: None,
+            cell_px: None,
+            graphics: "half-blocks",
+            coarse: false,
+        }
+    }
+
+    pub fn with_graphics_name(mut self, name: &'static str) -> App {
+        self.graphics = name;
+        self
+    }
+
+    /// Draws the preview at `cell_px` pixels a cell (a graphics protocol) instead of two
+    /// half-block pixels a cell.
+    pub fn with_cell_pixels(mut self, cell_px: Option<(u16, u16)>) -> App {
+        self.cell_px = cell_px.filter(|&(w, h)| w > 0 && h > 0);
+        self
+    }
+
+    pub fn compare(&self) -> Option<&Compare> {
+        self.compare.as_ref()
+    }
+
+    /// The preview pane's size in image pixels for a terminal of `width` × `height`.
+    pub fn pane_pixels(&self, width: u16, height: u16) -> (u32, u32) {
+        let (cols, rows) = App::preview_cells(width, height);
+        match self.cell_px {
+            Some((cw, ch)) => (cols as u32 * cw as u32, rows as u32 * ch as u32),
+            None => (cols as u32, 2 * rows as u32),
+        }
+    }
+
+    /// What the preview pane shows, at most `bw` × `bh` pixels: the live preview or the
+    /// finished render being viewed (its zoom window), composed with B when one is pinned.
+    pub fn shown_image(&self, bw: u32, bh: u32) -> PreviewImage {
+        let a = self.base_image(bw, bh);
+        match &self.compare {
+            Some(c) => compare::compose(&a, &c.b.image, c.mode, bw, bh),
+            None => a,
+        }
+    }
+
+    /// A of the compare: what the pane shows without B.
+    fn base_image(&self, bw: u32, bh: u32) -> PreviewImage {
+        match &self.viewing {
+            Some(v) => match v.zoom {
+                Some(z) => {
+                    let win = v
+                        .image
+                        .window(z.image_window(v.image.width, v.image.height));
+                    let (w, h) = fit_box(win.width, win.height, bw, bh);
+                    win.resized(w, h)
+                }
+                None => v.image.fitted_box(bw, bh),
+            },
+            // A coarse first frame is enlarged to the pane (whole pixels as blocks).
+            None if self.image.width < bw && self.image.height < bh && self.cell_px.is_some() => {
+                let (w, h) = fit_box(self.image.width, self.image.height, bw, bh);
+                self.image.resized(w, h)
+            }
+            None => self.image.clone(),
         }
     }
 
@@ -242,6 +335,11 @@ impl App {
         self.jobs.iter().filter(|j| j.unfinished()).count()
     }
 
+    /// Whether something visible changed since the last frame.
+    pub fn is_dirty(&self) -> bool {
+        self.dirty
+    }
+
     /// True once after anything visible changed (the loop then draws).
     pub fn take_dirty(&mut self) -> bool {
         std::mem::replace(&mut self.dirty, false)
@@ -254,14 +352,26 @@ impl App {
         (w.max(1), h.max(1))
     }
 
-    /// The next preview request for the current description, toggles and size.
+    /// The next preview request for the current description, toggles and size. With a
+    /// graphics protocol the first frame comes at half-block size (as fast as without
+    /// one), and the pane's pixels follow once it is shown.
     fn render_preview(&mut self) -> Vec<Effect> {
+        self.preview_request(self.cell_px.is_some())
+    }
+
+    fn preview_request(&mut self, coarse: bool) -> Vec<Effect> {
         let Some(desc) = &self.desc else {
             return Vec::new();
         };
         self.generation += 1;
-        let (cols, rows) = App::preview_cells(self.size.0, self.size.1);
-        let (width, height) = fit(desc.render.width, desc.render.height, cols, rows);
+        self.coarse = coarse;
+        let (bw, bh) = if coarse {
+            let (cols, rows) = App::preview_cells(self.size.0, self.size.1);
+            (cols as u32, 2 * rows as u32)
+        } else {
+            self.pane_pixels(self.size.0, self.size.1)
+        };
+        let (width, height) = fit_box(desc.render.width, desc.render.height, bw, bh);
         let (width, height, crop) = match self.zoom {
             Some(z) => {
                 let (w, h, c) = z.window(width, height);
@@ -328,12 +438,17 @@ impl App {
                 image,
                 stats,
             } => {
-                if generation == self.generation {
-                    self.image = image;
-                    self.stats = *stats;
-                    self.dirty = true;
+                if generation != self.generation {
+                    return Vec::new();
                 }
-                Vec::new()
+                self.image = image;
+                self.stats = *stats;
+                self.dirty = true;
+                if self.coarse {
+                    self.preview_request(false)
+                } else {
+                    Vec::new()
+                }
             }
             Event::JobNamed { id, output } => {
                 if let Some(j) = self.jobs.iter_mut().find(|j| j.id == id) {
@@ -349,11 +464,16 @@ impl App {
                     .iter()
                     .find(|j| j.id == id)
                     .and_then(|j| match &j.state {
-                        JobState::Done { path, seconds } => Some((path.clone(), *seconds)),
+                        JobState::Done {
+                            path,
+                            seconds,
+                            rays,
+                            error,
+                        } => Some((path.clone(), *seconds, *rays, *error)),
                         _ => None,
                     });
                 match (image, done) {
-                    (Ok(image), Some((path, seconds))) => {
+                    (Ok(image), Some((path, seconds, rays, error))) => {
                         self.viewing = Some(Viewing {
                             id,
                             name: path
@@ -362,7 +482,10 @@ impl App {
                                 .to_string_lossy()
                                 .into_owned(),
                             seconds,
+                            rays,
+                            error,
                             image,
+                            zoom: None,
                         });
                     }
                     (Err(e), _) => self.error = Some(format!("cannot show the render: {e}")),
@@ -419,7 +542,50 @@ impl App {
             self.viewing = None;
             return Vec::new();
         }
+        if self.compare.is_some() && c == KeyInput::Esc {
+            self.compare = None;
+            return Vec::new();
+        }
+        if let Some(v) = &mut self.viewing {
+            // The render is on screen already: zooming it renders nothing.
+            if zoom_key(&mut v.zoom, c).is_some() {
+                return Vec::new();
+            }
+        } else if let Some(changed) = zoom_key(&mut self.zoom, c) {
+            return if changed {
+                self.render_preview()
+            } else {
+                Vec::new()
+            };
+        }
         match c {
+            KeyInput::Char('b') => {
+                self.compare = match self.compare.take() {
+                    Some(_) => None,
+                    None => {
+                        let (bw, bh) = self.pane_pixels(self.size.0, self.size.1);
+                        let (label, error) = match &self.viewing {
+                            Some(v) => (v.name.clone(), v.error),
+                            None => ("preview".to_string(), self.stats.relative_error),
+                        };
+                        Some(Compare {
+                            b: Pinned {
+                                image: Arc::new(self.base_image(bw, bh)),
+                                label,
+                                error,
+                            },
+                            mode: CompareMode::Wipe,
+                        })
+                    }
+                };
+                Vec::new()
+            }
+            KeyInput::Char('|') => {
+                if let Some(c) = &mut self.compare {
+                    c.mode = c.mode.next();
+                }
+                Vec::new()
+            }
             KeyInput::Char('v') => match self.jobs.get(self.selected) {
                 Some(Job {
                     id,
@@ -468,48 +634,6 @@ impl App {
                 }
                 _ => Vec::new(),
             },
-            KeyInput::Char('z') if self.zoom.is_none() => {
-                self.zoom = Some(Zoom {
-                    scale: ZOOM_MIN,
-                    cx: 0.5,
-                    cy: 0.5,
-                });
-                self.render_preview()
-            }
-            KeyInput::Char('0') | KeyInput::Char('z') => {
-                if self.zoom.take().is_some() {
-                    self.render_preview()
-                } else {
-                    Vec::new()
-                }
-            }
-            KeyInput::Char(c @ ('+' | '=' | '-')) => match &mut self.zoom {
-                Some(z) => {
-                    let scale = if c == '-' { z.scale / 2 } else { z.scale * 2 };
-                    if scale < ZOOM_MIN {
-                        self.zoom = None;
-                    } else {
-                        z.scale = scale.min(ZOOM_MAX);
-                        z.pan(0.0, 0.0);
-                    }
-                    self.render_preview()
-                }
-                None => Vec::new(),
-            },
-            KeyInput::Up | KeyInput::Down | KeyInput::Left | KeyInput::Right
-                if self.zoom.is_some() =>
-            {
-                let (dx, dy) = match c {
-                    KeyInput::Left => (-1.0, 0.0),
-                    KeyInput::Right => (1.0, 0.0),
-                    KeyInput::Up => (0.0, -1.0),
-                    _ => (0.0, 1.0),
-                };
-                if let Some(z) = &mut self.zoom {
-                    z.pan(dx, dy);
-                }
-                self.render_preview()
-            }
             KeyInput::Up => {
                 self.selected = self.selected.saturating_sub(1);
                 Vec::new()
@@ -529,5 +653,46 @@ impl App {
                 _ => Vec::new(),
             },
         }
+    }
+}
+
+/// A zoom key applied to `zoom`: `z` in (again: out), `+`/`-` scale, `0` whole, arrows pan
+/// while zoomed. None: not a zoom key here; Some(changed).
+fn zoom_key(zoom: &mut Option<Zoom>, c: KeyInput) -> Option<bool> {
+    match (c, zoom.as_mut()) {
+        (KeyInput::Char('z'), None) => {
+            *zoom = Some(Zoom {
+                scale: ZOOM_MIN,
+                cx: 0.5,
+                cy: 0.5,
+            });
+            Some(true)
+        }
+        (KeyInput::Char('z' | '0'), Some(_)) => {
+            *zoom = None;
+            Some(true)
+        }
+        (KeyInput::Char('0'), None) => Some(false),
+        (KeyInput::Char(c @ ('+' | '=' | '-')), Some(z)) => {
+            let scale = if c == '-' { z.scale / 2 } else { z.scale * 2 };
+            if scale < ZOOM_MIN {
+                *zoom = None;
+            } else {
+                z.scale = scale.min(ZOOM_MAX);
+                z.pan(0.0, 0.0);
+            }
+            Some(true)
+        }
+        (KeyInput::Up | KeyInput::Down | KeyInput::Left | KeyInput::Right, Some(z)) => {
+            let (dx, dy) = match c {
+                KeyInput::Left => (-1.0, 0.0),
+                KeyInput::Right => (1.0, 0.0),
+                KeyInput::Up => (0.0, -1.0),
+                _ => (0.0, 1.0),
+            };
+            z.pan(dx, dy);
+            Some(true)
+        }
+        _ => None,
     }
 }

@@ -2,7 +2,8 @@
 //! status line and the help overlay, drawn from the state alone.
 
 use super::super::event::JobState;
-use super::super::preview::Preview;
+use super::super::graphics::Graphics;
+use super::super::preview::{fit_box, Preview};
 use super::super::toggles::Effect;
 use super::App;
 use ratatui::layout::{Constraint, Direction, Layout, Rect};
@@ -24,6 +25,20 @@ fn percent(e: Option<f64>) -> String {
     e.map_or("—".into(), |e| format!("{:.2} %", e * 100.0))
 }
 
+/// A count as `950`, `12 k`, `3.4 M` or `1.2 G`.
+fn count(n: u64) -> String {
+    let x = n as f64;
+    if x < 1e4 {
+        format!("{n}")
+    } else if x < 1e6 {
+        format!("{:.0} k", x / 1e3)
+    } else if x < 1e9 {
+        format!("{:.1} M", x / 1e6)
+    } else {
+        format!("{:.1} G", x / 1e9)
+    }
+}
+
 /// Seconds as `850 ms`, `12 s`, `4.2 min` or `3.1 h`.
 fn duration(s: f64) -> String {
     if s < 1.0 {
@@ -38,8 +53,13 @@ fn duration(s: f64) -> String {
 }
 
 impl App {
-    /// Draws the whole screen.
+    /// Draws the whole screen, the preview in half-blocks.
     pub fn draw(&self, f: &mut Frame) {
+        self.draw_with(f, None);
+    }
+
+    /// Draws the whole screen, the preview through `graphics` when given.
+    pub fn draw_with(&self, f: &mut Frame, graphics: Option<&mut Graphics>) {
         let area = f.area();
         let status = self.status_line();
         // An error may need more than one row; everything else fits one.
@@ -63,45 +83,83 @@ impl App {
             .unwrap_or_default()
             .to_string_lossy()
             .into_owned();
-        let title = match (&self.viewing, self.zoom) {
-            (Some(v), _) => format!(" {} · {:.1} s · Esc back ", v.name, v.seconds),
-            (None, Some(z)) => {
-                let (cols, rows) = App::preview_cells(self.size.0, self.size.1);
-                let d = self
-                    .desc
-                    .as_ref()
-                    .map(|d| (d.render.width, d.render.height));
-                let (w, h) = d.map_or((1, 1), |(w, h)| {
-                    super::super::preview::fit(w, h, cols, rows)
-                });
-                let (fw, fh, c) = z.window(w, h);
-                format!(" {name} · ×{} at {},{} of {fw}×{fh} ", z.scale, c.x, c.y)
-            }
-            (None, None) => format!(" {name} "),
+        let block = Block::default()
+            .borders(Borders::ALL)
+            .title(self.pane_title(&name));
+        let block = match self.bottom_title() {
+            Some(t) => block.title_bottom(t),
+            None => block,
         };
-        let block = Block::default().borders(Borders::ALL).title(title);
         let inner = block.inner(cols[0]);
         f.render_widget(block, cols[0]);
-        let shown;
-        let image = match &self.viewing {
-            Some(v) => {
-                shown = v.image.fitted(inner.width, inner.height);
-                &shown
-            }
-            None => &self.image,
-        };
-        f.render_widget(
-            Preview {
-                image,
-                mode: self.color,
-            },
-            inner,
-        );
+        let (bw, bh) = self.pane_pixels(self.size.0, self.size.1);
+        let image = self.shown_image(bw, bh);
+        match graphics {
+            Some(g) => g.draw(f, inner, &image),
+            None => f.render_widget(
+                Preview {
+                    image: &image,
+                    mode: self.color,
+                },
+                inner,
+            ),
+        }
         self.draw_side(f, cols[1]);
         f.render_widget(Paragraph::new(status).wrap(Wrap { trim: false }), rows[1]);
         if self.help {
             self.draw_help(f, area);
         }
+    }
+
+    /// The preview pane's title: the scene, or the finished render shown with its stats,
+    /// and the zoom.
+    fn pane_title(&self, name: &str) -> String {
+        match &self.viewing {
+            Some(v) => {
+                let zoom = v.zoom.map_or(String::new(), |z| {
+                    let c = z.image_window(v.image.width, v.image.height);
+                    format!(" · ×{} at {},{}", z.scale, c.x, c.y)
+                });
+                format!(" {}{zoom} · Esc back ", v.name)
+            }
+            None => match self.zoom {
+                Some(z) => {
+                    let (bw, bh) = self.pane_pixels(self.size.0, self.size.1);
+                    let d = self
+                        .desc
+                        .as_ref()
+                        .map(|d| (d.render.width, d.render.height));
+                    let (w, h) = d.map_or((1, 1), |(w, h)| fit_box(w, h, bw, bh));
+                    let (fw, fh, c) = z.window(w, h);
+                    format!(" {name} · ×{} at {},{} of {fw}×{fh} ", z.scale, c.x, c.y)
+                }
+                None => format!(" {name} "),
+            },
+        }
+    }
+
+    /// Under the pane: what A and B are when B is pinned, else a finished render's stats.
+    fn bottom_title(&self) -> Option<String> {
+        let Some(c) = self.compare.as_ref() else {
+            return self.viewing.as_ref().map(|v| {
+                format!(
+                    " {:.1} s · {} rays · err {} ",
+                    v.seconds,
+                    count(v.rays),
+                    percent(v.error)
+                )
+            });
+        };
+        let a = match &self.viewing {
+            Some(v) => format!("{} {}", v.name, percent(v.error)),
+            None => format!("live {}", percent(self.stats.relative_error)),
+        };
+        Some(format!(
+            " A {a} │ B {} {} · {} ",
+            c.b.label,
+            percent(c.b.error),
+            c.mode.name()
+        ))
     }
 
     fn status_line(&self) -> Line<'static> {
@@ -125,7 +183,11 @@ impl App {
                 },
                 self.stats.spp,
                 percent(self.stats.relative_error),
-                self.color.name()
+                if self.cell_px.is_some() {
+                    self.graphics
+                } else {
+                    self.color.name()
+                }
             )),
         }
     }
@@ -315,7 +377,7 @@ impl App {
 
     fn draw_help(&self, f: &mut Frame, area: Rect) {
         let w = 44.min(area.width);
-        let h = 23.min(area.height);
+        let h = 25.min(area.height);
         let r = Rect::new(
             area.x + (area.width - w) / 2,
             area.y + (area.height - h) / 2,
@@ -338,10 +400,12 @@ impl App {
             Line::from(" arrows  pan the zoom · 0  whole frame"),
             Line::from(" Enter  queue a full render"),
             Line::from(" v  show the selected finished render"),
+            Line::from(" b  pin what is shown as B (again: unpin)"),
+            Line::from(" |  wipe / side by side / difference ×4"),
             Line::from(" x  cancel the selected job"),
             Line::from(" ↑ ↓  select a job"),
             Line::from(" ?  this help (any key closes)"),
-            Line::from(" q  quit"),
+            Line::from(" Esc  back from a render or B · q  quit"),
         ]);
         f.render_widget(Clear, r);
         f.render_widget(

@@ -1,0 +1,413 @@
+//! Pixel-true previews: which graphics protocol the terminal speaks (asked once at start,
+//! or forced with `--graphics`), and drawing the preview through it with ratatui-image.
+//! Terminals that answer with none keep the half-block preview.
+
+use super::preview::PreviewImage;
+use ratatui::layout::{Rect, Size};
+use ratatui::Frame;
+use ratatui_image::picker::cap_parser::{Parser, QueryStdioOptions, Response};
+use ratatui_image::picker::{Picker, ProtocolType};
+use ratatui_image::protocol::Protocol;
+use ratatui_image::{FontSize, Image, Resize};
+use std::str::FromStr;
+use std::time::Duration;
+
+/// `--graphics`: ask the terminal, or use one protocol.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum GraphicsChoice {
+    Auto,
+    Kitty,
+    Sixel,
+    Iterm2,
+    Halfblocks,
+}
+
+impl FromStr for GraphicsChoice {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        Ok(match s {
+            "auto" => GraphicsChoice::Auto,
+            "kitty" => GraphicsChoice::Kitty,
+            "sixel" => GraphicsChoice::Sixel,
+            "iterm2" => GraphicsChoice::Iterm2,
+            "halfblocks" => GraphicsChoice::Halfblocks,
+            _ => {
+                return Err(format!(
+                    "{s}: not one of auto, kitty, sixel, iterm2, halfblocks"
+                ))
+            }
+        })
+    }
+}
+
+/// What the environment says about the terminal, apart from its answer.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct TermEnv {
+    pub term: String,
+    pub term_program: String,
+    pub lc_terminal: String,
+    /// WezTerm and Konsole answer the kitty and sixel queries but draw them wrongly
+    /// (ratatui-image's compatibility notes): iTerm2's protocol or half-blocks there.
+    pub wezterm_or_konsole: bool,
+    pub tmux: bool,
+    pub ssh: bool,
+}
+
+impl TermEnv {
+    pub fn from_env() -> TermEnv {
+        let var = |k: &str| std::env::var(k).unwrap_or_default();
+        TermEnv {
+            term: var("TERM"),
+            term_program: var("TERM_PROGRAM"),
+            lc_terminal: var("LC_TERMINAL"),
+            wezterm_or_konsole: !var("WEZTERM_EXECUTABLE").is_empty()
+                || !var("KONSOLE_VERSION").is_empty(),
+            tmux: !var("TMUX").is_empty() || var("TERM").starts_with("tmux"),
+            ssh: !var("SSH_CONNECTION").is_empty() || !var("SSH_TTY").is_empty(),
+        }
+    }
+
+    fn iterm2(&self) -> bool {
+        ["iTerm", "WezTerm", "mintty", "vscode", "Tabby", "rio"]
+            .iter()
+            .any(|t| self.term_program.contains(t))
+            || self.lc_terminal.contains("iTerm")
+    }
+}
+
+/// The protocol the preview is drawn with and a cell's size in pixels (None: half-blocks).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Decision {
+    pub protocol: ProtocolType,
+    pub cell_px: Option<(u16, u16)>,
+}
+
+impl Decision {
+    pub const HALFBLOCKS: Decision = Decision {
+        protocol: ProtocolType::Halfblocks,
+        cell_px: None,
+    };
+
+    pub fn name(&self) -> &'static str {
+        match self.protocol {
+            ProtocolType::Halfblocks => "half-blocks",
+            ProtocolType::Sixel => "sixel",
+            ProtocolType::Kitty => "kitty",
+            ProtocolType::Iterm2 => "iTerm2",
+        }
+    }
+}
+
+/// The terminal's answers to [`query_text`], parsed.
+pub fn parse_answer(answer: &str) -> Vec<Response> {
+    let mut p = Parser::new();
+    answer.chars().flat_map(|c| p.push(c)).collect()
+}
+
+/// The protocol for `choice` given the terminal's answer (None: it did not answer) and
+/// its environment. A graphics protocol needs the cell size in pixels: from the answer,
+/// else `fallback_cell` (the tty's pixel size over its cells); without one, half-blocks.
+pub fn decide(
+    choice: GraphicsChoice,
+    answer: Option<&str>,
+    env: &TermEnv,
+    fallback_cell: Option<(u16, u16)>,
+) -> Decision {
+    let responses = answer.map(parse_answer).unwrap_or_default();
+    let cell = responses
+        .iter()
+        .find_map(|r| match r {
+            Response::CellSize(Some(c)) => Some(*c),
+            _ => None,
+        })
+        .or(fallback_cell)
+        .filter(|&(w, h)| w > 0 && h > 0);
+    let has = |want: &Response| responses.iter().any(|r| r == want);
+    let protocol = match choice {
+        GraphicsChoice::Halfblocks => ProtocolType::Halfblocks,
+        GraphicsChoice::Kitty => ProtocolType::Kitty,
+        GraphicsChoice::Sixel => ProtocolType::Sixel,
+        GraphicsChoice::Iterm2 => ProtocolType::Iterm2,
+        GraphicsChoice::Auto => {
+            let trusted = !env.wezterm_or_konsole;
+            if trusted && has(&Response::Kitty) {
+                ProtocolType::Kitty
+            } else if trusted && has(&Response::Sixel) {
+                ProtocolType::Sixel
+            } else if env.iterm2() {
+                ProtocolType::Iterm2
+            } else {
+                ProtocolType::Halfblocks
+            }
+        }
+    };
+    match (protocol, cell) {
+        (ProtocolType::Halfblocks, _) | (_, None) => Decision::HALFBLOCKS,
+        (protocol, Some(c)) => Decision {
+            protocol,
+            cell_px: Some(c),
+        },
+    }
+}
+
+/// The queries sent to the terminal: kitty graphics, device attributes (sixel), cell
+/// size, and a status report that every terminal answers, so the answer has an end.
+pub fn query_text(tmux: bool) -> String {
+    Parser::query(tmux, QueryStdioOptions::default())
+}
+
+/// How long the terminal has to answer.
+pub const QUERY_TIMEOUT: Duration = Duration::from_millis(500);
+
+/// Asks the terminal (in raw mode, before anything else reads its input) and returns its
+/// answer up to the status report, or what came before the timeout (None: nothing).
+#[cfg(unix)]
+pub fn ask_terminal(tmux: bool) -> Option<String> {
+    use std::io::Write;
+    let mut out = std::io::stdout();
+    out.write_all(query_text(tmux).as_bytes()).ok()?;
+    out.flush().ok()?;
+    let deadline = std::time::Instant::now() + QUERY_TIMEOUT;
+    let mut answer = Vec::new();
+    let mut buf = [0u8; 256];
+    loop {
+        let left = deadline.saturating_duration_since(std::time::Instant::now());
+        if left.is_zero() {
+            break;
+        }
+        let mut fd = libc::pollfd {
+            fd: 0,
+            events: libc::POLLIN,
+            revents: 0,
+        };
+        // SAFETY: one valid pollfd for the duration of the call.
+        let ready = unsafe { libc::poll(&mut fd, 1, left.as_millis().max(1) as i32) };
+        if ready <= 0 {
+            break;
+        }
+        // SAFETY: reads at most buf.len() bytes into buf, which outlives the call.
+        let n = unsafe { libc::read(0, buf.as_mut_ptr().cast(), buf.len()) };
+        if n <= 0 {
+            break;
+        }
+        answer.extend_from_slice(&buf[..n as usize]);
+        if answer.windows(4).any(|w| w == b"\x1b[0n") {
+            break;
+        }
+    }
+    (!answer.is_empty()).then(|| String::from_utf8_lossy(&answer).into_owned())
+}
+
+#[cfg(not(unix))]
+pub fn ask_terminal(_tmux: bool) -> Option<String> {
+    None
+}
+
+/// A cell's pixels from the tty's window size, where the terminal reports it.
+#[cfg(unix)]
+pub fn tty_cell_size() -> Option<(u16, u16)> {
+    // SAFETY: TIOCGWINSZ fills the winsize it is given.
+    let mut ws: libc::winsize = unsafe { std::mem::zeroed() };
+    let ok = unsafe { libc::ioctl(1, libc::TIOCGWINSZ, &mut ws) } == 0;
+    (ok && ws.ws_col > 0 && ws.ws_row > 0 && ws.ws_xpixel > 0 && ws.ws_ypixel > 0)
+        .then(|| (ws.ws_xpixel / ws.ws_col, ws.ws_ypixel / ws.ws_row))
+}
+
+#[cfg(not(unix))]
+pub fn tty_cell_size() -> Option<(u16, u16)> {
+    None
+}
+
+/// Redraws a second: capped lower over SSH and inside tmux, where a slow link or the
+/// multiplexer would otherwise fall behind a stream of progressive passes.
+pub fn default_max_fps(env: &TermEnv) -> u32 {
+    if env.ssh || env.tmux {
+        15
+    } else {
+        60
+    }
+}
+
+/// The preview drawn through a graphics protocol; the image is encoded again only when
+/// it changed.
+pub struct Graphics {
+    picker: Picker,
+    decision: Decision,
+    shown: Option<(PreviewImage, Rect, Protocol)>,
+}
+
+impl Graphics {
+    /// None for half-blocks (drawn by the studio's own widget).
+    pub fn new(decision: Decision) -> Option<Graphics> {
+        let (cw, ch) = decision.cell_px?;
+        if decision.protocol == ProtocolType::Halfblocks {
+            return None;
+        }
+        // The picker that takes a known cell size (the query was ours); it also turns
+        // tmux's passthrough on when inside tmux.
+        #[allow(deprecated)]
+        let mut picker = Picker::from_fontsize(FontSize::new(cw, ch));
+        picker.set_protocol_type(decision.protocol);
+        Some(Graphics {
+            picker,
+            decision,
+            shown: None,
+        })
+    }
+
+    pub fn decision(&self) -> Decision {
+        self.decision
+    }
+
+    /// Draws `image` centred in `area` (the image is at most the area's pixels).
+    pub fn draw(&mut self, f: &mut Frame, area: Rect, image: &PreviewImage) {
+        if image.width == 0 || image.height == 0 || area.width == 0 || area.height == 0 {
+            return;
+        }
+        let (cw, ch) = self.decision.cell_px.unwrap_or((1, 1));
+        let cols = (image.width.div_ceil(cw as u32) as u16).min(area.width);
+        let rows = (image.height.div_ceil(ch as u32) as u16).min(area.height);
+        let at = Rect::new(
+            area.x + (area.width - cols) / 2,
+            area.y + (area.height - rows) / 2,
+            cols,
+            rows,
+        );
+        let stale = self
+            .shown
+            .as_ref()
+            .is_none_or(|(img, r, _)| img != image || *r != at);
+        if stale {
+            let Some(rgb) = image::RgbImage::from_raw(image.width, image.height, image.rgb.clone())
+            else {
+                return;
+            };
+            match self.picker.new_protocol(
+                image::DynamicImage::ImageRgb8(rgb),
+                Size::new(cols, rows),
+                Resize::Fit(None),
+            ) {
+                Ok(p) => self.shown = Some((image.clone(), at, p)),
+                Err(_) => return,
+            }
+        }
+        if let Some((_, r, p)) = &self.shown {
+            f.render_widget(Image::new(p), *r);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const KITTY_OK: &str = "\x1b_Gi=31;OK\x1b\\";
+    const DA1_SIXEL: &str = "\x1b[?62;4;22c";
+    const DA1_PLAIN: &str = "\x1b[?1;2c";
+    const CELL_10X20: &str = "\x1b[6;20;10t";
+    const STATUS: &str = "\x1b[0n";
+
+    fn auto(answer: &str, env: &TermEnv) -> Decision {
+        decide(GraphicsChoice::Auto, Some(answer), env, None)
+    }
+
+    #[test]
+    fn the_protocol_follows_the_answer() {
+        let env = TermEnv::default();
+        let kitty = auto(&format!("{KITTY_OK}{DA1_SIXEL}{CELL_10X20}{STATUS}"), &env);
+        assert_eq!(kitty.protocol, ProtocolType::Kitty, "kitty is preferred");
+        assert_eq!(kitty.cell_px, Some((10, 20)));
+        let sixel = auto(&format!("{DA1_SIXEL}{CELL_10X20}{STATUS}"), &env);
+        assert_eq!(sixel.protocol, ProtocolType::Sixel);
+        let plain = auto(&format!("{DA1_PLAIN}{CELL_10X20}{STATUS}"), &env);
+        assert_eq!(plain, Decision::HALFBLOCKS);
+        // No answer at all, or only the status report: half-blocks.
+        assert_eq!(
+            decide(GraphicsChoice::Auto, None, &env, Some((8, 16))),
+            Decision::HALFBLOCKS
+        );
+        assert_eq!(auto(STATUS, &env), Decision::HALFBLOCKS);
+    }
+
+    #[test]
+    fn graphics_need_a_cell_size() {
+        let env = TermEnv::default();
+        // Sixel but no cell size in the answer: the tty's, else half-blocks.
+        let answer = format!("{DA1_SIXEL}{STATUS}");
+        assert_eq!(auto(&answer, &env), Decision::HALFBLOCKS);
+        let d = decide(GraphicsChoice::Auto, Some(&answer), &env, Some((9, 18)));
+        assert_eq!(
+            (d.protocol, d.cell_px),
+            (ProtocolType::Sixel, Some((9, 18)))
+        );
+    }
+
+    #[test]
+    fn terminals_that_draw_badly_and_iterm2_are_told_apart_by_the_environment() {
+        let wezterm = TermEnv {
+            term_program: "WezTerm".into(),
+            wezterm_or_konsole: true,
+            ..TermEnv::default()
+        };
+        let answer = format!("{KITTY_OK}{DA1_SIXEL}{CELL_10X20}{STATUS}");
+        assert_eq!(auto(&answer, &wezterm).protocol, ProtocolType::Iterm2);
+        let konsole = TermEnv {
+            wezterm_or_konsole: true,
+            ..TermEnv::default()
+        };
+        assert_eq!(auto(&answer, &konsole), Decision::HALFBLOCKS);
+        let iterm = TermEnv {
+            lc_terminal: "iTerm2".into(),
+            ..TermEnv::default()
+        };
+        let d = auto(&format!("{DA1_PLAIN}{CELL_10X20}{STATUS}"), &iterm);
+        assert_eq!(d.protocol, ProtocolType::Iterm2);
+    }
+
+    #[test]
+    fn a_forced_protocol_is_used_with_any_answer() {
+        let env = TermEnv::default();
+        let answer = format!("{DA1_PLAIN}{CELL_10X20}{STATUS}");
+        for (choice, p) in [
+            (GraphicsChoice::Kitty, ProtocolType::Kitty),
+            (GraphicsChoice::Sixel, ProtocolType::Sixel),
+            (GraphicsChoice::Iterm2, ProtocolType::Iterm2),
+        ] {
+            assert_eq!(decide(choice, Some(&answer), &env, None).protocol, p);
+        }
+        let kitty = format!("{KITTY_OK}{CELL_10X20}{STATUS}");
+        assert_eq!(
+            decide(GraphicsChoice::Halfblocks, Some(&kitty), &env, None),
+            Decision::HALFBLOCKS
+        );
+        assert!("sixel".parse::<GraphicsChoice>().is_ok());
+        assert!("png".parse::<GraphicsChoice>().is_err());
+    }
+
+    #[test]
+    fn the_redraw_cap_is_lower_over_ssh_and_in_tmux() {
+        let local = TermEnv::default();
+        assert_eq!(default_max_fps(&local), 60);
+        for env in [
+            TermEnv {
+                ssh: true,
+                ..TermEnv::default()
+            },
+            TermEnv {
+                tmux: true,
+                ..TermEnv::default()
+            },
+        ] {
+            assert_eq!(default_max_fps(&env), 15);
+        }
+    }
+
+    #[test]
+    fn the_query_asks_for_kitty_sixel_the_cell_size_and_a_status() {
+        let q = query_text(false);
+        assert!(q.contains("\x1b_Gi=31"), "{q:?}");
+        assert!(q.contains("\x1b[c") && q.contains("\x1b[16t") && q.ends_with("\x1b[5n"));
+        // Inside tmux the queries pass through to the outer terminal.
+        assert!(query_text(true).starts_with("\x1bPtmux;"));
+    }
+}
