@@ -29,7 +29,7 @@ def main():
     name = f"turboray-save-{os.getpid()}"
     # 160 preview columns plus the side panel and borders; 48 rows of half blocks.
     subprocess.run(["tmux", "new-session", "-d", "-s", name, "-x", "194", "-y", "51",
-                    f"{binary} studio {path} --out-dir {work}"], check=True)
+                    f"{binary} studio {path} --out-dir {work} " + os.environ.get("STUDIO_ARGS", "")], check=True)
 
     def preview():
         out = subprocess.run(["tmux", "capture-pane", "-e", "-p", "-t", name],

@@ -16,11 +16,13 @@ pub struct Terminal {
     restored: bool,
 }
 
-/// What the input thread passes on: key presses and new sizes.
+/// What the input thread passes on: key presses, new sizes, and the terminal gone (its
+/// input cannot be read any more: a closed window or a dropped SSH link).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Input {
     Key(KeyEvent),
     Resize(u16, u16),
+    Closed,
 }
 
 impl Terminal {
@@ -60,15 +62,28 @@ impl Terminal {
             .name("input".into())
             .spawn(move || {
                 while !flag.load(Ordering::Relaxed) {
-                    if !event::poll(Duration::from_millis(50)).unwrap_or(false) {
-                        continue;
-                    }
-                    let ev = match event::read() {
-                        Ok(TermEvent::Key(k)) if k.kind != KeyEventKind::Release => {
+                    let ev = match event::poll(Duration::from_millis(50)).and_then(|ready| {
+                        if ready {
+                            event::read().map(Some)
+                        } else {
+                            Ok(None)
+                        }
+                    }) {
+                        Ok(None) => continue,
+                        Ok(Some(TermEvent::Key(k))) if k.kind != KeyEventKind::Release => {
                             map(Input::Key(k))
                         }
-                        Ok(TermEvent::Resize(width, height)) => map(Input::Resize(width, height)),
-                        _ => None,
+                        Ok(Some(TermEvent::Resize(width, height))) => {
+                            map(Input::Resize(width, height))
+                        }
+                        Ok(Some(_)) => None,
+                        // Reading again would fail at once, for ever (a busy loop).
+                        Err(_) => {
+                            if let Some(ev) = map(Input::Closed) {
+                                let _ = events.send(ev);
+                            }
+                            return;
+                        }
                     };
                     if let Some(ev) = ev {
                         if events.send(ev).is_err() {

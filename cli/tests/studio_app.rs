@@ -1050,3 +1050,28 @@ fn with_a_graphics_protocol_the_first_frame_is_coarse_then_the_pane_s_pixels_fol
     assert!(fx.is_empty(), "{fx:?}");
     assert_eq!(app.shown_image(460, 420).width, 460);
 }
+
+#[test]
+fn a_closed_terminal_quits_once_the_queued_renders_are_done() {
+    let t0 = Instant::now();
+    let (mut app, _) = loaded(t0);
+    assert_eq!(app.update(Event::TerminalClosed, t0), vec![Effect::Quit]);
+    let (mut app, _) = loaded(t0);
+    let running = JobState::Running {
+        done: 0.5,
+        eta_s: None,
+    };
+    queue_job(&mut app, 1, running, t0);
+    assert!(app.update(Event::TerminalClosed, t0).is_empty());
+    assert!(app.terminal_closed());
+    let done = JobState::Done {
+        path: "/s/scene-001.png".into(),
+        seconds: 1.0,
+        rays: 1,
+        error: None,
+    };
+    assert_eq!(
+        app.update(Event::Job { id: 1, state: done }, t0),
+        vec![Effect::Quit]
+    );
+}

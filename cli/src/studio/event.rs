@@ -72,6 +72,8 @@ pub enum Event {
     /// The loop has started: look at the files for the first time.
     Started,
     Key(KeyInput),
+    /// The terminal is gone (its input cannot be read): quit once the jobs are done.
+    TerminalClosed,
     /// The terminal's size in cells.
     Resize {
         width: u16,

@@ -34,6 +34,7 @@ fn terminal_event(input: Input) -> Option<Event> {
     use event::KeyInput;
     match input {
         Input::Resize(width, height) => Some(Event::Resize { width, height }),
+        Input::Closed => Some(Event::TerminalClosed),
         Input::Key(k) if k.kind == ratatui::crossterm::event::KeyEventKind::Press => {
             Some(Event::Key(match k.code {
                 KeyCode::Char(c) => KeyInput::Char(c),
@@ -267,7 +268,10 @@ pub fn run(opts: StudioOptions) -> Result<(), StudioError> {
     let decision = match opts.graphics {
         graphics::GraphicsChoice::Halfblocks => graphics::Decision::HALFBLOCKS,
         choice => {
-            let answer = graphics::ask_terminal(env.tmux);
+            // Inside tmux, tmux answers itself at once: a query passed through to the
+            // outer terminal goes unanswered in a detached or plain session, and would cost
+            // the whole timeout at every start (kitty through tmux: `--graphics kitty`).
+            let answer = graphics::ask_terminal(false);
             graphics::decide(choice, answer.as_deref(), &env, graphics::tty_cell_size())
         }
     };
@@ -340,7 +344,7 @@ fn event_loop(
         }
         // A frame when something changed and the cap allows; otherwise the loop wakes
         // when it does, so the latest state is always drawn.
-        if app.is_dirty() && cap.take(Instant::now()) {
+        if app.is_dirty() && !app.terminal_closed() && cap.take(Instant::now()) {
             app.take_dirty();
             term.draw(|f| app.draw_with(f, gfx.as_deref_mut()))
                 .map_err(|e| StudioError::Failed(format!("cannot draw: {e}")))?;

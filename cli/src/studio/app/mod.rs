@@ -84,6 +84,8 @@ pub struct App {
     graphics: &'static str,
     /// The current preview request is the coarse first frame of a graphics preview.
     coarse: bool,
+    /// The terminal is gone: nothing is drawn, and the studio quits when no job is left.
+    closed: bool,
 }
 
 /// A finished render on screen (`v`; `Esc` goes back to the preview).
@@ -186,6 +188,7 @@ impl App {
             cell_px: None,
             graphics: "half-blocks",
             coarse: false,
+            closed: false,
         }
     }
 
@@ -335,6 +338,11 @@ impl App {
         self.jobs.iter().filter(|j| j.unfinished()).count()
     }
 
+    /// The terminal is gone (nothing can be drawn).
+    pub fn terminal_closed(&self) -> bool {
+        self.closed
+    }
+
     /// Whether something visible changed since the last frame.
     pub fn is_dirty(&self) -> bool {
         self.dirty
@@ -408,6 +416,11 @@ impl App {
                 Vec::new()
             }
             Event::FileChanged => vec![Effect::CheckFiles { contents: true }],
+            // Queued renders are the user's work: they finish first.
+            Event::TerminalClosed => {
+                self.closed = true;
+                self.quit_if_closed()
+            }
             Event::Tick => self.on_tick(now),
             Event::Loaded(result) => {
                 self.dirty = true;
@@ -501,8 +514,16 @@ impl App {
                         self.dirty = true;
                     }
                 }
-                Vec::new()
+                self.quit_if_closed()
             }
+        }
+    }
+
+    fn quit_if_closed(&self) -> Vec<Effect> {
+        if self.closed && self.unfinished_jobs() == 0 {
+            vec![Effect::Quit]
+        } else {
+            Vec::new()
         }
     }
 
