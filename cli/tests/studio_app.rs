@@ -763,8 +763,49 @@ fn zoom_keys_render_a_window_of_a_larger_frame() {
     }
     let (fw, fh, c) = preview_request(&app.update(Event::Key(KeyInput::Right), t0));
     let c: Crop = c.unwrap();
-    assert_eq!(fw, w * turboray_cli::studio::app::ZOOM_MAX);
+    assert_eq!(fw, w * turboray_cli::studio::app::ZOOM_MAX as u32);
     assert!(c.x + c.width <= fw && c.y + c.height <= fh);
+}
+
+#[test]
+fn one_renders_the_files_own_frame_around_the_zoom_centre() {
+    let t0 = Instant::now();
+    let (mut app, fx) = loaded(t0);
+    let (w, h, _) = preview_request(&fx);
+    let desc = app.desc().unwrap().clone();
+    let (dw, dh) = (desc.render.width, desc.render.height);
+    assert!(dw > w, "the 80x24 pane is smaller than the file's frame");
+    // 1: the file's frame, the pane's window of it; the window keeps the centre.
+    app.update(Event::Key(KeyInput::Char('z')), t0);
+    app.update(Event::Key(KeyInput::Right), t0);
+    let centre = app.zoom().map(|z| (z.cx, z.cy)).unwrap();
+    let (fw, fh, c) = preview_request(&app.update(Event::Key(KeyInput::Char('1')), t0));
+    assert_eq!((fw, fh), (dw, dh));
+    let c = c.unwrap();
+    assert_eq!((c.width, c.height), (w, h));
+    let z = app.zoom().unwrap();
+    assert_eq!((z.cx, z.cy), centre);
+    assert_eq!(z.scale, dw as f64 / w as f64);
+    // Again: nothing changes, nothing renders.
+    assert!(app.update(Event::Key(KeyInput::Char('1')), t0).is_empty());
+    // + from 1:1 doubles it; 1 comes back to the file's frame exactly.
+    let (fw, _, _) = preview_request(&app.update(Event::Key(KeyInput::Char('+')), t0));
+    assert_eq!(fw, 2 * dw);
+    let (fw, fh, _) = preview_request(&app.update(Event::Key(KeyInput::Char('1')), t0));
+    assert_eq!((fw, fh), (dw, dh));
+    // A pane larger than the file's frame already shows more than its pixels: 1 is the
+    // whole frame.
+    app.update(
+        Event::Resize {
+            width: 800,
+            height: 400,
+        },
+        t0,
+    );
+    app.update(Event::Tick, t0 + Duration::from_secs(1));
+    let (fw, fh, none) = preview_request(&app.update(Event::Key(KeyInput::Char('1')), t0));
+    assert_eq!(none, None);
+    assert!(fw > dw && fh > dh);
 }
 
 #[test]
@@ -984,7 +1025,7 @@ fn a_finished_render_zooms_and_pans_without_rendering() {
     );
     // Whole: 184×136 reduced into the 46×34 pane.
     assert_eq!(app.shown_image(46, 34).width, 46);
-    for (key, scale) in [('z', 2), ('+', 4)] {
+    for (key, scale) in [('z', 2.0), ('+', 4.0)] {
         assert!(app.update(Event::Key(KeyInput::Char(key)), t0).is_empty());
         assert_eq!(app.viewing().unwrap().zoom.map(|z| z.scale), Some(scale));
     }
@@ -1004,6 +1045,10 @@ fn a_finished_render_zooms_and_pans_without_rendering() {
         "screen_finished_render_zoomed",
         draw(&app, 80, 24).backend()
     );
+    // 1: one render pixel per pane pixel, ×4 here, where the pan left it.
+    assert!(app.update(Event::Key(KeyInput::Char('1')), t0).is_empty());
+    assert_eq!(app.viewing().unwrap().zoom.map(|z| z.scale), Some(4.0));
+    assert_eq!(app.shown_image(46, 34).at(0, 0), [58, 51, 0]);
     app.update(Event::Key(KeyInput::Char('0')), t0);
     assert!(app.viewing().unwrap().zoom.is_none());
 }

@@ -106,19 +106,25 @@ pub struct Viewing {
 /// pane's window of it around a centre (fractions of the frame).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Zoom {
-    pub scale: u32,
+    pub scale: f64,
     pub cx: f64,
     pub cy: f64,
 }
 
-/// Zoom factors: ×2 on `z`, doubled by `+` and halved by `-` within these.
-pub const ZOOM_MIN: u32 = 2;
-pub const ZOOM_MAX: u32 = 64;
+/// Zoom factors: ×2 on `z`, doubled by `+` up to this; halved by `-` until it is 1.
+pub const ZOOM_IN: f64 = 2.0;
+pub const ZOOM_MAX: f64 = 64.0;
 
 impl Zoom {
     /// The rendered frame and the window shown, for a pane of `w` × `h` pixels.
     pub fn window(&self, w: u32, h: u32) -> (u32, u32, Crop) {
-        let (fw, fh) = (w * self.scale, h * self.scale);
+        let times = |n: u32| ((n as f64 * self.scale).round() as u32).max(n);
+        self.window_of(w, h, times(w), times(h))
+    }
+
+    /// The window of `w` × `h` pixels of a `fw` × `fh` frame around the centre.
+    pub fn window_of(&self, w: u32, h: u32, fw: u32, fh: u32) -> (u32, u32, Crop) {
+        let (w, h) = (w.min(fw), h.min(fh));
         let place = |c: f64, full: u32, size: u32| {
             let x = (c * full as f64 - size as f64 / 2.0).round();
             x.clamp(0.0, (full - size) as f64) as u32
@@ -135,7 +141,8 @@ impl Zoom {
     /// The window of a `width` × `height` image a zoomed view of it shows: 1/scale of it
     /// across, around the centre.
     pub fn image_window(&self, width: u32, height: u32) -> Crop {
-        let (w, h) = ((width / self.scale).max(1), (height / self.scale).max(1));
+        let part = |n: u32| ((n as f64 / self.scale).round() as u32).clamp(1, n.max(1));
+        let (w, h) = (part(width), part(height));
         let place = |c: f64, full: u32, size: u32| {
             let x = (c * full as f64 - size as f64 / 2.0).round();
             x.clamp(0.0, (full - size) as f64) as u32
@@ -150,8 +157,8 @@ impl Zoom {
 
     /// Moved by a quarter of the window, kept inside the frame.
     fn pan(&mut self, dx: f64, dy: f64) {
-        let half = 0.5 / self.scale as f64;
-        let step = 0.25 / self.scale as f64;
+        let half = 0.5 / self.scale;
+        let step = 0.25 / self.scale;
         self.cx = (self.cx + dx * step).clamp(half, 1.0 - half);
         self.cy = (self.cy + dy * step).clamp(half, 1.0 - half);
     }
@@ -247,6 +254,30 @@ impl App {
             }
             None => self.image.clone(),
         }
+    }
+
+    /// The zoomed preview's frame and window for a fitted preview of `w` × `h` (None
+    /// unzoomed). At 1:1 the frame is the file's own, so its pixels are a full render's.
+    pub fn zoom_frame(&self, w: u32, h: u32) -> Option<(u32, u32, Crop)> {
+        let z = self.zoom?;
+        let desc = self.desc.as_ref()?;
+        Some(if z.scale == one_to_one(desc.render.width, w) {
+            z.window_of(w, h, desc.render.width, desc.render.height)
+        } else {
+            z.window(w, h)
+        })
+    }
+
+    /// The zoom at which one pixel of the pane is one pixel of what it shows: the file's
+    /// frame for the preview, the image for a finished render.
+    fn native_scale(&self) -> f64 {
+        let (bw, bh) = self.pane_pixels(self.size.0, self.size.1);
+        let (w, h) = match (&self.viewing, &self.desc) {
+            (Some(v), _) => (v.image.width, v.image.height),
+            (None, Some(d)) => (d.render.width, d.render.height),
+            (None, None) => return 1.0,
+        };
+        one_to_one(w, fit_box(w, h, bw, bh).0)
     }
 
     pub fn viewing(&self) -> Option<&Viewing> {
@@ -380,11 +411,8 @@ impl App {
             self.pane_pixels(self.size.0, self.size.1)
         };
         let (width, height) = fit_box(desc.render.width, desc.render.height, bw, bh);
-        let (width, height, crop) = match self.zoom {
-            Some(z) => {
-                let (w, h, c) = z.window(width, height);
-                (w, h, Some(c))
-            }
+        let (width, height, crop) = match self.zoom_frame(width, height) {
+            Some((w, h, c)) => (w, h, Some(c)),
             None => (width, height, None),
         };
         vec![Effect::RenderPreview {
@@ -567,12 +595,13 @@ impl App {
             self.compare = None;
             return Vec::new();
         }
+        let native = self.native_scale();
         if let Some(v) = &mut self.viewing {
             // The render is on screen already: zooming it renders nothing.
-            if zoom_key(&mut v.zoom, c).is_some() {
+            if zoom_key(&mut v.zoom, c, native).is_some() {
                 return Vec::new();
             }
-        } else if let Some(changed) = zoom_key(&mut self.zoom, c) {
+        } else if let Some(changed) = zoom_key(&mut self.zoom, c, native) {
             return if changed {
                 self.render_preview()
             } else {
@@ -677,17 +706,35 @@ impl App {
     }
 }
 
-/// A zoom key applied to `zoom`: `z` in (again: out), `+`/`-` scale, `0` whole, arrows pan
-/// while zoomed. None: not a zoom key here; Some(changed).
-fn zoom_key(zoom: &mut Option<Zoom>, c: KeyInput) -> Option<bool> {
+/// The zoom of `full` pixels shown `fitted` across at one pane pixel each.
+pub fn one_to_one(full: u32, fitted: u32) -> f64 {
+    full as f64 / fitted.max(1) as f64
+}
+
+/// A zoom key applied to `zoom`: `z` in (again: out), `+`/`-` scale, `1` one pixel per
+/// pane pixel (`native`, the whole frame when that is no zoom), `0` whole, arrows pan while
+/// zoomed. None: not a zoom key here; Some(changed).
+fn zoom_key(zoom: &mut Option<Zoom>, c: KeyInput, native: f64) -> Option<bool> {
+    let centre = zoom.map_or((0.5, 0.5), |z| (z.cx, z.cy));
+    let at = |scale: f64| {
+        let mut z = Zoom {
+            scale,
+            cx: centre.0,
+            cy: centre.1,
+        };
+        z.pan(0.0, 0.0);
+        z
+    };
     match (c, zoom.as_mut()) {
         (KeyInput::Char('z'), None) => {
-            *zoom = Some(Zoom {
-                scale: ZOOM_MIN,
-                cx: 0.5,
-                cy: 0.5,
-            });
+            *zoom = Some(at(ZOOM_IN));
             Some(true)
+        }
+        (KeyInput::Char('1'), _) => {
+            let new = (native > 1.0).then(|| at(native));
+            let changed = new != *zoom;
+            *zoom = new;
+            Some(changed)
         }
         (KeyInput::Char('z' | '0'), Some(_)) => {
             *zoom = None;
@@ -695,8 +742,12 @@ fn zoom_key(zoom: &mut Option<Zoom>, c: KeyInput) -> Option<bool> {
         }
         (KeyInput::Char('0'), None) => Some(false),
         (KeyInput::Char(c @ ('+' | '=' | '-')), Some(z)) => {
-            let scale = if c == '-' { z.scale / 2 } else { z.scale * 2 };
-            if scale < ZOOM_MIN {
+            let scale = if c == '-' {
+                z.scale / 2.0
+            } else {
+                z.scale * 2.0
+            };
+            if scale <= 1.0 {
                 *zoom = None;
             } else {
                 z.scale = scale.min(ZOOM_MAX);

@@ -118,7 +118,10 @@ impl App {
             Some(v) => {
                 let zoom = v.zoom.map_or(String::new(), |z| {
                     let c = z.image_window(v.image.width, v.image.height);
-                    format!(" · ×{} at {},{}", z.scale, c.x, c.y)
+                    let (bw, bh) = self.pane_pixels(self.size.0, self.size.1);
+                    let fitted = fit_box(v.image.width, v.image.height, bw, bh).0;
+                    let native = z.scale == super::one_to_one(v.image.width, fitted);
+                    format!(" · {} at {},{}", scale_label(z.scale, native), c.x, c.y)
                 });
                 format!(" {}{zoom} · Esc back ", v.name)
             }
@@ -130,8 +133,10 @@ impl App {
                         .as_ref()
                         .map(|d| (d.render.width, d.render.height));
                     let (w, h) = d.map_or((1, 1), |(w, h)| fit_box(w, h, bw, bh));
-                    let (fw, fh, c) = z.window(w, h);
-                    format!(" {name} · ×{} at {},{} of {fw}×{fh} ", z.scale, c.x, c.y)
+                    let (fw, fh, c) = self.zoom_frame(w, h).unwrap_or_else(|| z.window(w, h));
+                    let native = d.is_some_and(|(dw, dh)| (dw, dh) == (fw, fh));
+                    let label = scale_label(z.scale, native);
+                    format!(" {name} · {label} at {},{} of {fw}×{fh} ", c.x, c.y)
                 }
                 None => format!(" {name} "),
             },
@@ -397,6 +402,7 @@ impl App {
             .collect();
         lines.extend([
             Line::from(" z  zoom in (again: out) · + -  scale"),
+            Line::from(" 1  1:1, a render pixel a screen pixel"),
             Line::from(" arrows  pan the zoom · 0  whole frame"),
             Line::from(" Enter  queue a full render"),
             Line::from(" v  show the selected finished render"),
@@ -414,5 +420,16 @@ impl App {
                 .wrap(Wrap { trim: false }),
             r,
         );
+    }
+}
+
+/// A zoom factor as the title shows it: `1:1` at one pixel per pane pixel, else ×2, ×2.5.
+fn scale_label(scale: f64, native: bool) -> String {
+    if native {
+        "1:1".into()
+    } else if scale.fract() == 0.0 {
+        format!("×{scale}")
+    } else {
+        format!("×{scale:.1}")
     }
 }
