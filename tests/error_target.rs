@@ -5,7 +5,9 @@
 mod common;
 
 use turboray::film::Film;
-use turboray::render::progressive::{render_to_error, ErrorTarget};
+use turboray::render::progressive::{
+    mean_variance, noisier_than_rms, relative_error, render_to_error, ErrorTarget,
+};
 use turboray::render::{RenderJob, RenderOptions, Renderer};
 
 /// soft-shadows.ray, small: area lights over spheres (penumbrae), 4x4 antialiasing.
@@ -120,4 +122,75 @@ fn adaptive_sampling_gives_every_pixel_the_minimum_and_the_noisy_ones_more() {
         ea <= 1.06 * eu,
         "adaptive {ea} ({spent} samples), uniform {eu} in {passes} passes"
     );
+}
+
+/// The preview's refinement: after 8 uniform passes, each batch of 8 renders only the
+/// pixels noisier than the image's RMS error. Its estimate still tracks the measured error,
+/// and at equal samples it is no worse than uniform passes.
+#[test]
+fn refining_the_noisier_than_rms_pixels_keeps_the_estimate_and_beats_uniform() {
+    let r = renderer();
+    let (mut total, mut even) = (Film::new(48, 36), Film::new(48, 36));
+    let mut active: Option<Vec<bool>> = None;
+    for pass in 0..96u32 {
+        let o = r
+            .render(&RenderJob {
+                pass,
+                pixels: active.as_deref(),
+                ..RenderJob::default()
+            })
+            .unwrap();
+        total.merge(&o.film);
+        if pass % 2 == 0 {
+            even.merge(&o.film);
+        }
+        if pass >= 7 && pass % 8 == 7 {
+            active = noisier_than_rms(&total, &even);
+        }
+    }
+    let counts: Vec<u32> = total.pixels.iter().map(|px| px.count).collect();
+    let (min, max) = (*counts.iter().min().unwrap(), *counts.iter().max().unwrap());
+    assert!(min >= 8 * 16 && max > 2 * min, "counts {min}..{max}");
+    // The reference's own noise taken out pixel by pixel (its two halves estimate it): the
+    // refined pixels have more passes than it has, so its noise would otherwise dominate.
+    let (truth, truth_even) = (reference(&r, 1000, 64), reference_even(&r, 1000, 64));
+    let true_error = |f: &Film| {
+        let mse = measured(f, &truth).powi(2) * mean(&truth).powi(2);
+        (mse - mean_variance(&truth, &truth_even)).max(0.0).sqrt() / mean(&truth)
+    };
+    let (ea, est) = (true_error(&total), relative_error(&total, &even));
+    assert!(
+        (0.8..=1.25).contains(&(est / ea)),
+        "estimate {est}, measured {ea}"
+    );
+    let passes = counts.iter().map(|&c| c as f64).sum::<f64>() / (counts.len() as f64 * 16.0);
+    let uniform = reference(&r, 0, passes.ceil() as u32);
+    let eu = true_error(&uniform);
+    assert!(
+        ea <= 0.8 * eu,
+        "refined {ea}, uniform {eu} in {passes} passes"
+    );
+}
+
+/// The even passes of `reference(r, first, n)`.
+fn reference_even(r: &Renderer, first: u32, n: u32) -> Film {
+    let mut f = Film::new(48, 36);
+    for pass in (first..first + n).step_by(2) {
+        let job = RenderJob {
+            pass,
+            ..RenderJob::default()
+        };
+        f.merge(&r.render(&job).unwrap().film);
+    }
+    f
+}
+
+/// Mean over pixels and channels.
+fn mean(f: &Film) -> f64 {
+    let sum: f64 = f
+        .pixels
+        .iter()
+        .map(|p| (p.mean.x + p.mean.y + p.mean.z) as f64)
+        .sum();
+    sum / (f.pixels.len() * 3) as f64
 }

@@ -532,6 +532,47 @@ fn the_preview_keeps_its_pool_and_geometry_across_passes_and_toggles() {
     worker.join().unwrap();
 }
 
+/// From PREVIEW_ADAPTIVE_FROM passes on, the preview's passes go to the noisier pixels:
+/// the mean samples per pixel fall behind the passes.
+#[test]
+fn the_preview_refines_where_the_noise_is() {
+    use std::sync::atomic::{AtomicBool, AtomicU64};
+    use turboray_cli::studio::worker::{preview_loop, PreviewRequest, PREVIEW_ADAPTIVE_FROM};
+    let (requests, inbox) = std::sync::mpsc::channel();
+    let (events, reports) = std::sync::mpsc::channel();
+    let current = Arc::new(AtomicU64::new(1));
+    let busy = Arc::new(AtomicBool::new(false));
+    let worker = {
+        let current = Arc::clone(&current);
+        std::thread::spawn(move || preview_loop(inbox, current, busy, 2, events))
+    };
+    requests
+        .send(PreviewRequest {
+            generation: 1,
+            desc: Arc::new(parse(&scene_text())),
+            toggles: Toggles::default(),
+            width: 40,
+            height: 30,
+            crop: None,
+        })
+        .unwrap();
+    loop {
+        let Event::Preview { stats, .. } = reports.recv_timeout(Duration::from_secs(60)).unwrap()
+        else {
+            continue;
+        };
+        if stats.passes <= PREVIEW_ADAPTIVE_FROM {
+            assert_eq!(stats.spp, stats.passes as f64, "uniform at first");
+        } else if stats.passes >= 4 * PREVIEW_ADAPTIVE_FROM {
+            assert!(stats.spp < 0.9 * stats.passes as f64, "{} spp", stats.spp);
+            break;
+        }
+    }
+    current.store(2, std::sync::atomic::Ordering::Relaxed);
+    drop(requests);
+    worker.join().unwrap();
+}
+
 #[test]
 fn screen_convergence_chart_at_120x40() {
     let app = shown(Instant::now());

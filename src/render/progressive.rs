@@ -78,6 +78,15 @@ fn noisy_pixels(total: &Film, even: &Film, threshold: f64) -> Vec<bool> {
         .collect()
 }
 
+/// Progressive refinement without a target (the studio's preview): the pixels noisier
+/// than the image's own RMS error, each judged on its 3×3 neighbourhood, so the next
+/// passes go where the noise is and the quiet pixels wait until the error falls to them.
+/// None when no pixel is (render them all).
+pub fn noisier_than_rms(total: &Film, even: &Film) -> Option<Vec<bool>> {
+    let mask = noisy_pixels(total, even, mean_variance(total, even).sqrt());
+    mask.iter().any(|&m| m).then_some(mask)
+}
+
 /// Mean over pixels and channels of the image.
 fn image_mean(total: &Film) -> f64 {
     let n = total.pixels.len().max(1) as f64;

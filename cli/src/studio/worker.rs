@@ -27,10 +27,14 @@ pub struct PreviewRequest {
 
 /// Every effect's samples are cut to this for preview passes; passes then accumulate.
 pub const PREVIEW_SAMPLE_CAP: u32 = 1;
-/// Refinement stops here (samples per pixel)...
+/// Refinement stops here (samples per pixel, or passes, which adaptive passes outrun)...
 pub const PREVIEW_MAX_SPP: f64 = 4096.0;
+pub const PREVIEW_MAX_PASSES: u32 = 16384;
 /// ...or when the estimated error is below half an 8-bit step.
 pub const PREVIEW_TARGET_ERROR: f64 = 0.5 / 255.0;
+/// From this many passes on, a batch renders only the pixels noisier than the image's RMS
+/// error (`progressive::noisier_than_rms`); before it, a pixel's two halves say too little.
+pub const PREVIEW_ADAPTIVE_FROM: u32 = 8;
 
 /// The preview description: same scene and camera, preview-sized film.
 pub fn preview_desc(
@@ -94,6 +98,7 @@ pub fn preview_loop(
         let mut dynamic_pixels = 0;
         let mut pass = 0u32;
         let mut batch = 1u32;
+        let mut active: Option<Vec<bool>> = None;
         let mut last_stats: Option<PreviewStats> = None;
         let mut converged = false;
         'passes: loop {
@@ -122,6 +127,7 @@ pub fn preview_loop(
                     progress: None,
                     cancel: Some(&cancel),
                     crop: req.crop,
+                    pixels: active.as_deref(),
                     ..RenderJob::default()
                 };
                 let Ok(out) = renderer.render(&job) else {
@@ -183,11 +189,17 @@ pub fn preview_loop(
             last_stats = Some(stats);
             // Done when the samples stop mattering: the estimated error is below half an
             // 8-bit step (a scene without random effects reaches 0 at once).
-            if spp >= PREVIEW_MAX_SPP || (pass >= 4 && stats_error < PREVIEW_TARGET_ERROR) {
+            if spp >= PREVIEW_MAX_SPP
+                || pass >= PREVIEW_MAX_PASSES
+                || (pass >= 4 && stats_error < PREVIEW_TARGET_ERROR)
+            {
                 converged = true;
                 break;
             }
             batch = (batch * 2).min(16);
+            if let (Some(ev), true) = (&even, pass >= PREVIEW_ADAPTIVE_FROM) {
+                active = progressive::noisier_than_rms(f, ev);
+            }
         }
         // Then the file's own settings, two passes at the preview's size, measure what a
         // queued render's samples cost and buy (the capped preview says neither).
