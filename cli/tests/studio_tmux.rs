@@ -144,10 +144,10 @@ fn zoom_view_and_compare(s: &Session) {
 
     // The finished job, with its stats under the pane.
     s.keys("v");
-    let viewed = s.wait("the finished render", 10, |t| {
-        title(t).contains("s-001.png · Esc back")
+    // (Waited for with its stats: a capture can fall between a frame's first and last row.)
+    s.wait("the finished render with its stats", 10, |t| {
+        title(t).contains("s-001.png · Esc back") && t.contains("rays · err")
     });
-    assert!(viewed.contains("rays · err"), "{viewed}");
     s.keys("b");
     s.wait("B pinned", 10, |t| t.contains("B s-001.png"));
     s.keys("Escape");

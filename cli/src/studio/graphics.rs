@@ -98,10 +98,44 @@ impl Decision {
     }
 }
 
-/// The terminal's answers to [`query_text`], parsed.
+/// The terminal's answers to [`query_text`], parsed (its version apart: [`version`]).
 pub fn parse_answer(answer: &str) -> Vec<Response> {
     let mut p = Parser::new();
-    answer.chars().flat_map(|c| p.push(c)).collect()
+    let rest = match version_span(answer) {
+        Some((start, end)) => format!("{}{}", &answer[..start], &answer[end..]),
+        None => answer.to_string(),
+    };
+    rest.chars().flat_map(|c| p.push(c)).collect()
+}
+
+const VERSION_QUERY: &str = "\x1b[>0q";
+const VERSION_START: &str = "\x1bP>|";
+const STRING_END: &str = "\x1b\\";
+
+/// Where the answer to the version query (XTVERSION: `ESC P > | name ESC \`) is.
+fn version_span(answer: &str) -> Option<(usize, usize)> {
+    let start = answer.find(VERSION_START)?;
+    let len = answer[start..].find(STRING_END)?;
+    Some((start, start + len + STRING_END.len()))
+}
+
+/// The terminal's name and version, as it answered the version query (`kitty(0.31.0)`).
+pub fn version(answer: &str) -> Option<&str> {
+    let (start, end) = version_span(answer)?;
+    Some(&answer[start + VERSION_START.len()..end - STRING_END.len()])
+}
+
+/// kitty before 0.28 answers the graphics query but has no Unicode placeholders, which
+/// ratatui-image places its images with: it would show a pane of empty placeholder boxes.
+fn kitty_without_placeholders(version: &str) -> bool {
+    let Some(v) = version.strip_prefix("kitty(") else {
+        return false;
+    };
+    let mut parts = v.trim_end_matches(')').split('.').map(|p| p.parse::<u32>());
+    match (parts.next(), parts.next()) {
+        (Some(Ok(major)), Some(Ok(minor))) => (major, minor) < (0, 28),
+        _ => false,
+    }
 }
 
 /// The protocol for `choice` given the terminal's answer (None: it did not answer) and
@@ -123,6 +157,9 @@ pub fn decide(
         .or(fallback_cell)
         .filter(|&(w, h)| w > 0 && h > 0);
     let has = |want: &Response| responses.iter().any(|r| r == want);
+    let placeholders = !answer
+        .and_then(version)
+        .is_some_and(kitty_without_placeholders);
     let protocol = match choice {
         GraphicsChoice::Halfblocks => ProtocolType::Halfblocks,
         GraphicsChoice::Kitty => ProtocolType::Kitty,
@@ -130,7 +167,7 @@ pub fn decide(
         GraphicsChoice::Iterm2 => ProtocolType::Iterm2,
         GraphicsChoice::Auto => {
             let trusted = !env.wezterm_or_konsole;
-            if trusted && has(&Response::Kitty) {
+            if trusted && placeholders && has(&Response::Kitty) {
                 ProtocolType::Kitty
             } else if trusted && has(&Response::Sixel) {
                 ProtocolType::Sixel
@@ -150,10 +187,16 @@ pub fn decide(
     }
 }
 
-/// The queries sent to the terminal: kitty graphics, device attributes (sixel), cell
-/// size, and a status report that every terminal answers, so the answer has an end.
+/// The queries sent to the terminal: its version, kitty graphics, device attributes
+/// (sixel), cell size, and a status report that every terminal answers, so the answer has
+/// an end.
 pub fn query_text(tmux: bool) -> String {
-    Parser::query(tmux, QueryStdioOptions::default())
+    let version = if tmux {
+        format!("\x1bPtmux;\x1b{VERSION_QUERY}{STRING_END}")
+    } else {
+        VERSION_QUERY.to_string()
+    };
+    version + &Parser::query(tmux, QueryStdioOptions::default())
 }
 
 /// How long the terminal has to answer.
@@ -311,6 +354,37 @@ mod tests {
         decide(GraphicsChoice::Auto, Some(answer), env, None)
     }
 
+    /// kitty before 0.28 (Debian 12 has 0.26.5) cannot show ratatui-image's placeholders;
+    /// later kitty and other terminals answering for kitty graphics keep it.
+    #[test]
+    fn an_old_kitty_keeps_the_half_blocks() {
+        let env = TermEnv::default();
+        let with = |version: &str| {
+            let v = format!("\x1bP>|{version}\x1b\\");
+            auto(
+                &format!("{v}{KITTY_OK}{DA1_PLAIN}{CELL_10X20}{STATUS}"),
+                &env,
+            )
+        };
+        assert_eq!(with("kitty(0.26.5)"), Decision::HALFBLOCKS);
+        assert_eq!(with("kitty(0.27.1)"), Decision::HALFBLOCKS);
+        assert_eq!(with("kitty(0.28.0)").protocol, ProtocolType::Kitty);
+        assert_eq!(with("kitty(0.39.1)").protocol, ProtocolType::Kitty);
+        assert_eq!(with("ghostty 1.1.3").protocol, ProtocolType::Kitty);
+        // The version's answer is taken out before the rest is parsed.
+        assert_eq!(with("kitty(0.31.0)").cell_px, Some((10, 20)));
+        let v = "\x1bP>|kitty(0.26.5)\x1b\\";
+        assert_eq!(
+            version(&format!("{KITTY_OK}{v}{STATUS}")),
+            Some("kitty(0.26.5)")
+        );
+        assert_eq!(version(KITTY_OK), None);
+        // Forced, it is kitty whatever the version.
+        let answer = format!("{v}{KITTY_OK}{CELL_10X20}{STATUS}");
+        let forced = decide(GraphicsChoice::Kitty, Some(&answer), &env, None);
+        assert_eq!(forced.protocol, ProtocolType::Kitty);
+    }
+
     #[test]
     fn the_protocol_follows_the_answer() {
         let env = TermEnv::default();
@@ -407,7 +481,8 @@ mod tests {
         let q = query_text(false);
         assert!(q.contains("\x1b_Gi=31"), "{q:?}");
         assert!(q.contains("\x1b[c") && q.contains("\x1b[16t") && q.ends_with("\x1b[5n"));
+        assert!(q.starts_with("\x1b[>0q"));
         // Inside tmux the queries pass through to the outer terminal.
-        assert!(query_text(true).starts_with("\x1bPtmux;"));
+        assert!(query_text(true).starts_with("\x1bPtmux;\x1b\x1b[>0q\x1b\\"));
     }
 }
