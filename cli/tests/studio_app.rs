@@ -337,6 +337,52 @@ fn shown(t0: Instant) -> App {
     app
 }
 
+/// On cells of 8×18 pixels a half block is 8×9: the preview renders square pixels for
+/// 9/8 more rows and draws them squeezed onto the half blocks, so the frame's 4:3 stays
+/// 4:3 on screen (unknown cells: as before, a half block taken as square).
+#[test]
+fn half_blocks_of_a_known_cell_keep_the_frame_s_shape() {
+    let t0 = Instant::now();
+    let rows_drawn = |cell: Option<(u16, u16)>| {
+        let mut app = App::new(
+            PathBuf::from("/s/scene.ray"),
+            ColorMode::TrueColor,
+            WATCHING,
+        )
+        .with_block_cell(cell);
+        app.update(Event::Started, t0);
+        let fx = app.update(Event::Loaded(Ok(Arc::new(parse(&scene_text())))), t0);
+        let (w, h, _) = preview_request(&fx);
+        let image = PreviewImage {
+            width: w,
+            height: h,
+            rgb: vec![200; (w * h * 3) as usize],
+        };
+        let generation = app.generation();
+        app.update(
+            Event::Preview {
+                generation,
+                image,
+                stats: Box::default(),
+            },
+            t0,
+        );
+        let t = draw(&app, 80, 24);
+        let buf = t.backend().buffer();
+        let rows = (0..24)
+            .filter(|&y| (0..48).any(|x| buf[(x, y)].symbol() == "\u{2580}"))
+            .count();
+        ((w, h), rows)
+    };
+    assert_eq!(rows_drawn(None), ((46, 34), 17));
+    let ((w, h), rows) = rows_drawn(Some((8, 18)));
+    assert_eq!((w, h), (46, 34));
+    assert_eq!(rows, 15);
+    // On screen: 46 cells of 8 px across, 15 rows of 18 px down, within a pixel row of 4:3.
+    let shown = (46.0 * 8.0) / (rows as f64 * 18.0);
+    assert!((shown - 640.0 / 480.0).abs() < 0.04, "{shown}");
+}
+
 #[test]
 fn screen_preview_with_stats_at_80x24() {
     let app = shown(Instant::now());

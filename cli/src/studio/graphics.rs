@@ -138,6 +138,22 @@ fn kitty_without_placeholders(version: &str) -> bool {
     }
 }
 
+/// A cell's size in pixels: from the terminal's answer, else `fallback`.
+pub fn cell_size(answer: Option<&str>, fallback: Option<(u16, u16)>) -> Option<(u16, u16)> {
+    cell_of(&answer.map(parse_answer).unwrap_or_default(), fallback)
+}
+
+fn cell_of(responses: &[Response], fallback: Option<(u16, u16)>) -> Option<(u16, u16)> {
+    responses
+        .iter()
+        .find_map(|r| match r {
+            Response::CellSize(Some(c)) => Some(*c),
+            _ => None,
+        })
+        .or(fallback)
+        .filter(|&(w, h)| w > 0 && h > 0)
+}
+
 /// The protocol for `choice` given the terminal's answer (None: it did not answer) and
 /// its environment. A graphics protocol needs the cell size in pixels: from the answer,
 /// else `fallback_cell` (the tty's pixel size over its cells); without one, half-blocks.
@@ -148,14 +164,7 @@ pub fn decide(
     fallback_cell: Option<(u16, u16)>,
 ) -> Decision {
     let responses = answer.map(parse_answer).unwrap_or_default();
-    let cell = responses
-        .iter()
-        .find_map(|r| match r {
-            Response::CellSize(Some(c)) => Some(*c),
-            _ => None,
-        })
-        .or(fallback_cell)
-        .filter(|&(w, h)| w > 0 && h > 0);
+    let cell = cell_of(&responses, fallback_cell);
     let has = |want: &Response| responses.iter().any(|r| r == want);
     let placeholders = !answer
         .and_then(version)

@@ -265,15 +265,17 @@ pub fn run(opts: StudioOptions) -> Result<(), StudioError> {
         .map_err(|e| StudioError::Failed(format!("cannot set up the terminal: {e}")))?;
     let env = graphics::TermEnv::from_env();
     // The terminal is asked before the input thread reads its answers as keys.
+    // Inside tmux, tmux answers itself at once: a query passed through to the outer
+    // terminal goes unanswered in a detached or plain session, and would cost the whole
+    // timeout at every start (kitty through tmux: `--graphics kitty`).
+    let answer = match opts.graphics {
+        graphics::GraphicsChoice::Halfblocks => None,
+        _ => graphics::ask_terminal(false),
+    };
+    let cell = graphics::cell_size(answer.as_deref(), graphics::tty_cell_size());
     let decision = match opts.graphics {
         graphics::GraphicsChoice::Halfblocks => graphics::Decision::HALFBLOCKS,
-        choice => {
-            // Inside tmux, tmux answers itself at once: a query passed through to the
-            // outer terminal goes unanswered in a detached or plain session, and would cost
-            // the whole timeout at every start (kitty through tmux: `--graphics kitty`).
-            let answer = graphics::ask_terminal(false);
-            graphics::decide(choice, answer.as_deref(), &env, graphics::tty_cell_size())
-        }
+        choice => graphics::decide(choice, answer.as_deref(), &env, graphics::tty_cell_size()),
     };
     let mut gfx = graphics::Graphics::new(decision);
     let mut app = App::new(
@@ -286,6 +288,7 @@ pub fn run(opts: StudioOptions) -> Result<(), StudioError> {
     )
     .with_target_error(opts.target_error)
     .with_cell_pixels(decision.cell_px)
+    .with_block_cell(cell)
     .with_graphics_name(decision.name());
     let mut shell = Shell {
         out_dir: opts

@@ -84,6 +84,8 @@ pub struct App {
     graphics: &'static str,
     /// The current preview request is the coarse first frame of a graphics preview.
     coarse: bool,
+    /// A half block's height over its width on screen (1 when the cell size is unknown).
+    block_aspect: f64,
     /// The terminal is gone: nothing is drawn, and the studio quits when no job is left.
     closed: bool,
 }
@@ -195,6 +197,7 @@ impl App {
             cell_px: None,
             graphics: "half-blocks",
             coarse: false,
+            block_aspect: 1.0,
             closed: false,
         }
     }
@@ -211,6 +214,21 @@ impl App {
         self
     }
 
+    /// Half-blocks on cells of `cell` pixels (width, height) where the terminal said: a
+    /// half block is then not square, and the preview is rendered in square pixels and
+    /// drawn squeezed to the half blocks, so a sphere stays round.
+    pub fn with_block_cell(mut self, cell: Option<(u16, u16)>) -> App {
+        if let Some((w, h)) = cell.filter(|&(w, h)| w > 0 && h > 0) {
+            self.block_aspect = (h as f64 / 2.0 / w as f64).clamp(0.5, 2.0);
+        }
+        self
+    }
+
+    /// A half block's height over its width on screen.
+    pub fn block_aspect(&self) -> f64 {
+        self.block_aspect
+    }
+
     pub fn compare(&self) -> Option<&Compare> {
         self.compare.as_ref()
     }
@@ -220,7 +238,10 @@ impl App {
         let (cols, rows) = App::preview_cells(width, height);
         match self.cell_px {
             Some((cw, ch)) => (cols as u32 * cw as u32, rows as u32 * ch as u32),
-            None => (cols as u32, 2 * rows as u32),
+            None => (
+                cols as u32,
+                ((2 * rows as u32) as f64 * self.block_aspect).round() as u32,
+            ),
         }
     }
 

@@ -96,13 +96,22 @@ impl App {
         let image = self.shown_image(bw, bh);
         match graphics {
             Some(g) => g.draw(f, inner, &image),
-            None => f.render_widget(
-                Preview {
-                    image: &image,
-                    mode: self.color,
-                },
-                inner,
-            ),
+            None => {
+                // Square pixels onto half blocks of another shape.
+                let rows = (image.height as f64 / self.block_aspect()).round() as u32;
+                let image = if rows == image.height {
+                    image
+                } else {
+                    image.resized(image.width, rows)
+                };
+                f.render_widget(
+                    Preview {
+                        image: &image,
+                        mode: self.color,
+                    },
+                    inner,
+                )
+            }
         }
         self.draw_side(f, cols[1]);
         f.render_widget(Paragraph::new(status).wrap(Wrap { trim: false }), rows[1]);
