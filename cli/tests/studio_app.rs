@@ -353,11 +353,7 @@ fn half_blocks_of_a_known_cell_keep_the_frame_s_shape() {
         app.update(Event::Started, t0);
         let fx = app.update(Event::Loaded(Ok(Arc::new(parse(&scene_text())))), t0);
         let (w, h, _) = preview_request(&fx);
-        let image = PreviewImage {
-            width: w,
-            height: h,
-            rgb: vec![200; (w * h * 3) as usize],
-        };
+        let image = PreviewImage::filled(w, h, [200; 3]);
         let generation = app.generation();
         app.update(
             Event::Preview {
@@ -971,19 +967,6 @@ fn v_shows_a_finished_render_and_esc_goes_back() {
     );
 }
 
-fn flat(w: u32, h: u32, c: [u8; 3]) -> PreviewImage {
-    PreviewImage {
-        width: w,
-        height: h,
-        rgb: c
-            .iter()
-            .copied()
-            .cycle()
-            .take((w * h * 3) as usize)
-            .collect(),
-    }
-}
-
 /// A preview frame of the current generation.
 fn preview_frame(app: &mut App, image: PreviewImage, relative_error: f64, t0: Instant) {
     let stats = PreviewStats {
@@ -1006,7 +989,7 @@ fn b_pins_what_is_shown_and_a_toggle_changes_a_but_not_b() {
     let t0 = Instant::now();
     let (mut app, _) = loaded(t0);
     let (w, h) = (46, 34);
-    let grey = flat(w, h, [100, 100, 100]);
+    let grey = PreviewImage::filled(w, h, [100, 100, 100]);
     preview_frame(&mut app, grey.clone(), 0.02, t0);
     // b pins the preview, renders nothing, and shows a wipe.
     assert!(app.update(Event::Key(KeyInput::Char('b')), t0).is_empty());
@@ -1017,7 +1000,7 @@ fn b_pins_what_is_shown_and_a_toggle_changes_a_but_not_b() {
     // A toggle renders a new A; B stays as it was.
     let fx = app.update(Event::Key(KeyInput::Char('a')), t0);
     assert!(fx.iter().any(is_preview));
-    let white = flat(w, h, [250, 250, 250]);
+    let white = PreviewImage::filled(w, h, [250, 250, 250]);
     preview_frame(&mut app, white.clone(), 0.05, t0);
     assert_eq!(app.image(), &white);
     assert_eq!(*app.compare().unwrap().b.image, grey);
@@ -1050,7 +1033,12 @@ fn b_pins_what_is_shown_and_a_toggle_changes_a_but_not_b() {
 fn a_finished_render_pinned_as_b_is_compared_with_the_preview() {
     let t0 = Instant::now();
     let (mut app, _) = loaded(t0);
-    preview_frame(&mut app, flat(46, 34, [100, 100, 100]), 0.02, t0);
+    preview_frame(
+        &mut app,
+        PreviewImage::filled(46, 34, [100, 100, 100]),
+        0.02,
+        t0,
+    );
     let done = JobState::Done {
         path: "/s/scene-001.png".into(),
         seconds: 3.0,
@@ -1059,7 +1047,7 @@ fn a_finished_render_pinned_as_b_is_compared_with_the_preview() {
     };
     queue_job(&mut app, 1, done, t0);
     app.update(Event::Key(KeyInput::Char('v')), t0);
-    let image = Arc::new(flat(92, 68, [20, 40, 60]));
+    let image = Arc::new(PreviewImage::filled(92, 68, [20, 40, 60]));
     app.update(
         Event::ImageLoaded {
             id: 1,
@@ -1161,7 +1149,7 @@ fn with_a_graphics_protocol_the_first_frame_is_coarse_then_the_pane_s_pixels_fol
     let fx = app.update(
         Event::Preview {
             generation: 1,
-            image: flat(46, 34, [7, 8, 9]),
+            image: PreviewImage::filled(46, 34, [7, 8, 9]),
             stats: Box::default(),
         },
         t0,
@@ -1174,7 +1162,7 @@ fn with_a_graphics_protocol_the_first_frame_is_coarse_then_the_pane_s_pixels_fol
     let fx = app.update(
         Event::Preview {
             generation: 2,
-            image: flat(460, 345, [1, 2, 3]),
+            image: PreviewImage::filled(460, 345, [1, 2, 3]),
             stats: Box::default(),
         },
         t0,

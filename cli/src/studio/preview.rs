@@ -38,6 +38,15 @@ pub struct PreviewImage {
 }
 
 impl PreviewImage {
+    /// `width` × `height` pixels of one colour.
+    pub fn filled(width: u32, height: u32, rgb: [u8; 3]) -> Self {
+        PreviewImage {
+            width,
+            height,
+            rgb: rgb.repeat((width * height) as usize),
+        }
+    }
+
     pub fn from_film(f: &turboray::film::Film) -> Self {
         PreviewImage {
             width: f.width,

@@ -138,22 +138,12 @@ pub fn compose(
 mod tests {
     use super::*;
 
-    fn flat(w: u32, h: u32, c: [u8; 3]) -> PreviewImage {
-        PreviewImage {
-            width: w,
-            height: h,
-            rgb: c
-                .iter()
-                .copied()
-                .cycle()
-                .take((w * h * 3) as usize)
-                .collect(),
-        }
-    }
-
     #[test]
     fn wipe_shows_a_left_of_the_divider_and_b_right_of_it() {
-        let (a, b) = (flat(8, 4, [10, 10, 10]), flat(8, 4, [90, 90, 90]));
+        let (a, b) = (
+            PreviewImage::filled(8, 4, [10, 10, 10]),
+            PreviewImage::filled(8, 4, [90, 90, 90]),
+        );
         let c = compose(&a, &b, CompareMode::Wipe, 8, 4);
         assert_eq!((c.width, c.height), (8, 4));
         for y in 0..4 {
@@ -169,7 +159,10 @@ mod tests {
 
     #[test]
     fn side_by_side_fits_both_whole_into_halves() {
-        let (a, b) = (flat(8, 4, [10, 10, 10]), flat(16, 8, [90, 90, 90]));
+        let (a, b) = (
+            PreviewImage::filled(8, 4, [10, 10, 10]),
+            PreviewImage::filled(16, 8, [90, 90, 90]),
+        );
         let c = compose(&a, &b, CompareMode::SideBySide, 17, 4);
         assert_eq!((c.width, c.height), (17, 4));
         assert_eq!(c.at(0, 0), [10; 3]);
@@ -194,7 +187,13 @@ mod tests {
         let c = compose(&a, &b, CompareMode::Difference, 2, 1);
         assert_eq!(c.rgb, vec![20, 255, 0, 0, 0, 0]);
         // A B of another size is resampled to A's pixels first.
-        let c = compose(&a, &flat(4, 2, [0, 0, 0]), CompareMode::Difference, 2, 1);
+        let c = compose(
+            &a,
+            &PreviewImage::filled(4, 2, [0, 0, 0]),
+            CompareMode::Difference,
+            2,
+            1,
+        );
         assert_eq!(c.rgb, vec![40, 255, 200, 0, 0, 0]);
     }
 
