@@ -158,6 +158,11 @@ fn refining_the_noisier_than_rms_pixels_keeps_the_estimate_and_beats_uniform() {
         let mse = measured(f, &truth).powi(2) * mean(&truth).powi(2);
         (mse - mean_variance(&truth, &truth_even)).max(0.0).sqrt() / mean(&truth)
     };
+    // Estimate and measurement are each a mean over 1728 pixels' three correlated channels,
+    // about 1 / sqrt(2 · 1728) = 1.7 % uncertain, so their ratio about 2.4 %: 0.8–1.25 is
+    // some 8 of those, the room left for the bias of stopping pixels on low estimates
+    // (measured: 0.98). Refinement halved the error (0.5 of uniform): 0.8 is still some
+    // 10 of those uncertainties below what uniform passes give.
     let (ea, est) = (true_error(&total), relative_error(&total, &even));
     assert!(
         (0.8..=1.25).contains(&(est / ea)),

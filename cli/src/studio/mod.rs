@@ -275,7 +275,7 @@ pub fn run(opts: StudioOptions) -> Result<(), StudioError> {
     let cell = graphics::cell_size(answer.as_deref(), graphics::tty_cell_size());
     let decision = match opts.graphics {
         graphics::GraphicsChoice::Halfblocks => graphics::Decision::HALFBLOCKS,
-        choice => graphics::decide(choice, answer.as_deref(), &env, graphics::tty_cell_size()),
+        choice => graphics::decide(choice, answer.as_deref(), &env, cell),
     };
     let mut gfx = graphics::Graphics::new(decision);
     let mut app = App::new(

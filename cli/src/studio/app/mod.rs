@@ -224,11 +224,6 @@ impl App {
         self
     }
 
-    /// A half block's height over its width on screen.
-    pub fn block_aspect(&self) -> f64 {
-        self.block_aspect
-    }
-
     pub fn compare(&self) -> Option<&Compare> {
         self.compare.as_ref()
     }
@@ -291,7 +286,7 @@ impl App {
 
     /// The zoom at which one pixel of the pane is one pixel of what it shows: the file's
     /// frame for the preview, the image for a finished render.
-    fn native_scale(&self) -> f64 {
+    pub(super) fn native_scale(&self) -> f64 {
         let (bw, bh) = self.pane_pixels(self.size.0, self.size.1);
         let (w, h) = match (&self.viewing, &self.desc) {
             (Some(v), _) => (v.image.width, v.image.height),

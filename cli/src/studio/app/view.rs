@@ -98,7 +98,7 @@ impl App {
             Some(g) => g.draw(f, inner, &image),
             None => {
                 // Square pixels onto half blocks of another shape.
-                let rows = (image.height as f64 / self.block_aspect()).round() as u32;
+                let rows = (image.height as f64 / self.block_aspect).round() as u32;
                 let image = if rows == image.height {
                     image
                 } else {
@@ -127,10 +127,8 @@ impl App {
             Some(v) => {
                 let zoom = v.zoom.map_or(String::new(), |z| {
                     let c = z.image_window(v.image.width, v.image.height);
-                    let (bw, bh) = self.pane_pixels(self.size.0, self.size.1);
-                    let fitted = fit_box(v.image.width, v.image.height, bw, bh).0;
-                    let native = z.scale == super::one_to_one(v.image.width, fitted);
-                    format!(" · {} at {},{}", scale_label(z.scale, native), c.x, c.y)
+                    let label = scale_label(z.scale, z.scale == self.native_scale());
+                    format!(" · {label} at {},{}", c.x, c.y)
                 });
                 format!(" {}{zoom} · Esc back ", v.name)
             }
@@ -143,8 +141,7 @@ impl App {
                         .map(|d| (d.render.width, d.render.height));
                     let (w, h) = d.map_or((1, 1), |(w, h)| fit_box(w, h, bw, bh));
                     let (fw, fh, c) = self.zoom_frame(w, h).unwrap_or_else(|| z.window(w, h));
-                    let native = d.is_some_and(|(dw, dh)| (dw, dh) == (fw, fh));
-                    let label = scale_label(z.scale, native);
+                    let label = scale_label(z.scale, z.scale == self.native_scale());
                     format!(" {name} · {label} at {},{} of {fw}×{fh} ", c.x, c.y)
                 }
                 None => format!(" {name} "),
