@@ -15,6 +15,7 @@ pub mod geometry;
 pub mod render;
 pub mod sampling;
 pub mod scene;
+pub mod timing;
 
 /// A hash of this library's sources (see `build.rs`): what pixels a version makes, for
 /// results cached on disk.

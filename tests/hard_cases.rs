@@ -388,7 +388,8 @@ fn shading_normals_facing_away_give_no_black_or_nan() {
 }
 
 /// Every bundled scene (at 48×36, two samples per effect) renders to the same film and the
-/// same counters with every structure on 1, 2 and 3 threads, with no NaN anywhere.
+/// same counters with every structure on 1, 2 and 3 threads, and timed by phase, with no
+/// NaN anywhere.
 #[test]
 fn bundled_scenes_are_bit_identical_across_structures_and_threads_and_never_nan() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
@@ -416,26 +417,39 @@ fn bundled_scenes_are_bit_identical_across_structures_and_threads_and_never_nan(
             let mut listed_clear = None;
             for r in &mut renderers {
                 r.set_scene(&desc, &options);
-                let out = r.render(&RenderJob::default()).unwrap();
-                let what = format!(
-                    "{} with {} on {} threads",
-                    p.display(),
-                    accel.name(),
-                    r.threads()
-                );
-                assert_eq!(out.counters.invalid, 0, "{what}");
-                assert!(
-                    out.film.pixels.iter().all(|px| px.mean.is_finite()),
-                    "{what}"
-                );
-                let listed = *listed_clear.get_or_insert(out.counters.shadow_listed_clear);
-                assert_eq!(listed, out.counters.shadow_listed_clear, "{what}");
-                let counters = out.counters.structure_independent();
-                match &first {
-                    None => first = Some((out.film, counters)),
-                    Some((film, c)) => {
-                        assert!(film == &out.film, "{what}: another image");
-                        assert_eq!(c, &counters, "{what}");
+                // Two threads also render timed by phase: the clock must not change a pixel.
+                let modes: &[bool] = if r.threads() == 2 {
+                    &[false, true]
+                } else {
+                    &[false]
+                };
+                for &time_phases in modes {
+                    let job = RenderJob {
+                        time_phases,
+                        ..RenderJob::default()
+                    };
+                    let out = r.render(&job).unwrap();
+                    let what = format!(
+                        "{} with {} on {} threads{}",
+                        p.display(),
+                        accel.name(),
+                        r.threads(),
+                        if time_phases { ", timed" } else { "" }
+                    );
+                    assert_eq!(out.counters.invalid, 0, "{what}");
+                    assert!(
+                        out.film.pixels.iter().all(|px| px.mean.is_finite()),
+                        "{what}"
+                    );
+                    let listed = *listed_clear.get_or_insert(out.counters.shadow_listed_clear);
+                    assert_eq!(listed, out.counters.shadow_listed_clear, "{what}");
+                    let counters = out.counters.structure_independent();
+                    match &first {
+                        None => first = Some((out.film, counters)),
+                        Some((film, c)) => {
+                            assert!(film == &out.film, "{what}: another image");
+                            assert_eq!(c, &counters, "{what}");
+                        }
                     }
                 }
             }

@@ -72,6 +72,28 @@ pub struct AccelStats {
 pub struct QueryScratch {
     bvh: BvhStack,
     gather: Vec<u32>,
+    time_leaves: bool,
+}
+
+impl QueryScratch {
+    /// Queries with this scratch add the ticks of their primitive tests to the thread's
+    /// count (`crate::timing`), for a render that splits its time into phases.
+    pub fn set_time_leaves(&mut self, on: bool) {
+        self.time_leaves = on;
+        self.bvh.set_time_leaves(on);
+    }
+}
+
+/// Runs `f`, its ticks counted as leaf tests when `on`.
+#[inline(always)]
+fn leaf_timed<T>(on: bool, f: impl FnOnce() -> T) -> T {
+    if !on {
+        return f();
+    }
+    let start = crate::timing::ticks();
+    let r = f();
+    crate::timing::add_leaf_ticks(crate::timing::ticks().wrapping_sub(start));
+    r
 }
 
 /// Primitives with the structure that searches them.
@@ -180,20 +202,21 @@ impl Geometry {
             Index::KdTree(tree) => {
                 let r = RayPrecomp::new(*ray);
                 let mut best = Hit { t: tmax, ..NO_HIT };
+                let timed = s.time_leaves;
                 tree.closest(&r, tmin, tmax, |p| {
-                    self.prims.test_closest(p, &r, tmin, &mut best);
+                    leaf_timed(timed, || self.prims.test_closest(p, &r, tmin, &mut best));
                     best.t
                 });
                 (best.prim != u32::MAX && best.t < tmax).then_some(best)
             }
-            Index::None => {
+            Index::None => leaf_timed(s.time_leaves, || {
                 let r = RayPrecomp::new(*ray);
                 let mut best = Hit { t: tmax, ..NO_HIT };
                 for p in 0..self.prims.len() as u32 {
                     self.prims.test_closest(p, &r, tmin, &mut best);
                 }
                 (best.prim != u32::MAX && best.t < tmax).then_some(best)
-            }
+            }),
         }
     }
 
@@ -213,19 +236,20 @@ impl Geometry {
             Index::Bvh(b) => b.occluded(ray, tmin, tmax, skip, &mut s.bvh),
             Index::KdTree(tree) => {
                 let r = RayPrecomp::new(*ray);
+                let timed = s.time_leaves;
                 tree.any(&r, tmin, tmax, |p| {
-                    if p != skip && self.prims.blocks(p, &r, tmin, tmax) {
+                    if p != skip && leaf_timed(timed, || self.prims.blocks(p, &r, tmin, tmax)) {
                         tmin
                     } else {
                         f32::INFINITY
                     }
                 })
             }
-            Index::None => {
+            Index::None => leaf_timed(s.time_leaves, || {
                 let r = RayPrecomp::new(*ray);
                 (0..self.prims.len() as u32)
                     .any(|p| p != skip && self.prims.blocks(p, &r, tmin, tmax))
-            }
+            }),
         }
     }
 

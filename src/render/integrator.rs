@@ -4,6 +4,7 @@
 
 use super::counters::Counters;
 use super::light_samples::{sample_one, SampleBatch, SampleView, BATCH};
+use super::phase::{Phase, PhaseClock};
 use super::prediction::SampleCache;
 use super::world::{HitKind, Interaction, RenderScene};
 use crate::accel::QueryScratch;
@@ -43,6 +44,8 @@ pub struct Tracer<'a> {
     occluders: Vec<u32>,
     /// What the acceleration structure's queries reuse.
     scratch: QueryScratch,
+    /// Where the time goes, when the render is timed by phase.
+    pub clock: PhaseClock,
 }
 
 /// Mirror of `d` about `n`.
@@ -127,14 +130,24 @@ impl<'a> Tracer<'a> {
             samples: SampleCache::default(),
             occluders: Vec::new(),
             scratch: QueryScratch::default(),
+            clock: PhaseClock::new(false),
         }
+    }
+
+    /// Times this tracer's work by phase (see [`super::phase`]).
+    pub fn time_phases(&mut self) {
+        self.clock = PhaseClock::new(true);
+        self.scratch.set_time_leaves(true);
     }
 
     /// Colour seen along `ray` (already counted by the caller). `highlight` scales light
     /// sources seen directly (1 for camera rays); `key` identifies the path for sampling.
     pub fn trace(&mut self, ray: &Ray, depth: u32, highlight: f32, key: u64) -> Color {
         let scene = self.scene;
-        let Some(hit) = scene.intersect(ray, true, &mut self.scratch) else {
+        self.clock.enter(Phase::Traversal);
+        let hit = scene.intersect(ray, true, &mut self.scratch);
+        self.clock.enter(Phase::Shading);
+        let Some(hit) = hit else {
             return scene.settings.background;
         };
         if let HitKind::Light(i) = hit.kind {
@@ -271,6 +284,7 @@ impl<'a> Tracer<'a> {
         let pattern = Pattern::new(self.sampler, key, n);
         let mut sum = Color::ZERO;
         for j in 0..n {
+            self.clock.enter(Phase::SurfaceSampling);
             let dir = if distributed {
                 let mut w = perturb(ideal, lobe.dispersion, pattern.get2(j, 0));
                 let mut tries = 1;
@@ -287,6 +301,7 @@ impl<'a> Tracer<'a> {
             } else {
                 ideal
             };
+            self.clock.enter(Phase::Shading);
             let o = offset_ray_origin(it.p, it.err, ng, dir);
             let ray = Ray::new(o, dir, time);
             if reflected {
@@ -318,7 +333,9 @@ impl<'a> Tracer<'a> {
         let scene = self.scene;
         let mut diffuse = Color::ZERO;
         let mut specular = Color::ZERO;
+        let clock = &self.clock;
         for (li, light) in scene.lights.iter().enumerate() {
+            clock.enter(Phase::SurfaceSampling);
             let shape = light.at(time);
             let area = light.is_area() && scene.soft_shadows;
             let s = if area { light.samples } else { 1 };
@@ -360,12 +377,14 @@ impl<'a> Tracer<'a> {
             let fixed = (!area).then(|| shape.centre());
             // Samples `start..` (up to a batch of them): returns how many.
             let fill = |batch: &mut SampleBatch, start: u32| -> usize {
+                clock.enter(Phase::SurfaceSampling);
                 let n = (s - start).min(BATCH as u32) as usize;
                 let mut u = [[0.0; 2]; BATCH];
                 if area {
                     pattern.fill2(first + start, 0, &mut u[..n]);
                 }
                 batch.fill(&ls, fixed, &u, n, &view);
+                clock.enter(Phase::Shading);
                 n
             };
             // Every sample that is cast lies on the ng side, so one offset origin serves all.
@@ -377,6 +396,7 @@ impl<'a> Tracer<'a> {
             // small scene, by the cheapest test (sharp-shadows, 2 point lights, 640x480:
             // 0.09 s through the tree, 0.14 s with the full test, 0.08 s so).
             let (centre, radius) = shape.bounding_ball();
+            clock.enter(Phase::Traversal);
             let listed = scene.world.surfaces.geom.occluders_in_cone(
                 origin,
                 centre,
@@ -396,11 +416,15 @@ impl<'a> Tracer<'a> {
                     return false;
                 }
                 let ray = Ray::new(origin, lp - origin, time);
-                if listed {
+                let blocked = if listed {
+                    clock.enter(Phase::Intersection);
                     scene.occluded_by_listed(&ray, 1.0, occluders, scratch)
                 } else {
+                    clock.enter(Phase::Traversal);
                     scene.occluded_from(&ray, 1.0, it.origin_triangle, scratch)
-                }
+                };
+                clock.enter(Phase::Shading);
+                blocked
             };
             let mut add = |ndl: f32, lobe: f32| {
                 diffuse += w * ndl;
@@ -412,6 +436,7 @@ impl<'a> Tracer<'a> {
             let mut batch = SampleBatch::default();
             let Some(fraction) = prediction else {
                 if s == 1 {
+                    clock.enter(Phase::SurfaceSampling);
                     let u = if area {
                         pattern.get2(first, 0)
                     } else {
@@ -499,6 +524,7 @@ impl<'a> Tracer<'a> {
             }
             self.samples = cache;
         }
+        self.clock.enter(Phase::Shading);
         (diffuse, specular)
     }
 }

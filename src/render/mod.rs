@@ -8,6 +8,7 @@ pub mod integrator;
 pub mod light_samples;
 pub mod lights;
 pub mod mask;
+pub mod phase;
 pub mod prediction;
 pub mod progressive;
 pub mod renderer;

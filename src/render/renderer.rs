@@ -7,6 +7,7 @@ use super::camera_samples::SamplePlan;
 use super::counters::Counters;
 use super::integrator::Tracer;
 use super::mask;
+use super::phase::{Phase, PhaseTimes};
 use super::world::{RenderOptions, RenderScene};
 use crate::film::{Film, PixelSums, Share};
 use crate::sampling::hash2;
@@ -37,6 +38,8 @@ pub struct RenderJob<'a> {
     /// Only this window of the image, into a film of its size; its pixels are those of
     /// the whole render bit for bit (the studio's zoom).
     pub crop: Option<Crop>,
+    /// Split the workers' time into phases (`RenderOutput::phases`); the image is the same.
+    pub time_phases: bool,
 }
 
 /// A window of the image in the whole frame's pixel coordinates.
@@ -79,6 +82,8 @@ pub struct RenderOutput {
     pub render_s: f64,
     pub threads: usize,
     pub cancelled: bool,
+    /// The workers' time by phase, when the job asked for it (zeros otherwise).
+    pub phases: PhaseTimes,
 }
 
 /// What a renderer has built in its life (the studio shows that toggles rebuild nothing).
@@ -186,7 +191,7 @@ impl Renderer {
         let next = AtomicUsize::new(0);
         let done = AtomicUsize::new(0);
         let film = Mutex::new(Film::new(w, h));
-        let totals = Mutex::new(Counters::default());
+        let totals = Mutex::new((Counters::default(), PhaseTimes::default()));
         let cancelled = AtomicBool::new(false);
         let base = hash2(scene.settings.seed, job.pass as u64);
         let stride = job.pixel_stride.max(1);
@@ -200,6 +205,9 @@ impl Renderer {
         };
         let worker = || {
             let mut tr = Tracer::new(scene);
+            if job.time_phases {
+                tr.time_phases();
+            }
             let mut buf = Vec::with_capacity((TILE * TILE) as usize);
             loop {
                 if job.cancel.is_some_and(|c| c()) {
@@ -241,14 +249,17 @@ impl Renderer {
                     p(d, ntiles);
                 }
             }
-            *totals.lock().unwrap_or_else(|e| e.into_inner()) += tr.counters;
+            let mut t = totals.lock().unwrap_or_else(|e| e.into_inner());
+            t.0 += tr.counters;
+            t.1 += tr.clock.times();
         };
         self.pool.scope(|s| {
             for _ in 0..self.threads {
                 s.spawn(|_| worker());
             }
         });
-        counters += totals.into_inner().unwrap_or_else(|e| e.into_inner());
+        let (worker_counters, phases) = totals.into_inner().unwrap_or_else(|e| e.into_inner());
+        counters += worker_counters;
         Ok(RenderOutput {
             film: film.into_inner().unwrap_or_else(|e| e.into_inner()),
             counters,
@@ -256,6 +267,7 @@ impl Renderer {
             render_s: start.elapsed().as_secs_f64(),
             threads: self.threads,
             cancelled: cancelled.load(Ordering::Relaxed),
+            phases,
         })
     }
 }
@@ -270,6 +282,7 @@ fn render_pixel(
     share: Share,
 ) -> PixelSums {
     let scene = tr.scene;
+    tr.clock.enter(Phase::CameraSampling);
     let pk = hash2(base, (y as u64) << 32 | x as u64);
     let mut acc = PixelSums::default();
     let plan = SamplePlan::new(scene, marked);
@@ -286,6 +299,8 @@ fn render_pixel(
         } else {
             tr.counters.invalid += 1;
         }
+        tr.clock.enter(Phase::CameraSampling);
     });
+    tr.clock.enter(Phase::Shading);
     acc
 }

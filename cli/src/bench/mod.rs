@@ -9,7 +9,8 @@ use glam::Vec3;
 use std::path::Path;
 use std::time::Instant;
 use turboray::geometry::TriVerts;
-use turboray::render::{RenderJob, RenderOptions, RenderScene, Renderer};
+use turboray::render::phase::Phase;
+use turboray::render::{RenderJob, RenderOptions, RenderOutput, RenderScene, Renderer};
 use turboray::scene::Mesh;
 
 /// The files of `dir` with extension `ext`, sorted.
@@ -23,7 +24,8 @@ fn files_with_ext(dir: &Path, ext: &str) -> Result<Vec<std::path::PathBuf>, Fail
     Ok(files)
 }
 
-/// Renders every `.ray` file of `dir` (sorted) and returns a markdown table.
+/// Renders every `.ray` file of `dir` (sorted) and returns two markdown tables: times and
+/// rays, and where the time goes (from a second render of the same image, timed by phase).
 pub fn scenes(dir: &Path, threads: usize, only: Option<&str>) -> Result<String, Failure> {
     let renderer = Renderer::new(threads).map_err(Failure::failed)?;
     let files: Vec<_> = files_with_ext(dir, "ray")?
@@ -38,6 +40,7 @@ pub fn scenes(dir: &Path, threads: usize, only: Option<&str>) -> Result<String, 
     let mut out = String::from(
         "| scene | size | build s | render s | primary | shadow | by lists | probe | reflected | refracted | mask | total | reached geometry | Mrays/s |\n|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
     );
+    let mut split = split_head();
     for f in files {
         let desc = turboray::format::load(&f)?;
         let scene = RenderScene::build(&desc, &RenderOptions::default());
@@ -66,8 +69,49 @@ pub fn scenes(dir: &Path, threads: usize, only: Option<&str>) -> Result<String, 
         );
         eprint!("{row}");
         out += &row;
+        let timed = renderer
+            .render_scene(
+                &scene,
+                &RenderJob {
+                    time_phases: true,
+                    ..RenderJob::default()
+                },
+            )
+            .map_err(Failure::failed)?;
+        split += &split_row(&f, &r, &timed);
     }
-    Ok(out)
+    Ok(format!("{out}\n{split}"))
+}
+
+/// A scene's row of the time split: each phase's share of the workers' time in the timed
+/// render, that render's time against the untimed one's, and whether the images agree.
+fn split_row(f: &Path, plain: &RenderOutput, timed: &RenderOutput) -> String {
+    let shares = timed
+        .phases
+        .fractions()
+        .map(|x| format!("{:.1}", x * 100.0));
+    let same = plain.film == timed.film;
+    let row = format!(
+        "| {} | {:.3} | {:.3} ({:+.0} %) | {} | {} |\n",
+        f.file_name().unwrap_or_default().to_string_lossy(),
+        plain.render_s,
+        timed.render_s,
+        (timed.render_s / plain.render_s - 1.0) * 100.0,
+        shares.join(" | "),
+        if same { "yes" } else { "NO" }
+    );
+    eprint!("{row}");
+    row
+}
+
+/// The head of the time-split table.
+fn split_head() -> String {
+    let names: Vec<&str> = Phase::ALL.iter().map(|p| p.name()).collect();
+    format!(
+        "| scene | render s | timed render s | {} % | same image |\n|---|---:|---:|{}---|\n",
+        names.join(" % | "),
+        "---:|".repeat(names.len())
+    )
 }
 
 /// kd-tree and wide-BVH build time and memory per triangle, on icospheres of growing size and on

@@ -205,6 +205,7 @@ fn render_one(
                 render_s: p.render_s,
                 threads: renderer.threads(),
                 cancelled: false,
+                phases: Default::default(),
             };
             progressive = Some((p.passes, p.error_by_pass));
             out

@@ -4,7 +4,7 @@
 //! features: that is what makes calling them safe.
 
 use super::layout::{Node, Packet};
-use super::traverse::{Kernel, LeafOut, NodeRay, Walk};
+use super::traverse::{Kernel, LeafOut, NodeRay, Timed, Walk};
 use super::{Bvh8, BvhStack, WIDTH};
 use crate::geometry::robust::{far_inflation, gamma};
 use crate::geometry::Ray;
@@ -189,7 +189,7 @@ fn prepare_leaf_avx2(r: &Ray, inv: [f32; 3]) -> AvxLeafRay {
 
 /// Every query of a stream with the node test its ray can take, the loop inside the code
 /// compiled for AVX2 so that the traversal inlines into it (see [`Bvh8::closest_each`]).
-pub(super) fn each<'q, W: Walk>(
+pub(super) fn each<'q, W: Walk, const TIMED: bool>(
     t: Avx2,
     walk: W,
     bvh: &Bvh8,
@@ -199,11 +199,11 @@ pub(super) fn each<'q, W: Walk>(
     stack: &mut BvhStack,
 ) {
     // SAFETY: the token proves the CPU has AVX2 and FMA, which the function is compiled for.
-    unsafe { each_compiled(t, walk, bvh, n, query, out, stack) }
+    unsafe { each_compiled::<W, TIMED>(t, walk, bvh, n, query, out, stack) }
 }
 
 #[target_feature(enable = "avx2,fma")]
-fn each_compiled<'q, W: Walk>(
+fn each_compiled<'q, W: Walk, const TIMED: bool>(
     t: Avx2,
     walk: W,
     bvh: &Bvh8,
@@ -214,6 +214,12 @@ fn each_compiled<'q, W: Walk>(
 ) {
     for i in 0..n {
         let answer = match query(i) {
+            Some((r, tmin, tmax)) if TIMED && short_test_applies(r) => {
+                walk.walk(bvh, Timed(Kern::<true>(t)), r, tmin, tmax, stack)
+            }
+            Some((r, tmin, tmax)) if TIMED => {
+                walk.walk(bvh, Timed(Kern::<false>(t)), r, tmin, tmax, stack)
+            }
             Some((r, tmin, tmax)) if short_test_applies(r) => {
                 walk.walk(bvh, Kern::<true>(t), r, tmin, tmax, stack)
             }

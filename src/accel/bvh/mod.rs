@@ -24,7 +24,7 @@ use super::prims::Hit;
 use crate::geometry::Ray;
 use layout::{Node, Packet, SphereLeaf};
 use portable::Portable;
-use traverse::{AnyHit, Closest, Walk};
+use traverse::{AnyHit, Closest, Timed, Walk};
 
 #[cfg(target_arch = "x86_64")]
 pub use avx2::Avx2;
@@ -52,9 +52,20 @@ pub struct BvhStats {
     pub bytes: usize,
 }
 
-/// The scratch stack of a traversal, kept by the caller so queries allocate nothing.
+/// The scratch stack of a traversal, kept by the caller so queries allocate nothing, and
+/// whether its queries time their leaf tests (see `crate::timing`).
 #[derive(Default)]
-pub struct BvhStack(Vec<(u32, f32)>);
+pub struct BvhStack {
+    entries: Vec<(u32, f32)>,
+    time_leaves: bool,
+}
+
+impl BvhStack {
+    /// Queries on this stack add the ticks of their leaf tests to the thread's count.
+    pub fn set_time_leaves(&mut self, on: bool) {
+        self.time_leaves = on;
+    }
+}
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct Bvh8 {
@@ -141,10 +152,16 @@ impl Bvh8 {
     ) {
         #[cfg(target_arch = "x86_64")]
         if let Some(t) = self.simd {
-            return avx2::each(t, walk, self, n, &query, &mut out, stack);
+            return if stack.time_leaves {
+                avx2::each::<_, true>(t, walk, self, n, &query, &mut out, stack)
+            } else {
+                avx2::each::<_, false>(t, walk, self, n, &query, &mut out, stack)
+            };
         }
+        let timed = stack.time_leaves;
         for i in 0..n {
             let answer = match query(i) {
+                Some((r, t0, t1)) if timed => walk.walk(self, Timed(Portable), r, t0, t1, stack),
                 Some((r, t0, t1)) => walk.walk(self, Portable, r, t0, t1, stack),
                 None => walk.nothing(),
             };

@@ -29,11 +29,11 @@ struct Stack<'s> {
 impl<'s> Stack<'s> {
     #[inline(always)]
     fn new(store: &'s mut BvhStack, capacity: usize) -> Self {
-        if store.0.len() < capacity {
-            store.0.resize(capacity, (NO_CHILD, 0.0));
+        if store.entries.len() < capacity {
+            store.entries.resize(capacity, (NO_CHILD, 0.0));
         }
         Stack {
-            buf: &mut store.0,
+            buf: &mut store.entries,
             sp: 0,
         }
     }
@@ -80,6 +80,65 @@ pub(super) trait Kernel: Copy {
         tmax: f32,
         out: &mut LeafOut,
     ) -> (u32, u32);
+    /// A timestamp before a leaf's tests, and after them the ticks since it counted as
+    /// intersection: nothing but in [`Timed`].
+    #[inline(always)]
+    fn leaf_start(self) -> u64 {
+        0
+    }
+    #[inline(always)]
+    fn leaf_end(self, _start: u64) {}
+}
+
+/// A kernel whose leaf tests (packets, their scalar fallback, spheres) are timed.
+#[derive(Clone, Copy)]
+pub(super) struct Timed<K>(pub(super) K);
+
+impl<K: Kernel> Kernel for Timed<K> {
+    type Ray = K::Ray;
+    type LeafRay = K::LeafRay;
+
+    #[inline(always)]
+    fn prepare(self, r: &NodeRay, tmin: f32) -> K::Ray {
+        self.0.prepare(r, tmin)
+    }
+
+    #[inline(always)]
+    fn inv(self, r: &K::Ray) -> [f32; 3] {
+        self.0.inv(r)
+    }
+
+    #[inline(always)]
+    fn prepare_leaf(self, r: &Ray, inv: [f32; 3]) -> K::LeafRay {
+        self.0.prepare_leaf(r, inv)
+    }
+
+    #[inline(always)]
+    fn node(self, n: &Node, r: &K::Ray, tmax: f32) -> (u32, [f32; WIDTH]) {
+        self.0.node(n, r, tmax)
+    }
+
+    #[inline(always)]
+    fn leaf(
+        self,
+        p: &Packet,
+        r: &K::LeafRay,
+        tmin: f32,
+        tmax: f32,
+        out: &mut LeafOut,
+    ) -> (u32, u32) {
+        self.0.leaf(p, r, tmin, tmax, out)
+    }
+
+    #[inline(always)]
+    fn leaf_start(self) -> u64 {
+        crate::timing::ticks()
+    }
+
+    #[inline(always)]
+    fn leaf_end(self, start: u64) {
+        crate::timing::add_leaf_ticks(crate::timing::ticks().wrapping_sub(start));
+    }
 }
 
 /// What a traversal looks for and what it answers: the closest hit, or whether anything
@@ -236,6 +295,7 @@ impl Bvh8 {
                     continue;
                 }
             } else if let Some(p) = self.packets.get((cur & !LEAF) as usize) {
+                let clock = k.leaf_start();
                 let LeafState { rp, ray: lr, out } =
                     leaf_ray.get_or_insert_with(|| LeafState::new(k, ray, k.inv(&kr)));
                 let (mut hit, scalar) = k.leaf(p, lr, tmin, limit, out);
@@ -268,7 +328,9 @@ impl Bvh8 {
                         }
                     }
                 }
+                k.leaf_end(clock);
             } else {
+                let clock = k.leaf_start();
                 for &(prim, s) in &self.sphere_leaf(cur).spheres {
                     if let Some(t) = s.intersect(ray.o, ray.d, tmin, limit) {
                         if t < best.t || (t == best.t && prim < best.prim) {
@@ -282,6 +344,7 @@ impl Bvh8 {
                         }
                     }
                 }
+                k.leaf_end(clock);
             }
             while let Some((c, t)) = stack.pop() {
                 if t <= box_limit {
@@ -329,6 +392,7 @@ impl Bvh8 {
                     continue;
                 }
             } else if let Some(p) = self.packets.get((cur & !LEAF) as usize) {
+                let clock = k.leaf_start();
                 let LeafState { rp, ray: lr, out } =
                     leaf_ray.get_or_insert_with(|| LeafState::new(k, ray, k.inv(&kr)));
                 let (mut hit, scalar) = k.leaf(p, lr, tmin, tmax, out);
@@ -336,6 +400,7 @@ impl Bvh8 {
                     let l = hit.trailing_zeros() as usize;
                     hit &= hit - 1;
                     if p.prim[l] != skip {
+                        k.leaf_end(clock);
                         return true;
                     }
                 }
@@ -345,15 +410,20 @@ impl Bvh8 {
                     cand &= cand - 1;
                     let r = rp.get_or_insert_with(|| scalar_constants(ray));
                     if p.prim[l] != skip && p.tri(l).intersect(r, tmin, tmax).is_some() {
+                        k.leaf_end(clock);
                         return true;
                     }
                 }
+                k.leaf_end(clock);
             } else {
+                let clock = k.leaf_start();
                 for &(prim, s) in &self.sphere_leaf(cur).spheres {
                     if prim != skip && s.intersect(ray.o, ray.d, tmin, tmax).is_some() {
+                        k.leaf_end(clock);
                         return true;
                     }
                 }
+                k.leaf_end(clock);
             }
             match stack.pop() {
                 Some((c, _)) => cur = c,
