@@ -7,8 +7,12 @@ use turboray::accel::AccelKind;
 use turboray::render::phase::{Phase, PhaseTimes};
 use turboray::render::{RenderJob, RenderOptions, Renderer};
 
+/// One timed render at a time: renders in parallel would share the two cores unevenly.
+static ONE_AT_A_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
 /// Phases of a bundled scene at 160×120, rendered timed on two threads.
 fn split(name: &str, accel: AccelKind) -> PhaseTimes {
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("scenes")
         .join(name);
@@ -53,21 +57,16 @@ fn the_shares_add_up_and_every_kind_of_work_is_seen() {
 }
 
 /// 48 samples on each of two sphere lights against one ray to each of two point lights,
-/// on the same spheres: the light sampling grows with the samples.
+/// on the same spheres and camera: light sampling grows with the samples, against the
+/// camera's (measured at 640×480: 17 times the camera sampling, against once).
 #[test]
 fn area_light_samples_are_surface_sampling() {
-    let soft = share(
-        &split("soft-shadows.ray", AccelKind::Bvh),
-        Phase::SurfaceSampling,
-    );
-    let sharp = share(
-        &split("sharp-shadows.ray", AccelKind::Bvh),
-        Phase::SurfaceSampling,
-    );
-    assert!(
-        soft > 0.25 && soft > 2.0 * sharp,
-        "soft {soft:.3}, sharp {sharp:.3}"
-    );
+    let per_camera = |t: PhaseTimes| {
+        t.of(Phase::SurfaceSampling) as f64 / t.of(Phase::CameraSampling).max(1) as f64
+    };
+    let soft = per_camera(split("soft-shadows.ray", AccelKind::Bvh));
+    let sharp = per_camera(split("sharp-shadows.ray", AccelKind::Bvh));
+    assert!(soft > 4.0 * sharp, "soft {soft:.3}, sharp {sharp:.3}");
 }
 
 /// Without a structure every query is primitive tests; with the BVH part of it is the walk.
