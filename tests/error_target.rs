@@ -177,6 +177,83 @@ fn refining_the_noisier_than_rms_pixels_keeps_the_estimate_and_beats_uniform() {
     );
 }
 
+/// In 5D with Sobol samples the passes carry two sequences on (the even passes one, the
+/// odd passes another, scrambled on their own): the halves stay independent, so the
+/// estimate still tracks the error, now of better spread samples.
+#[test]
+fn the_estimate_tracks_the_error_of_progressive_sobol_passes() {
+    let sobol = |seed: u64| {
+        let text = std::fs::read_to_string("scenes/soft-shadows.ray")
+            .unwrap()
+            .replace(
+                r#"width="640" height="480""#,
+                &format!(
+                    r#"width="48" height="36" aa="1" raytrace5d="1" samples="4" sampler="sobol" seed="{seed}""#
+                ),
+            );
+        let mut r = Renderer::new(2).unwrap();
+        r.set_scene(&common::parse(&text), &RenderOptions::default());
+        r
+    };
+    // 16 passes of each of 8 other seeds, the reference's own noise taken out pixel by
+    // pixel (its even passes, merged, are one half).
+    let (mut truth, mut truth_even) = (Film::new(48, 36), Film::new(48, 36));
+    for seed in 100..108 {
+        let r = sobol(seed);
+        for pass in 0..16 {
+            let job = RenderJob {
+                pass,
+                ..RenderJob::default()
+            };
+            let film = r.render(&job).unwrap().film;
+            truth.merge(&film);
+            if pass % 2 == 0 {
+                truth_even.merge(&film);
+            }
+        }
+    }
+    let m = mean(&truth);
+    let (mut est2, mut mse) = (0.0, 0.0);
+    let trials = 4;
+    for seed in 0..trials {
+        let p = render_to_error(
+            &sobol(seed),
+            &ErrorTarget {
+                target: 1e-9,
+                min_passes: 16,
+                max_passes: 16,
+                adaptive: false,
+            },
+        )
+        .unwrap();
+        assert_eq!(p.passes, 16);
+        est2 += p.error_by_pass.last().unwrap().powi(2) / trials as f64;
+        mse += (measured(&p.film, &truth) * m).powi(2) / trials as f64;
+    }
+    let ea = (mse - mean_variance(&truth, &truth_even)).max(0.0).sqrt() / m;
+    let est = est2.sqrt();
+    // Over four images the estimate and the measurement are each known to a few per cent,
+    // but one image's error fluctuates more (0.73 of the estimate's was seen): 0.75–1.33
+    // leaves room for it without letting a doubled or halved estimate through (measured:
+    // 0.90 at 16 passes, 1.00 at 64).
+    assert!(
+        (0.75..=1.33).contains(&(est / ea)),
+        "estimate {est}, measured {ea}"
+    );
+    // The same 64 samples a pixel as 16 passes each scrambled anew (pass 0 of 16 seeds):
+    // about twice the error (measured 0.0074 against 0.0037); 1.3 times is far outside
+    // the few per cent either is known to.
+    let mut fresh = Film::new(48, 36);
+    for seed in 200..216 {
+        fresh.merge(&reference(&sobol(seed), 0, 1));
+    }
+    let ef = ((measured(&fresh, &truth) * m).powi(2) - mean_variance(&truth, &truth_even))
+        .max(0.0)
+        .sqrt()
+        / m;
+    assert!(ef > 1.3 * ea, "fresh passes {ef}, carried on {ea}");
+}
+
 /// The even passes of `reference(r, first, n)`.
 fn reference_even(r: &Renderer, first: u32, n: u32) -> Film {
     let mut f = Film::new(48, 36);

@@ -459,3 +459,46 @@ fn a_crop_window_renders_the_same_pixels_as_the_whole_frame() {
         }
     }
 }
+
+/// 5D Sobol passes carry two sequences on: passes 0 and 2 of n samples make pass 0 of 2n
+/// samples bit for bit (and 1 and 3 its odd twin), so progressive passes are as well
+/// spread as one render of all their samples; the even and odd sequences differ. Other
+/// samplers draw every pass afresh.
+#[test]
+fn five_d_sobol_passes_continue_one_sequence_per_half() {
+    use turboray::film::Film;
+    use turboray::render::{RenderJob, Renderer};
+    let passes = |sampler: &str, samples: u32, list: &[u32]| -> Film {
+        let text = effects_scene().replace(
+            "SAMPLER",
+            &format!(r#"sampler="{sampler}" raytrace5d="1" samples="{samples}""#),
+        );
+        let mut r = Renderer::new(2).unwrap();
+        r.set_scene(&parse(&text), &Default::default());
+        let mut film: Option<Film> = None;
+        for &pass in list {
+            let out = r
+                .render(&RenderJob {
+                    pass,
+                    ..Default::default()
+                })
+                .unwrap();
+            match &mut film {
+                Some(f) => f.merge(&out.film),
+                None => film = Some(out.film),
+            }
+        }
+        film.unwrap()
+    };
+    let even = passes("sobol", 8, &[0]);
+    assert!(
+        passes("sobol", 4, &[0, 2]) == even,
+        "passes 0 and 2 are not pass 0 of 8"
+    );
+    assert!(passes("sobol", 4, &[1, 3]) == passes("sobol", 8, &[1]));
+    assert!(
+        passes("sobol", 4, &[1, 3]) != even,
+        "the odd passes repeat the even ones"
+    );
+    assert!(passes("stratified", 4, &[0, 2]) != passes("stratified", 8, &[0]));
+}

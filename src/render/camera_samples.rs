@@ -36,6 +36,8 @@ pub struct SamplePlan {
     dof: bool,
     shutter: Option<ShutterCurve>,
     static_time: f32,
+    /// Index of the pixel's first sample in its 5D sequence (see [`SamplePlan::from_index`]).
+    first: u32,
 }
 
 impl SamplePlan {
@@ -62,7 +64,18 @@ impl SamplePlan {
             dof: s.depth_of_field.is_some(),
             shutter: scene.shutter,
             static_time: scene.static_time,
+            first: 0,
         }
+    }
+
+    /// The plan whose samples are those from index `first` on of the pixel's 5D sequence
+    /// (a later progressive pass carrying a Sobol sequence on); sample `s` of the plan has
+    /// index `first + s`. Nested plans have no such sequence and ignore it.
+    pub fn from_index(mut self, first: u32) -> SamplePlan {
+        if matches!(self.layout, Layout::FiveD { .. }) {
+            self.first = first;
+        }
+        self
     }
 
     /// Camera samples per pixel.
@@ -104,7 +117,7 @@ impl SamplePlan {
                 let pat = Pattern::new(kind, hash2(pixel_key, TAG_5D), n);
                 let lens_pat = Pattern::new(kind, hash2(pixel_key, TAG_LENS), n);
                 let time_pat = Pattern::new(kind, hash2(pixel_key, TAG_TIME), n);
-                for s in range.start..range.end.min(n) {
+                for s in (range.start..range.end.min(n)).map(|s| self.first + s) {
                     let (pix, lens, t) = match kind {
                         // One jointly stratified 5-D Owen-scrambled Sobol point: padding
                         // (2+2+1) loses the stratification once blur mixes the dimensions
