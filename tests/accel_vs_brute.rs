@@ -599,3 +599,68 @@ fn the_parallel_build_gives_the_same_tree_on_any_thread_count() {
     assert_eq!(one, format!("{:?}", bvh(2)));
     assert_eq!(one, format!("{:?}", bvh(3)));
 }
+
+/// A small scene's occluder list (its boxes tested eight to a lane group) is the list the
+/// cone's test of each primitive on its own gives, in index order: for triangles and
+/// spheres, degenerate triangles, a skipped primitive, and every group size up to 64.
+#[test]
+fn small_scene_lists_are_each_primitive_tested_on_its_own() {
+    use turboray::accel::bvh::Region;
+    use turboray::accel::cone::LightCone;
+    let mut rng = Rng(0x5ca1);
+    let mut compared = 0;
+    for n in [1usize, 5, 8, 9, 17, 64] {
+        let mut prims = PrimSet {
+            tris: Vec::new(),
+            spheres: Vec::new(),
+        };
+        for k in 0..n {
+            if k % 3 == 2 {
+                prims.spheres.push(SphereGeom {
+                    center: rng.v(-6.0, 6.0),
+                    radius: 0.05 + rng.f(),
+                });
+            } else {
+                let a = rng.v(-6.0, 6.0);
+                let d = rng.v(-3.0, 3.0);
+                // Every fourth is degenerate: three points on a line.
+                let c = if k % 4 == 1 {
+                    a + d * 2.0
+                } else {
+                    a + rng.v(-3.0, 3.0)
+                };
+                prims.tris.push(TriVerts([a, a + d, c]));
+            }
+        }
+        let geom = Geometry::new(prims.clone(), AccelKind::Bvh);
+        let mut scratch = QueryScratch::default();
+        let mut list = Vec::new();
+        for trial in 0..600 {
+            let apex = rng.v(-8.0, 8.0);
+            let centre = rng.v(-8.0, 8.0) + Vec3::new(0.0, 20.0, 0.0);
+            let radius = 0.1 + 3.0 * rng.f();
+            let skip = if trial % 4 == 0 {
+                (trial % n) as u32
+            } else {
+                u32::MAX
+            };
+            if !geom.occluders_in_cone(apex, centre, radius, 9, skip, &mut list, &mut scratch) {
+                continue;
+            }
+            let cone = LightCone::new(apex, centre, radius).unwrap();
+            let want: Vec<u32> = (0..n)
+                .filter(|&i| {
+                    i as u32 != skip
+                        && match prims.tris.get(i) {
+                            Some(t) => !t.is_degenerate() && cone.may_reach_triangle(t),
+                            None => cone.may_reach_sphere(&prims.spheres[i - prims.tris.len()]),
+                        }
+                })
+                .map(|i| i as u32)
+                .collect();
+            assert_eq!(list, want, "{n} prims, trial {trial}");
+            compared += 1;
+        }
+    }
+    assert!(compared > 2000, "{compared} lists compared");
+}

@@ -214,6 +214,15 @@ impl Region for LightCone {
     /// rounding.
     #[inline]
     fn may_reach_sphere(&self, s: &SphereGeom) -> bool {
+        self.may_face_sphere(s) && self.may_reach(&s.bounds())
+    }
+}
+
+impl LightCone {
+    /// False when the apex lies outside sphere `s` and every ray of the cone heads away
+    /// from its centre (the first half of `may_reach_sphere`; its box test is the other).
+    #[inline]
+    pub fn may_face_sphere(&self, s: &SphereGeom) -> bool {
         let f = self.apex.as_dvec3() - s.center.as_dvec3();
         let r = f64::from(s.radius);
         let len2 = f.length_squared();
@@ -223,7 +232,7 @@ impl Region for LightCone {
                 return false;
             }
         }
-        self.may_reach(&s.bounds())
+        true
     }
 }
 

@@ -4,7 +4,7 @@
 //! exactly what testing every primitive returns, so the choice changes speed, never an
 //! image.
 
-use super::bvh::{Bvh8, BvhStack, Region};
+use super::bvh::{Bvh8, BvhStack, Region, LANES};
 use super::cone::LightCone;
 use super::kdtree::{KdTree, PrimBounds};
 use super::prims::{Hit, PrimSet};
@@ -103,6 +103,51 @@ pub struct Geometry {
     /// The box of every primitive and its bounding sphere, kept for small scenes only (see
     /// [`Geometry::occluders_in_cone`]).
     small_boxes: Option<Vec<(Aabb, Vec3, f32)>>,
+    /// The same boxes eight to a group in lanes, as the cone test of a triangle or sphere
+    /// forms them (a triangle's from its vertices, a sphere's its bounds), for a light
+    /// sampled by several rays.
+    small_lanes: Vec<BoxLanes>,
+}
+
+/// Eight primitives' boxes in lanes; `valid` marks the lanes that hold one.
+struct BoxLanes {
+    lo: [[f32; LANES]; 3],
+    hi: [[f32; LANES]; 3],
+    valid: u32,
+}
+
+/// The groups of eight of `boxes` (of `prims`), each lane's box the cone test's own.
+fn box_lanes(prims: &PrimSet, boxes: &[(Aabb, Vec3, f32)]) -> Vec<BoxLanes> {
+    boxes
+        .chunks(LANES)
+        .enumerate()
+        .map(|(g, chunk)| {
+            let mut lanes = BoxLanes {
+                lo: [[0.0; LANES]; 3],
+                hi: [[0.0; LANES]; 3],
+                valid: 0,
+            };
+            for (l, (b, _, _)) in chunk.iter().enumerate() {
+                let i = g * LANES + l;
+                let (lo, hi) = match prims.tris.get(i) {
+                    Some(t) => (
+                        t.0[0].min(t.0[1]).min(t.0[2]),
+                        t.0[0].max(t.0[1]).max(t.0[2]),
+                    ),
+                    None => {
+                        let sb = prims.spheres[i - prims.tris.len()].bounds();
+                        (sb.min, sb.max)
+                    }
+                };
+                for a in 0..3 {
+                    lanes.lo[a][l] = lo[a];
+                    lanes.hi[a][l] = hi[a];
+                }
+                lanes.valid |= (!b.is_empty() as u32) << l;
+            }
+            lanes
+        })
+        .collect()
 }
 
 impl std::fmt::Debug for Geometry {
@@ -143,10 +188,14 @@ impl Geometry {
                     })
                     .collect()
             });
+        let small_lanes = small_boxes
+            .as_deref()
+            .map_or_else(Vec::new, |b| box_lanes(&prims, b));
         Geometry {
             prims,
             index,
             small_boxes,
+            small_lanes,
         }
     }
 
@@ -325,16 +374,26 @@ impl Geometry {
             return false;
         };
         if let Some(boxes) = boxes {
-            let tris = &self.prims.tris;
-            for (i, (b, c, r)) in boxes.iter().enumerate() {
+            if rays == 1 {
                 // One ray: only the cheap cone test of the bounding sphere pays.
-                let reach = match tris.get(i) {
-                    _ if rays == 1 => cone.may_reach_ball(*c, *r),
-                    Some(t) => cone.may_reach_triangle(t),
-                    None => cone.may_reach_sphere(&self.prims.spheres[i - tris.len()]),
-                };
-                if i as u32 != skip && !b.is_empty() && reach {
-                    out.push(i as u32);
+                for (i, (b, c, r)) in boxes.iter().enumerate() {
+                    if i as u32 != skip && !b.is_empty() && cone.may_reach_ball(*c, *r) {
+                        out.push(i as u32);
+                    }
+                }
+                return true;
+            }
+            // Eight boxes a test: `may_reach_triangle` and `may_reach_sphere` lane by lane.
+            let ntris = self.prims.tris.len();
+            for (g, lanes) in self.small_lanes.iter().enumerate() {
+                let mut m = cone.may_reach_boxes(&lanes.lo, &lanes.hi) & lanes.valid;
+                while m != 0 {
+                    let i = g * LANES + m.trailing_zeros() as usize;
+                    m &= m - 1;
+                    let faces = i < ntris || cone.may_face_sphere(&self.prims.spheres[i - ntris]);
+                    if i as u32 != skip && faces {
+                        out.push(i as u32);
+                    }
                 }
             }
             return true;
