@@ -27,9 +27,10 @@ pub fn ticks() -> u64 {
     }
 }
 
-/// Adds to this thread's leaf-test ticks.
+/// Adds the ticks since `start` (a [`ticks`] reading) to this thread's leaf-test ticks.
 #[inline]
-pub(crate) fn add_leaf_ticks(t: u64) {
+pub(crate) fn add_leaf_ticks_since(start: u64) {
+    let t = ticks().wrapping_sub(start);
     LEAF_TICKS.with(|c| c.set(c.get().wrapping_add(t)));
 }
 

@@ -43,20 +43,7 @@ fn measured(f: &Film, reference: &Film) -> f64 {
 /// Passes `first..first + n` merged: independent of any test render when `first` is past
 /// its passes.
 fn reference(r: &Renderer, first: u32, n: u32) -> Film {
-    let mut f: Option<Film> = None;
-    for pass in first..first + n {
-        let o = r
-            .render(&RenderJob {
-                pass,
-                ..RenderJob::default()
-            })
-            .unwrap();
-        match &mut f {
-            Some(f) => f.merge(&o.film),
-            None => f = Some(o.film),
-        }
-    }
-    f.unwrap()
+    common::merged_passes(r, first..first + n)
 }
 
 #[test]
@@ -256,15 +243,7 @@ fn the_estimate_tracks_the_error_of_progressive_sobol_passes() {
 
 /// The even passes of `reference(r, first, n)`.
 fn reference_even(r: &Renderer, first: u32, n: u32) -> Film {
-    let mut f = Film::new(48, 36);
-    for pass in (first..first + n).step_by(2) {
-        let job = RenderJob {
-            pass,
-            ..RenderJob::default()
-        };
-        f.merge(&r.render(&job).unwrap().film);
-    }
-    f
+    common::merged_passes(r, (first..first + n).step_by(2))
 }
 
 /// Mean over pixels and channels.

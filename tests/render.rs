@@ -467,7 +467,7 @@ fn a_crop_window_renders_the_same_pixels_as_the_whole_frame() {
 #[test]
 fn five_d_sobol_passes_continue_one_sequence_per_half() {
     use turboray::film::Film;
-    use turboray::render::{RenderJob, Renderer};
+    use turboray::render::Renderer;
     let passes = |sampler: &str, samples: u32, list: &[u32]| -> Film {
         let text = effects_scene().replace(
             "SAMPLER",
@@ -475,20 +475,7 @@ fn five_d_sobol_passes_continue_one_sequence_per_half() {
         );
         let mut r = Renderer::new(2).unwrap();
         r.set_scene(&parse(&text), &Default::default());
-        let mut film: Option<Film> = None;
-        for &pass in list {
-            let out = r
-                .render(&RenderJob {
-                    pass,
-                    ..Default::default()
-                })
-                .unwrap();
-            match &mut film {
-                Some(f) => f.merge(&out.film),
-                None => film = Some(out.film),
-            }
-        }
-        film.unwrap()
+        merged_passes(&r, list.iter().copied())
     };
     let even = passes("sobol", 8, &[0]);
     assert!(

@@ -72,14 +72,12 @@ pub struct AccelStats {
 pub struct QueryScratch {
     bvh: BvhStack,
     gather: Vec<u32>,
-    time_leaves: bool,
 }
 
 impl QueryScratch {
     /// Queries with this scratch add the ticks of their primitive tests to the thread's
     /// count (`crate::timing`), for a render that splits its time into phases.
     pub fn set_time_leaves(&mut self, on: bool) {
-        self.time_leaves = on;
         self.bvh.set_time_leaves(on);
     }
 }
@@ -92,7 +90,7 @@ fn leaf_timed<T>(on: bool, f: impl FnOnce() -> T) -> T {
     }
     let start = crate::timing::ticks();
     let r = f();
-    crate::timing::add_leaf_ticks(crate::timing::ticks().wrapping_sub(start));
+    crate::timing::add_leaf_ticks_since(start);
     r
 }
 
@@ -103,9 +101,8 @@ pub struct Geometry {
     /// The box of every primitive and its bounding sphere, kept for small scenes only (see
     /// [`Geometry::occluders_in_cone`]).
     small_boxes: Option<Vec<(Aabb, Vec3, f32)>>,
-    /// The same boxes eight to a group in lanes, as the cone test of a triangle or sphere
-    /// forms them (a triangle's from its vertices, a sphere's its bounds), for a light
-    /// sampled by several rays.
+    /// The same boxes eight to a group in lanes (the boxes the cone tests of a triangle
+    /// and of a sphere form), for a light sampled by several rays.
     small_lanes: Vec<BoxLanes>,
 }
 
@@ -116,32 +113,20 @@ struct BoxLanes {
     valid: u32,
 }
 
-/// The groups of eight of `boxes` (of `prims`), each lane's box the cone test's own.
-fn box_lanes(prims: &PrimSet, boxes: &[(Aabb, Vec3, f32)]) -> Vec<BoxLanes> {
+/// `boxes` in groups of eight lanes, the empty ones (degenerate or never hit) masked.
+fn box_lanes(boxes: &[(Aabb, Vec3, f32)]) -> Vec<BoxLanes> {
     boxes
         .chunks(LANES)
-        .enumerate()
-        .map(|(g, chunk)| {
+        .map(|chunk| {
             let mut lanes = BoxLanes {
                 lo: [[0.0; LANES]; 3],
                 hi: [[0.0; LANES]; 3],
                 valid: 0,
             };
             for (l, (b, _, _)) in chunk.iter().enumerate() {
-                let i = g * LANES + l;
-                let (lo, hi) = match prims.tris.get(i) {
-                    Some(t) => (
-                        t.0[0].min(t.0[1]).min(t.0[2]),
-                        t.0[0].max(t.0[1]).max(t.0[2]),
-                    ),
-                    None => {
-                        let sb = prims.spheres[i - prims.tris.len()].bounds();
-                        (sb.min, sb.max)
-                    }
-                };
                 for a in 0..3 {
-                    lanes.lo[a][l] = lo[a];
-                    lanes.hi[a][l] = hi[a];
+                    lanes.lo[a][l] = b.min[a];
+                    lanes.hi[a][l] = b.max[a];
                 }
                 lanes.valid |= (!b.is_empty() as u32) << l;
             }
@@ -188,9 +173,7 @@ impl Geometry {
                     })
                     .collect()
             });
-        let small_lanes = small_boxes
-            .as_deref()
-            .map_or_else(Vec::new, |b| box_lanes(&prims, b));
+        let small_lanes = small_boxes.as_deref().map_or_else(Vec::new, box_lanes);
         Geometry {
             prims,
             index,
@@ -251,14 +234,14 @@ impl Geometry {
             Index::KdTree(tree) => {
                 let r = RayPrecomp::new(*ray);
                 let mut best = Hit { t: tmax, ..NO_HIT };
-                let timed = s.time_leaves;
+                let timed = s.bvh.time_leaves();
                 tree.closest(&r, tmin, tmax, |p| {
                     leaf_timed(timed, || self.prims.test_closest(p, &r, tmin, &mut best));
                     best.t
                 });
                 (best.prim != u32::MAX && best.t < tmax).then_some(best)
             }
-            Index::None => leaf_timed(s.time_leaves, || {
+            Index::None => leaf_timed(s.bvh.time_leaves(), || {
                 let r = RayPrecomp::new(*ray);
                 let mut best = Hit { t: tmax, ..NO_HIT };
                 for p in 0..self.prims.len() as u32 {
@@ -285,7 +268,7 @@ impl Geometry {
             Index::Bvh(b) => b.occluded(ray, tmin, tmax, skip, &mut s.bvh),
             Index::KdTree(tree) => {
                 let r = RayPrecomp::new(*ray);
-                let timed = s.time_leaves;
+                let timed = s.bvh.time_leaves();
                 tree.any(&r, tmin, tmax, |p| {
                     if p != skip && leaf_timed(timed, || self.prims.blocks(p, &r, tmin, tmax)) {
                         tmin
@@ -294,7 +277,7 @@ impl Geometry {
                     }
                 })
             }
-            Index::None => leaf_timed(s.time_leaves, || {
+            Index::None => leaf_timed(s.bvh.time_leaves(), || {
                 let r = RayPrecomp::new(*ray);
                 (0..self.prims.len() as u32)
                     .any(|p| p != skip && self.prims.blocks(p, &r, tmin, tmax))

@@ -127,10 +127,6 @@ impl PhaseClock {
         }
     }
 
-    pub fn is_on(&self) -> bool {
-        self.on
-    }
-
     /// From now on the time is `p`'s.
     #[inline(always)]
     pub fn enter(&self, p: Phase) {
@@ -207,7 +203,7 @@ mod tests {
         spin(20);
         let t0 = ticks();
         spin(20);
-        crate::timing::add_leaf_ticks(ticks() - t0);
+        crate::timing::add_leaf_ticks_since(t0);
         c.enter(Phase::Shading);
         let t = c.times();
         let (trav, int) = (t.of(Phase::Traversal), t.of(Phase::Intersection));

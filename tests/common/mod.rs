@@ -21,6 +21,23 @@ pub fn render_text(text: &str, threads: usize) -> RenderOutput {
     render_desc(&parse(text), threads).1
 }
 
+/// The films of passes `passes` (at least one) of `r`'s scene, merged.
+pub fn merged_passes(r: &Renderer, passes: impl IntoIterator<Item = u32>) -> turboray::film::Film {
+    let mut film: Option<turboray::film::Film> = None;
+    for pass in passes {
+        let job = RenderJob {
+            pass,
+            ..RenderJob::default()
+        };
+        let out = r.render(&job).expect("render");
+        match &mut film {
+            Some(f) => f.merge(&out.film),
+            None => film = Some(out.film),
+        }
+    }
+    film.expect("at least one pass")
+}
+
 /// Deterministic generator for test data (splitmix64).
 pub struct Rng(pub u64);
 impl Rng {

@@ -65,6 +65,10 @@ impl BvhStack {
     pub fn set_time_leaves(&mut self, on: bool) {
         self.time_leaves = on;
     }
+
+    pub fn time_leaves(&self) -> bool {
+        self.time_leaves
+    }
 }
 
 #[derive(Clone, Debug, PartialEq)]

@@ -137,7 +137,7 @@ impl<K: Kernel> Kernel for Timed<K> {
 
     #[inline(always)]
     fn leaf_end(self, start: u64) {
-        crate::timing::add_leaf_ticks(crate::timing::ticks().wrapping_sub(start));
+        crate::timing::add_leaf_ticks_since(start);
     }
 }
 
