@@ -86,8 +86,16 @@ fn billiard_in_tmux() {
         t.contains("done") && t.contains("billiard-moment-001.png")
     });
     assert!(!done.contains("failed"), "{done}");
-    s.press(&["Escape"]);
-    s.wait("the table again", 10, |t| t.contains("turboray billiard"));
+    // Esc closes the dialog whatever its state; a lone Esc from send-keys was once lost on a
+    // loaded CI machine, so it is sent again (harmless on the table) before failing.
+    let back = |t: &str| t.contains("turboray billiard");
+    for _ in 0..3 {
+        s.press(&["Escape"]);
+        if s.poll(4, back).is_some() {
+            break;
+        }
+    }
+    s.wait("the table again", 1, back);
     s.press(&["q"]);
     let t = Instant::now();
     while s.alive() {

@@ -33,14 +33,19 @@ impl Session {
     }
     /// Polls the screen until `pred` holds (or fails after `secs`).
     pub fn wait(&self, what: &str, secs: u64, pred: impl Fn(&str) -> bool) -> String {
+        self.poll(secs, &pred)
+            .unwrap_or_else(|| panic!("timed out waiting for {what}; screen:\n{}", self.screen()))
+    }
+    /// Polls the screen until `pred` holds; None after `secs`.
+    pub fn poll(&self, secs: u64, pred: impl Fn(&str) -> bool) -> Option<String> {
         let t = Instant::now();
         loop {
             let s = self.screen();
             if pred(&s) {
-                return s;
+                return Some(s);
             }
             if t.elapsed() > Duration::from_secs(secs) {
-                panic!("timed out waiting for {what}; screen:\n{s}");
+                return None;
             }
             std::thread::sleep(Duration::from_millis(100));
         }
