@@ -35,6 +35,32 @@ const COLOURS: [RGBColor; 12] = [
     RGBColor(0, 0, 128),
 ];
 
+/// Curve `i`'s colour and dash (on, gap in pixels; None: solid): the palette's colours
+/// solid, then dashed, then dotted, so no two curves of a plot look alike (the markers
+/// change with them: circles, triangles, crosses).
+fn look(i: usize) -> (RGBColor, Option<(u32, u32)>) {
+    let dash = match i / COLOURS.len() {
+        0 => None,
+        1 => Some((9, 5)),
+        _ => Some((3, 4)),
+    };
+    (COLOURS[i % COLOURS.len()], dash)
+}
+
+/// A log axis's label: only at 1, 2 and 5 times a power of ten (the others crowd into
+/// each other near the decade's end); the grid lines stay.
+fn log_label(v: f64) -> String {
+    let m = v / 10f64.powf(v.log10().floor());
+    if [1.0, 2.0, 5.0, 10.0]
+        .iter()
+        .any(|k| (m - k).abs() < 1e-6 * k)
+    {
+        crate::figures::two_digits(v)
+    } else {
+        String::new()
+    }
+}
+
 /// The bounds of the positive values, widened by a margin on the log scale.
 fn log_range(values: impl Iterator<Item = f64>) -> std::ops::Range<f64> {
     let (lo, hi) = values
@@ -73,8 +99,8 @@ pub fn error_vs_time(path: &Path, title: &str, curves: &[Curve]) -> Result<(), S
         .configure_mesh()
         .x_labels(10)
         .y_labels(10)
-        .x_label_formatter(&|v| crate::figures::two_digits(*v))
-        .y_label_formatter(&|v| crate::figures::two_digits(*v))
+        .x_label_formatter(&|v| log_label(*v))
+        .y_label_formatter(&|v| log_label(*v))
         .light_line_style(RGBColor(238, 238, 238))
         .x_desc("render time, s")
         .y_desc("relative RMSE")
@@ -83,7 +109,7 @@ pub fn error_vs_time(path: &Path, title: &str, curves: &[Curve]) -> Result<(), S
         .draw()
         .map_err(e)?;
     for (i, c) in curves.iter().enumerate() {
-        let colour = COLOURS[i % COLOURS.len()];
+        let (colour, dash) = look(i);
         let style = ShapeStyle::from(colour).stroke_width(2);
         let data: Vec<(f64, f64)> = c
             .points
@@ -91,14 +117,32 @@ pub fn error_vs_time(path: &Path, title: &str, curves: &[Curve]) -> Result<(), S
             .filter(|p| p.cmp.relative_rmse > 0.0)
             .map(|p| (p.seconds, p.cmp.relative_rmse))
             .collect();
-        chart
-            .draw_series(LineSeries::new(data.clone(), style))
+        // The legend's sample: two strokes, apart by the dash's gap.
+        let (on, gap) = dash.unwrap_or((10, 0));
+        let legend = move |(x, y): (i32, i32)| {
+            let first = x + on.min(10) as i32;
+            let second = first + gap as i32;
+            EmptyElement::at((x, y))
+                + PathElement::new(vec![(0, 0), (first - x, 0)], style)
+                + PathElement::new(vec![(second - x, 0), (20.max(second - x + 3), 0)], style)
+        };
+        let series = match dash {
+            None => chart.draw_series(LineSeries::new(data.clone(), style)),
+            Some((on, gap)) => {
+                chart.draw_series(DashedLineSeries::new(data.clone(), on, gap, style))
+            }
+        };
+        series
             .map_err(e)?
             .label(c.variant.name.clone())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style));
-        chart
-            .draw_series(data.into_iter().map(|p| Circle::new(p, 3, colour.filled())))
-            .map_err(e)?;
+            .legend(legend);
+        let marks = data.into_iter();
+        match i / COLOURS.len() {
+            0 => chart.draw_series(marks.map(|p| Circle::new(p, 3, colour.filled()))),
+            1 => chart.draw_series(marks.map(|p| TriangleMarker::new(p, 4, colour.filled()))),
+            _ => chart.draw_series(marks.map(|p| Cross::new(p, 3, style))),
+        }
+        .map_err(e)?;
     }
     chart
         .configure_series_labels()
@@ -110,4 +154,29 @@ pub fn error_vs_time(path: &Path, title: &str, curves: &[Curve]) -> Result<(), S
         .map_err(e)?;
     root.present().map_err(e)?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{log_label, look};
+
+    #[test]
+    fn log_axes_label_one_two_five() {
+        let shown: Vec<String> = [0.01, 0.02, 0.03, 0.05, 0.07, 0.09, 0.1, 0.2, 4.0, 50.0]
+            .map(log_label)
+            .into_iter()
+            .filter(|s| !s.is_empty())
+            .collect();
+        assert_eq!(shown, ["0.01", "0.02", "0.05", "0.1", "0.2", "50"]);
+    }
+
+    #[test]
+    fn no_two_of_36_curves_look_alike() {
+        let looks: Vec<_> = (0..36).map(look).collect();
+        for (i, a) in looks.iter().enumerate() {
+            for b in &looks[i + 1..] {
+                assert_ne!(a, b);
+            }
+        }
+    }
 }
