@@ -356,6 +356,43 @@ mod tests {
         }
     }
 
+    /// The two jitters of a stratified 2-D point: across many patterns their positions in
+    /// the cell are uniform and independent (means, correlation and a 4×4
+    /// histogram's chi-square, each bounded at about 4 standard deviations).
+    #[test]
+    fn stratified_jitters_are_uniform_and_independent() {
+        let (mut sx, mut sy, mut sxy, mut sxx, mut syy) = (0.0, 0.0, 0.0, 0.0, 0.0);
+        let mut hist = [0u32; 16];
+        let mut n = 0.0;
+        for key in 0..20_000u64 {
+            let p = Pattern::new(SamplerKind::Stratified, mix64(key), 9);
+            for i in 0..9 {
+                let [u, v] = p.get2(i, 2);
+                let (fx, fy) = ((u * 3.0).fract() as f64, (v * 3.0).fract() as f64);
+                sx += fx;
+                sy += fy;
+                sxy += fx * fy;
+                sxx += fx * fx;
+                syy += fy * fy;
+                hist[(fx * 4.0) as usize * 4 + (fy * 4.0) as usize] += 1;
+                n += 1.0;
+            }
+        }
+        let (mx, my) = (sx / n, sy / n);
+        let sd_mean = (1.0 / 12.0 / n).sqrt();
+        assert!((mx - 0.5).abs() < 4.0 * sd_mean && (my - 0.5).abs() < 4.0 * sd_mean);
+        let cov = sxy / n - mx * my;
+        let r = cov / ((sxx / n - mx * mx) * (syy / n - my * my)).sqrt();
+        assert!(r.abs() < 4.0 / n.sqrt(), "correlation {r}");
+        let expected = n / 16.0;
+        let chi2: f64 = hist
+            .iter()
+            .map(|&c| (c as f64 - expected).powi(2) / expected)
+            .sum();
+        // 15 degrees of freedom: mean 15, sd 5.5.
+        assert!(chi2 < 15.0 + 4.0 * 30f64.sqrt(), "chi-square {chi2}");
+    }
+
     #[test]
     fn stratified_2d_square_fills_every_cell() {
         let p = Pattern::new(SamplerKind::Stratified, 5, 49);
