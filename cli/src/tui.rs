@@ -3,7 +3,9 @@
 //! input thread, and drawing.
 
 use ratatui::crossterm::event::{self, Event as TermEvent, KeyEventKind};
-pub use ratatui::crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
+pub use ratatui::crossterm::event::{
+    KeyCode, KeyEvent, KeyModifiers, MouseButton, MouseEvent, MouseEventKind,
+};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::Sender;
 use std::sync::Arc;
@@ -14,6 +16,7 @@ pub struct Terminal {
     stop: Arc<AtomicBool>,
     input: Option<std::thread::JoinHandle<()>>,
     restored: bool,
+    mouse: bool,
 }
 
 /// What the input thread passes on: key presses, new sizes, and the terminal gone (its
@@ -21,6 +24,8 @@ pub struct Terminal {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Input {
     Key(KeyEvent),
+    /// Only after [`Terminal::capture_mouse`].
+    Mouse(MouseEvent),
     Resize(u16, u16),
     Closed,
 }
@@ -45,6 +50,7 @@ impl Terminal {
             stop: Arc::new(AtomicBool::new(false)),
             input: None,
             restored: false,
+            mouse: false,
         })
     }
 
@@ -76,6 +82,7 @@ impl Terminal {
                         Ok(Some(TermEvent::Resize(width, height))) => {
                             map(Input::Resize(width, height))
                         }
+                        Ok(Some(TermEvent::Mouse(m))) => map(Input::Mouse(m)),
                         Ok(Some(_)) => None,
                         // Reading again would fail at once, for ever (a busy loop).
                         Err(_) => {
@@ -121,6 +128,15 @@ impl Terminal {
         drawn
     }
 
+    /// Asks the terminal for mouse presses, drags and the wheel (given back on stop). The
+    /// terminal's own selection then needs Shift held, in most terminals.
+    pub fn capture_mouse(&mut self) -> std::io::Result<()> {
+        use ratatui::crossterm::{event::EnableMouseCapture, execute};
+        execute!(std::io::stdout(), EnableMouseCapture)?;
+        self.mouse = true;
+        Ok(())
+    }
+
     /// Stops the input thread and gives the terminal back.
     pub fn stop(&mut self) {
         self.stop.store(true, Ordering::Relaxed);
@@ -129,6 +145,10 @@ impl Terminal {
         }
         if !self.restored {
             self.restored = true;
+            if self.mouse {
+                use ratatui::crossterm::{event::DisableMouseCapture, execute};
+                let _ = execute!(std::io::stdout(), DisableMouseCapture);
+            }
             ratatui::restore();
         }
     }

@@ -851,6 +851,64 @@ fn zoom_keys_render_a_window_of_a_larger_frame() {
 }
 
 #[test]
+fn dragging_a_zoomed_preview_moves_its_window_with_the_pointer() {
+    use turboray_cli::studio::event::MouseInput::{self, Drag, Press, Release};
+    let t0 = Instant::now();
+    let (mut app, fx) = loaded(t0);
+    let (w, h, _) = preview_request(&fx);
+    let mut mouse = |m: MouseInput| app.update(Event::Mouse(m), t0);
+    // Not zoomed: a drag moves nothing and renders nothing.
+    mouse(Press { col: 10, row: 10 });
+    assert!(mouse(Drag { col: 14, row: 12 }).is_empty());
+    mouse(Release);
+    // The wheel zooms in as `z` does, then as `+`.
+    let (fw, _, _) = preview_request(&mouse(MouseInput::ScrollUp));
+    assert_eq!(fw, 2 * w);
+    let (fw, fh, c4) = preview_request(&mouse(MouseInput::ScrollUp));
+    assert_eq!((fw, fh), (4 * w, 4 * h));
+    let c4 = c4.unwrap();
+    // A drag inside the pane, a quarter of its width to the right and a quarter of its
+    // height down: the image follows the pointer, so the window moves left and up by a
+    // quarter of itself.
+    let (pw, ph) = App::preview_cells(80, 24);
+    mouse(Press { col: 5, row: 5 });
+    let (_, _, moved) = preview_request(&mouse(Drag {
+        col: 5 + pw / 4,
+        row: 5 + ph / 4,
+    }));
+    let moved = moved.unwrap();
+    let near = |a: u32, b: f64| (a as f64 - b).abs() <= 1.5;
+    assert!(
+        near(
+            moved.x,
+            c4.x as f64 - (w as f64) * (pw / 4) as f64 / pw as f64
+        ),
+        "{c4:?} {moved:?}"
+    );
+    assert!(
+        near(
+            moved.y,
+            c4.y as f64 - (h as f64) * (ph / 4) as f64 / ph as f64
+        ),
+        "{c4:?} {moved:?}"
+    );
+    // Back to where it started: the window is back too (steps add up).
+    let (_, _, back) = preview_request(&mouse(Drag { col: 5, row: 5 }));
+    assert_eq!(back, Some(c4));
+    // Released, or pressed outside the pane (on the side panel): drags move nothing.
+    mouse(Release);
+    assert!(mouse(Drag { col: 9, row: 9 }).is_empty());
+    mouse(Press { col: 79, row: 5 });
+    assert!(mouse(Drag { col: 60, row: 5 }).is_empty());
+    // The wheel back down: ×2, then the whole frame.
+    let (fw, _, _) = preview_request(&mouse(MouseInput::ScrollDown));
+    assert_eq!(fw, 2 * w);
+    let (fw, _, none) = preview_request(&mouse(MouseInput::ScrollDown));
+    assert_eq!((fw, none), (w, None));
+    assert!(mouse(MouseInput::ScrollDown).is_empty());
+}
+
+#[test]
 fn one_renders_the_files_own_frame_around_the_zoom_centre() {
     let t0 = Instant::now();
     let (mut app, fx) = loaded(t0);
@@ -1111,6 +1169,21 @@ fn a_finished_render_zooms_and_pans_without_rendering() {
     // A pan moves by a quarter of the window.
     assert!(app.update(Event::Key(KeyInput::Left), t0).is_empty());
     assert_eq!(app.shown_image(46, 34).at(0, 0), [58, 51, 0]);
+    // A drag to the right by half the pane's width shows what lay left of it, half a
+    // window (23 pixels) over, and renders nothing.
+    use turboray_cli::studio::event::MouseInput;
+    let (pw, _) = App::preview_cells(80, 24);
+    assert_eq!(pw % 2, 0);
+    app.update(Event::Mouse(MouseInput::Press { col: 3, row: 3 }), t0);
+    let drag = MouseInput::Drag {
+        col: 3 + pw / 2,
+        row: 3,
+    };
+    assert!(app.update(Event::Mouse(drag), t0).is_empty());
+    app.update(Event::Mouse(MouseInput::Release), t0);
+    assert_eq!(app.shown_image(46, 34).at(0, 0), [35, 51, 0]);
+    assert!(app.update(Event::Key(KeyInput::Right), t0).is_empty());
+    assert!(app.update(Event::Key(KeyInput::Right), t0).is_empty());
     // ×8 enlarges: each render pixel two pane pixels across.
     app.update(Event::Key(KeyInput::Char('+')), t0);
     let s = app.shown_image(46, 34);

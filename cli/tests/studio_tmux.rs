@@ -138,7 +138,19 @@ fn zoom_view_and_compare(s: &Session) {
     s.wait("the pan", 10, |t| {
         title(t).contains("×2 at") && title(t) != title(&zoomed_title)
     });
-    changed("panning", &zoomed);
+    let panned = changed("panning", &zoomed);
+    // The studio asked for the mouse, and a drag (SGR reports, as the terminal then writes
+    // them) moves the window back right: the image follows the pointer leftwards.
+    let flags = s.tmux(&["display", "-p", "-t", &s.name, "#{mouse_any_flag}"]);
+    assert_eq!(flags.trim(), "1", "mouse reporting is on");
+    let before = title(&s.screen());
+    s.tmux(&["send-keys", "-t", &s.name, "-l", "\x1b[<0;40;10M"]);
+    s.tmux(&["send-keys", "-t", &s.name, "-l", "\x1b[<32;20;10M"]);
+    s.tmux(&["send-keys", "-t", &s.name, "-l", "\x1b[<0;20;10m"]);
+    s.wait("the drag", 10, |t| {
+        title(t).contains("×2 at") && title(t) != before
+    });
+    changed("dragging", &panned);
     s.keys("0");
     s.wait("the whole frame", 10, |t| !title(t).contains("×2"));
 

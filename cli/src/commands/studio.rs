@@ -32,6 +32,10 @@ pub struct StudioArgs {
     /// Redraws a second at most (default 60, or 15 over SSH and inside tmux).
     #[arg(long)]
     pub max_fps: Option<u32>,
+    /// Leave the mouse to the terminal (its own text selection without Shift); by default
+    /// dragging pans a zoomed preview and the wheel zooms.
+    #[arg(long)]
+    pub no_mouse: bool,
 }
 
 pub fn run(a: StudioArgs) -> Result<(), Failure> {
@@ -66,6 +70,7 @@ pub fn run(a: StudioArgs) -> Result<(), Failure> {
         target_error: a.target_error,
         graphics,
         max_fps: a.max_fps,
+        mouse: !a.no_mouse,
     })
     .map_err(|e| match e {
         StudioError::NoScene(m) => Failure::bad_input(m),

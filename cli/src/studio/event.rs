@@ -22,6 +22,25 @@ pub enum KeyInput {
     Right,
 }
 
+/// Mouse actions the studio understands, at terminal cells (column, row from the top
+/// left), independent of the terminal library.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MouseInput {
+    /// The left button went down.
+    Press {
+        col: u16,
+        row: u16,
+    },
+    /// The mouse moved with the left button down.
+    Drag {
+        col: u16,
+        row: u16,
+    },
+    Release,
+    ScrollUp,
+    ScrollDown,
+}
+
 /// What the latest preview frame measured.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct PreviewStats {
@@ -72,6 +91,7 @@ pub enum Event {
     /// The loop has started: look at the files for the first time.
     Started,
     Key(KeyInput),
+    Mouse(MouseInput),
     /// The terminal is gone (its input cannot be read): quit once the jobs are done.
     TerminalClosed,
     /// The terminal's size in cells.

@@ -48,6 +48,19 @@ fn terminal_event(input: Input) -> Option<Event> {
             }))
         }
         Input::Key(_) => None,
+        Input::Mouse(m) => {
+            use crate::tui::{MouseButton, MouseEventKind};
+            use event::MouseInput;
+            let (col, row) = (m.column, m.row);
+            Some(Event::Mouse(match m.kind {
+                MouseEventKind::Down(MouseButton::Left) => MouseInput::Press { col, row },
+                MouseEventKind::Drag(MouseButton::Left) => MouseInput::Drag { col, row },
+                MouseEventKind::Up(MouseButton::Left) => MouseInput::Release,
+                MouseEventKind::ScrollUp => MouseInput::ScrollUp,
+                MouseEventKind::ScrollDown => MouseInput::ScrollDown,
+                _ => return None,
+            }))
+        }
     }
 }
 
@@ -64,6 +77,8 @@ pub struct StudioOptions {
     pub graphics: graphics::GraphicsChoice,
     /// Redraws a second at most (None: by the link, see `graphics::default_max_fps`).
     pub max_fps: Option<u32>,
+    /// Drags pan and the wheel zooms (the terminal's mouse is captured).
+    pub mouse: bool,
 }
 
 /// How often the clock ticks (timers are checked on ticks).
@@ -306,6 +321,10 @@ pub fn run(opts: StudioOptions) -> Result<(), StudioError> {
         outputs: Vec::new(),
         target_error: opts.target_error,
     };
+    if opts.mouse {
+        // Without it every action is still on keys.
+        let _ = term.capture_mouse();
+    }
     term.listen(tx.clone(), terminal_event)
         .map_err(|e| StudioError::Failed(format!("cannot read the terminal: {e}")))?;
     drop(tx);

@@ -5,7 +5,7 @@
 pub mod compare;
 pub mod view;
 
-use super::event::{Effect, Event, JobState, KeyInput, PreviewStats};
+use super::event::{Effect, Event, JobState, KeyInput, MouseInput, PreviewStats};
 use super::preview::{fit_box, ColorMode, PreviewImage};
 use super::toggles::{Effect as Toggle, Toggles};
 use compare::{Compare, CompareMode, Pinned};
@@ -88,6 +88,8 @@ pub struct App {
     block_aspect: f64,
     /// The terminal is gone: nothing is drawn, and the studio quits when no job is left.
     closed: bool,
+    /// Where a drag of the zoomed view last was (cells); None when no drag is on.
+    drag_at: Option<(u16, u16)>,
 }
 
 /// A finished render on screen (`v`; `Esc` goes back to the preview).
@@ -159,10 +161,15 @@ impl Zoom {
 
     /// Moved by a quarter of the window, kept inside the frame.
     fn pan(&mut self, dx: f64, dy: f64) {
-        let half = 0.5 / self.scale;
         let step = 0.25 / self.scale;
-        self.cx = (self.cx + dx * step).clamp(half, 1.0 - half);
-        self.cy = (self.cy + dy * step).clamp(half, 1.0 - half);
+        self.shift(dx * step, dy * step);
+    }
+
+    /// The centre moved by (dx, dy) fractions of the frame, kept inside it.
+    fn shift(&mut self, dx: f64, dy: f64) {
+        let half = 0.5 / self.scale;
+        self.cx = (self.cx + dx).clamp(half, 1.0 - half);
+        self.cy = (self.cy + dy).clamp(half, 1.0 - half);
     }
 }
 
@@ -198,6 +205,7 @@ impl App {
             graphics: "half-blocks",
             coarse: false,
             block_aspect: 1.0,
+            drag_at: None,
             closed: false,
         }
     }
@@ -453,6 +461,7 @@ impl App {
                 self.dirty = true;
                 self.on_key(k)
             }
+            Event::Mouse(m) => self.on_mouse(m),
             Event::Resize { width, height } => {
                 self.size = (width, height);
                 self.resize_at = Some(now + RESIZE_SETTLE);
@@ -588,6 +597,66 @@ impl App {
             out.extend(self.render_preview());
         }
         out
+    }
+
+    /// Dragging a zoomed view moves it with the pointer (the image follows the hand);
+    /// the wheel zooms as `+` and `-` do (in from the whole frame as `z`).
+    fn on_mouse(&mut self, m: MouseInput) -> Vec<Effect> {
+        if self.help || self.confirm_quit {
+            return Vec::new();
+        }
+        let (pw, ph) = App::preview_cells(self.size.0, self.size.1);
+        match m {
+            MouseInput::Press { col, row } => {
+                // The pane's inside starts at (1, 1), past its border.
+                let inside = (1..=pw).contains(&col) && (1..=ph).contains(&row);
+                self.drag_at = inside.then_some((col, row));
+                Vec::new()
+            }
+            MouseInput::Release => {
+                self.drag_at = None;
+                Vec::new()
+            }
+            MouseInput::Drag { col, row } => {
+                let Some((c0, r0)) = self.drag_at.replace((col, row)) else {
+                    return Vec::new();
+                };
+                let dx = (col as f64 - c0 as f64) / pw as f64;
+                let dy = (row as f64 - r0 as f64) / ph as f64;
+                if dx == 0.0 && dy == 0.0 {
+                    return Vec::new();
+                }
+                if let Some(v) = &mut self.viewing {
+                    if let Some(z) = &mut v.zoom {
+                        z.shift(-dx / z.scale, -dy / z.scale);
+                        self.dirty = true;
+                    }
+                    return Vec::new();
+                }
+                match &mut self.zoom {
+                    Some(z) => {
+                        z.shift(-dx / z.scale, -dy / z.scale);
+                        self.dirty = true;
+                        self.render_preview()
+                    }
+                    None => Vec::new(),
+                }
+            }
+            MouseInput::ScrollUp | MouseInput::ScrollDown => {
+                let zoomed = match &self.viewing {
+                    Some(v) => v.zoom.is_some(),
+                    None => self.zoom.is_some(),
+                };
+                let key = match (m, zoomed) {
+                    (MouseInput::ScrollUp, true) => '+',
+                    (MouseInput::ScrollUp, false) => 'z',
+                    (_, true) => '-',
+                    (_, false) => return Vec::new(),
+                };
+                self.dirty = true;
+                self.on_key(KeyInput::Char(key))
+            }
+        }
     }
 
     fn on_key(&mut self, c: KeyInput) -> Vec<Effect> {

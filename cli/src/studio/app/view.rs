@@ -410,6 +410,7 @@ impl App {
             Line::from(" z  zoom in (again: out) · + -  scale"),
             Line::from(" 1  1:1, a render pixel a screen pixel"),
             Line::from(" arrows  pan the zoom · 0  whole frame"),
+            Line::from(" mouse: drag pans the zoom, wheel zooms"),
             Line::from(" Enter  queue a full render"),
             Line::from(" v  show the selected finished render"),
             Line::from(" b  pin what is shown as B (again: unpin)"),
