@@ -5,7 +5,7 @@ use super::collapse::Plan;
 use super::layout::{Node, Packet};
 use super::{Avx2, Bvh8, BvhStats, LANES};
 use crate::geometry::{Aabb, SphereGeom, TriVerts};
-use glam::Vec3;
+use glam::{Vec3, Vec3A};
 
 const BINS: usize = 32;
 
@@ -26,8 +26,36 @@ pub(super) enum BuildNode {
     Inner(Box<[(BuildNode, Aabb); 2]>),
 }
 
+/// A box in SIMD registers: the builder unions one per reference and bin, and a 16-byte
+/// min and max are loaded and stored whole (a 12-byte `Vec3` is not, which stalls every
+/// union that reads the bin just written).
+#[derive(Clone, Copy)]
+struct Box3A {
+    min: Vec3A,
+    max: Vec3A,
+}
+
+impl Box3A {
+    const EMPTY: Box3A = Box3A {
+        min: Vec3A::INFINITY,
+        max: Vec3A::NEG_INFINITY,
+    };
+
+    #[inline]
+    fn union(&self, o: &Box3A) -> Box3A {
+        Box3A {
+            min: self.min.min(o.min),
+            max: self.max.max(o.max),
+        }
+    }
+
+    fn aabb(&self) -> Aabb {
+        Aabb::new(self.min.into(), self.max.into())
+    }
+}
+
 struct Builder<'a> {
-    bounds: &'a [Aabb],
+    bounds: &'a [Box3A],
     centroids: &'a [Vec3],
     /// Primitives below this index are triangles, the others spheres.
     ntris: u32,
@@ -35,13 +63,13 @@ struct Builder<'a> {
 
 impl Builder<'_> {
     fn bounds_of(&self, refs: &[u32]) -> (Aabb, Aabb) {
-        let mut b = Aabb::EMPTY;
+        let mut b = Box3A::EMPTY;
         let mut c = Aabb::EMPTY;
         for &r in refs {
             b = b.union(&self.bounds[r as usize]);
             c.grow(self.centroids[r as usize]);
         }
-        (b, c)
+        (b.aabb(), c)
     }
 
     /// Builds the subtree over `refs` (which start at `offset` in the final order).
@@ -95,7 +123,7 @@ impl Builder<'_> {
             let scale = BINS as f32 / ext;
             let bin = |r: u32| bin_of(self.centroids[r as usize][axis], cb.min[axis], scale);
             let mut counts = [0usize; BINS];
-            let mut boxes = [Aabb::EMPTY; BINS];
+            let mut boxes = [Box3A::EMPTY; BINS];
             for &r in refs.iter() {
                 let b = bin(r);
                 counts[b] += 1;
@@ -103,24 +131,24 @@ impl Builder<'_> {
             }
             // right_cost[i]: cost of bins i.. as one side.
             let mut right_cost = [0.0f32; BINS];
-            let (mut acc, mut n) = (Aabb::EMPTY, 0usize);
+            let (mut acc, mut n) = (Box3A::EMPTY, 0usize);
             for i in (1..BINS).rev() {
                 acc = acc.union(&boxes[i]);
                 n += counts[i];
                 right_cost[i] = if n > 0 {
-                    acc.surface_area() * n.div_ceil(LANES) as f32
+                    acc.aabb().surface_area() * n.div_ceil(LANES) as f32
                 } else {
                     f32::INFINITY
                 };
             }
-            let (mut acc, mut n) = (Aabb::EMPTY, 0usize);
+            let (mut acc, mut n) = (Box3A::EMPTY, 0usize);
             for i in 1..BINS {
                 acc = acc.union(&boxes[i - 1]);
                 n += counts[i - 1];
                 if n == 0 || n == refs.len() {
                     continue;
                 }
-                let cost = acc.surface_area() * n.div_ceil(LANES) as f32 + right_cost[i];
+                let cost = acc.aabb().surface_area() * n.div_ceil(LANES) as f32 + right_cost[i];
                 if best.is_none_or(|(c, _, _)| cost < c) {
                     best = Some((cost, axis, i));
                 }
@@ -194,8 +222,16 @@ impl Bvh8 {
                 !b.is_empty() && b.min.is_finite() && b.max.is_finite()
             })
             .collect();
+        let boxes: Vec<Box3A> = bounds
+            .iter()
+            .map(|b| Box3A {
+                min: b.min.into(),
+                max: b.max.into(),
+            })
+            .collect();
+        drop(bounds);
         let builder = Builder {
-            bounds: &bounds,
+            bounds: &boxes,
             centroids: &centroids,
             ntris: tris.len() as u32,
         };
