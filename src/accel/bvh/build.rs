@@ -27,8 +27,7 @@ pub(super) enum BuildNode {
 }
 
 /// A box in SIMD registers: the builder unions one per reference and bin, and a 16-byte
-/// min and max are loaded and stored whole (a 12-byte `Vec3` is not, which stalls every
-/// union that reads the bin just written).
+/// min and max are loaded and stored whole (a 12-byte `Vec3` is moved in pieces).
 #[derive(Clone, Copy)]
 struct Box3A {
     min: Vec3A,
@@ -46,6 +45,13 @@ impl Box3A {
         Box3A {
             min: self.min.min(o.min),
             max: self.max.max(o.max),
+        }
+    }
+
+    fn of(b: &Aabb) -> Box3A {
+        Box3A {
+            min: b.min.into(),
+            max: b.max.into(),
         }
     }
 
@@ -222,13 +228,7 @@ impl Bvh8 {
                 !b.is_empty() && b.min.is_finite() && b.max.is_finite()
             })
             .collect();
-        let boxes: Vec<Box3A> = bounds
-            .iter()
-            .map(|b| Box3A {
-                min: b.min.into(),
-                max: b.max.into(),
-            })
-            .collect();
+        let boxes: Vec<Box3A> = bounds.iter().map(Box3A::of).collect();
         drop(bounds);
         let builder = Builder {
             bounds: &boxes,

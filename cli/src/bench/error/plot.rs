@@ -119,12 +119,11 @@ pub fn error_vs_time(path: &Path, title: &str, curves: &[Curve]) -> Result<(), S
             .collect();
         // The legend's sample: two strokes, apart by the dash's gap.
         let (on, gap) = dash.unwrap_or((10, 0));
-        let legend = move |(x, y): (i32, i32)| {
-            let first = x + on.min(10) as i32;
-            let second = first + gap as i32;
-            EmptyElement::at((x, y))
-                + PathElement::new(vec![(0, 0), (first - x, 0)], style)
-                + PathElement::new(vec![(second - x, 0), (20.max(second - x + 3), 0)], style)
+        let (end, start) = (on.min(10) as i32, (on.min(10) + gap) as i32);
+        let legend = move |at: (i32, i32)| {
+            EmptyElement::at(at)
+                + PathElement::new(vec![(0, 0), (end, 0)], style)
+                + PathElement::new(vec![(start, 0), (20.max(start + 3), 0)], style)
         };
         let series = match dash {
             None => chart.draw_series(LineSeries::new(data.clone(), style)),

@@ -165,6 +165,11 @@ impl Zoom {
         self.shift(dx * step, dy * step);
     }
 
+    /// Moved with a pointer dragged (dx, dy) fractions of the pane: the image follows it.
+    fn follow(&mut self, dx: f64, dy: f64) {
+        self.shift(-dx / self.scale, -dy / self.scale);
+    }
+
     /// The centre moved by (dx, dy) fractions of the frame, kept inside it.
     fn shift(&mut self, dx: f64, dy: f64) {
         let half = 0.5 / self.scale;
@@ -626,20 +631,20 @@ impl App {
                 if dx == 0.0 && dy == 0.0 {
                     return Vec::new();
                 }
-                if let Some(v) = &mut self.viewing {
-                    if let Some(z) = &mut v.zoom {
-                        z.shift(-dx / z.scale, -dy / z.scale);
-                        self.dirty = true;
-                    }
+                // A finished render is on screen already: moving it renders nothing.
+                let (zoom, renders) = match &mut self.viewing {
+                    Some(v) => (&mut v.zoom, false),
+                    None => (&mut self.zoom, true),
+                };
+                let Some(z) = zoom else {
                     return Vec::new();
-                }
-                match &mut self.zoom {
-                    Some(z) => {
-                        z.shift(-dx / z.scale, -dy / z.scale);
-                        self.dirty = true;
-                        self.render_preview()
-                    }
-                    None => Vec::new(),
+                };
+                z.follow(dx, dy);
+                self.dirty = true;
+                if renders {
+                    self.render_preview()
+                } else {
+                    Vec::new()
                 }
             }
             MouseInput::ScrollUp | MouseInput::ScrollDown => {
