@@ -175,6 +175,28 @@ fn random_triangles_and_spheres() {
     compare(prims, &rays, 1000);
 }
 
+/// A mesh large enough for the BVH builder to bin and partition its top nodes in chunks on
+/// several threads, its faces in no spatial order (as an OBJ file may store them).
+#[test]
+fn a_large_mesh_in_no_spatial_order() {
+    let mut rng = Rng(5);
+    let mut tris = turboray::scene::Mesh::icosphere(6).triangles();
+    for i in (1..tris.len()).rev() {
+        tris.swap(i, (rng.next() % (i as u64 + 1)) as usize);
+    }
+    assert!(tris.len() > 1 << 16);
+    let rays = random_rays(&mut rng, 300, -2.0, 2.0);
+    let hits = compare(
+        PrimSet {
+            tris,
+            spheres: Vec::new(),
+        },
+        &rays,
+        100,
+    );
+    assert!(hits < rays.len(), "some rays miss");
+}
+
 #[test]
 fn axis_parallel_and_signed_zero_directions() {
     let mut rng = Rng(11);

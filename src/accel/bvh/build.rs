@@ -1,13 +1,18 @@
 //! The binary tree: binned SAH over primitive centroids (32 bins, leaves of at most eight
 //! primitives of one kind), the object median below depth 48, subtrees built in parallel.
+//!
+//! The builder moves the primitives' boxes themselves between two buffers, level by level,
+//! rather than indices into one array: a mesh whose faces are stored in no spatial order
+//! (an OBJ file's) would otherwise read its boxes at random. Large nodes bin and partition
+//! in fixed chunks on several threads; every union is exact, so the tree never depends on
+//! the thread count.
 
+use super::binning::{partition_into, Binning, Bins, Box3A, Extent, Ref};
 use super::collapse::Plan;
 use super::layout::{Node, Packet};
 use super::{Avx2, Bvh8, BvhStats, LANES};
 use crate::geometry::{Aabb, SphereGeom, TriVerts};
-use glam::{Vec3, Vec3A};
-
-const BINS: usize = 32;
+use rayon::prelude::*;
 
 /// What the leaves are made of: the primitives and their order in the leaves.
 pub(super) struct Prims<'a> {
@@ -17,192 +22,168 @@ pub(super) struct Prims<'a> {
 }
 /// Subtrees at least this large are built on two threads.
 const PARALLEL_MIN: usize = 4096;
+/// Nodes at least this large bin and partition in chunks of `CHUNK` on several threads.
+const PARALLEL_BIN_MIN: usize = 1 << 16;
+const CHUNK: usize = 1 << 14;
 /// Below this binary depth splits follow the SAH; deeper ones take the object median, so
 /// the depth stays O(log N) on any input (e.g. exponentially spaced triangles).
 const SAH_DEPTH: usize = 48;
 
+#[derive(Debug)]
 pub(super) enum BuildNode {
     Leaf { start: usize, len: usize },
     Inner(Box<[(BuildNode, Aabb); 2]>),
 }
 
-/// A box in SIMD registers: the builder unions one per reference and bin, and a 16-byte
-/// min and max are loaded and stored whole (a 12-byte `Vec3` is moved in pieces).
-#[derive(Clone, Copy)]
-struct Box3A {
-    min: Vec3A,
-    max: Vec3A,
-}
-
-impl Box3A {
-    const EMPTY: Box3A = Box3A {
-        min: Vec3A::INFINITY,
-        max: Vec3A::NEG_INFINITY,
-    };
-
-    #[inline]
-    fn union(&self, o: &Box3A) -> Box3A {
-        Box3A {
-            min: self.min.min(o.min),
-            max: self.max.max(o.max),
-        }
-    }
-
-    fn of(b: &Aabb) -> Box3A {
-        Box3A {
-            min: b.min.into(),
-            max: b.max.into(),
-        }
-    }
-
-    fn aabb(&self) -> Aabb {
-        Aabb::new(self.min.into(), self.max.into())
-    }
-}
-
-struct Builder<'a> {
-    bounds: &'a [Box3A],
-    centroids: &'a [Vec3],
+struct Builder {
     /// Primitives below this index are triangles, the others spheres.
     ntris: u32,
+    /// Nodes at least this large bin and partition in chunks (`PARALLEL_BIN_MIN`).
+    chunked_min: usize,
 }
 
-impl Builder<'_> {
-    fn bounds_of(&self, refs: &[u32]) -> (Aabb, Aabb) {
-        let mut b = Box3A::EMPTY;
-        let mut c = Aabb::EMPTY;
-        for &r in refs {
-            b = b.union(&self.bounds[r as usize]);
-            c.grow(self.centroids[r as usize]);
+impl Builder {
+    /// Builds the subtree over `cur` (whose extent is `e`), writing the primitives' order
+    /// to `out`, which starts at `offset` in the final order; `spare` is scratch of the
+    /// same length.
+    fn build(
+        &self,
+        cur: &mut [Ref],
+        spare: &mut [Ref],
+        out: &mut [u32],
+        offset: usize,
+        depth: usize,
+        e: Extent,
+    ) -> (BuildNode, Aabb) {
+        let bounds = e.bounds.aabb();
+        if cur.len() <= LANES {
+            return (self.leaves(cur, out, offset), bounds);
         }
-        (b.aabb(), c)
-    }
-
-    /// Builds the subtree over `refs` (which start at `offset` in the final order).
-    fn build(&self, refs: &mut [u32], offset: usize, depth: usize) -> (BuildNode, Aabb) {
-        let (bounds, cbounds) = self.bounds_of(refs);
-        if refs.len() <= LANES {
-            // A leaf holds one kind: triangles first, then spheres, as their own leaves.
-            let ntris = partition_in_place(refs, |r| r < self.ntris);
-            if ntris == 0 || ntris == refs.len() {
-                let leaf = BuildNode::Leaf {
-                    start: offset,
-                    len: refs.len(),
-                };
-                return (leaf, bounds);
-            }
-            let (t, s) = refs.split_at_mut(ntris);
-            let l = self.build(t, offset, depth + 1);
-            let r = self.build(s, offset + ntris, depth + 1);
-            return (BuildNode::Inner(Box::new([l, r])), bounds);
-        }
-        let nl = if depth < SAH_DEPTH {
-            self.sah_partition(refs, &cbounds)
+        let sah = if depth < SAH_DEPTH {
+            self.sah_partition(cur, spare, &e.centroids)
         } else {
             None
-        }
-        .unwrap_or_else(|| self.median_partition(refs, &cbounds));
-        let (left, right) = refs.split_at_mut(nl);
-        let (l, r) = if left.len().min(right.len()) >= PARALLEL_MIN {
+        };
+        let (nl, le, re, from, to) = match sah {
+            Some((nl, le, re)) => (nl, le, re, spare, cur),
+            None => {
+                let nl = median_partition(cur, &e.centroids);
+                let (le, re) = (Extent::of(&cur[..nl]), Extent::of(&cur[nl..]));
+                (nl, le, re, cur, spare)
+            }
+        };
+        let (lf, rf) = from.split_at_mut(nl);
+        let (lt, rt) = to.split_at_mut(nl);
+        let (lo, ro) = out.split_at_mut(nl);
+        let (l, r) = if nl.min(ro.len()) >= PARALLEL_MIN {
             rayon::join(
-                || self.build(left, offset, depth + 1),
-                || self.build(right, offset + nl, depth + 1),
+                || self.build(lf, lt, lo, offset, depth + 1, le),
+                || self.build(rf, rt, ro, offset + nl, depth + 1, re),
             )
         } else {
             (
-                self.build(left, offset, depth + 1),
-                self.build(right, offset + nl, depth + 1),
+                self.build(lf, lt, lo, offset, depth + 1, le),
+                self.build(rf, rt, ro, offset + nl, depth + 1, re),
             )
         };
         (BuildNode::Inner(Box::new([l, r])), bounds)
     }
 
-    /// Binned SAH over the centroids (cost of a side: area × packets of eight); returns the
-    /// size of the left part after partitioning, or None when every centroid coincides.
-    fn sah_partition(&self, refs: &mut [u32], cb: &Aabb) -> Option<usize> {
-        let mut best: Option<(f32, usize, usize)> = None;
-        for axis in 0..3 {
-            let ext = cb.max[axis] - cb.min[axis];
-            if !(ext > 0.0) {
-                continue;
-            }
-            let scale = BINS as f32 / ext;
-            let bin = |r: u32| bin_of(self.centroids[r as usize][axis], cb.min[axis], scale);
-            let mut counts = [0usize; BINS];
-            let mut boxes = [Box3A::EMPTY; BINS];
-            for &r in refs.iter() {
-                let b = bin(r);
-                counts[b] += 1;
-                boxes[b] = boxes[b].union(&self.bounds[r as usize]);
-            }
-            // right_cost[i]: cost of bins i.. as one side.
-            let mut right_cost = [0.0f32; BINS];
-            let (mut acc, mut n) = (Box3A::EMPTY, 0usize);
-            for i in (1..BINS).rev() {
-                acc = acc.union(&boxes[i]);
-                n += counts[i];
-                right_cost[i] = if n > 0 {
-                    acc.aabb().surface_area() * n.div_ceil(LANES) as f32
-                } else {
-                    f32::INFINITY
-                };
-            }
-            let (mut acc, mut n) = (Box3A::EMPTY, 0usize);
-            for i in 1..BINS {
-                acc = acc.union(&boxes[i - 1]);
-                n += counts[i - 1];
-                if n == 0 || n == refs.len() {
-                    continue;
-                }
-                let cost = acc.aabb().surface_area() * n.div_ceil(LANES) as f32 + right_cost[i];
-                if best.is_none_or(|(c, _, _)| cost < c) {
-                    best = Some((cost, axis, i));
-                }
-            }
+    /// A leaf of at most eight references; one of each kind when triangles and spheres
+    /// mix (triangles first, each kind in its order).
+    fn leaves(&self, refs: &[Ref], out: &mut [u32], offset: usize) -> BuildNode {
+        let is_tri = |r: &&Ref| r.id() < self.ntris;
+        let ntris = refs.iter().filter(is_tri).count();
+        let ordered = refs
+            .iter()
+            .filter(is_tri)
+            .chain(refs.iter().filter(|r| !is_tri(r)));
+        for (o, r) in out.iter_mut().zip(ordered) {
+            *o = r.id();
         }
-        let (_, axis, split) = best?;
-        let scale = BINS as f32 / (cb.max[axis] - cb.min[axis]);
-        let left = partition_in_place(refs, |r| {
-            bin_of(self.centroids[r as usize][axis], cb.min[axis], scale) < split
-        });
-        Some(left)
-    }
-
-    /// Halves `refs` at the median centroid along the widest axis (index breaks ties).
-    fn median_partition(&self, refs: &mut [u32], cb: &Aabb) -> usize {
-        let e = cb.extent();
-        let axis = if e.x >= e.y && e.x >= e.z {
-            0
-        } else if e.y >= e.z {
-            1
-        } else {
-            2
+        if ntris == 0 || ntris == refs.len() {
+            return BuildNode::Leaf {
+                start: offset,
+                len: refs.len(),
+            };
+        }
+        let tris: Vec<Ref> = refs.iter().filter(is_tri).copied().collect();
+        let spheres: Vec<Ref> = refs.iter().filter(|r| !is_tri(r)).copied().collect();
+        let side = |part: &[Ref], start: usize| {
+            let leaf = BuildNode::Leaf {
+                start,
+                len: part.len(),
+            };
+            (leaf, Extent::of(part).bounds.aabb())
         };
-        let mid = refs.len() / 2;
-        refs.select_nth_unstable_by(mid, |&a, &b| {
-            let (ca, cb) = (
-                self.centroids[a as usize][axis],
-                self.centroids[b as usize][axis],
+        BuildNode::Inner(Box::new([
+            side(&tris, offset),
+            side(&spheres, offset + ntris),
+        ]))
+    }
+
+    /// Binned SAH over the centroids: moves `src` into `dst`, the left side first, and
+    /// returns the left side's size and both sides' extents; None (nothing moved) when
+    /// every centroid coincides.
+    fn sah_partition(
+        &self,
+        src: &[Ref],
+        dst: &mut [Ref],
+        cb: &Box3A,
+    ) -> Option<(usize, Extent, Extent)> {
+        let binning = Binning::new(cb);
+        if src.len() < self.chunked_min {
+            let bins = Bins::of(src, &binning);
+            let (axis, split) = bins.best_split(src.len(), &binning)?;
+            let nl = bins.left_of(axis, split);
+            let (left, right) = dst.split_at_mut(nl);
+            let (le, re) = partition_into(src, left, right, &binning, axis, split);
+            return Some((nl, le, re));
+        }
+        let chunks: Vec<Bins> = src
+            .par_chunks(CHUNK)
+            .map(|c| Bins::of(c, &binning))
+            .collect();
+        let total = chunks[1..].iter().fold(chunks[0], |a, b| a.merge(b));
+        let (axis, split) = total.best_split(src.len(), &binning)?;
+        let nl = total.left_of(axis, split);
+        // Each chunk's sides go to their own places in the two sides, in chunk order.
+        let (mut left, mut right) = dst.split_at_mut(nl);
+        let mut jobs = Vec::with_capacity(chunks.len());
+        for (c, bins) in src.chunks(CHUNK).zip(&chunks) {
+            let k = bins.left_of(axis, split);
+            let (l, lrest) = std::mem::take(&mut left).split_at_mut(k);
+            let (r, rrest) = std::mem::take(&mut right).split_at_mut(c.len() - k);
+            (left, right) = (lrest, rrest);
+            jobs.push((c, l, r));
+        }
+        let (le, re) = jobs
+            .into_par_iter()
+            .map(|(c, l, r)| partition_into(c, l, r, &binning, axis, split))
+            .reduce(
+                || (Extent::EMPTY, Extent::EMPTY),
+                |a, b| (a.0.union(&b.0), a.1.union(&b.1)),
             );
-            ca.total_cmp(&cb).then(a.cmp(&b))
-        });
-        mid
+        Some((nl, le, re))
     }
 }
 
-#[inline]
-fn bin_of(c: f32, min: f32, scale: f32) -> usize {
-    (((c - min) * scale) as usize).min(BINS - 1)
-}
-
-/// Moves the items satisfying `left` to the front (order within each side is stable),
-/// returning how many there are.
-fn partition_in_place(refs: &mut [u32], left: impl Fn(u32) -> bool) -> usize {
-    let (l, r): (Vec<u32>, Vec<u32>) = refs.iter().partition(|&&x| left(x));
-    let n = l.len();
-    refs[..n].copy_from_slice(&l);
-    refs[n..].copy_from_slice(&r);
-    n
+/// Halves `refs` at the median centroid along the widest axis (index breaks ties).
+fn median_partition(refs: &mut [Ref], cb: &Box3A) -> usize {
+    let e = cb.max - cb.min;
+    let axis = if e.x >= e.y && e.x >= e.z {
+        0
+    } else if e.y >= e.z {
+        1
+    } else {
+        2
+    };
+    let mid = refs.len() / 2;
+    refs.select_nth_unstable_by(mid, |a, b| {
+        let (ca, cb) = (a.centroid()[axis], b.centroid()[axis]);
+        ca.total_cmp(&cb).then(a.id().cmp(&b.id()))
+    });
+    mid
 }
 
 impl Bvh8 {
@@ -210,32 +191,37 @@ impl Bvh8 {
     /// ones are left out, as the kd-tree does). Triangle i keeps index i in the hits,
     /// sphere j index `tris.len() + j`.
     pub fn build(tris: &[TriVerts], spheres: &[SphereGeom]) -> Bvh8 {
-        let bounds: Vec<Aabb> = tris
-            .iter()
-            .map(|t| {
-                if t.is_degenerate() {
-                    Aabb::EMPTY
-                } else {
-                    t.bounds()
-                }
+        Bvh8::build_chunked(tris, spheres, PARALLEL_BIN_MIN)
+    }
+
+    /// [`Bvh8::build`], with nodes of at least `chunked_min` references binned and
+    /// partitioned in chunks (the tree must not depend on it).
+    fn build_chunked(tris: &[TriVerts], spheres: &[SphereGeom], chunked_min: usize) -> Bvh8 {
+        let ntris = tris.len();
+        let mut cur: Vec<Ref> = (0..ntris + spheres.len())
+            .into_par_iter()
+            .filter_map(|i| {
+                let b = match tris.get(i) {
+                    Some(t) if t.is_degenerate() => return None,
+                    Some(t) => t.bounds(),
+                    None => spheres[i - ntris].bounds(),
+                };
+                (!b.is_empty() && b.min.is_finite() && b.max.is_finite())
+                    .then(|| Ref::new(&b, i as u32))
             })
-            .chain(spheres.iter().map(|s| s.bounds()))
             .collect();
-        let centroids: Vec<Vec3> = bounds.iter().map(|b| (b.min + b.max) * 0.5).collect();
-        let mut refs: Vec<u32> = (0..bounds.len() as u32)
-            .filter(|&i| {
-                let b = &bounds[i as usize];
-                !b.is_empty() && b.min.is_finite() && b.max.is_finite()
-            })
-            .collect();
-        let boxes: Vec<Box3A> = bounds.iter().map(Box3A::of).collect();
-        drop(bounds);
+        let extent = cur
+            .par_chunks(CHUNK)
+            .map(Extent::of)
+            .reduce(|| Extent::EMPTY, |a, b| a.union(&b));
+        let mut spare = vec![Ref::ZERO; cur.len()];
+        let mut refs = vec![0u32; cur.len()];
         let builder = Builder {
-            bounds: &boxes,
-            centroids: &centroids,
-            ntris: tris.len() as u32,
+            ntris: ntris as u32,
+            chunked_min,
         };
-        let (root, root_bounds) = builder.build(&mut refs, 0, 0);
+        let (root, root_bounds) = builder.build(&mut cur, &mut spare, &mut refs, 0, 0, extent);
+        drop((cur, spare));
         let mut bvh = Bvh8 {
             nodes: Vec::new(),
             packets: Vec::new(),
@@ -285,5 +271,52 @@ impl Bvh8 {
                 .map(|l| l.spheres.len() * 20)
                 .sum::<usize>();
         bvh
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::Mesh;
+    use glam::Vec3;
+
+    /// Chunked binning and partitioning, on several threads, give the tree of the plain
+    /// serial build: on a mesh in no spatial order, with spheres among the triangles.
+    #[test]
+    fn chunked_and_serial_builds_give_the_same_tree() {
+        let mut tris = Mesh::icosphere(6).triangles();
+        let mut state = 7u64;
+        for i in (1..tris.len()).rev() {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            tris.swap(i, (state >> 33) as usize % (i + 1));
+        }
+        let spheres: Vec<SphereGeom> = (0..500)
+            .map(|i| SphereGeom {
+                center: Vec3::new(
+                    (i % 10) as f32 * 0.2 - 1.0,
+                    (i / 50) as f32 * 0.2 - 1.0,
+                    0.0,
+                ),
+                radius: 0.01 + (i % 7) as f32 * 0.01,
+            })
+            .collect();
+        assert!(tris.len() + spheres.len() > 4 * CHUNK);
+        let build = |threads, chunked_min| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap()
+                .install(|| format!("{:?}", Bvh8::build_chunked(&tris, &spheres, chunked_min)))
+        };
+        let serial = build(1, usize::MAX);
+        assert!(serial.len() > 1_000_000);
+        for (threads, chunked_min) in [(1, PARALLEL_BIN_MIN), (3, PARALLEL_BIN_MIN), (2, 64)] {
+            assert!(
+                serial == build(threads, chunked_min),
+                "{threads} threads, chunks from {chunked_min}"
+            );
+        }
     }
 }
