@@ -155,12 +155,34 @@ fn prediction_of_one_equals_no_prediction_exactly() {
     let b = render_text(&with, 2);
     assert_eq!(a.film, b.film);
     assert_eq!(a.counters.shadow, b.counters.shadow);
-    assert_eq!(b.counters.probe, b.counters.shadow);
-    assert_eq!(b.counters.saved, 0);
-    assert_eq!(
-        b.counters.lit + b.counters.shadowed + b.counters.penumbra,
-        20 * 16
+    // Points whose light nothing can block decide nothing: their rays are answered by
+    // the occluder lists; every other ray is a probe.
+    let c = b.counters;
+    assert!(c.probe > 0 && c.shadow_listed_clear > 0, "{c:?}");
+    assert_eq!(c.probe + c.shadow_listed_clear, c.shadow);
+    assert_eq!(c.saved, 0);
+    assert!(c.lit + c.shadowed + c.penumbra < 20 * 16);
+}
+
+#[test]
+fn prediction_casts_no_probes_where_nothing_can_block_the_light() {
+    let text = floor_scene(16, "").replace(
+        r#"<Sphere radius="1" material="f"><Translate x="0" y="2" z="0"/></Sphere>"#,
+        "",
     );
+    let plain = render_text(&text, 2);
+    let with = render_text(
+        &text.replace("</Camera>", "</Camera><SoftShadows prediction=\"0.25\"/>"),
+        2,
+    );
+    assert_eq!(plain.film, with.film);
+    let c = with.counters;
+    assert_eq!(
+        (c.probe, c.saved, c.lit + c.shadowed + c.penumbra),
+        (0, 0, 0)
+    );
+    assert_eq!(c.shadow, 20 * 16 * 16);
+    assert_eq!(c.shadow_listed_clear, c.shadow);
 }
 
 #[test]
@@ -174,7 +196,7 @@ fn prediction_saves_rays_on_fully_lit_points() {
     // Every decision casts at most 4 probes (fewer where samples face away, on the sphere);
     // what prediction saved plus what it cast is exactly what no prediction casts.
     let decisions = c.lit + c.shadowed + c.penumbra;
-    assert_eq!(decisions, 20 * 16);
+    assert!(decisions > 0 && decisions < 20 * 16, "{c:?}");
     assert!(
         c.probe <= 4 * decisions && c.probe >= 4 * decisions - 40,
         "{c:?}"

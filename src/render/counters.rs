@@ -21,7 +21,8 @@ pub struct Counters {
     pub mask: u64,
     /// Shadow rays shadow prediction did not cast.
     pub saved: u64,
-    /// Shadow-prediction decisions per (shading point, area light).
+    /// Shadow-prediction decisions per (shading point, area light); a point whose light
+    /// nothing can block (an empty occluder list) decides nothing.
     pub lit: u64,
     pub shadowed: u64,
     pub penumbra: u64,
@@ -40,10 +41,15 @@ impl Counters {
         self.total() - self.shadow_listed_clear
     }
 
-    /// The counters that do not depend on the search structure (all but
-    /// `shadow_listed_clear`).
+    /// The counters that do not depend on the search structure. An empty occluder list
+    /// answers rays (`shadow_listed_clear`) and, with shadow prediction, leaves the point
+    /// without probes (a light nothing can block is lit), so what prediction cast, saved
+    /// and decided lit varies; the light samples cast or saved (`shadow + saved`) do not,
+    /// nor do the shadowed and penumbra decisions (a point with an empty list has neither).
     pub fn structure_independent(mut self) -> Counters {
         self.shadow_listed_clear = 0;
+        self.shadow += self.saved;
+        (self.probe, self.saved, self.lit) = (0, 0, 0);
         self
     }
 }

@@ -432,7 +432,9 @@ impl<'a> Tracer<'a> {
                     specular += w * lobe;
                 }
             };
-            let prediction = self.prediction.filter(|_| area && s > 1);
+            // Where nothing can block the light, every probe would see it and predict the
+            // rest lit: the plain loop gives that image, bit for bit, without the probes.
+            let prediction = self.prediction.filter(|_| area && s > 1 && !clear);
             let mut batch = SampleBatch::default();
             let Some(fraction) = prediction else {
                 if s == 1 {
