@@ -8,6 +8,7 @@
 //! pieces, may be read half written: the studio then shows the parse error until the
 //! next event, moments later.
 
+use notify::event::{AccessKind, AccessMode, EventKind};
 use notify::{RecommendedWatcher, RecursiveMode, Watcher};
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
@@ -28,6 +29,17 @@ pub fn absolute(p: &Path) -> PathBuf {
     }
 }
 
+/// False for the events of a file being opened, read or closed unwritten: the studio reads
+/// the files it watches after every event, and counting its own reads would have it read
+/// them again forever (a core kept busy, and a save seen only once the queue drained).
+fn may_change_contents(kind: &EventKind) -> bool {
+    match kind {
+        EventKind::Access(AccessKind::Close(AccessMode::Write)) => true,
+        EventKind::Access(_) => false,
+        _ => true,
+    }
+}
+
 pub struct SceneWatcher {
     watcher: RecommendedWatcher,
     files: Arc<Mutex<BTreeSet<PathBuf>>>,
@@ -45,6 +57,9 @@ impl SceneWatcher {
                 notify();
                 return;
             };
+            if !may_change_contents(&event.kind) {
+                return;
+            }
             let watched = f2.lock().unwrap_or_else(|e| e.into_inner());
             if event.paths.iter().any(|p| watched.contains(&absolute(p))) {
                 notify();
@@ -177,6 +192,9 @@ mod tests {
         // Another file of the folder: nothing.
         std::fs::write(dir.join("other.txt"), "x").unwrap();
         assert!(rx.recv_timeout(quiet).is_err(), "another file notified");
+        // Reading the scene (as the studio does after every event): nothing.
+        std::fs::read(&scene).unwrap();
+        assert!(rx.recv_timeout(quiet).is_err(), "a read notified");
         // Written to a temporary name and renamed over the scene, as editors save.
         let tmp = dir.join("scene.ray.tmp");
         std::fs::write(&tmp, "b").unwrap();
