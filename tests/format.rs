@@ -672,6 +672,57 @@ fn the_loader_reads_a_file_used_twice_once() {
 }
 
 #[test]
+fn a_cache_reads_again_only_the_files_whose_contents_changed() {
+    use std::sync::Arc;
+    use turboray::format::{load, load_cached};
+    use turboray::scene::loader::AssetCache;
+    let dir = std::env::temp_dir().join(format!("turboray-cache-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let (obj, scene) = (dir.join("t.obj"), dir.join("s.ray"));
+    std::fs::write(&obj, "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
+    image::RgbImage::from_pixel(2, 2, image::Rgb([10, 20, 30]))
+        .save(dir.join("t.png"))
+        .unwrap();
+    let with_model = format!(
+        r#"<TurboRAY><Materials><Material name="m"><Texture file="t.png"/></Material></Materials>
+<Scene><Model file="t.obj" material="m"/></Scene>{RENDER}</TurboRAY>"#
+    );
+    let without_model = with_model.replace(r#"<Model file="t.obj" material="m"/>"#, "");
+    std::fs::write(&scene, &with_model).unwrap();
+    let parts = |d: &SceneDesc| {
+        let mesh = match &d.shapes[0].kind {
+            ShapeKind::Model { mesh: Some(m), .. } => m.clone(),
+            k => panic!("{k:?}"),
+        };
+        match &d.materials[0].texture {
+            Some(TextureDesc::Image { image: Some(i), .. }) => (mesh, i.clone()),
+            t => panic!("{t:?}"),
+        }
+    };
+    let mut cache = AssetCache::default();
+    let (m1, t1) = parts(&load_cached(&scene, &mut cache).unwrap());
+    let (m2, t2) = parts(&load_cached(&scene, &mut cache).unwrap());
+    assert!(Arc::ptr_eq(&m1, &m2) && Arc::ptr_eq(&t1, &t2));
+    // Without the cache every load reads the files again.
+    let (m3, t3) = parts(&load(&scene).unwrap());
+    assert!(!Arc::ptr_eq(&m1, &m3) && !Arc::ptr_eq(&t1, &t3));
+    assert_eq!((&*m1, &*t1), (&*m3, &*t3));
+    // New contents of the same length (as a quick save can leave the time too) are read.
+    std::fs::write(&obj, "v 0 0 0\nv 2 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
+    let (m4, t4) = parts(&load_cached(&scene, &mut cache).unwrap());
+    assert_eq!(m4.positions[1], Vec3::new(2.0, 0.0, 0.0));
+    assert!(Arc::ptr_eq(&t1, &t4));
+    // A file the scene stopped using is dropped from the cache.
+    std::fs::write(&scene, &without_model).unwrap();
+    load_cached(&scene, &mut cache).unwrap();
+    std::fs::write(&scene, &with_model).unwrap();
+    let (m5, _) = parts(&load_cached(&scene, &mut cache).unwrap());
+    assert!(!Arc::ptr_eq(&m4, &m5));
+    assert_eq!(*m4, *m5);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
 fn motion_keys_must_increase_and_be_rigid() {
     let t = doc(
         "<Sphere radius=\"1\" material=\"m\"><Motion>\n<Key time=\"0.5\"/>\n<Key time=\"0.5\"/></Motion></Sphere>",

@@ -32,6 +32,17 @@ pub fn load(path: &Path) -> Result<SceneDesc, LoadError> {
     Ok(desc)
 }
 
+/// [`load`], reading again only the models and textures whose contents are not in `cache`
+/// (see [`crate::scene::loader::AssetCache`]).
+pub fn load_cached(
+    path: &Path,
+    cache: &mut crate::scene::loader::AssetCache,
+) -> Result<SceneDesc, LoadError> {
+    let mut desc = parse_file(path)?;
+    crate::scene::loader::load_assets_cached(&mut desc, cache)?;
+    Ok(desc)
+}
+
 /// Reads and parses a RAY file without reading the files it refers to.
 pub fn parse_file(path: &Path) -> Result<SceneDesc, LoadError> {
     let fail = |kind| LoadError::of_file(path, kind);

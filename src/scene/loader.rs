@@ -8,24 +8,47 @@ use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
+/// Models and textures already read, by path, with a hash of the bytes they came from: a
+/// front end that reloads its scene on every save (the studio) parses again only the
+/// files whose contents changed (a million-triangle OBJ takes most of a second).
+#[derive(Default)]
+pub struct AssetCache {
+    meshes: HashMap<PathBuf, (u64, Arc<Mesh>)>,
+    textures: HashMap<PathBuf, (u64, Arc<TextureImage>)>,
+}
+
 /// Reads every model and texture not yet read; a file used twice is read once.
 pub fn load_assets(desc: &mut SceneDesc) -> Result<(), LoadError> {
+    load(desc, None)
+}
+
+/// [`load_assets`], taking from `cache` the files whose contents it holds and keeping in it
+/// the files this scene uses (and no others).
+pub fn load_assets_cached(desc: &mut SceneDesc, cache: &mut AssetCache) -> Result<(), LoadError> {
+    load(desc, Some(cache))
+}
+
+fn load(desc: &mut SceneDesc, cache: Option<&mut AssetCache>) -> Result<(), LoadError> {
     let source = desc.source.clone();
     let fail = |f: &FileRef, kind: ErrorKind| LoadError {
         file: source.clone(),
         at: Some((f.loc.line, f.loc.col)),
         kind: Box::new(kind),
     };
-    let mut meshes: HashMap<PathBuf, Arc<Mesh>> = HashMap::new();
+    let mut meshes: HashMap<PathBuf, (u64, Arc<Mesh>)> = HashMap::new();
     for s in &mut desc.shapes {
         if let ShapeKind::Model { file, mesh } = &mut s.kind {
             if mesh.is_some() {
                 continue;
             }
             let m = match meshes.get(&file.path) {
-                Some(m) => m.clone(),
+                Some((_, m)) => m.clone(),
                 None => {
-                    let m = Arc::new(Mesh::load_obj(&file.path).map_err(|reason| {
+                    let known = cache.as_deref().map(|c| c.meshes.get(&file.path));
+                    let (hash, m) = read_cached(&file.path, known, "an OBJ file", |bytes| {
+                        Mesh::parse_obj(&mut &bytes[..])
+                    })
+                    .map_err(|reason| {
                         fail(
                             file,
                             ErrorKind::Model {
@@ -33,50 +56,80 @@ pub fn load_assets(desc: &mut SceneDesc) -> Result<(), LoadError> {
                                 reason,
                             },
                         )
-                    })?);
-                    meshes.insert(file.path.clone(), m.clone());
+                    })?;
+                    meshes.insert(file.path.clone(), (hash, m.clone()));
                     m
                 }
             };
             *mesh = Some(m);
         }
     }
-    let mut images: HashMap<PathBuf, Arc<TextureImage>> = HashMap::new();
+    let mut images: HashMap<PathBuf, (u64, Arc<TextureImage>)> = HashMap::new();
     for m in &mut desc.materials {
         if let Some(TextureDesc::Image { file, image }) = &mut m.texture {
             if image.is_some() {
                 continue;
             }
             let img = match images.get(&file.path) {
-                Some(i) => i.clone(),
+                Some((_, i)) => i.clone(),
                 None => {
-                    let i = Arc::new(load_texture(&file.path).map_err(|reason| {
-                        fail(
-                            file,
-                            ErrorKind::Texture {
-                                file: file.written.clone(),
-                                reason,
-                            },
-                        )
-                    })?);
-                    images.insert(file.path.clone(), i.clone());
+                    let known = cache.as_deref().map(|c| c.textures.get(&file.path));
+                    let (hash, i) = read_cached(&file.path, known, "an image", decode_texture)
+                        .map_err(|reason| {
+                            fail(
+                                file,
+                                ErrorKind::Texture {
+                                    file: file.written.clone(),
+                                    reason,
+                                },
+                            )
+                        })?;
+                    images.insert(file.path.clone(), (hash, i.clone()));
                     i
                 }
             };
             *image = Some(img);
         }
     }
+    if let Some(c) = cache {
+        c.meshes = meshes;
+        c.textures = images;
+    }
     Ok(())
 }
 
-/// Decodes a PNG or JPEG into linear floats (texel / 255, no transfer curve).
-pub fn load_texture(path: &Path) -> Result<TextureImage, String> {
+/// Reads `path` and decodes it with `decode`, or, with a cache (`known` is `Some`), takes
+/// what the cache holds when it was decoded from the same bytes; returns the bytes' hash
+/// (0 without a cache: nothing will compare it).
+fn read_cached<T>(
+    path: &Path,
+    known: Option<Option<&(u64, Arc<T>)>>,
+    what: &str,
+    decode: impl FnOnce(&[u8]) -> Result<T, String>,
+) -> Result<(u64, Arc<T>), String> {
     let meta = std::fs::metadata(path).map_err(|e| format!("cannot read: {e}"))?;
     if meta.is_dir() {
-        return Err("is a directory, not an image".into());
+        return Err(format!("is a directory, not {what}"));
     }
-    let reader = image::ImageReader::open(path)
-        .map_err(|e| format!("cannot read: {e}"))?
+    let bytes = std::fs::read(path).map_err(|e| format!("cannot read: {e}"))?;
+    let Some(known) = known else {
+        return Ok((0, Arc::new(decode(&bytes)?)));
+    };
+    let hash = {
+        use std::hash::{Hash, Hasher};
+        let mut h = std::collections::hash_map::DefaultHasher::new();
+        bytes.hash(&mut h);
+        h.finish()
+    };
+    match known {
+        Some((h, value)) if *h == hash => Ok((hash, value.clone())),
+        _ => Ok((hash, Arc::new(decode(&bytes)?))),
+    }
+}
+
+/// Decodes a PNG or JPEG into linear floats (texel / 255, no transfer curve).
+fn decode_texture(bytes: &[u8]) -> Result<TextureImage, String> {
+    let reader = image::ImageReader::new(std::io::Cursor::new(bytes))
         .with_guessed_format()
         .map_err(|e| format!("cannot read: {e}"))?;
     match reader.format() {

@@ -27,6 +27,7 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::mpsc;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
+use turboray::scene::loader::AssetCache;
 use worker::{JobRequest, PreviewRequest};
 
 /// The studio's event of a key press or resize.
@@ -172,6 +173,8 @@ struct Shell {
     /// written yet).
     outputs: Vec<PathBuf>,
     target_error: Option<f64>,
+    /// The scene's models and textures, read again only when their contents change.
+    assets: AssetCache,
 }
 
 impl Shell {
@@ -181,7 +184,7 @@ impl Shell {
             Effect::Quit => return false,
             Effect::CheckFiles { contents } => {
                 if self.detector.changed(contents) {
-                    let loaded = turboray::format::load(&self.scene)
+                    let loaded = turboray::format::load_cached(&self.scene, &mut self.assets)
                         .map(Arc::new)
                         .map_err(|e| e.to_string());
                     queue.push_back(Event::Loaded(loaded));
@@ -320,6 +323,7 @@ pub fn run(opts: StudioOptions) -> Result<(), StudioError> {
         workers: Workers::start(opts.threads, &tx)?,
         outputs: Vec::new(),
         target_error: opts.target_error,
+        assets: AssetCache::default(),
     };
     if opts.mouse {
         // Without it every action is still on keys.
