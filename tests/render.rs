@@ -122,14 +122,19 @@ fn floor_scene(s: u32, extra: &str) -> String {
     )
 }
 
+/// [`floor_scene`] without the sphere: nothing can block the light.
+fn open_floor_scene(s: u32, extra: &str) -> String {
+    floor_scene(s, extra).replace(
+        r#"<Sphere radius="1" material="f"><Translate x="0" y="2" z="0"/></Sphere>"#,
+        "",
+    )
+}
+
 #[test]
 fn exact_shadow_ray_counts() {
     // The sphere hides part of the floor but is itself lit from above by every sample
-    // only on its upper half; count rays on a floor-only view instead.
-    let text = floor_scene(9, "").replace(
-        r#"<Sphere radius="1" material="f"><Translate x="0" y="2" z="0"/></Sphere>"#,
-        "",
-    );
+    // only on its upper half; count rays on the floor alone instead.
+    let text = open_floor_scene(9, "");
     let out = render_text(&text, 2);
     assert_eq!(out.counters.primary, 20 * 16);
     assert_eq!(out.counters.shadow, 20 * 16 * 9);
@@ -166,10 +171,7 @@ fn prediction_of_one_equals_no_prediction_exactly() {
 
 #[test]
 fn prediction_casts_no_probes_where_nothing_can_block_the_light() {
-    let text = floor_scene(16, "").replace(
-        r#"<Sphere radius="1" material="f"><Translate x="0" y="2" z="0"/></Sphere>"#,
-        "",
-    );
+    let text = open_floor_scene(16, "");
     let plain = render_text(&text, 2);
     let with = render_text(
         &text.replace("</Camera>", "</Camera><SoftShadows prediction=\"0.25\"/>"),
