@@ -115,16 +115,19 @@ fn read_cached<T>(
     let Some(known) = known else {
         return Ok((0, Arc::new(decode(&bytes)?)));
     };
-    let hash = {
-        use std::hash::{Hash, Hasher};
-        let mut h = std::collections::hash_map::DefaultHasher::new();
-        bytes.hash(&mut h);
-        h.finish()
-    };
+    let hash = contents_hash(&bytes);
     match known {
         Some((h, value)) if *h == hash => Ok((hash, value.clone())),
         _ => Ok((hash, Arc::new(decode(&bytes)?))),
     }
+}
+
+/// A hash of a file's bytes, to tell whether its contents changed.
+pub fn contents_hash(bytes: &[u8]) -> u64 {
+    use std::hash::{Hash, Hasher};
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    bytes.hash(&mut h);
+    h.finish()
 }
 
 /// Decodes a PNG or JPEG into linear floats (texel / 255, no transfer curve).

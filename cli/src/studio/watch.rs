@@ -104,11 +104,9 @@ fn stamp(f: &Path) -> Option<(u64, std::time::SystemTime)> {
 }
 
 fn contents_hash(f: &Path) -> Option<u64> {
-    use std::hash::{Hash, Hasher};
-    let bytes = std::fs::read(f).ok()?;
-    let mut h = std::collections::hash_map::DefaultHasher::new();
-    bytes.hash(&mut h);
-    Some(h.finish())
+    Some(turboray::scene::loader::contents_hash(
+        &std::fs::read(f).ok()?,
+    ))
 }
 
 /// The one place that decides whether the watched files changed. Polling compares sizes

@@ -93,7 +93,7 @@ impl Extent {
         centroids: Box3A::EMPTY,
     };
 
-    pub(super) fn of(refs: &[Ref]) -> Extent {
+    pub(super) fn of<'a>(refs: impl IntoIterator<Item = &'a Ref>) -> Extent {
         let mut e = Extent::EMPTY;
         for r in refs {
             e.add(r);

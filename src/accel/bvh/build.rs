@@ -107,18 +107,14 @@ impl Builder {
                 len: refs.len(),
             };
         }
-        let tris: Vec<Ref> = refs.iter().filter(is_tri).copied().collect();
-        let spheres: Vec<Ref> = refs.iter().filter(|r| !is_tri(r)).copied().collect();
-        let side = |part: &[Ref], start: usize| {
-            let leaf = BuildNode::Leaf {
-                start,
-                len: part.len(),
-            };
+        let side = |start: usize, len: usize, tri: bool| {
+            let part = refs.iter().filter(|r| is_tri(r) == tri);
+            let leaf = BuildNode::Leaf { start, len };
             (leaf, Extent::of(part).bounds.aabb())
         };
         BuildNode::Inner(Box::new([
-            side(&tris, offset),
-            side(&spheres, offset + ntris),
+            side(offset, ntris, true),
+            side(offset + ntris, refs.len() - ntris, false),
         ]))
     }
 
