@@ -172,26 +172,33 @@ impl PhaseClock {
 mod tests {
     use super::*;
 
-    fn spin(ms: u64) {
+    /// Busy for at least `ms` milliseconds; returns the seconds it took (more when the
+    /// thread was descheduled, as a loaded test machine does).
+    fn spin(ms: u64) -> f64 {
         let t = std::time::Instant::now();
         while t.elapsed().as_millis() < ms as u128 {
             std::hint::black_box(0);
         }
+        t.elapsed().as_secs_f64()
     }
 
     #[test]
     fn time_goes_to_the_phase_it_was_spent_in() {
         let c = PhaseClock::new(true);
         c.enter(Phase::SurfaceSampling);
-        spin(30);
+        let a = spin(30);
         c.enter(Phase::Shading);
-        spin(10);
+        let b = spin(10);
         let f = c.times().fractions();
+        let want = a / (a + b);
         assert!(
-            (f[Phase::SurfaceSampling as usize] - 0.75).abs() < 0.1,
+            (f[Phase::SurfaceSampling as usize] - want).abs() < 0.1,
+            "{f:?} against {want}"
+        );
+        assert!(
+            (f[Phase::Shading as usize] - (1.0 - want)).abs() < 0.1,
             "{f:?}"
         );
-        assert!((f[Phase::Shading as usize] - 0.25).abs() < 0.1, "{f:?}");
         assert!((f.iter().sum::<f64>() - 1.0).abs() < 1e-9);
     }
 
@@ -200,16 +207,17 @@ mod tests {
         let c = PhaseClock::new(true);
         take_leaf_ticks();
         c.enter(Phase::Traversal);
-        spin(20);
+        let a = spin(20);
         let t0 = ticks();
-        spin(20);
+        let b = spin(20);
         crate::timing::add_leaf_ticks_since(t0);
         c.enter(Phase::Shading);
         let t = c.times();
         let (trav, int) = (t.of(Phase::Traversal), t.of(Phase::Intersection));
+        let want = b / (a + b);
         assert!(
-            int > 0 && (int as f64 / (trav + int) as f64 - 0.5).abs() < 0.1,
-            "{t:?}"
+            int > 0 && (int as f64 / (trav + int) as f64 - want).abs() < 0.1,
+            "{t:?} against {want}"
         );
     }
 
