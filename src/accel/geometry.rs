@@ -285,6 +285,41 @@ impl Geometry {
         }
     }
 
+    /// A primitive other than `skip` that blocks the ray for t in `[tmin, tmax)`, if any:
+    /// `occluded`'s answer with the primitive that gave it (the first the search met).
+    #[inline]
+    pub fn occluder(
+        &self,
+        ray: &Ray,
+        tmin: f32,
+        tmax: f32,
+        skip: u32,
+        s: &mut QueryScratch,
+    ) -> Option<u32> {
+        match &self.index {
+            Index::Bvh(b) => b.occluder(ray, tmin, tmax, skip, &mut s.bvh),
+            Index::KdTree(tree) => {
+                let r = RayPrecomp::new(*ray);
+                let timed = s.bvh.time_leaves();
+                let mut found = None;
+                tree.any(&r, tmin, tmax, |p| {
+                    if p != skip && leaf_timed(timed, || self.prims.blocks(p, &r, tmin, tmax)) {
+                        found = Some(p);
+                        tmin
+                    } else {
+                        f32::INFINITY
+                    }
+                });
+                found
+            }
+            Index::None => leaf_timed(s.bvh.time_leaves(), || {
+                let r = RayPrecomp::new(*ray);
+                (0..self.prims.len() as u32)
+                    .find(|&p| p != skip && self.prims.blocks(p, &r, tmin, tmax))
+            }),
+        }
+    }
+
     /// `closest` for each of `n` queries in order: `query(i)` gives ray i with its
     /// interval, or `None` (a miss), and `out(i, hit)` takes the answer. With the BVH the
     /// loop runs inside its SIMD code.
@@ -382,6 +417,14 @@ impl Geometry {
             return true;
         }
         bvh.is_some_and(|b| b.gather(&cone, skip, MAX_OCCLUDER_CANDIDATES, out, &mut s.gather))
+    }
+
+    /// True when primitive `prim` blocks the ray for t in `[tmin, tmax)`: the test every
+    /// structure's any-hit query makes of it, so a primitive that blocks here makes that
+    /// query answer true.
+    #[inline]
+    pub fn prim_blocks(&self, prim: u32, r: &RayPrecomp, tmin: f32, tmax: f32) -> bool {
+        (prim as usize) < self.prims.len() && self.prims.blocks(prim, r, tmin, tmax)
     }
 
     /// True when one of `candidates` blocks the ray for t in `[tmin, tmax)`.

@@ -3,13 +3,13 @@
 //! translucency by perturbing the ideal direction, area lights seen with `highlight`.
 
 use super::counters::Counters;
-use super::light_samples::{sample_one, SampleBatch, SampleView, BATCH};
+use super::light_samples::{sample_at, sample_one, SampleBatch, SampleView, BATCH};
 use super::phase::{Phase, PhaseClock};
 use super::prediction::SampleCache;
 use super::world::{HitKind, Interaction, RenderScene};
 use crate::accel::QueryScratch;
 use crate::geometry::robust::offset_ray_origin;
-use crate::geometry::Ray;
+use crate::geometry::{Ray, RayPrecomp};
 use crate::sampling::warp::orthonormal_basis;
 use crate::sampling::SamplerKind;
 use crate::sampling::{hash2, permute, unit, Pattern};
@@ -44,6 +44,12 @@ pub struct Tracer<'a> {
     occluders: Vec<u32>,
     /// What the acceleration structure's queries reuse.
     scratch: QueryScratch,
+    /// Per light, the primitive that blocked this worker's last shadow ray to it that went
+    /// through the structure (u32::MAX: that ray was not blocked). Neighbouring points
+    /// are usually shadowed by the same shape, so it is tested first (Haines and
+    /// Greenberg's shadow cache); a ray it blocks is blocked whatever else the structure
+    /// holds, so answers do not change.
+    shadow_cache: Vec<u32>,
     /// Where the time goes, when the render is timed by phase.
     pub clock: PhaseClock,
 }
@@ -130,6 +136,7 @@ impl<'a> Tracer<'a> {
             samples: SampleCache::default(),
             occluders: Vec::new(),
             scratch: QueryScratch::default(),
+            shadow_cache: vec![u32::MAX; scene.lights.len()],
             clock: PhaseClock::new(false),
         }
     }
@@ -333,16 +340,37 @@ impl<'a> Tracer<'a> {
         let scene = self.scene;
         let mut diffuse = Color::ZERO;
         let mut specular = Color::ZERO;
-        let clock = &self.clock;
+        let view = SampleView {
+            p: it.p,
+            ns,
+            ng,
+            v,
+            exponent,
+            specular: want_specular,
+        };
+        // Every sample that is cast lies on the ng side, so one offset origin serves all.
+        let origin = offset_ray_origin(it.p, it.err, ng, ng);
         for (li, light) in scene.lights.iter().enumerate() {
-            clock.enter(Phase::SurfaceSampling);
+            self.clock.enter(Phase::SurfaceSampling);
             let shape = light.at(time);
             let area = light.is_area() && scene.soft_shadows;
-            let s = if area { light.samples } else { 1 };
+            if !area {
+                if let Some((ndl, lobe)) =
+                    self.point_sample(li, shape.centre(), &view, origin, it.origin_triangle, time)
+                {
+                    diffuse += light.color * ndl;
+                    if want_specular {
+                        specular += light.color * lobe;
+                    }
+                }
+                continue;
+            }
+            let clock = &self.clock;
+            let s = light.samples;
             // With Sobol or stratified, the camera ray's hit takes its block of the pixel's
             // pattern (see `camera_sample`); other hits draw their own pattern.
             let padded = match self.camera_sample {
-                Some((pixel, i, n)) if depth == 0 && area => match self.sampler {
+                Some((pixel, i, n)) if depth == 0 => match self.sampler {
                     SamplerKind::Sobol => i
                         .checked_mul(s)
                         .filter(|first| first.checked_add(s).is_some_and(|end| end <= 1 << 16))
@@ -366,35 +394,20 @@ impl<'a> Tracer<'a> {
             );
             let w = light.color / s as f32;
             let ls = shape.sampler(it.p);
-            let view = SampleView {
-                p: it.p,
-                ns,
-                ng,
-                v,
-                exponent,
-                specular: want_specular,
-            };
-            let fixed = (!area).then(|| shape.centre());
             // Samples `start..` (up to a batch of them): returns how many.
             let fill = |batch: &mut SampleBatch, start: u32| -> usize {
                 clock.enter(Phase::SurfaceSampling);
                 let n = (s - start).min(BATCH as u32) as usize;
                 let mut u = [[0.0; 2]; BATCH];
-                if area {
-                    pattern.fill2(first + start, 0, &mut u[..n]);
-                }
-                batch.fill(&ls, fixed, &u, n, &view);
+                pattern.fill2(first + start, 0, &mut u[..n]);
+                batch.fill(&ls, None, &u, n, &view);
                 clock.enter(Phase::Shading);
                 n
             };
-            // Every sample that is cast lies on the ng side, so one offset origin serves all.
-            let origin = offset_ray_origin(it.p, it.err, ng, ng);
             // Where it can, test each shadow ray against the few shapes that can block any
             // ray to this light (the same answers as the tree, see
             // `Geometry::occluders_in_cone`); with none, and nothing moving, every ray to
-            // the light is clear without a test. A light cast by one ray lists only in a
-            // small scene, by the cheapest test (sharp-shadows, 2 point lights, 640x480:
-            // 0.09 s through the tree, 0.14 s with the full test, 0.08 s so).
+            // the light is clear without a test.
             let (centre, radius) = shape.bounding_ball();
             clock.enter(Phase::Traversal);
             let listed = scene.world.surfaces.geom.occluders_in_cone(
@@ -409,6 +422,7 @@ impl<'a> Tracer<'a> {
             let clear = listed && self.occluders.is_empty() && scene.world.dynamic.is_empty();
             let occluders = &self.occluders;
             let scratch = &mut self.scratch;
+            let cached = &mut self.shadow_cache[li];
             let mut blocked = |lp: Vec3, c: &mut Counters| -> bool {
                 c.shadow += 1;
                 if clear {
@@ -421,7 +435,7 @@ impl<'a> Tracer<'a> {
                     scene.occluded_by_listed(&ray, 1.0, occluders, scratch)
                 } else {
                     clock.enter(Phase::Traversal);
-                    scene.occluded_from(&ray, 1.0, it.origin_triangle, scratch)
+                    shadow_through_structure(scene, &ray, it.origin_triangle, cached, scratch)
                 };
                 clock.enter(Phase::Shading);
                 blocked
@@ -434,17 +448,12 @@ impl<'a> Tracer<'a> {
             };
             // Where nothing can block the light, every probe would see it and predict the
             // rest lit: the plain loop gives that image, bit for bit, without the probes.
-            let prediction = self.prediction.filter(|_| area && s > 1 && !clear);
+            let prediction = self.prediction.filter(|_| s > 1 && !clear);
             let mut batch = SampleBatch::default();
             let Some(fraction) = prediction else {
                 if s == 1 {
                     clock.enter(Phase::SurfaceSampling);
-                    let u = if area {
-                        pattern.get2(first, 0)
-                    } else {
-                        [0.0; 2]
-                    };
-                    match sample_one(&ls, fixed, u, &view) {
+                    match sample_one(&ls, None, pattern.get2(first, 0), &view) {
                         None => self.counters.shadow_facing_away += 1,
                         Some((lp, ndl, lobe)) => {
                             if !blocked(lp, &mut self.counters) {
@@ -529,11 +538,141 @@ impl<'a> Tracer<'a> {
         self.clock.enter(Phase::Shading);
         (diffuse, specular)
     }
+
+    /// The one sample of light `li` taken as a point at `lp` (a point light, or an area
+    /// light at its centre with soft shadows off): (N·L, lobe) when it lights the point.
+    /// A point the light cannot reach casts no ray and lists no occluders.
+    #[inline]
+    fn point_sample(
+        &mut self,
+        li: usize,
+        lp: Vec3,
+        view: &SampleView,
+        origin: Vec3,
+        origin_triangle: u32,
+        time: f32,
+    ) -> Option<(f32, f32)> {
+        let scene = self.scene;
+        let Some((lp, ndl, lobe)) = sample_at(lp, view) else {
+            self.counters.shadow_facing_away += 1;
+            return None;
+        };
+        self.counters.shadow += 1;
+        // A small scene tests the shapes whose bounding spheres the segment may meet (the
+        // cheapest list; sharp-shadows, 2 point lights, 640x480: 0.09 s through the tree,
+        // 0.14 s with the full cone test, 0.08 s so); a larger one takes the structure.
+        self.clock.enter(Phase::Traversal);
+        let listed = scene.world.surfaces.geom.occluders_in_cone(
+            origin,
+            lp,
+            0.0,
+            1,
+            origin_triangle,
+            &mut self.occluders,
+            &mut self.scratch,
+        );
+        let ray = Ray::new(origin, lp - origin, time);
+        let blocked = if !listed {
+            let cached = &mut self.shadow_cache[li];
+            shadow_through_structure(scene, &ray, origin_triangle, cached, &mut self.scratch)
+        } else if self.occluders.is_empty() && scene.world.dynamic.is_empty() {
+            self.counters.shadow_listed_clear += 1;
+            false
+        } else {
+            self.clock.enter(Phase::Intersection);
+            scene.occluded_by_listed(&ray, 1.0, &self.occluders, &mut self.scratch)
+        };
+        self.clock.enter(Phase::Shading);
+        (!blocked).then_some((ndl, lobe))
+    }
+}
+
+/// A shadow ray (to t = 1) through the scene's structure and its moving objects, the
+/// primitive that blocked the last one to the same light (`cached`) tested first; `cached`
+/// becomes this ray's blocker, or u32::MAX.
+#[inline]
+fn shadow_through_structure(
+    scene: &RenderScene,
+    ray: &Ray,
+    origin_triangle: u32,
+    cached: &mut u32,
+    scratch: &mut QueryScratch,
+) -> bool {
+    let geom = &scene.world.surfaces.geom;
+    if *cached != u32::MAX
+        && *cached != origin_triangle
+        && geom.prim_blocks(*cached, &RayPrecomp::new(*ray), 0.0, 1.0)
+    {
+        return true;
+    }
+    *cached = geom
+        .occluder(ray, 0.0, 1.0, origin_triangle, scratch)
+        .unwrap_or(u32::MAX);
+    *cached != u32::MAX || scene.occluded_by_dynamic(ray, 1.0, scratch)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A floor of 2 triangles under a 9 × 9 grid of spheres (83 primitives: past the small
+    /// scenes' lists, so shadow rays take the structure).
+    fn sphere_grid(accel: &str) -> RenderScene {
+        let mut spheres = String::new();
+        for i in 0..9 {
+            for j in 0..9 {
+                let (x, z) = (i as f32 * 4.0 - 16.0, j as f32 * 4.0 - 16.0);
+                spheres += &format!(
+                    r#"<Sphere radius="1.3" material="m"><Translate x="{x}" y="2" z="{z}"/></Sphere>"#
+                );
+            }
+        }
+        let text = format!(
+            r#"<TurboRAY><Materials><Material name="m"><Diffuse r="1" g="1" b="1"/></Material></Materials>
+  <Scene>
+    <Triangle material="m"><Vertex x="-30" y="0" z="-30"/><Vertex x="-30" y="0" z="30"/><Vertex x="30" y="0" z="30"/></Triangle>
+    <Triangle material="m"><Vertex x="-30" y="0" z="-30"/><Vertex x="30" y="0" z="30"/><Vertex x="30" y="0" z="-30"/></Triangle>
+    {spheres}
+  </Scene><Render width="8" height="8" accel="{accel}"/></TurboRAY>"#
+        );
+        let desc = crate::format::parse_str(std::path::Path::new("grid.ray"), &text).unwrap();
+        RenderScene::build(&desc, &crate::render::RenderOptions::default())
+    }
+
+    #[test]
+    fn the_shadow_cache_gives_the_structures_answers() {
+        for accel in ["bvh", "kdtree", "none"] {
+            let scene = sphere_grid(accel);
+            let mut scratch = QueryScratch::default();
+            let (mut cached, mut from_cache, mut blocked) = (u32::MAX, 0, 0);
+            let mut h = 11u64;
+            let mut next = || {
+                h = hash2(h, 1);
+                unit(h)
+            };
+            // Points walked across the floor in rows, as a tile's pixels are, to one light.
+            for k in 0..4000 {
+                let p = Vec3::new((k % 100) as f32 * 0.4 - 20.0, 1e-3, (k / 100) as f32 - 20.0);
+                let light = Vec3::new(5.0 + next(), 30.0, -3.0 + next());
+                let ray = Ray::new(p, light - p, 0.0);
+                let want = scene.occluded_from(&ray, 1.0, u32::MAX, &mut scratch);
+                let before = cached;
+                let got =
+                    shadow_through_structure(&scene, &ray, u32::MAX, &mut cached, &mut scratch);
+                assert_eq!(got, want, "{accel}: ray {k}");
+                let geom = &scene.world.surfaces.geom;
+                let rp = RayPrecomp::new(ray);
+                from_cache +=
+                    (before != u32::MAX && geom.prim_blocks(before, &rp, 0.0, 1.0)) as u32;
+                blocked += got as u32;
+            }
+            // Most blocked rays were answered by the cached sphere.
+            assert!(
+                blocked > 400 && from_cache * 2 > blocked,
+                "{accel}: {from_cache} of {blocked}"
+            );
+        }
+    }
 
     #[test]
     fn refraction_at_normal_incidence_goes_straight_through() {

@@ -98,7 +98,12 @@ pub fn sample_one(
     u: [f32; 2],
     view: &SampleView,
 ) -> Option<(Vec3, f32, f32)> {
-    let lp = fixed.unwrap_or_else(|| light.point(u));
+    sample_at(fixed.unwrap_or_else(|| light.point(u)), view)
+}
+
+/// [`sample_one`] at the light point `lp`.
+#[inline]
+pub fn sample_at(lp: Vec3, view: &SampleView) -> Option<(Vec3, f32, f32)> {
     let l = (lp - view.p).normalize();
     let ndl = view.ns.dot(l);
     if !(ndl > 0.0 && view.ng.dot(l) > 0.0 && l.is_finite()) {

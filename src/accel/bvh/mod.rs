@@ -25,7 +25,7 @@ use super::prims::Hit;
 use crate::geometry::Ray;
 use layout::{Node, Packet, SphereLeaf};
 use portable::Portable;
-use traverse::{AnyHit, Closest, Timed, Walk};
+use traverse::{AnyHit, Blocker, Closest, Timed, Walk};
 
 #[cfg(target_arch = "x86_64")]
 pub use avx2::Avx2;
@@ -116,6 +116,22 @@ impl Bvh8 {
     pub fn occluded(&self, r: &Ray, tmin: f32, tmax: f32, skip: u32, stack: &mut BvhStack) -> bool {
         let mut answer = false;
         let walk = AnyHit { skip };
+        self.each(walk, 1, |_| Some((r, tmin, tmax)), |_, a| answer = a, stack);
+        answer
+    }
+
+    /// A primitive other than `skip` hit with t in `[tmin, tmax)`, if any (the one the
+    /// search met first, not the nearest).
+    pub fn occluder(
+        &self,
+        r: &Ray,
+        tmin: f32,
+        tmax: f32,
+        skip: u32,
+        stack: &mut BvhStack,
+    ) -> Option<u32> {
+        let mut answer = None;
+        let walk = Blocker { skip };
         self.each(walk, 1, |_| Some((r, tmin, tmax)), |_, a| answer = a, stack);
         answer
     }

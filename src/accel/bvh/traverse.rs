@@ -202,10 +202,38 @@ impl Walk for AnyHit {
         stack: &mut BvhStack,
     ) -> bool {
         bvh.occluded_with(k, ray, tmin, tmax, self.skip, stack)
+            .is_some()
     }
 
     fn nothing(self) -> bool {
         false
+    }
+}
+
+/// Any hit but on triangle `skip`, answered with the primitive found.
+#[derive(Clone, Copy)]
+pub(super) struct Blocker {
+    pub(super) skip: u32,
+}
+
+impl Walk for Blocker {
+    type Answer = Option<u32>;
+
+    #[inline(always)]
+    fn walk<K: Kernel>(
+        self,
+        bvh: &Bvh8,
+        k: K,
+        ray: &Ray,
+        tmin: f32,
+        tmax: f32,
+        stack: &mut BvhStack,
+    ) -> Option<u32> {
+        bvh.occluded_with(k, ray, tmin, tmax, self.skip, stack)
+    }
+
+    fn nothing(self) -> Option<u32> {
+        None
     }
 }
 
@@ -366,9 +394,9 @@ impl Bvh8 {
         tmax: f32,
         skip: u32,
         stack: &mut BvhStack,
-    ) -> bool {
+    ) -> Option<u32> {
         if self.stats.prims == 0 || !(tmin < tmax) {
-            return false;
+            return None;
         }
         // Built here, not passed in: the fields then stay in registers (reading a struct the
         // caller had just stored stalled on store forwarding). The watertight constants wait
@@ -401,7 +429,7 @@ impl Bvh8 {
                     hit &= hit - 1;
                     if p.prim[l] != skip {
                         k.leaf_end(clock);
-                        return true;
+                        return Some(p.prim[l]);
                     }
                 }
                 let mut cand = scalar;
@@ -411,7 +439,7 @@ impl Bvh8 {
                     let r = rp.get_or_insert_with(|| scalar_constants(ray));
                     if p.prim[l] != skip && p.tri(l).intersect(r, tmin, tmax).is_some() {
                         k.leaf_end(clock);
-                        return true;
+                        return Some(p.prim[l]);
                     }
                 }
                 k.leaf_end(clock);
@@ -420,14 +448,14 @@ impl Bvh8 {
                 for &(prim, s) in &self.sphere_leaf(cur).spheres {
                     if prim != skip && s.intersect(ray.o, ray.d, tmin, tmax).is_some() {
                         k.leaf_end(clock);
-                        return true;
+                        return Some(prim);
                     }
                 }
                 k.leaf_end(clock);
             }
             match stack.pop() {
                 Some((c, _)) => cur = c,
-                None => return false,
+                None => return None,
             }
         }
     }
