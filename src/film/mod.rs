@@ -188,7 +188,11 @@ impl Film {
 pub fn to_byte(c: f32) -> u8 {
     // NaN never reaches the film; the check keeps this total anyway.
     let c = if c.is_nan() { 0.0 } else { c.clamp(0.0, 1.0) };
-    (c * 255.0).round() as u8
+    // Rounded half away from zero, as f32::round, without its library call: the
+    // fraction y - trunc(y) of 0 <= y <= 255 is exact.
+    let y = c * 255.0;
+    let t = y as u8;
+    t + (y - t as f32 >= 0.5) as u8
 }
 
 #[cfg(test)]
@@ -201,6 +205,21 @@ mod tests {
         assert_eq!(to_byte(2.0), 255);
         assert_eq!(to_byte(0.5), 128);
         assert_eq!(to_byte(1.0 / 255.0 * 10.4), 10);
+    }
+
+    #[test]
+    fn bytes_round_as_f32_round_does() {
+        let want = |c: f32| (c.clamp(0.0, 1.0) * 255.0).round() as u8;
+        // Every 997th float of [0, 1], and 64 floats either side of each halfway point.
+        let one = 1.0f32.to_bits();
+        let near_halves = (0..255u32).flat_map(|k| {
+            let h = ((k as f32 + 0.5) / 255.0).to_bits();
+            h - 64..h + 64
+        });
+        for bits in (0..=one).step_by(997).chain(near_halves) {
+            let c = f32::from_bits(bits);
+            assert_eq!(to_byte(c), want(c), "{c:e}");
+        }
     }
 
     #[test]
