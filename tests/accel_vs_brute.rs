@@ -471,11 +471,10 @@ fn random_prims(rng: &mut Rng, tris: usize, spheres: usize, size: f32) -> PrimSe
 fn occluder_lists_hold_every_primitive_that_blocks_a_segment_to_the_light() {
     // Small scenes list from every primitive's box, larger ones gather from the BVH (and
     // give up past a few candidates).
-    // A light cast by one ray lists only in a small scene, by the bounding spheres alone.
     let mut rng = Rng(11);
     for (tris, spheres, size, rays, min_listed) in [
         (40, 20, 1.5, 48, 300),
-        (40, 20, 1.5, 1, 300),
+        (40, 20, 1.5, 2, 300),
         (600, 60, 0.3, 48, 150),
     ] {
         let geom = Geometry::new(random_prims(&mut rng, tris, spheres, size), AccelKind::Bvh);
@@ -504,6 +503,17 @@ fn occluder_lists_hold_every_primitive_that_blocks_a_segment_to_the_light() {
             "{blocked} blocking tests of {segments} segments"
         );
     }
+}
+
+#[test]
+fn a_light_cast_by_one_ray_takes_the_tree() {
+    // One ray is cheaper through the structure than listed, in a small scene too.
+    let mut rng = Rng(3);
+    let geom = Geometry::new(random_prims(&mut rng, 10, 5, 1.0), AccelKind::Bvh);
+    let (mut out, mut scratch) = (Vec::new(), QueryScratch::default());
+    let far = Vec3::new(0.0, 40.0, 0.0);
+    assert!(!geom.occluders_in_cone(Vec3::ZERO, far, 2.0, 1, u32::MAX, &mut out, &mut scratch));
+    assert!(geom.occluders_in_cone(Vec3::ZERO, far, 2.0, 2, u32::MAX, &mut out, &mut scratch));
 }
 
 #[test]

@@ -98,12 +98,10 @@ fn leaf_timed<T>(on: bool, f: impl FnOnce() -> T) -> T {
 pub struct Geometry {
     pub prims: PrimSet,
     index: Index,
-    /// The box of every primitive and its bounding sphere, kept for small scenes only (see
-    /// [`Geometry::occluders_in_cone`]).
-    small_boxes: Option<Vec<(Aabb, Vec3, f32)>>,
-    /// The same boxes eight to a group in lanes (the boxes the cone tests of a triangle
-    /// and of a sphere form), for a light sampled by several rays.
-    small_lanes: Vec<BoxLanes>,
+    /// In a small scene (see [`Geometry::occluders_in_cone`]), every primitive's box,
+    /// eight to a group in lanes (the boxes the cone tests of a triangle and of a sphere
+    /// form); None in a larger one.
+    small_lanes: Option<Vec<BoxLanes>>,
 }
 
 /// Eight primitives' boxes in lanes; `valid` marks the lanes that hold one.
@@ -114,7 +112,7 @@ struct BoxLanes {
 }
 
 /// `boxes` in groups of eight lanes, the empty ones (degenerate or never hit) masked.
-fn box_lanes(boxes: &[(Aabb, Vec3, f32)]) -> Vec<BoxLanes> {
+fn box_lanes(boxes: &[Aabb]) -> Vec<BoxLanes> {
     boxes
         .chunks(LANES)
         .map(|chunk| {
@@ -123,7 +121,7 @@ fn box_lanes(boxes: &[(Aabb, Vec3, f32)]) -> Vec<BoxLanes> {
                 hi: [[0.0; LANES]; 3],
                 valid: 0,
             };
-            for (l, (b, _, _)) in chunk.iter().enumerate() {
+            for (l, b) in chunk.iter().enumerate() {
                 for a in 0..3 {
                     lanes.lo[a][l] = b.min[a];
                     lanes.hi[a][l] = b.max[a];
@@ -159,25 +157,25 @@ impl Geometry {
             AccelKind::KdTree => Index::KdTree(KdTree::build(&prims)),
             AccelKind::None => Index::None,
         };
-        let small_boxes = (kind != AccelKind::None && prims.len() <= MAX_PRIMS_FOR_OCCLUDER_LISTS)
+        let small_lanes = (kind != AccelKind::None && prims.len() <= MAX_PRIMS_FOR_OCCLUDER_LISTS)
             .then(|| {
-                (0..prims.len())
+                let boxes: Vec<Aabb> = (0..prims.len())
                     .map(|i| {
                         let b = prims.prim_bounds(i);
-                        if b.is_empty() || !b.min.is_finite() || !b.max.is_finite() {
-                            // Never hit (the structures leave it out too): what no cone meets.
-                            (Aabb::EMPTY, Vec3::ZERO, f32::NEG_INFINITY)
+                        // Never hit (the structures leave it out too): what no cone meets.
+                        let finite = b.min.is_finite() && b.max.is_finite();
+                        if finite {
+                            b
                         } else {
-                            (b, (b.min + b.max) * 0.5, (b.max - b.min).length() * 0.5)
+                            Aabb::EMPTY
                         }
                     })
-                    .collect()
+                    .collect();
+                box_lanes(&boxes)
             });
-        let small_lanes = small_boxes.as_deref().map_or_else(Vec::new, box_lanes);
         Geometry {
             prims,
             index,
-            small_boxes,
             small_lanes,
         }
     }
@@ -359,11 +357,10 @@ impl Geometry {
     /// Collects into `out` every primitive (but `skip`) that can block a segment from
     /// `apex` to any point of the ball (`centre`, `radius`), for the `rays` shadow rays of
     /// one shading point to one light: those whose boxes may meet the segments (see
-    /// [`LightCone`]): from every box in a small scene (for a light cast by one ray, by the
-    /// cone test of their bounding spheres alone), from the BVH in a larger one for a light
-    /// sampled by several rays. Returns false (and `out` is meaningless) when there is no
-    /// list to be had: one ray in a larger scene, another structure, too many candidates,
-    /// the apex at or inside the ball; then shadow rays go through the tree as usual. The
+    /// [`LightCone`]): from every box in a small scene, from the BVH in a larger one.
+    /// Returns false (and `out` is meaningless) when there is no list to be had: a light
+    /// cast by one ray, another structure, too many candidates, the apex at or inside the
+    /// ball; then shadow rays go through the tree as usual. The
     /// test is conservative, so testing only `out` gives exactly the tree's answer for
     /// every such segment.
     #[allow(clippy::too_many_arguments)]
@@ -378,32 +375,24 @@ impl Geometry {
         s: &mut QueryScratch,
     ) -> bool {
         out.clear();
-        let (boxes, bvh) = match (&self.small_boxes, &self.index) {
-            (Some(boxes), _) => (Some(boxes), None),
-            (None, Index::Bvh(b)) if rays > 1 => (None, Some(b)),
+        // One ray is cheaper through the tree (with the shadow cache) than listed, even
+        // in a scene of five primitives: the bounding-sphere list cost shadows_point 2.5 %
+        // and the Mitsuba peer scene 4.1 % more instructions.
+        if rays < 2 {
+            return false;
+        }
+        let (small, bvh) = match (&self.small_lanes, &self.index) {
+            (Some(lanes), _) => (Some(lanes), None),
+            (None, Index::Bvh(b)) => (None, Some(b)),
             _ => return false,
         };
-        let cone = if rays == 1 {
-            LightCone::ball_test_only(apex, centre, radius)
-        } else {
-            LightCone::new(apex, centre, radius)
-        };
-        let Some(cone) = cone else {
+        let Some(cone) = LightCone::new(apex, centre, radius) else {
             return false;
         };
-        if let Some(boxes) = boxes {
-            if rays == 1 {
-                // One ray: only the cheap cone test of the bounding sphere pays.
-                for (i, (b, c, r)) in boxes.iter().enumerate() {
-                    if i as u32 != skip && !b.is_empty() && cone.may_reach_ball(*c, *r) {
-                        out.push(i as u32);
-                    }
-                }
-                return true;
-            }
+        if let Some(small_lanes) = small {
             // Eight boxes a test: `may_reach_triangle` and `may_reach_sphere` lane by lane.
             let ntris = self.prims.tris.len();
-            for (g, lanes) in self.small_lanes.iter().enumerate() {
+            for (g, lanes) in small_lanes.iter().enumerate() {
                 let mut m = cone.may_reach_boxes(&lanes.lo, &lanes.hi) & lanes.valid;
                 while m != 0 {
                     let i = g * LANES + m.trailing_zeros() as usize;

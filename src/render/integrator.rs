@@ -558,30 +558,13 @@ impl<'a> Tracer<'a> {
             return None;
         };
         self.counters.shadow += 1;
-        // A small scene tests the shapes whose bounding spheres the segment may meet (the
-        // cheapest list; sharp-shadows, 2 point lights, 640x480: 0.09 s through the tree,
-        // 0.14 s with the full cone test, 0.08 s so); a larger one takes the structure.
+        // Through the structure: cheaper for one ray than any occluder list (see
+        // `Geometry::occluders_in_cone`).
         self.clock.enter(Phase::Traversal);
-        let listed = scene.world.surfaces.geom.occluders_in_cone(
-            origin,
-            lp,
-            0.0,
-            1,
-            origin_triangle,
-            &mut self.occluders,
-            &mut self.scratch,
-        );
         let ray = Ray::new(origin, lp - origin, time);
-        let blocked = if !listed {
-            let cached = &mut self.shadow_cache[li];
-            shadow_through_structure(scene, &ray, origin_triangle, cached, &mut self.scratch)
-        } else if self.occluders.is_empty() && scene.world.dynamic.is_empty() {
-            self.counters.shadow_listed_clear += 1;
-            false
-        } else {
-            self.clock.enter(Phase::Intersection);
-            scene.occluded_by_listed(&ray, 1.0, &self.occluders, &mut self.scratch)
-        };
+        let cached = &mut self.shadow_cache[li];
+        let blocked =
+            shadow_through_structure(scene, &ray, origin_triangle, cached, &mut self.scratch);
         self.clock.enter(Phase::Shading);
         (!blocked).then_some((ndl, lobe))
     }
