@@ -164,16 +164,22 @@ impl SamplePlan {
                     } else {
                         [0.5, 0.5]
                     };
-                    let lens_key = hash2(pixel_key, TAG_LENS + ((a as u64) << 8));
-                    let lens_pat = Pattern::new(kind, lens_key, lens);
+                    // A pattern is drawn only for an effect the scene has (a pinhole camera
+                    // and a closed shutter take no lens or time samples).
+                    let lens_pat = self.dof.then(|| {
+                        let lens_key = hash2(pixel_key, TAG_LENS + ((a as u64) << 8));
+                        Pattern::new(kind, lens_key, lens)
+                    });
                     for d in 0..lens {
                         let idx = a * lens + d;
                         if (idx + 1) * times <= range.start || idx * times >= range.end {
                             continue;
                         }
-                        let lens_point = self.lens_of(lens_pat.get2(d, 0));
-                        let time_key = hash2(pixel_key, TAG_TIME + ((idx as u64) << 8));
-                        let time_pat = Pattern::new(kind, time_key, times);
+                        let lens_point = lens_pat.map_or([0.0; 2], |p| self.lens_of(p.get2(d, 0)));
+                        let time_pat = self.shutter.map(|_| {
+                            let time_key = hash2(pixel_key, TAG_TIME + ((idx as u64) << 8));
+                            Pattern::new(kind, time_key, times)
+                        });
                         for m in 0..times {
                             if !range.contains(&(idx * times + m)) {
                                 continue;
@@ -181,7 +187,8 @@ impl SamplePlan {
                             f(CameraSample {
                                 film,
                                 lens: lens_point,
-                                time: self.time_of(time_pat.get1(m, 0)),
+                                time: time_pat
+                                    .map_or(self.static_time, |p| self.time_of(p.get1(m, 0))),
                                 index: idx * times + m,
                             });
                         }
