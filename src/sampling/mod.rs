@@ -42,7 +42,9 @@ pub fn hash2(a: u64, b: u64) -> u64 {
 /// Uniform in [0, 1) from a hash (24 bits, exactly representable in f32).
 #[inline]
 pub fn unit(h: u64) -> f32 {
-    (h >> 40) as f32 * (1.0 / (1u64 << 24) as f32)
+    // Through u32: the 24 bits convert in one instruction (a u64 takes a branchy sequence
+    // on x86-64), to the same value.
+    (h >> 40) as u32 as f32 * (1.0 / (1u64 << 24) as f32)
 }
 
 /// A pseudorandom permutation of 0..n (cycle-walking a bijective hash on the next power
@@ -298,6 +300,18 @@ pub const ONE_MINUS_EPS: f32 = 1.0 - f32::EPSILON / 2.0;
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn unit_is_the_top_24_bits_over_two_to_the_24() {
+        let mut h = 1u64;
+        for k in 0..100_000u64 {
+            h = mix64(h ^ k);
+            let exact = (h >> 40) as f64 / (1u64 << 24) as f64;
+            assert_eq!(unit(h) as f64, exact, "{h:x}");
+        }
+        assert_eq!(unit(0), 0.0);
+        assert_eq!(unit(u64::MAX) as f64, 1.0 - 1.0 / (1u64 << 24) as f64);
+    }
 
     #[test]
     fn fill2_is_get2_point_by_point() {
