@@ -14,7 +14,7 @@ use crate::sampling::warp::orthonormal_basis;
 use crate::sampling::SamplerKind;
 use crate::sampling::{hash2, permute, unit, Pattern};
 use crate::scene::{Color, Lobe, MaterialDesc, TextureDesc};
-use glam::Vec3;
+use glam::{Vec3, Vec3A};
 
 const TAG_LIGHT: u64 = 0x4c49_4748;
 /// Keys the permutation of a pixel's stratified shadow-sample blocks.
@@ -338,8 +338,9 @@ impl<'a> Tracer<'a> {
         depth: u32,
     ) -> (Color, Color) {
         let scene = self.scene;
-        let mut diffuse = Color::ZERO;
-        let mut specular = Color::ZERO;
+        // Summed in SIMD lanes: each channel takes the same operations as in a Vec3.
+        let mut diffuse = Vec3A::ZERO;
+        let mut specular = Vec3A::ZERO;
         let view = SampleView {
             p: it.p,
             ns,
@@ -358,9 +359,9 @@ impl<'a> Tracer<'a> {
                 if let Some((ndl, lobe)) =
                     self.point_sample(li, shape.centre(), &view, origin, it.origin_triangle, time)
                 {
-                    diffuse += light.color * ndl;
+                    diffuse += Vec3A::from(light.color) * ndl;
                     if want_specular {
-                        specular += light.color * lobe;
+                        specular += Vec3A::from(light.color) * lobe;
                     }
                 }
                 continue;
@@ -392,7 +393,7 @@ impl<'a> Tracer<'a> {
                 hash2(pattern_key, TAG_LIGHT + li as u64),
                 size,
             );
-            let w = light.color / s as f32;
+            let w = Vec3A::from(light.color / s as f32);
             let ls = shape.sampler(it.p);
             // Samples `start..` (up to a batch of them): returns how many.
             let fill = |batch: &mut SampleBatch, start: u32| -> usize {
@@ -536,7 +537,7 @@ impl<'a> Tracer<'a> {
             self.samples = cache;
         }
         self.clock.enter(Phase::Shading);
-        (diffuse, specular)
+        (diffuse.into(), specular.into())
     }
 
     /// The one sample of light `li` taken as a point at `lp` (a point light, or an area
