@@ -478,7 +478,7 @@ impl<'a> Tracer<'a> {
                     while lit != 0 {
                         let k = lit.trailing_zeros() as usize;
                         lit &= lit - 1;
-                        if clear || !blocked(batch.point[k], &mut self.counters) {
+                        if clear || !blocked(batch.point(k), &mut self.counters) {
                             add(batch.ndl[k], batch.lobe[k]);
                         }
                     }
@@ -492,7 +492,7 @@ impl<'a> Tracer<'a> {
             for (b, chunk) in cache.samples.chunks_mut(BATCH).enumerate() {
                 fill(&mut batch, (b * BATCH) as u32);
                 for (k, e) in chunk.iter_mut().enumerate() {
-                    (e.point, e.ndl, e.lobe) = (batch.point[k], batch.ndl[k], batch.lobe[k]);
+                    (e.point, e.ndl, e.lobe) = (batch.point(k), batch.ndl[k], batch.lobe[k]);
                     e.valid = batch.valid >> k & 1 == 1;
                     self.counters.shadow_facing_away += !e.valid as u64;
                 }

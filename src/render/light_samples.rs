@@ -27,7 +27,8 @@ pub struct SampleView {
 /// Up to [`BATCH`] samples of one light.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct SampleBatch {
-    pub point: [Vec3; BATCH],
+    /// The points on the light, one array per axis (see [`SampleBatch::point`]).
+    pub axis: [[f32; BATCH]; 3],
     pub ndl: [f32; BATCH],
     /// (max(R·V, 0))^exponent, with R the mirrored direction to the light (0 when the
     /// lobe is not wanted).
@@ -38,6 +39,12 @@ pub struct SampleBatch {
 }
 
 impl SampleBatch {
+    /// Sample `k`'s point on the light.
+    #[inline]
+    pub fn point(&self, k: usize) -> Vec3 {
+        Vec3::new(self.axis[0][k], self.axis[1][k], self.axis[2][k])
+    }
+
     /// The samples of unit-square points `u[..n]` on `light` (or at the point light
     /// `fixed`) as seen by `view`.
     #[inline]
@@ -77,12 +84,12 @@ impl SampleBatch {
                 Vec4::ZERO
             };
             self.valid |= lit.bitmask() << (4 * h);
-            for k in 0..4 {
-                let i = 4 * h + k;
-                self.point[i] = Vec3::new(point[0][k], point[1][k], point[2][k]);
-                self.ndl[i] = ndl[k];
-                self.lobe[i] = lobe[k];
+            let at = 4 * h..4 * h + 4;
+            for (a, p) in point.iter().enumerate() {
+                self.axis[a][at.clone()].copy_from_slice(&p.to_array());
             }
+            self.ndl[at.clone()].copy_from_slice(&ndl.to_array());
+            self.lobe[at].copy_from_slice(&lobe.to_array());
         }
         self.valid &= (1u32 << n) - 1;
     }
@@ -207,7 +214,7 @@ mod tests {
                     let valid = ndl > 0.0 && ng.dot(l) > 0.0 && l.is_finite();
                     assert_eq!(batch.valid >> k & 1 == 1, valid);
                     assert_eq!(
-                        batch.point[k].to_array().map(f32::to_bits),
+                        batch.point(k).to_array().map(f32::to_bits),
                         lp.to_array().map(f32::to_bits)
                     );
                     assert_eq!(batch.ndl[k].to_bits(), ndl.to_bits());
