@@ -399,9 +399,10 @@ impl<'a> Tracer<'a> {
             let fill = |batch: &mut SampleBatch, start: u32| -> usize {
                 clock.enter(Phase::SurfaceSampling);
                 let n = (s - start).min(BATCH as u32) as usize;
-                let mut u = [[0.0; 2]; BATCH];
-                pattern.fill2(first + start, 0, &mut u[..n]);
-                batch.fill(&ls, None, &u, n, &view);
+                let mut u = [[0.0; BATCH]; 2];
+                let [xs, ys] = &mut u;
+                pattern.fill2(first + start, 0, &mut xs[..n], ys);
+                batch.fill(&ls, &u, n, &view);
                 clock.enter(Phase::Shading);
                 n
             };

@@ -45,28 +45,21 @@ impl SampleBatch {
         Vec3::new(self.axis[0][k], self.axis[1][k], self.axis[2][k])
     }
 
-    /// The samples of unit-square points `u[..n]` on `light` (or at the point light
-    /// `fixed`) as seen by `view`.
+    /// The samples of unit-square points `(u[0][k], u[1][k])`, k < `n`, on `light` as seen
+    /// by `view`.
     #[inline]
     pub fn fill(
         &mut self,
         light: &LightSampler,
-        fixed: Option<Vec3>,
-        u: &[[f32; 2]; BATCH],
+        u: &[[f32; BATCH]; 2],
         n: usize,
         view: &SampleView,
     ) {
         self.valid = 0;
-        // Only the halves that hold samples (a point light's one sample takes one).
+        // Only the halves that hold samples.
         for h in 0..n.div_ceil(4).min(BATCH / 4) {
-            let lane = |k: usize| u[4 * h + k];
-            let point = match fixed {
-                Some(c) => c.to_array().map(Vec4::splat),
-                None => light.points4(
-                    Vec4::from_array([0, 1, 2, 3].map(|k| lane(k)[0])),
-                    Vec4::from_array([0, 1, 2, 3].map(|k| lane(k)[1])),
-                ),
-            };
+            let lanes = |c: &[f32; BATCH]| Vec4::from_slice(&c[4 * h..4 * h + 4]);
+            let point = light.points4(lanes(&u[0]), lanes(&u[1]));
             let d = [0, 1, 2].map(|a| point[a] - view.p[a]);
             // Vec3::normalize: d · (1 / sqrt(d·d)), the dot product summed x, y, then z.
             let inv = Vec4::ONE / (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
@@ -205,7 +198,7 @@ mod tests {
                 let mut batch = SampleBatch::default();
                 // Every count: one half of the lanes or both.
                 let n = 1 + trial % BATCH;
-                batch.fill(&sampler, None, &u, n, &view);
+                batch.fill(&sampler, &[u.map(|p| p[0]), u.map(|p| p[1])], n, &view);
                 assert_eq!(batch.valid >> n, 0, "lanes past n are never valid");
                 for (k, &uk) in u.iter().enumerate().take(n) {
                     let lp = sampler.point(uk);

@@ -162,21 +162,23 @@ impl Pattern {
         }
     }
 
-    /// `get2(start + k, dim)` into `out[k]` for every k, the stratified grid's cells walked
-    /// in order instead of divided out point by point.
+    /// `get2(start + k, dim)` into `(xs[k], ys[k])` for every k below `xs.len()` (which
+    /// `ys` must match), the stratified grid's cells walked in order instead of divided out
+    /// point by point.
     #[inline]
-    pub fn fill2(&self, start: u32, dim: u32, out: &mut [[f32; 2]]) {
+    pub fn fill2(&self, start: u32, dim: u32, xs: &mut [f32], ys: &mut [f32]) {
+        let ys = &mut ys[..xs.len()];
         if self.kind != SamplerKind::Stratified || self.cols <= 1 {
-            for (k, o) in out.iter_mut().enumerate() {
-                *o = self.get2(start + k as u32, dim);
+            for (k, (x, y)) in xs.iter_mut().zip(ys.iter_mut()).enumerate() {
+                [*x, *y] = self.get2(start + k as u32, dim);
             }
             return;
         }
         let a = self.cols;
         let grid = (a as f32, (self.n / a) as f32);
         let (mut cx, mut cy) = (start % a, start / a);
-        for (k, o) in out.iter_mut().enumerate() {
-            *o = self.in_cell(start + k as u32, dim, (cx, cy), grid);
+        for (k, (x, y)) in xs.iter_mut().zip(ys.iter_mut()).enumerate() {
+            [*x, *y] = self.in_cell(start + k as u32, dim, (cx, cy), grid);
             cx += 1;
             if cx == a {
                 (cx, cy) = (0, cy + 1);
@@ -327,12 +329,12 @@ mod tests {
                     .into_iter()
                     .filter(|&s| s < n)
                 {
-                    let mut out = vec![[0.0; 2]; (n - start) as usize];
-                    p.fill2(start, 2, &mut out);
-                    for (k, o) in out.iter().enumerate() {
+                    let (mut xs, mut ys) = (vec![0.0; (n - start) as usize], vec![0.0; 99]);
+                    p.fill2(start, 2, &mut xs, &mut ys);
+                    for (k, (&x, &y)) in xs.iter().zip(&ys).enumerate() {
                         let want = p.get2(start + k as u32, 2);
                         assert_eq!(
-                            o.map(f32::to_bits),
+                            [x, y].map(f32::to_bits),
                             want.map(f32::to_bits),
                             "{kind:?} n={n} i={}",
                             start + k as u32
