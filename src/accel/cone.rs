@@ -38,7 +38,7 @@ impl LightCone {
     /// None when the apex is at or inside the ball (every direction may be taken) or a
     /// value is not finite.
     pub fn new(apex: Vec3, centre: Vec3, radius: f32) -> Option<LightCone> {
-        let cone = LightCone::ball_test_only(apex, centre, radius)?;
+        let cone = LightCone::tangent_cone(apex, centre, radius)?;
         let (radius, dist) = (radius * (1.0 + SLACK), (centre - apex).length());
         let grow = radius + SLACK * (apex.abs().max(centre.abs()).element_sum() + dist);
         let hull = Aabb::new(
@@ -72,9 +72,8 @@ impl LightCone {
         })
     }
 
-    /// The cone for [`LightCone::may_reach_ball`] alone, without what the box tests need
-    /// (cheaper to make, for a light cast by one ray); its box tests pass everything.
-    pub fn ball_test_only(apex: Vec3, centre: Vec3, radius: f32) -> Option<LightCone> {
+    /// The tangent cone alone, without what the box tests add to it.
+    fn tangent_cone(apex: Vec3, centre: Vec3, radius: f32) -> Option<LightCone> {
         let to = centre - apex;
         let dist = to.length();
         let radius = radius * (1.0 + SLACK);
@@ -136,28 +135,6 @@ impl LightCone {
         let holds_apex = len2.cmple(r * r);
         let near = t.cmple(r + self.reach);
         (ok & near & (holds_apex | !off_cone)).bitmask()
-    }
-
-    /// False only when no segment from the apex to the ball can meet the ball (`c`, `r`):
-    /// the tangent-cone test alone, on one bounding sphere (the cheap test for a light cast
-    /// by one ray, where the full test of every box would cost more than the ray).
-    #[inline]
-    pub fn may_reach_ball(&self, c: Vec3, r: f32) -> bool {
-        let v = c - self.apex;
-        let r = r + SLACK * (v.abs().element_sum() + r) + 1e-30;
-        let t = v.dot(self.axis);
-        if t > self.reach + r {
-            return false;
-        }
-        let len2 = v.length_squared();
-        if len2 <= r * r {
-            return true;
-        }
-        // As in `reach4`, one ball with early exits: on lanes it measured 3-4 % more
-        // instructions on point-light scenes.
-        let rhs = r + t * self.sin;
-        let perp2 = (len2 - t * t).max(0.0);
-        !(rhs < 0.0 || perp2 * self.cos2 > rhs * rhs)
     }
 
     /// `reach4` on the boxes of triangles in lanes (`v[vertex][axis]`).
