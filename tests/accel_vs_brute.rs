@@ -9,7 +9,7 @@ use glam::Vec3;
 use turboray::accel::bvh::{Bvh8, BvhStack};
 use turboray::accel::{AccelKind, Geometry, PrimSet, QueryScratch};
 use turboray::geometry::robust::{next_float_down, next_float_up};
-use turboray::geometry::{Ray, RayPrecomp, SphereGeom, TriVerts};
+use turboray::geometry::{Ray, SphereGeom, TriVerts};
 
 /// The intervals each ray is checked with: from 0, and from just before, at and just after
 /// the brute-force hit (a hit at exactly `tmin` counts: intervals are half-open).
@@ -429,9 +429,8 @@ fn check_occluder_lists(
                 }
             };
             let ray = Ray::new(apex, q - apex, 0.0);
-            let rp = RayPrecomp::new(ray);
             for p in (0..n).filter(|&p| p != skip) {
-                if geom.occluded_by_any_of(&rp, 0.0, 1.0, &[p]) {
+                if geom.occluded_by_any_of(&ray, 0.0, 1.0, &[p]) {
                     blocked += 1;
                     assert!(
                         list.contains(&p),
@@ -441,7 +440,7 @@ fn check_occluder_lists(
             }
             assert_eq!(
                 geom.occluded(&ray, 0.0, 1.0, skip, &mut scratch),
-                geom.occluded_by_any_of(&rp, 0.0, 1.0, &list)
+                geom.occluded_by_any_of(&ray, 0.0, 1.0, &list)
             );
             segments += 1;
         }

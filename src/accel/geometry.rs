@@ -416,18 +416,22 @@ impl Geometry {
         (prim as usize) < self.prims.len() && self.prims.blocks(prim, r, tmin, tmax)
     }
 
-    /// True when one of `candidates` blocks the ray for t in `[tmin, tmax)`.
+    /// True when one of `candidates` blocks the ray for t in `[tmin, tmax)`. The
+    /// triangle test's constants are made only when a triangle is among them (the
+    /// sphere test reads the ray alone).
     #[inline]
-    pub fn occluded_by_any_of(
-        &self,
-        r: &RayPrecomp,
-        tmin: f32,
-        tmax: f32,
-        candidates: &[u32],
-    ) -> bool {
-        candidates
-            .iter()
-            .any(|&p| self.prims.blocks(p, r, tmin, tmax))
+    pub fn occluded_by_any_of(&self, ray: &Ray, tmin: f32, tmax: f32, candidates: &[u32]) -> bool {
+        let ntris = self.prims.tris.len();
+        let mut rp: Option<RayPrecomp> = None;
+        candidates.iter().any(|&p| {
+            if (p as usize) < ntris {
+                let r = rp.get_or_insert_with(|| RayPrecomp::new(*ray));
+                self.prims.blocks(p, r, tmin, tmax)
+            } else {
+                let s = &self.prims.spheres[p as usize - ntris];
+                s.intersect(ray.o, ray.d, tmin, tmax).is_some()
+            }
+        })
     }
 }
 

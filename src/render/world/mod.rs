@@ -188,12 +188,11 @@ impl RenderScene {
             return false;
         }
         (!candidates.is_empty()
-            && self.world.surfaces.geom.occluded_by_any_of(
-                &RayPrecomp::new(*ray),
-                0.0,
-                tmax,
-                candidates,
-            ))
+            && self
+                .world
+                .surfaces
+                .geom
+                .occluded_by_any_of(ray, 0.0, tmax, candidates))
             || self.occluded_by_dynamic(ray, tmax, scratch)
     }
 
