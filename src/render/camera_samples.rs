@@ -148,21 +148,23 @@ impl SamplePlan {
                 }
             }
             Layout::Nested { aa, lens, times } => {
-                let jitter = Pattern::new(SamplerKind::Random, hash2(pixel_key, TAG_AA), aa);
+                let jitter = self
+                    .aa
+                    .then(|| Pattern::new(SamplerKind::Random, hash2(pixel_key, TAG_AA), aa));
                 let per_aa = lens * times;
                 for a in 0..aa {
                     // Whole groups outside the range are skipped unsampled.
                     if (a + 1) * per_aa <= range.start || a * per_aa >= range.end {
                         continue;
                     }
-                    let film = if aa == 16 {
-                        let j = jitter.get2(a, 0);
-                        [((a % 4) as f32 + j[0]) / 4.0, ((a / 4) as f32 + j[1]) / 4.0]
-                    } else if self.aa {
+                    let film = match jitter {
+                        Some(jitter) if aa == 16 => {
+                            let j = jitter.get2(a, 0);
+                            [((a % 4) as f32 + j[0]) / 4.0, ((a / 4) as f32 + j[1]) / 4.0]
+                        }
                         // Fewer than 16 (a sample cap): uniform over the pixel, still unbiased.
-                        jitter.get2(a, 0)
-                    } else {
-                        [0.5, 0.5]
+                        Some(jitter) => jitter.get2(a, 0),
+                        None => [0.5, 0.5],
                     };
                     // A pattern is drawn only for an effect the scene has (a pinhole camera
                     // and a closed shutter take no lens or time samples).

@@ -288,11 +288,12 @@ impl<'a> Tracer<'a> {
         } else {
             1
         };
-        let pattern = Pattern::new(self.sampler, key, n);
+        // Only a perturbed lobe draws directions (an ideal ray needs no pattern).
+        let pattern = distributed.then(|| Pattern::new(self.sampler, key, n));
         let mut sum = Color::ZERO;
         for j in 0..n {
             self.clock.enter(Phase::SurfaceSampling);
-            let dir = if distributed {
+            let dir = if let Some(pattern) = &pattern {
                 let mut w = perturb(ideal, lobe.dispersion, pattern.get2(j, 0));
                 let mut tries = 1;
                 while !ok(w) && tries < MAX_REDRAWS {
