@@ -262,25 +262,7 @@ impl Geometry {
         skip: u32,
         s: &mut QueryScratch,
     ) -> bool {
-        match &self.index {
-            Index::Bvh(b) => b.occluded(ray, tmin, tmax, skip, &mut s.bvh),
-            Index::KdTree(tree) => {
-                let r = RayPrecomp::new(*ray);
-                let timed = s.bvh.time_leaves();
-                tree.any(&r, tmin, tmax, |p| {
-                    if p != skip && leaf_timed(timed, || self.prims.blocks(p, &r, tmin, tmax)) {
-                        tmin
-                    } else {
-                        f32::INFINITY
-                    }
-                })
-            }
-            Index::None => leaf_timed(s.bvh.time_leaves(), || {
-                let r = RayPrecomp::new(*ray);
-                (0..self.prims.len() as u32)
-                    .any(|p| p != skip && self.prims.blocks(p, &r, tmin, tmax))
-            }),
-        }
+        self.occluder(ray, tmin, tmax, skip, s).is_some()
     }
 
     /// A primitive other than `skip` that blocks the ray for t in `[tmin, tmax)`, if any:

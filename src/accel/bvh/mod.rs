@@ -25,7 +25,7 @@ use super::prims::Hit;
 use crate::geometry::Ray;
 use layout::{Node, Packet, SphereLeaf};
 use portable::Portable;
-use traverse::{AnyHit, Blocker, Closest, Timed, Walk};
+use traverse::{Blocker, Closest, Timed, Walk};
 
 #[cfg(target_arch = "x86_64")]
 pub use avx2::Avx2;
@@ -114,10 +114,7 @@ impl Bvh8 {
 
     /// True when a triangle other than `skip` is hit with t in `[tmin, tmax)`.
     pub fn occluded(&self, r: &Ray, tmin: f32, tmax: f32, skip: u32, stack: &mut BvhStack) -> bool {
-        let mut answer = false;
-        let walk = AnyHit { skip };
-        self.each(walk, 1, |_| Some((r, tmin, tmax)), |_, a| answer = a, stack);
-        answer
+        self.occluder(r, tmin, tmax, skip, stack).is_some()
     }
 
     /// A primitive other than `skip` hit with t in `[tmin, tmax)`, if any (the one the
@@ -155,10 +152,11 @@ impl Bvh8 {
         &self,
         n: usize,
         query: impl Fn(usize) -> Option<(&'q Ray, f32, f32)>,
-        out: impl FnMut(usize, bool),
+        mut out: impl FnMut(usize, bool),
         stack: &mut BvhStack,
     ) {
-        self.each(AnyHit { skip: u32::MAX }, n, query, out, stack)
+        let walk = Blocker { skip: u32::MAX };
+        self.each(walk, n, query, |i, a| out(i, a.is_some()), stack)
     }
 
     /// The stream of queries on the AVX2 kernel when the CPU has it, else on the portable one.

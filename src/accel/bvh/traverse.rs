@@ -182,34 +182,6 @@ impl Walk for Closest {
     }
 }
 
-/// Any hit but on triangle `skip`.
-#[derive(Clone, Copy)]
-pub(super) struct AnyHit {
-    pub(super) skip: u32,
-}
-
-impl Walk for AnyHit {
-    type Answer = bool;
-
-    #[inline(always)]
-    fn walk<K: Kernel>(
-        self,
-        bvh: &Bvh8,
-        k: K,
-        ray: &Ray,
-        tmin: f32,
-        tmax: f32,
-        stack: &mut BvhStack,
-    ) -> bool {
-        bvh.occluded_with(k, ray, tmin, tmax, self.skip, stack)
-            .is_some()
-    }
-
-    fn nothing(self) -> bool {
-        false
-    }
-}
-
 /// Any hit but on triangle `skip`, answered with the primitive found.
 #[derive(Clone, Copy)]
 pub(super) struct Blocker {
