@@ -456,7 +456,7 @@ impl<'a> Tracer<'a> {
             let Some(fraction) = prediction else {
                 if s == 1 {
                     clock.enter(Phase::SurfaceSampling);
-                    match sample_one(&ls, None, pattern.get2(first, 0), &view) {
+                    match sample_one(&ls, pattern.get2(first, 0), &view) {
                         None => self.counters.shadow_facing_away += 1,
                         Some((lp, ndl, lobe)) => {
                             if !blocked(lp, &mut self.counters) {
@@ -544,7 +544,7 @@ impl<'a> Tracer<'a> {
 
     /// The one sample of light `li` taken as a point at `lp` (a point light, or an area
     /// light at its centre with soft shadows off): (N·L, lobe) when it lights the point.
-    /// A point the light cannot reach casts no ray and lists no occluders.
+    /// A point the light cannot reach casts no ray.
     #[inline]
     fn point_sample(
         &mut self,
@@ -641,7 +641,12 @@ mod tests {
                 let p = Vec3::new((k % 100) as f32 * 0.4 - 20.0, 1e-3, (k / 100) as f32 - 20.0);
                 let light = Vec3::new(5.0 + next(), 30.0, -3.0 + next());
                 let ray = Ray::new(p, light - p, 0.0);
-                let want = scene.occluded_from(&ray, 1.0, u32::MAX, &mut scratch);
+                let want =
+                    scene
+                        .world
+                        .surfaces
+                        .geom
+                        .occluded(&ray, 0.0, 1.0, u32::MAX, &mut scratch);
                 let before = cached;
                 let got =
                     shadow_through_structure(&scene, &ray, u32::MAX, &mut cached, &mut scratch);

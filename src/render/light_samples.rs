@@ -94,11 +94,10 @@ impl SampleBatch {
 #[inline]
 pub fn sample_one(
     light: &LightSampler,
-    fixed: Option<Vec3>,
     u: [f32; 2],
     view: &SampleView,
 ) -> Option<(Vec3, f32, f32)> {
-    sample_at(fixed.unwrap_or_else(|| light.point(u)), view)
+    sample_at(light.point(u), view)
 }
 
 /// [`sample_one`] at the light point `lp`.
@@ -214,7 +213,7 @@ mod tests {
                     let r = ns * (2.0 * ndl) - l;
                     let lobe = phong_power(r.dot(v).max(0.0), 40.0);
                     assert_eq!(batch.lobe[k].to_bits(), lobe.to_bits(), "{k}");
-                    let one = sample_one(&sampler, None, uk, &view);
+                    let one = sample_one(&sampler, uk, &view);
                     let bits = |(p, n, l): (Vec3, f32, f32)| {
                         (p.to_array().map(f32::to_bits), n.to_bits(), l.to_bits())
                     };

@@ -157,25 +157,8 @@ impl RenderScene {
         }
     }
 
-    /// True when a shape (never a light) other than static triangle `origin_triangle`
-    /// blocks `ray` for t in (0, tmax) (see [`Geometry::occluded`]).
-    #[inline]
-    pub fn occluded_from(
-        &self,
-        ray: &Ray,
-        tmax: f32,
-        origin_triangle: u32,
-        scratch: &mut QueryScratch,
-    ) -> bool {
-        self.world
-            .surfaces
-            .geom
-            .occluded(ray, 0.0, tmax, origin_triangle, scratch)
-            || self.occluded_by_dynamic(ray, tmax, scratch)
-    }
-
-    /// `occluded_from` when the static shapes that can block `ray` are known to be among
-    /// `candidates` (moving objects are tested as usual).
+    /// True when a shape (never a light) blocks `ray` for t in (0, tmax), the static shapes
+    /// that can block it being among `candidates` (moving objects are tested as usual).
     #[inline]
     pub fn occluded_by_listed(
         &self,
