@@ -32,7 +32,24 @@ fn no_arguments(args: Vec<String>) -> Option<Vec<String>> {
     None
 }
 
+/// The build's baseline (`.cargo/config.toml`) needs SSE4.2 and POPCNT: a CPU without
+/// them gets a message instead of an illegal instruction.
+fn cpu_supported() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    if !(is_x86_feature_detected!("sse4.2") && is_x86_feature_detected!("popcnt")) {
+        eprintln!(
+            "error: this build needs an x86-64-v2 CPU (SSE4.2, POPCNT); rebuild with \
+             RUSTFLAGS=\"-C target-cpu=x86-64\" for an older one"
+        );
+        return false;
+    }
+    true
+}
+
 fn main() -> ExitCode {
+    if !cpu_supported() {
+        return ExitCode::from(1);
+    }
     let Some(args) = no_arguments(std::env::args().collect()) else {
         return ExitCode::from(2);
     };
