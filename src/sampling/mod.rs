@@ -3,6 +3,7 @@
 //! a shading point's light samples), keyed by a hash of seed, pixel, sample and path, so
 //! images never depend on thread count or tile order.
 
+pub mod sobol;
 pub mod warp;
 
 /// How the sample points of every effect are drawn (the `Render` element's `sampler`).
@@ -127,7 +128,7 @@ impl Pattern {
             }
             SamplerKind::Sobol => {
                 if i < 1 << 16 && dim < 256 {
-                    sobol_burley::sample(i, dim, self.sobol_seed())
+                    sobol::sample(i, dim, self.sobol_seed())
                 } else {
                     self.random(i, dim)
                 }
@@ -154,7 +155,7 @@ impl Pattern {
             SamplerKind::Sobol if i < 1 << 16 && dim < 255 && dim.is_multiple_of(2) => {
                 // One SIMD evaluation of the four dimensions around the pair (same values
                 // as `get1`, about a quarter of the cost of two scalar ones).
-                let q = sobol_burley::sample_4d(i, dim / 4, self.sobol_seed());
+                let q = sobol::sample_4d(i, dim / 4, self.sobol_seed());
                 let k = (dim % 4) as usize;
                 [q[k], q[k + 1]]
             }
@@ -207,7 +208,7 @@ impl Pattern {
     pub fn get4(&self, i: u32, set: u32) -> [f32; 4] {
         match self.kind {
             SamplerKind::Sobol if i < 1 << 16 && set < 64 => {
-                sobol_burley::sample_4d(i, set, self.sobol_seed())
+                sobol::sample_4d(i, set, self.sobol_seed())
             }
             _ => {
                 let d = 4 * set;
