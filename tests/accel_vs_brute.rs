@@ -175,6 +175,59 @@ fn random_triangles_and_spheres() {
     compare(prims, &rays, 1000);
 }
 
+/// Scenes of a few primitives, which the BVH searches without its tree (every packet, and
+/// the spheres through their lane filter), answer as brute force: closest hits with
+/// their barycentrics, occlusion, skipping, tmin > 0, on both kernels and in streams.
+#[test]
+fn scenes_of_a_few_primitives_are_searched_flat_and_answer_as_brute_force() {
+    let mut rng = Rng(23);
+    let mut flat_scenes = 0;
+    for (tris, spheres) in [
+        (2, 4),
+        (0, 3),
+        (5, 0),
+        (16, 16),
+        (1, 1),
+        (9, 12),
+        (2, 16),
+        (10, 2),
+        (12, 0),
+        (14, 1),
+        (9, 0),
+    ] {
+        let mut prims = PrimSet::default();
+        for _ in 0..tris {
+            let c = rng.v(-3.0, 3.0);
+            let s = 0.5 + 3.0 * rng.f();
+            prims
+                .tris
+                .push(TriVerts([c, c + rng.v(-s, s), c + rng.v(-s, s)]));
+        }
+        for _ in 0..spheres {
+            prims.spheres.push(SphereGeom {
+                center: rng.v(-3.0, 3.0),
+                radius: 0.1 + rng.f(),
+            });
+        }
+        let bvh = Bvh8::build(&prims.tris, &prims.spheres);
+        flat_scenes += bvh.is_flat() as usize;
+        let mut rays = random_rays(&mut rng, 3000, -6.0, 6.0);
+        // Lines grazing each sphere, just inside and just outside its radius.
+        for s in &prims.spheres {
+            for k in [-2.0f32, -1.0, 0.0, 1.0, 2.0] {
+                let edge = s.radius * (1.0 + k * f32::EPSILON);
+                let o = s.center + Vec3::new(-10.0, edge, 0.0);
+                rays.push(Ray::new(o, Vec3::X, 0.0));
+            }
+        }
+        compare(prims, &rays, 200);
+    }
+    assert!(
+        flat_scenes >= 5,
+        "only {flat_scenes} scenes took the flat search"
+    );
+}
+
 /// A mesh large enough for the BVH builder to bin and partition its top nodes in chunks on
 /// several threads, its faces in no spatial order (as an OBJ file may store them).
 #[test]

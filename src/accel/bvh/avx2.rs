@@ -3,7 +3,8 @@
 //! take an [`Avx2`] token, which only [`Avx2::detect`] makes, after the CPU reported both
 //! features: that is what makes calling them safe.
 
-use super::layout::{Node, Packet};
+use super::flat::{Flat, SphereRay, FILTER_ABS, FILTER_PAD, FILTER_SCALE_MAX, FILTER_SLACK};
+use super::layout::{Node, Packet, SphereLanes};
 use super::traverse::{Kernel, LeafOut, NodeRay, Timed, Walk};
 use super::{Bvh8, BvhStack, WIDTH};
 use crate::geometry::robust::{far_inflation, gamma};
@@ -123,6 +124,18 @@ impl<const SHORT: bool> Kernel for Kern<SHORT> {
         // SAFETY: as for `prepare`.
         unsafe { leaf_avx2(p, r, tmin, tmax, out) }
     }
+
+    #[inline(always)]
+    fn spheres(self, g: &SphereLanes, r: &SphereRay) -> u32 {
+        // SAFETY: as for `prepare`.
+        unsafe { spheres_avx2(g, r) }
+    }
+}
+
+/// The sphere filter on eight lanes (for tests that compare it with the plain lanes').
+#[cfg(test)]
+pub(super) fn spheres_may_meet(t: Avx2, g: &SphereLanes, r: &SphereRay) -> u32 {
+    Kern::<false>(t).spheres(g, r)
 }
 
 #[target_feature(enable = "avx2,fma")]
@@ -198,8 +211,35 @@ pub(super) fn each<'q, W: Walk, const TIMED: bool>(
     out: &mut impl FnMut(usize, W::Answer),
     stack: &mut BvhStack,
 ) {
-    // SAFETY: the token proves the CPU has AVX2 and FMA, which the function is compiled for.
-    unsafe { each_compiled::<W, TIMED>(t, walk, bvh, n, query, out, stack) }
+    // SAFETY: the token proves the CPU has AVX2 and FMA, which the functions are compiled for.
+    match &bvh.flat {
+        Some(flat) => unsafe { each_flat_compiled::<W, TIMED>(t, walk, bvh, flat, n, query, out) },
+        None => unsafe { each_compiled::<W, TIMED>(t, walk, bvh, n, query, out, stack) },
+    }
+}
+
+/// The stream on the flat search, in a function of its own: inlined beside the tree's
+/// walk, it changed that walk's code (glass, 320 px: 2.9 % more instructions).
+#[target_feature(enable = "avx2,fma")]
+fn each_flat_compiled<'q, W: Walk, const TIMED: bool>(
+    t: Avx2,
+    walk: W,
+    bvh: &Bvh8,
+    flat: &Flat,
+    n: usize,
+    query: &impl Fn(usize) -> Option<(&'q Ray, f32, f32)>,
+    out: &mut impl FnMut(usize, W::Answer),
+) {
+    for i in 0..n {
+        let answer = match query(i) {
+            Some((r, tmin, tmax)) if TIMED => {
+                walk.flat(bvh, flat, Timed(Kern::<false>(t)), r, tmin, tmax)
+            }
+            Some((r, tmin, tmax)) => walk.flat(bvh, flat, Kern::<false>(t), r, tmin, tmax),
+            None => walk.nothing(),
+        };
+        out(i, answer);
+    }
 }
 
 #[target_feature(enable = "avx2,fma")]
@@ -445,5 +485,59 @@ unsafe fn leaf_avx2(
             _mm256_storeu_ps(out.b[2].as_mut_ptr(), _mm256_mul_ps(e2, inv_det));
         }
         (hit, scalar)
+    }
+}
+
+/// [`super::flat::may_meet_portable`] on eight lanes, with its operations in its order.
+///
+/// # Safety
+/// The CPU must have AVX2 (a kernel holding the token calls it).
+#[inline(always)]
+unsafe fn spheres_avx2(g: &SphereLanes, r: &SphereRay) -> u32 {
+    // SAFETY: the caller guarantees AVX2 (see above).
+    unsafe {
+        // Element by element: `map` over intrinsics went through an out-of-line call.
+        let d = [
+            _mm256_set1_ps(r.d[0]),
+            _mm256_set1_ps(r.d[1]),
+            _mm256_set1_ps(r.d[2]),
+        ];
+        let f = [
+            _mm256_sub_ps(_mm256_set1_ps(r.o[0]), load8(&g.c[0])),
+            _mm256_sub_ps(_mm256_set1_ps(r.o[1]), load8(&g.c[1])),
+            _mm256_sub_ps(_mm256_set1_ps(r.o[2]), load8(&g.c[2])),
+        ];
+        let dot = |x: [__m256; 3], y: [__m256; 3]| {
+            _mm256_add_ps(
+                _mm256_add_ps(_mm256_mul_ps(x[0], y[0]), _mm256_mul_ps(x[1], y[1])),
+                _mm256_mul_ps(x[2], y[2]),
+            )
+        };
+        let sign = _mm256_set1_ps(-0.0);
+        let t = _mm256_mul_ps(_mm256_xor_ps(dot(f, d), sign), _mm256_set1_ps(r.inv_a));
+        let q = [
+            _mm256_add_ps(f[0], _mm256_mul_ps(d[0], t)),
+            _mm256_add_ps(f[1], _mm256_mul_ps(d[1], t)),
+            _mm256_add_ps(f[2], _mm256_mul_ps(d[2], t)),
+        ];
+        let q2 = dot(q, q);
+        let abs = |v: __m256| _mm256_andnot_ps(sign, v);
+        let rad = load8(&g.r);
+        let s = _mm256_add_ps(
+            _mm256_add_ps(_mm256_add_ps(abs(f[0]), abs(f[1])), abs(f[2])),
+            rad,
+        );
+        let m = _mm256_add_ps(
+            _mm256_mul_ps(
+                _mm256_add_ps(rad, _mm256_mul_ps(s, _mm256_set1_ps(FILTER_SLACK))),
+                _mm256_set1_ps(FILTER_PAD),
+            ),
+            _mm256_set1_ps(FILTER_ABS),
+        );
+        let cull = _mm256_and_ps(
+            _mm256_cmp_ps::<_CMP_LT_OQ>(s, _mm256_set1_ps(FILTER_SCALE_MAX)),
+            _mm256_cmp_ps::<_CMP_GT_OQ>(q2, _mm256_mul_ps(m, m)),
+        );
+        !(_mm256_movemask_ps(cull) as u32) & g.valid
     }
 }

@@ -227,6 +227,7 @@ impl Bvh8 {
                 ..BvhStats::default()
             },
             simd: Avx2::detect(),
+            flat: None,
         };
         let plan = Plan::new(&root, root_bounds);
         let prims = Prims {
@@ -266,6 +267,7 @@ impl Bvh8 {
                 .iter()
                 .map(|l| l.spheres.len() * 20)
                 .sum::<usize>();
+        bvh.flat = super::flat::Flat::of(&bvh);
         bvh
     }
 }

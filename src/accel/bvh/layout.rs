@@ -57,3 +57,26 @@ impl Packet {
 pub(super) struct SphereLeaf {
     pub(super) spheres: Vec<(u32, SphereGeom)>,
 }
+
+/// Up to eight spheres in lanes, for the flat search of a scene too small for a tree
+/// (see [`super::flat`]): centres `c[axis][lane]`, radii, and the primitive of each lane
+/// (`u32::MAX` when unused).
+#[derive(Clone, Debug, PartialEq)]
+#[repr(C, align(32))]
+pub(super) struct SphereLanes {
+    pub(super) c: [[f32; LANES]; 3],
+    pub(super) r: [f32; LANES],
+    pub(super) prim: [u32; LANES],
+    pub(super) valid: u32,
+}
+
+impl SphereLanes {
+    /// The sphere of a lane, as the exact test takes it (the same values as its leaf's).
+    #[inline(always)]
+    pub(super) fn sphere(&self, lane: usize) -> SphereGeom {
+        SphereGeom {
+            center: Vec3::new(self.c[0][lane], self.c[1][lane], self.c[2][lane]),
+            radius: self.r[lane],
+        }
+    }
+}

@@ -16,6 +16,7 @@ mod avx2;
 mod binning;
 mod build;
 mod collapse;
+mod flat;
 mod gather;
 mod layout;
 mod portable;
@@ -81,6 +82,8 @@ pub struct Bvh8 {
     stats: BvhStats,
     /// Present when AVX2 was found on this CPU when the hierarchy was built.
     simd: Option<Avx2>,
+    /// Present when the scene is small enough to be searched without the tree.
+    flat: Option<flat::Flat>,
 }
 
 impl Bvh8 {
@@ -97,6 +100,12 @@ impl Bvh8 {
 
     pub fn uses_simd(&self) -> bool {
         self.simd.is_some()
+    }
+
+    /// True when queries test every primitive instead of walking the tree (a scene of a
+    /// few primitives; see `flat`).
+    pub fn is_flat(&self) -> bool {
+        self.flat.is_some()
     }
 
     /// Closest hit with t in `[tmin, tmax)`; equal t goes to the lower prim index.
@@ -179,10 +188,18 @@ impl Bvh8 {
         }
         let timed = stack.time_leaves;
         for i in 0..n {
-            let answer = match query(i) {
-                Some((r, t0, t1)) if timed => walk.walk(self, Timed(Portable), r, t0, t1, stack),
-                Some((r, t0, t1)) => walk.walk(self, Portable, r, t0, t1, stack),
-                None => walk.nothing(),
+            let answer = match (query(i), &self.flat) {
+                (Some((r, t0, t1)), Some(f)) if timed => {
+                    walk.flat(self, f, Timed(Portable), r, t0, t1)
+                }
+                (Some((r, t0, t1)), Some(f)) => walk.flat(self, f, Portable, r, t0, t1),
+                (q, _) => match q {
+                    Some((r, t0, t1)) if timed => {
+                        walk.walk(self, Timed(Portable), r, t0, t1, stack)
+                    }
+                    Some((r, t0, t1)) => walk.walk(self, Portable, r, t0, t1, stack),
+                    None => walk.nothing(),
+                },
             };
             out(i, answer);
         }

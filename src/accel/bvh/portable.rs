@@ -2,7 +2,8 @@
 //! compare the two paths): the node test is the kd-tree's NaN-neutral slab test per lane;
 //! every leaf lane goes to the scalar watertight test.
 
-use super::layout::{Node, Packet};
+use super::flat::{may_meet_portable, SphereRay};
+use super::layout::{Node, Packet, SphereLanes};
 use super::traverse::{Kernel, LeafOut, NodeRay};
 use super::WIDTH;
 use crate::geometry::robust::far_inflation;
@@ -55,5 +56,10 @@ impl Kernel for Portable {
     #[inline(always)]
     fn leaf(self, p: &Packet, _r: &(), _tmin: f32, _tmax: f32, _out: &mut LeafOut) -> (u32, u32) {
         (0, p.valid_lanes())
+    }
+
+    #[inline(always)]
+    fn spheres(self, g: &SphereLanes, r: &SphereRay) -> u32 {
+        may_meet_portable(g, r)
     }
 }

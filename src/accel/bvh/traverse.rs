@@ -2,10 +2,11 @@
 //! nearest child first for closest hit, farthest first for any hit, the stack kept by the
 //! caller, the watertight leaf constants built at a ray's first leaf.
 
-use super::layout::{Node, Packet, SphereLeaf};
+use super::flat::{Flat, SphereRay};
+use super::layout::{Node, Packet, SphereLanes, SphereLeaf};
 use super::{Bvh8, BvhStack, Hit, LANES, LEAF, NO_CHILD, WIDTH};
 use crate::geometry::robust::{far_inflation, next_float_up};
-use crate::geometry::{Ray, RayPrecomp};
+use crate::geometry::{Ray, RayPrecomp, SphereGeom};
 
 /// The ray in the form both node tests use.
 #[derive(Clone, Copy)]
@@ -80,6 +81,9 @@ pub(super) trait Kernel: Copy {
         tmax: f32,
         out: &mut LeafOut,
     ) -> (u32, u32);
+    /// Lanes of `g` whose sphere the ray's line may meet (a superset of those the exact
+    /// test meets; see [`super::flat::may_meet_portable`]).
+    fn spheres(self, g: &SphereLanes, r: &SphereRay) -> u32;
     /// A timestamp before a leaf's tests, and after them the ticks since it counted as
     /// intersection: nothing but in [`Timed`].
     #[inline(always)]
@@ -131,6 +135,11 @@ impl<K: Kernel> Kernel for Timed<K> {
     }
 
     #[inline(always)]
+    fn spheres(self, g: &SphereLanes, r: &SphereRay) -> u32 {
+        self.0.spheres(g, r)
+    }
+
+    #[inline(always)]
     fn leaf_start(self) -> u64 {
         crate::timing::ticks()
     }
@@ -154,6 +163,16 @@ pub(super) trait Walk: Copy {
         tmax: f32,
         stack: &mut BvhStack,
     ) -> Self::Answer;
+    /// The same answer by the flat search of a scene too small for a tree.
+    fn flat<K: Kernel>(
+        self,
+        bvh: &Bvh8,
+        flat: &Flat,
+        k: K,
+        ray: &Ray,
+        tmin: f32,
+        tmax: f32,
+    ) -> Self::Answer;
     /// The answer to no query at all (a miss).
     fn nothing(self) -> Self::Answer;
 }
@@ -175,6 +194,19 @@ impl Walk for Closest {
         stack: &mut BvhStack,
     ) -> Option<Hit> {
         bvh.closest_with(k, ray, tmin, tmax, stack)
+    }
+
+    #[inline(always)]
+    fn flat<K: Kernel>(
+        self,
+        bvh: &Bvh8,
+        flat: &Flat,
+        k: K,
+        ray: &Ray,
+        tmin: f32,
+        tmax: f32,
+    ) -> Option<Hit> {
+        bvh.closest_flat(flat, k, ray, tmin, tmax)
     }
 
     fn nothing(self) -> Option<Hit> {
@@ -204,6 +236,19 @@ impl Walk for Blocker {
         bvh.occluded_with(k, ray, tmin, tmax, self.skip, stack)
     }
 
+    #[inline(always)]
+    fn flat<K: Kernel>(
+        self,
+        bvh: &Bvh8,
+        flat: &Flat,
+        k: K,
+        ray: &Ray,
+        tmin: f32,
+        tmax: f32,
+    ) -> Option<u32> {
+        bvh.occluded_flat(flat, k, ray, tmin, tmax, self.skip)
+    }
+
     fn nothing(self) -> Option<u32> {
         None
     }
@@ -212,7 +257,7 @@ impl Walk for Blocker {
 /// What a ray's leaf tests need, built at its first leaf (most primary rays reach none):
 /// the kernel's constants, the lane results, and the scalar test's constants, built only
 /// when a lane needs that test.
-struct LeafState<K: Kernel> {
+pub(super) struct LeafState<K: Kernel> {
     rp: Option<RayPrecomp>,
     ray: K::LeafRay,
     out: LeafOut,
@@ -220,7 +265,7 @@ struct LeafState<K: Kernel> {
 
 impl<K: Kernel> LeafState<K> {
     #[inline(always)]
-    fn new(k: K, ray: &Ray, inv: [f32; 3]) -> Self {
+    pub(super) fn new(k: K, ray: &Ray, inv: [f32; 3]) -> Self {
         LeafState {
             rp: None,
             ray: k.prepare_leaf(ray, inv),
@@ -241,6 +286,103 @@ fn scalar_constants(ray: &Ray) -> RayPrecomp {
 pub(super) struct LeafOut {
     pub(super) t: [f32; LANES],
     pub(super) b: [[f32; LANES]; 3],
+}
+
+/// A packet's hits merged into `best` (the lower t, equal t to the lower primitive), with
+/// `limit` just above the best t so that a later hit at the same t is still seen.
+#[inline(always)]
+pub(super) fn closest_in_packet<K: Kernel>(
+    k: K,
+    p: &Packet,
+    ray: &Ray,
+    st: &mut LeafState<K>,
+    tmin: f32,
+    best: &mut Hit,
+    limit: &mut f32,
+) {
+    let LeafState { rp, ray: lr, out } = st;
+    let (mut hit, scalar) = k.leaf(p, lr, tmin, *limit, out);
+    while hit != 0 {
+        let l = hit.trailing_zeros() as usize;
+        hit &= hit - 1;
+        let (t, prim) = (out.t[l], p.prim[l]);
+        if t < best.t || (t == best.t && prim < best.prim) {
+            let b = [out.b[0][l], out.b[1][l], out.b[2][l]];
+            *best = Hit { t, prim, b };
+            *limit = next_float_up(best.t);
+        }
+    }
+    let mut cand = scalar;
+    while cand != 0 {
+        let l = cand.trailing_zeros() as usize;
+        cand &= cand - 1;
+        let prim = p.prim[l];
+        let r = rp.get_or_insert_with(|| scalar_constants(ray));
+        if let Some(h) = p.tri(l).intersect(r, tmin, *limit) {
+            if h.t < best.t || (h.t == best.t && prim < best.prim) {
+                *best = Hit {
+                    t: h.t,
+                    prim,
+                    b: h.b,
+                };
+                *limit = next_float_up(best.t);
+            }
+        }
+    }
+}
+
+/// A sphere's hit merged into `best`, as [`closest_in_packet`].
+#[inline(always)]
+pub(super) fn closest_in_sphere(
+    prim: u32,
+    s: &SphereGeom,
+    ray: &Ray,
+    tmin: f32,
+    best: &mut Hit,
+    limit: &mut f32,
+) {
+    if let Some(t) = s.intersect(ray.o, ray.d, tmin, *limit) {
+        if t < best.t || (t == best.t && prim < best.prim) {
+            *best = Hit {
+                t,
+                prim,
+                b: [0.0; 3],
+            };
+            *limit = next_float_up(best.t);
+        }
+    }
+}
+
+/// A triangle of the packet other than `skip` that the ray meets in `[tmin, tmax)`.
+#[inline(always)]
+pub(super) fn blocker_in_packet<K: Kernel>(
+    k: K,
+    p: &Packet,
+    ray: &Ray,
+    st: &mut LeafState<K>,
+    tmin: f32,
+    tmax: f32,
+    skip: u32,
+) -> Option<u32> {
+    let LeafState { rp, ray: lr, out } = st;
+    let (mut hit, scalar) = k.leaf(p, lr, tmin, tmax, out);
+    while hit != 0 {
+        let l = hit.trailing_zeros() as usize;
+        hit &= hit - 1;
+        if p.prim[l] != skip {
+            return Some(p.prim[l]);
+        }
+    }
+    let mut cand = scalar;
+    while cand != 0 {
+        let l = cand.trailing_zeros() as usize;
+        cand &= cand - 1;
+        let r = rp.get_or_insert_with(|| scalar_constants(ray));
+        if p.prim[l] != skip && p.tri(l).intersect(r, tmin, tmax).is_some() {
+            return Some(p.prim[l]);
+        }
+    }
+    None
 }
 
 impl Bvh8 {
@@ -296,54 +438,16 @@ impl Bvh8 {
                 }
             } else if let Some(p) = self.packets.get((cur & !LEAF) as usize) {
                 let clock = k.leaf_start();
-                let LeafState { rp, ray: lr, out } =
-                    leaf_ray.get_or_insert_with(|| LeafState::new(k, ray, k.inv(&kr)));
-                let (mut hit, scalar) = k.leaf(p, lr, tmin, limit, out);
-                while hit != 0 {
-                    let l = hit.trailing_zeros() as usize;
-                    hit &= hit - 1;
-                    let (t, prim) = (out.t[l], p.prim[l]);
-                    if t < best.t || (t == best.t && prim < best.prim) {
-                        let b = [out.b[0][l], out.b[1][l], out.b[2][l]];
-                        best = Hit { t, prim, b };
-                        limit = next_float_up(best.t);
-                        box_limit = limit * scale;
-                    }
-                }
-                let mut cand = scalar;
-                while cand != 0 {
-                    let l = cand.trailing_zeros() as usize;
-                    cand &= cand - 1;
-                    let prim = p.prim[l];
-                    let r = rp.get_or_insert_with(|| scalar_constants(ray));
-                    if let Some(h) = p.tri(l).intersect(r, tmin, limit) {
-                        if h.t < best.t || (h.t == best.t && prim < best.prim) {
-                            best = Hit {
-                                t: h.t,
-                                prim,
-                                b: h.b,
-                            };
-                            limit = next_float_up(best.t);
-                            box_limit = limit * scale;
-                        }
-                    }
-                }
+                let st = leaf_ray.get_or_insert_with(|| LeafState::new(k, ray, k.inv(&kr)));
+                closest_in_packet(k, p, ray, st, tmin, &mut best, &mut limit);
+                box_limit = limit * scale;
                 k.leaf_end(clock);
             } else {
                 let clock = k.leaf_start();
                 for &(prim, s) in &self.sphere_leaf(cur).spheres {
-                    if let Some(t) = s.intersect(ray.o, ray.d, tmin, limit) {
-                        if t < best.t || (t == best.t && prim < best.prim) {
-                            best = Hit {
-                                t,
-                                prim,
-                                b: [0.0; 3],
-                            };
-                            limit = next_float_up(best.t);
-                            box_limit = limit * scale;
-                        }
-                    }
+                    closest_in_sphere(prim, &s, ray, tmin, &mut best, &mut limit);
                 }
+                box_limit = limit * scale;
                 k.leaf_end(clock);
             }
             while let Some((c, t)) = stack.pop() {
@@ -393,28 +497,12 @@ impl Bvh8 {
                 }
             } else if let Some(p) = self.packets.get((cur & !LEAF) as usize) {
                 let clock = k.leaf_start();
-                let LeafState { rp, ray: lr, out } =
-                    leaf_ray.get_or_insert_with(|| LeafState::new(k, ray, k.inv(&kr)));
-                let (mut hit, scalar) = k.leaf(p, lr, tmin, tmax, out);
-                while hit != 0 {
-                    let l = hit.trailing_zeros() as usize;
-                    hit &= hit - 1;
-                    if p.prim[l] != skip {
-                        k.leaf_end(clock);
-                        return Some(p.prim[l]);
-                    }
-                }
-                let mut cand = scalar;
-                while cand != 0 {
-                    let l = cand.trailing_zeros() as usize;
-                    cand &= cand - 1;
-                    let r = rp.get_or_insert_with(|| scalar_constants(ray));
-                    if p.prim[l] != skip && p.tri(l).intersect(r, tmin, tmax).is_some() {
-                        k.leaf_end(clock);
-                        return Some(p.prim[l]);
-                    }
-                }
+                let st = leaf_ray.get_or_insert_with(|| LeafState::new(k, ray, k.inv(&kr)));
+                let found = blocker_in_packet(k, p, ray, st, tmin, tmax, skip);
                 k.leaf_end(clock);
+                if found.is_some() {
+                    return found;
+                }
             } else {
                 let clock = k.leaf_start();
                 for &(prim, s) in &self.sphere_leaf(cur).spheres {
