@@ -3,7 +3,10 @@
 //! tested against a short list of primitives instead of a tree (thesis 3.4's occluder
 //! lists, built here from a box test so any structure can gather them).
 
-use super::bvh::{Region, LANES};
+#[cfg(target_arch = "x86_64")]
+mod avx2;
+
+use super::bvh::{Avx2, Region, LANES};
 use crate::geometry::{Aabb, SphereGeom, TriVerts};
 use glam::{BVec4A, Vec3, Vec4};
 
@@ -28,6 +31,8 @@ pub struct LightCone {
     /// never drops a box the tree would enter.
     behind_below: [f32; 3],
     behind_above: [f32; 3],
+    /// Present when this CPU has AVX2: the box tests then take eight lanes at once.
+    simd: Option<Avx2>,
 }
 
 /// Relative slack of the cone tests: far more than the rounding of a sample point on the
@@ -91,6 +96,7 @@ impl LightCone {
             heading: [0; 3],
             behind_below: [f32::NEG_INFINITY; 3],
             behind_above: [f32::INFINITY; 3],
+            simd: detect_avx2(),
         })
     }
 
@@ -144,6 +150,26 @@ impl LightCone {
         let hi = [0, 1, 2].map(|a| v[0][a].max(v[1][a]).max(v[2][a]));
         self.reach4(lo, hi)
     }
+
+    /// `reach4` on eight boxes, four at a time.
+    fn reach_boxes_in_fours(&self, lo: &[[f32; LANES]; 3], hi: &[[f32; LANES]; 3]) -> u32 {
+        let mut mask = 0;
+        for h in 0..LANES / 4 {
+            let m = self.reach4(lo.map(|x| half(&x, h)), hi.map(|x| half(&x, h)));
+            mask |= m << (4 * h);
+        }
+        mask
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+fn detect_avx2() -> Option<Avx2> {
+    Avx2::detect()
+}
+
+#[cfg(not(target_arch = "x86_64"))]
+fn detect_avx2() -> Option<Avx2> {
+    None
 }
 
 /// Lanes `4h..4h + 4` of eight.
@@ -161,12 +187,11 @@ impl Region for LightCone {
 
     #[inline]
     fn may_reach_boxes(&self, lo: &[[f32; LANES]; 3], hi: &[[f32; LANES]; 3]) -> u32 {
-        let mut mask = 0;
-        for h in 0..LANES / 4 {
-            let m = self.reach4(lo.map(|x| half(&x, h)), hi.map(|x| half(&x, h)));
-            mask |= m << (4 * h);
+        #[cfg(target_arch = "x86_64")]
+        if let Some(t) = self.simd {
+            return avx2::reach8(t, self, lo, hi);
         }
-        mask
+        self.reach_boxes_in_fours(lo, hi)
     }
 
     #[inline]
@@ -176,6 +201,10 @@ impl Region for LightCone {
 
     #[inline]
     fn may_reach_triangles(&self, v: &[[[f32; LANES]; 3]; 3]) -> u32 {
+        #[cfg(target_arch = "x86_64")]
+        if let Some(t) = self.simd {
+            return avx2::reach_triangles8(t, self, v);
+        }
         let mut mask = 0;
         for h in 0..LANES / 4 {
             let m = self.reach_triangles4(v.map(|p| p.map(|x| half(&x, h))));
@@ -216,6 +245,70 @@ impl LightCone {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The eight-lane AVX2 box and triangle tests answer as the four-lane ones, lane by
+    /// lane, on random cones and boxes at every scale, flat boxes on the apex's planes,
+    /// empty lanes and NaN among them.
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn the_eight_lane_tests_answer_as_the_four_lane_ones() {
+        let Some(t) = Avx2::detect() else {
+            return;
+        };
+        let h = std::cell::Cell::new(3u64);
+        let next = || {
+            h.set(crate::sampling::mix64(h.get()));
+            (h.get() >> 40) as f32 / (1u64 << 24) as f32
+        };
+        let (mut passed, mut lanes) = (0, 0);
+        for _ in 0..20_000 {
+            let scale = 10f32.powf(next() * 6.0 - 3.0);
+            let v3 = || Vec3::new(next(), next(), next()) * 2.0 - 1.0;
+            let apex = v3() * scale;
+            let centre = apex + v3() * scale * 3.0;
+            let Some(c) = LightCone::new(apex, centre, scale * next() * 0.5) else {
+                continue;
+            };
+            let mut lo = [[0.0; LANES]; 3];
+            let mut hi = [[0.0; LANES]; 3];
+            let mut tri = [[[0.0; LANES]; 3]; 3];
+            for l in 0..LANES {
+                // Along the cone's axis, some within it and some beside it.
+                let p = apex + (centre - apex) * next() + v3() * scale * next();
+                let e = Vec3::new(next(), next(), next()) * scale * next();
+                for a in 0..3 {
+                    lo[a][l] = p[a];
+                    hi[a][l] = p[a] + e[a];
+                    for (k, vk) in tri.iter_mut().enumerate() {
+                        vk[a][l] = p[a] + e[a] * [0.0, 1.0, next()][k];
+                    }
+                }
+                match l {
+                    // Flat on the apex's plane across the first axis.
+                    0 => (lo[0][l], hi[0][l]) = (apex.x, apex.x),
+                    // Empty, and NaN.
+                    1 => (lo[1][l], hi[1][l]) = (f32::INFINITY, f32::NEG_INFINITY),
+                    2 => lo[2][l] = f32::NAN,
+                    _ => {}
+                }
+            }
+            let want = c.reach_boxes_in_fours(&lo, &hi);
+            assert_eq!(avx2::reach8(t, &c, &lo, &hi), want);
+            let mut want_tri = 0;
+            for half4 in 0..LANES / 4 {
+                let m = c.reach_triangles4(tri.map(|p| p.map(|x| half(&x, half4))));
+                want_tri |= m << (4 * half4);
+            }
+            assert_eq!(avx2::reach_triangles8(t, &c, &tri), want_tri);
+            passed += want.count_ones();
+            lanes += LANES as u32;
+        }
+        // Both answers occur often enough for the comparison to mean something.
+        assert!(
+            passed > lanes / 10 && passed < lanes * 9 / 10,
+            "{passed} of {lanes}"
+        );
+    }
 
     #[test]
     fn the_apex_inside_the_ball_has_no_cone() {
