@@ -115,6 +115,13 @@ pub(super) const FILTER_PAD: f32 = 1.0 + 1.0 / (1u32 << 20) as f32;
 /// An absolute slack far above any f32 underflow error of the squares.
 pub(super) const FILTER_ABS: f32 = 1e-18;
 
+/// The leaf tests' constants, from the 1/d the tree walk's node ray would have.
+#[inline(always)]
+fn leaf_state<K: Kernel>(k: K, ray: &Ray) -> LeafState<K> {
+    let (inv, _) = crate::geometry::ray::reciprocal_and_signs(ray.d);
+    LeafState::new(k, ray, inv.to_array())
+}
+
 impl Bvh8 {
     /// The closest hit, as `closest_with` finds it, by testing every primitive.
     #[inline(always)]
@@ -137,8 +144,7 @@ impl Bvh8 {
         };
         let mut limit = tmax;
         if !self.packets.is_empty() {
-            let (inv, _) = crate::geometry::ray::reciprocal_and_signs(ray.d);
-            let mut st = LeafState::new(k, ray, inv.to_array());
+            let mut st = leaf_state(k, ray);
             for p in &self.packets {
                 closest_in_packet(k, p, ray, &mut st, tmin, &mut best, &mut limit);
             }
@@ -202,8 +208,7 @@ impl Bvh8 {
         if self.packets.is_empty() {
             return None;
         }
-        let (inv, _) = crate::geometry::ray::reciprocal_and_signs(ray.d);
-        let mut st = LeafState::new(k, ray, inv.to_array());
+        let mut st = leaf_state(k, ray);
         self.packets
             .iter()
             .find_map(|p| blocker_in_packet(k, p, ray, &mut st, tmin, tmax, skip))
