@@ -149,6 +149,8 @@ impl Bvh8 {
                 closest_in_packet(k, p, ray, &mut st, tmin, &mut best, &mut limit);
             }
         }
+        // The kept lanes walked in place, here and in `blocker_flat`: as an iterator the
+        // SIMD filter went out of line (shadows_point: 50 % more instructions).
         let sr = SphereRay::new(ray);
         for g in &flat.spheres {
             let mut lanes = sr.map_or(g.valid, |sr| k.spheres(g, &sr));
@@ -228,8 +230,8 @@ mod tests {
 
     /// A lane the exact test meets is never culled, on lines at every scale passing just
     /// inside, on and just outside the sphere (grazing to the ulp), from far away, from
-    /// near and from inside; and nearly every lane the line passes 1 % clear of is culled
-    /// from within a thousand radii (the slack grows with the distance).
+    /// near and from inside; and every lane the line passes 1 % clear of is culled from
+    /// within a thousand radii (the slack grows with the distance).
     #[test]
     fn the_sphere_filter_keeps_every_sphere_the_exact_test_meets() {
         let mut h = 11u64;
@@ -286,9 +288,8 @@ mod tests {
             }
         }
         assert!(met > 40_000 && clear > 10_000, "{met} met, {clear} clear");
-        assert!(
-            clear_culled as f64 > 0.99 * clear as f64,
-            "{clear_culled} of {clear}"
-        );
+        // Within a thousand radii the slack, 2^-19 (|f|_1 + r) ≤ 0.0034 r, and the error of
+        // the closest point, 20u|f| ≤ 0.0012 r, leave a line 1 % clear culled every time.
+        assert_eq!(clear_culled, clear);
     }
 }

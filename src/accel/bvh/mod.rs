@@ -37,6 +37,14 @@ pub use gather::Region;
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Avx2 {}
 
+#[cfg(not(target_arch = "x86_64"))]
+impl Avx2 {
+    /// Never a token off x86-64.
+    pub fn detect() -> Option<Avx2> {
+        None
+    }
+}
+
 const WIDTH: usize = 8;
 pub const LANES: usize = 8;
 const LEAF: u32 = 1 << 31;
@@ -188,17 +196,13 @@ impl Bvh8 {
         }
         let timed = stack.time_leaves;
         for i in 0..n {
-            let answer = match (query(i), &self.flat) {
-                (Some((r, t0, t1)), Some(f)) if timed => {
-                    walk.flat(self, f, Timed(Portable), r, t0, t1)
-                }
-                (Some((r, t0, t1)), Some(f)) => walk.flat(self, f, Portable, r, t0, t1),
-                (q, _) => match q {
-                    Some((r, t0, t1)) if timed => {
-                        walk.walk(self, Timed(Portable), r, t0, t1, stack)
-                    }
-                    Some((r, t0, t1)) => walk.walk(self, Portable, r, t0, t1, stack),
-                    None => walk.nothing(),
+            let answer = match query(i) {
+                None => walk.nothing(),
+                Some((r, t0, t1)) => match (&self.flat, timed) {
+                    (Some(f), true) => walk.flat(self, f, Timed(Portable), r, t0, t1),
+                    (Some(f), false) => walk.flat(self, f, Portable, r, t0, t1),
+                    (None, true) => walk.walk(self, Timed(Portable), r, t0, t1, stack),
+                    (None, false) => walk.walk(self, Portable, r, t0, t1, stack),
                 },
             };
             out(i, answer);

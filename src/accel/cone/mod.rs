@@ -96,7 +96,7 @@ impl LightCone {
             heading: [0; 3],
             behind_below: [f32::NEG_INFINITY; 3],
             behind_above: [f32::INFINITY; 3],
-            simd: detect_avx2(),
+            simd: Avx2::detect(),
         })
     }
 
@@ -160,16 +160,6 @@ impl LightCone {
         }
         mask
     }
-}
-
-#[cfg(target_arch = "x86_64")]
-fn detect_avx2() -> Option<Avx2> {
-    Avx2::detect()
-}
-
-#[cfg(not(target_arch = "x86_64"))]
-fn detect_avx2() -> Option<Avx2> {
-    None
 }
 
 /// Lanes `4h..4h + 4` of eight.
