@@ -147,55 +147,158 @@ impl SamplePlan {
                     });
                 }
             }
+            // One sample at the pixel's centre, at the scene's one time: what `nested`
+            // gives, without its patterns and loops.
+            Layout::Nested { times: 1, .. } if !self.aa && !self.dof && self.shutter.is_none() => {
+                if range.contains(&0) {
+                    f(CameraSample {
+                        film: [0.5, 0.5],
+                        lens: [0.0, 0.0],
+                        time: self.static_time,
+                        index: 0,
+                    });
+                }
+            }
             Layout::Nested { aa, lens, times } => {
-                let jitter = self
-                    .aa
-                    .then(|| Pattern::new(SamplerKind::Random, hash2(pixel_key, TAG_AA), aa));
-                let per_aa = lens * times;
-                for a in 0..aa {
-                    // Whole groups outside the range are skipped unsampled.
-                    if (a + 1) * per_aa <= range.start || a * per_aa >= range.end {
+                self.nested(pixel_key, range, (aa, lens, times), f)
+            }
+        }
+    }
+
+    /// The nested samples (antialiasing × lens × time) whose index is in `range`.
+    fn nested(
+        &self,
+        pixel_key: u64,
+        range: std::ops::Range<u32>,
+        (aa, lens, times): (u32, u32, u32),
+        mut f: impl FnMut(CameraSample),
+    ) {
+        let kind = self.kind;
+        let jitter = self
+            .aa
+            .then(|| Pattern::new(SamplerKind::Random, hash2(pixel_key, TAG_AA), aa));
+        let per_aa = lens * times;
+        for a in 0..aa {
+            // Whole groups outside the range are skipped unsampled.
+            if (a + 1) * per_aa <= range.start || a * per_aa >= range.end {
+                continue;
+            }
+            let film = match jitter {
+                Some(jitter) if aa == 16 => {
+                    let j = jitter.get2(a, 0);
+                    [((a % 4) as f32 + j[0]) / 4.0, ((a / 4) as f32 + j[1]) / 4.0]
+                }
+                // Fewer than 16 (a sample cap): uniform over the pixel, still unbiased.
+                Some(jitter) => jitter.get2(a, 0),
+                None => [0.5, 0.5],
+            };
+            // A pattern is drawn only for an effect the scene has (a pinhole camera
+            // and a closed shutter take no lens or time samples).
+            let lens_pat = self.dof.then(|| {
+                let lens_key = hash2(pixel_key, TAG_LENS + ((a as u64) << 8));
+                Pattern::new(kind, lens_key, lens)
+            });
+            for d in 0..lens {
+                let idx = a * lens + d;
+                if (idx + 1) * times <= range.start || idx * times >= range.end {
+                    continue;
+                }
+                let lens_point = lens_pat.map_or([0.0; 2], |p| self.lens_of(p.get2(d, 0)));
+                let time_pat = self.shutter.map(|_| {
+                    let time_key = hash2(pixel_key, TAG_TIME + ((idx as u64) << 8));
+                    Pattern::new(kind, time_key, times)
+                });
+                for m in 0..times {
+                    if !range.contains(&(idx * times + m)) {
                         continue;
                     }
-                    let film = match jitter {
-                        Some(jitter) if aa == 16 => {
-                            let j = jitter.get2(a, 0);
-                            [((a % 4) as f32 + j[0]) / 4.0, ((a / 4) as f32 + j[1]) / 4.0]
-                        }
-                        // Fewer than 16 (a sample cap): uniform over the pixel, still unbiased.
-                        Some(jitter) => jitter.get2(a, 0),
-                        None => [0.5, 0.5],
-                    };
-                    // A pattern is drawn only for an effect the scene has (a pinhole camera
-                    // and a closed shutter take no lens or time samples).
-                    let lens_pat = self.dof.then(|| {
-                        let lens_key = hash2(pixel_key, TAG_LENS + ((a as u64) << 8));
-                        Pattern::new(kind, lens_key, lens)
+                    f(CameraSample {
+                        film,
+                        lens: lens_point,
+                        time: time_pat.map_or(self.static_time, |p| self.time_of(p.get1(m, 0))),
+                        index: idx * times + m,
                     });
-                    for d in 0..lens {
-                        let idx = a * lens + d;
-                        if (idx + 1) * times <= range.start || idx * times >= range.end {
-                            continue;
-                        }
-                        let lens_point = lens_pat.map_or([0.0; 2], |p| self.lens_of(p.get2(d, 0)));
-                        let time_pat = self.shutter.map(|_| {
-                            let time_key = hash2(pixel_key, TAG_TIME + ((idx as u64) << 8));
-                            Pattern::new(kind, time_key, times)
-                        });
-                        for m in 0..times {
-                            if !range.contains(&(idx * times + m)) {
-                                continue;
-                            }
-                            f(CameraSample {
-                                film,
-                                lens: lens_point,
-                                time: time_pat
-                                    .map_or(self.static_time, |p| self.time_of(p.get1(m, 0))),
-                                index: idx * times + m,
-                            });
-                        }
-                    }
                 }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::render::RenderOptions;
+
+    fn plan_of(render: &str, marked: bool) -> SamplePlan {
+        let text = format!(
+            r#"<TurboRAY><Materials><Material name="m"><Diffuse r="1" g="1" b="1"/></Material></Materials>
+  <Scene><Sphere radius="1" material="m"/></Scene>{render}</TurboRAY>"#
+        );
+        let desc = crate::format::parse_str(std::path::Path::new("plan.ray"), &text).unwrap();
+        SamplePlan::new(
+            &RenderScene::build(&desc, &RenderOptions::default()),
+            marked,
+        )
+    }
+
+    fn listed(plan: &SamplePlan, key: u64, range: std::ops::Range<u32>) -> Vec<CameraSample> {
+        let mut out = Vec::new();
+        plan.for_range(key, range, |s| out.push(s));
+        out
+    }
+
+    fn nested_listed(
+        plan: &SamplePlan,
+        key: u64,
+        range: std::ops::Range<u32>,
+    ) -> Vec<CameraSample> {
+        let Layout::Nested { aa, lens, times } = plan.layout else {
+            panic!("not a nested plan");
+        };
+        let mut out = Vec::new();
+        plan.nested(key, range, (aa, lens, times), |s| out.push(s));
+        out
+    }
+
+    #[test]
+    fn a_plain_pixel_takes_the_nested_loops_one_sample() {
+        let plan = plan_of(r#"<Render width="8" height="8"/>"#, true);
+        assert_eq!(plan.count(), 1);
+        for key in [0, 7, u64::MAX] {
+            let one = listed(&plan, key, 0..1);
+            assert_eq!(one, nested_listed(&plan, key, 0..1));
+            assert_eq!(one.len(), 1);
+            assert_eq!(
+                (one[0].film, one[0].lens, one[0].index),
+                ([0.5, 0.5], [0.0; 2], 0)
+            );
+            assert!(listed(&plan, key, 1..1).is_empty());
+            assert!(nested_listed(&plan, key, 1..1).is_empty());
+        }
+    }
+
+    #[test]
+    fn a_range_takes_the_whole_pixels_samples_at_those_indices() {
+        let renders = [
+            r#"<Render width="8" height="8" aa="1"/>"#,
+            r#"<Render width="8" height="8" aa="1" sampler="stratified"><DepthOfField distance="5" samples="6" fnumber="2"/></Render>"#,
+            r#"<Render width="8" height="8" raytrace5d="1" samples="12" aa="1" sampler="sobol"><DepthOfField distance="5" samples="1" fnumber="2"/></Render>"#,
+        ];
+        for render in renders {
+            let plan = plan_of(render, true);
+            let n = plan.count();
+            assert!(n > 1, "{render}");
+            let whole = listed(&plan, 42, 0..n);
+            assert_eq!(
+                whole.iter().map(|s| s.index).collect::<Vec<_>>(),
+                (0..n).collect::<Vec<_>>()
+            );
+            for (a, b) in [(0, 1), (1, n), (n / 3, n / 2 + 1), (n - 1, n)] {
+                assert_eq!(
+                    listed(&plan, 42, a..b),
+                    whole[a as usize..b as usize],
+                    "{render}"
+                );
             }
         }
     }

@@ -196,13 +196,22 @@ impl Renderer {
         let (base, first) = pass_sequence(scene, job.pass);
         let stride = job.pixel_stride.max(1);
         // (x, y) in the window; the stride counts in the frame.
+        // Most passes take every pixel: no division per pixel for them.
+        let every_pixel = stride == 1 && job.pixels.is_none();
         let in_stride = |x: u32, y: u32| {
-            (x + win.x).is_multiple_of(stride)
-                && (y + win.y).is_multiple_of(stride)
-                && job
-                    .pixels
-                    .is_none_or(|m| m.get((y * w + x) as usize) == Some(&true))
+            every_pixel
+                || (x + win.x).is_multiple_of(stride)
+                    && (y + win.y).is_multiple_of(stride)
+                    && job
+                        .pixels
+                        .is_none_or(|m| m.get((y * w + x) as usize) == Some(&true))
         };
+        // The plans of a pixel the motion mask leaves out and of one it marks, and the
+        // samples of each this share takes.
+        let plans = [false, true].map(|marked| {
+            let plan = SamplePlan::new(scene, marked).from_index(first);
+            (plan, job.share.samples(plan.count()))
+        });
         let worker = || {
             let mut tr = Tracer::new(scene);
             if job.time_phases {
@@ -229,8 +238,8 @@ impl Renderer {
                         }
                         let (fx, fy) = (x + win.x, y + win.y);
                         let marked = mask.as_ref().is_none_or(|m| m.is_marked(fx, fy));
-                        let at = (fx, fy, marked, first);
-                        buf.push(render_pixel(&mut tr, at, base, job.share));
+                        let (plan, range) = &plans[marked as usize];
+                        buf.push(render_pixel(&mut tr, (fx, fy), base, plan, range.clone()));
                     }
                 }
                 {
@@ -294,20 +303,19 @@ fn pass_sequence(scene: &RenderScene, pass: u32) -> (u64, u32) {
     (hash2(s.seed, pass as u64), 0)
 }
 
-/// Renders one pixel (x, y, marked by the motion mask, index of its first sample): the
-/// camera samples of its plan in the share, traced and summed.
+/// Renders one pixel (x, y): the camera samples of its plan in `range`, traced and summed.
 fn render_pixel(
     tr: &mut Tracer,
-    (x, y, marked, first): (u32, u32, bool, u32),
+    (x, y): (u32, u32),
     base: u64,
-    share: Share,
+    plan: &SamplePlan,
+    range: std::ops::Range<u32>,
 ) -> PixelSums {
     let scene = tr.scene;
     tr.clock.enter(Phase::CameraSampling);
     let pk = hash2(base, (y as u64) << 32 | x as u64);
     let mut acc = PixelSums::default();
-    let plan = SamplePlan::new(scene, marked).from_index(first);
-    plan.for_range(pk, share.samples(plan.count()), |s| {
+    plan.for_range(pk, range, |s| {
         let ray = scene
             .camera
             .ray(x as f32 + s.film[0], y as f32 + s.film[1], s.lens, s.time);
