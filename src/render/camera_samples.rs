@@ -147,9 +147,9 @@ impl SamplePlan {
                     });
                 }
             }
-            // One sample at the pixel's centre, at the scene's one time: what `nested`
-            // gives, without its patterns and loops.
-            Layout::Nested { times: 1, .. } if !self.aa && !self.dof && self.shutter.is_none() => {
+            // One sample at the pixel's centre, at the scene's one time (without a shutter
+            // there is one time sample): what `nested` gives, without its patterns and loops.
+            Layout::Nested { .. } if !self.aa && !self.dof && self.shutter.is_none() => {
                 if range.contains(&0) {
                     f(CameraSample {
                         film: [0.5, 0.5],
@@ -229,16 +229,13 @@ mod tests {
     use super::*;
     use crate::render::RenderOptions;
 
-    fn plan_of(render: &str, marked: bool) -> SamplePlan {
+    fn plan_of(render: &str) -> SamplePlan {
         let text = format!(
             r#"<TurboRAY><Materials><Material name="m"><Diffuse r="1" g="1" b="1"/></Material></Materials>
   <Scene><Sphere radius="1" material="m"/></Scene>{render}</TurboRAY>"#
         );
         let desc = crate::format::parse_str(std::path::Path::new("plan.ray"), &text).unwrap();
-        SamplePlan::new(
-            &RenderScene::build(&desc, &RenderOptions::default()),
-            marked,
-        )
+        SamplePlan::new(&RenderScene::build(&desc, &RenderOptions::default()), true)
     }
 
     fn listed(plan: &SamplePlan, key: u64, range: std::ops::Range<u32>) -> Vec<CameraSample> {
@@ -262,7 +259,7 @@ mod tests {
 
     #[test]
     fn a_plain_pixel_takes_the_nested_loops_one_sample() {
-        let plan = plan_of(r#"<Render width="8" height="8"/>"#, true);
+        let plan = plan_of(r#"<Render width="8" height="8"/>"#);
         assert_eq!(plan.count(), 1);
         for key in [0, 7, u64::MAX] {
             let one = listed(&plan, key, 0..1);
@@ -285,7 +282,7 @@ mod tests {
             r#"<Render width="8" height="8" raytrace5d="1" samples="12" aa="1" sampler="sobol"><DepthOfField distance="5" samples="1" fnumber="2"/></Render>"#,
         ];
         for render in renders {
-            let plan = plan_of(render, true);
+            let plan = plan_of(render);
             let n = plan.count();
             assert!(n > 1, "{render}");
             let whole = listed(&plan, 42, 0..n);

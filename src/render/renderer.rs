@@ -195,9 +195,9 @@ impl Renderer {
         let cancelled = AtomicBool::new(false);
         let (base, first) = pass_sequence(scene, job.pass);
         let stride = job.pixel_stride.max(1);
-        // (x, y) in the window; the stride counts in the frame.
         // Most passes take every pixel: no division per pixel for them.
         let every_pixel = stride == 1 && job.pixels.is_none();
+        // (x, y) in the window; the stride counts in the frame.
         let in_stride = |x: u32, y: u32| {
             every_pixel
                 || (x + win.x).is_multiple_of(stride)
