@@ -31,6 +31,36 @@ fn analytic_pixel_is_ambient_plus_diffuse_times_n_dot_l() {
 }
 
 #[test]
+fn area_lights_are_seen_in_their_colour_and_point_lights_not_at_all() {
+    // On the view axis: a point light, then a sphere light; to the left (+x, as in the
+    // test below) a rectangle light facing the camera.
+    let text = r#"<TurboRAY>
+  <Materials/>
+  <Scene>
+    <PointLight> <Color r="1" g="1" b="1"/> <Translate x="0" y="0" z="5"/> </PointLight>
+    <SphereLight radius="2" samples="4"> <Color r="0.7" g="0.5" b="0.3"/> <Translate x="0" y="0" z="10"/> </SphereLight>
+    <RectangleLight samples="4">
+      <Vertex x="4" y="-2" z="10"/> <Vertex x="8" y="-2" z="10"/>
+      <Vertex x="8" y="2" z="10"/> <Vertex x="4" y="2" z="10"/>
+      <Color r="0.2" g="0.4" b="0.6"/>
+    </RectangleLight>
+  </Scene>
+  <Render width="9" height="9"><Background r="0.01" g="0.02" b="0.03"/><Camera fov="90"/></Render>
+</TurboRAY>"#;
+    let out = render_text(text, 1);
+    // (The film's mean rounds in the last bits.)
+    let near = |c: Vec3, want: [f32; 3]| (c - Vec3::from(want)).abs().max_element() < 1e-6;
+    assert!(
+        near(out.film.get(4, 4), [0.7, 0.5, 0.3]),
+        "{}",
+        out.film.get(4, 4)
+    );
+    let left: Vec<Vec3> = (0..4).map(|x| out.film.get(x, 4)).collect();
+    assert!(left.iter().any(|&c| near(c, [0.2, 0.4, 0.6])), "{left:?}");
+    assert!(near(out.film.get(4, 0), [0.01, 0.02, 0.03]));
+}
+
+#[test]
 fn camera_frame_shows_plus_x_on_the_left_from_minus_z() {
     // Camera at −z looking at +z: a sphere at +x appears in the left half.
     let text = r#"<TurboRAY>

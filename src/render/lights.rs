@@ -37,11 +37,18 @@ impl Light {
     }
 
     /// The light's shape at scene time `t`.
-    #[inline]
+    #[inline(always)]
     pub fn at(&self, t: f32) -> LightShape {
-        let Some(path) = &self.path else {
-            return self.shape;
-        };
+        match &self.path {
+            None => self.shape,
+            Some(path) => self.moved(path, t),
+        }
+    }
+
+    /// Out of line: a call per shading point and light cost the static case more than
+    /// the copy it returns.
+    #[inline(never)]
+    fn moved(&self, path: &MotionPath, t: f32) -> LightShape {
         let m = path.at(t);
         let pt = |p: Vec3| m.rotation * p + m.translation;
         match self.shape {

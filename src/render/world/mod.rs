@@ -93,7 +93,8 @@ impl RenderScene {
             self.intersect_dynamic(ray, &mut tmax, &mut best, scratch);
         }
         if with_lights {
-            for (i, l) in self.lights.iter().enumerate() {
+            // A point light has no shape to be seen.
+            for (i, l) in self.lights.iter().enumerate().filter(|(_, l)| l.is_area()) {
                 if let Some(t) = l.at(ray.time).intersect(ray, tmax) {
                     tmax = t;
                     best = Some(SceneHit {
