@@ -48,7 +48,8 @@ fn area_lights_are_seen_in_their_colour_and_point_lights_not_at_all() {
   <Render width="9" height="9"><Background r="0.01" g="0.02" b="0.03"/><Camera fov="90"/></Render>
 </TurboRAY>"#;
     let out = render_text(text, 1);
-    // (The film's mean rounds in the last bits.)
+    // One sample a pixel: the film's fixed point (units of 2^-24) and the mean's f32
+    // rounding leave under 1e-7; 1e-6 is well above that and far below any colour step.
     let near = |c: Vec3, want: [f32; 3]| (c - Vec3::from(want)).abs().max_element() < 1e-6;
     assert!(
         near(out.film.get(4, 4), [0.7, 0.5, 0.3]),

@@ -45,8 +45,8 @@ impl Light {
         }
     }
 
-    /// Out of line: a call per shading point and light cost the static case more than
-    /// the copy it returns.
+    /// The moving case, out of line so that the static one inlines into every caller (as
+    /// a call, once per ray and light, it cost more than the copy it returns).
     #[inline(never)]
     fn moved(&self, path: &MotionPath, t: f32) -> LightShape {
         let m = path.at(t);
