@@ -748,3 +748,139 @@ fn small_scene_lists_are_each_primitive_tested_on_its_own() {
     }
     assert!(compared > 2000, "{compared} lists compared");
 }
+
+/// A light just above the shelf of `light_buffer_scene`, nearer than any face of its
+/// buffer reaches: the shelf must be listed in every cell.
+const SHELF_LIGHT: Vec3 = Vec3::new(0.5, 5.0001, 0.25);
+
+/// A scene for light buffers: a floor of axis-aligned tiles at y = 0 (the case the
+/// buffer's plane rule serves), a wall across x, random triangles (every fifth degenerate)
+/// and spheres.
+fn light_buffer_scene(rng: &mut Rng, tiles: usize, others: usize) -> PrimSet {
+    let mut prims = PrimSet::default();
+    for i in 0..tiles {
+        for k in 0..tiles {
+            let (x, z) = (i as f32 * 2.0 - tiles as f32, k as f32 * 2.0 - tiles as f32);
+            let p = |dx: f32, dz: f32| Vec3::new(x + dx, 0.0, z + dz);
+            prims
+                .tris
+                .push(TriVerts([p(0.0, 0.0), p(0.0, 2.0), p(2.0, 2.0)]));
+            prims
+                .tris
+                .push(TriVerts([p(0.0, 0.0), p(2.0, 2.0), p(2.0, 0.0)]));
+        }
+    }
+    let w = |y: f32, z: f32| Vec3::new(-3.0, y, z);
+    prims
+        .tris
+        .push(TriVerts([w(0.0, -4.0), w(4.0, -4.0), w(4.0, 4.0)]));
+    // A shelf at y = 5 (`SHELF_LIGHT` hangs just above it).
+    let h = |x: f32, z: f32| Vec3::new(x, 5.0, z);
+    prims
+        .tris
+        .push(TriVerts([h(-4.0, -4.0), h(4.0, -4.0), h(0.0, 4.0)]));
+    for k in 0..others {
+        let a = rng.v(-5.0, 5.0) + Vec3::new(0.0, 4.0, 0.0);
+        if k % 2 == 0 {
+            let d = rng.v(-2.0, 2.0);
+            let c = if k % 5 == 0 {
+                a + d * 3.0
+            } else {
+                a + rng.v(-2.0, 2.0)
+            };
+            prims.tris.push(TriVerts([a, a + d, c]));
+        } else {
+            prims.spheres.push(SphereGeom {
+                center: a,
+                radius: 0.05 + rng.f(),
+            });
+        }
+    }
+    prims
+}
+
+/// A light buffer's answer for a shadow ray (from a point to the light: t in (0, 1)) is
+/// testing every primitive's: for points anywhere, on the floor's plane (their tile
+/// skipped, as the renderer skips the triangle a ray leaves), just above and below it, in
+/// directions on the cells' edges and on the faces' edges, with lights above, below and
+/// in the floor's plane, in the wall's, next to a sphere and just above a shelf.
+#[test]
+fn light_buffers_answer_as_testing_every_primitive() {
+    use turboray::accel::light_buffer::{BufferAnswer, LightBuffer};
+    let mut rng = Rng(0x11b0);
+    let mut s = QueryScratch::default();
+    let (mut tested, mut clear, mut blocked) = (0, 0, 0);
+    for (tiles, others) in [(2, 4), (4, 12), (6, 40), (1, 0)] {
+        let prims = light_buffer_scene(&mut rng, tiles, others);
+        let brute = Geometry::new(prims.clone(), AccelKind::None);
+        let first_sphere = prims
+            .spheres
+            .first()
+            .map(|s| s.center + Vec3::X * s.radius * 1.01);
+        let mut lights = vec![
+            Vec3::new(1.5, 20.0, -2.5),
+            Vec3::new(-0.3, 6.0, 0.7),
+            Vec3::new(2.0, -7.0, 1.0),
+            Vec3::new(9.0, 0.0, 1.0),
+            Vec3::new(-3.0, 1.0, 0.5),
+            SHELF_LIGHT,
+        ];
+        lights.extend(first_sphere);
+        for light in lights {
+            let buf = LightBuffer::build(&prims, light).expect("a finite scene has a buffer");
+            let mut origins: Vec<(Vec3, u32)> = Vec::new();
+            for _ in 0..3000 {
+                origins.push((rng.v(-8.0, 8.0) + Vec3::Y * 3.0, u32::MAX));
+            }
+            // On the floor and just off it, the tile it lies on skipped.
+            for _ in 0..3000 {
+                let (x, z) = (rng.f(), rng.f());
+                let (i, k) = ((x * tiles as f32) as usize, (z * tiles as f32) as usize);
+                let (i, k) = (i.min(tiles - 1), k.min(tiles - 1));
+                let (x, z) = (x * 2.0 * tiles as f32, z * 2.0 * tiles as f32);
+                let p = Vec3::new(x - tiles as f32, 0.0, z - tiles as f32);
+                let (fx, fz) = (x - 2.0 * i as f32, z - 2.0 * k as f32);
+                let tri = (2 * (i * tiles + k) + (fx > fz) as usize) as u32;
+                for y in [0.0, next_float_up(0.0), 1e-6, -1e-6] {
+                    origins.push((p + Vec3::Y * y, tri));
+                }
+            }
+            // Directions on cells' and faces' edges: u and v at multiples of 1/16.
+            for _ in 0..1500 {
+                let u = (rng.next() % 33) as f32 / 16.0 - 1.0;
+                let v = (rng.next() % 33) as f32 / 16.0 - 1.0;
+                let axis = (rng.next() % 3) as usize;
+                let sign = if rng.next().is_multiple_of(2) {
+                    1.0
+                } else {
+                    -1.0
+                };
+                let mut d = Vec3::ZERO;
+                d[axis] = sign;
+                d[(axis + 1) % 3] = u;
+                d[(axis + 2) % 3] = v;
+                origins.push((light + d * (0.5 + 12.0 * rng.f()), u32::MAX));
+            }
+            for (o, skip) in origins {
+                let ray = Ray::new(o, light - o, 0.0);
+                let want = brute.occluded(&ray, 0.0, 1.0, skip, &mut s);
+                match buf.occluded(&prims, &ray, skip) {
+                    BufferAnswer::Unknown => continue,
+                    BufferAnswer::Clear => {
+                        assert!(!want, "{o} to {light}: clear, but blocked");
+                        clear += 1;
+                    }
+                    BufferAnswer::Tested(got) => {
+                        assert_eq!(got, want, "{o} to {light}, skipping {skip}");
+                        tested += 1;
+                        blocked += got as usize;
+                    }
+                }
+            }
+        }
+    }
+    assert!(
+        tested > 20_000 && clear > 20_000 && blocked > 5_000,
+        "{tested} tested, {clear} clear, {blocked} blocked"
+    );
+}

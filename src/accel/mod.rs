@@ -6,8 +6,10 @@ pub mod cache;
 pub mod cone;
 pub mod geometry;
 pub mod kdtree;
+pub mod light_buffer;
 pub mod prims;
 
 pub use geometry::{AccelKind, AccelStats, Geometry, QueryScratch};
 pub use kdtree::{KdStats, KdTree, PrimBounds};
+pub use light_buffer::LightBuffer;
 pub use prims::{Hit, PrimSet};

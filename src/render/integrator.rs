@@ -7,6 +7,7 @@ use super::light_samples::{sample_at, sample_one, SampleBatch, SampleView, BATCH
 use super::phase::{Phase, PhaseClock};
 use super::prediction::SampleCache;
 use super::world::{HitKind, Interaction, RenderScene};
+use crate::accel::light_buffer::BufferAnswer;
 use crate::accel::QueryScratch;
 use crate::geometry::robust::offset_ray_origin;
 use crate::geometry::{Ray, RayPrecomp};
@@ -561,13 +562,31 @@ impl<'a> Tracer<'a> {
             return None;
         };
         self.counters.shadow += 1;
-        // Through the structure: cheaper for one ray than any occluder list (see
-        // `Geometry::occluders_in_cone`).
-        self.clock.enter(Phase::Traversal);
         let ray = Ray::new(origin, lp - origin, time);
-        let cached = &mut self.shadow_cache[li];
-        let blocked =
-            shadow_through_structure(scene, &ray, origin_triangle, cached, &mut self.scratch);
+        // The light buffer's cell lists what can block the ray, when it lists few enough;
+        // else through the structure, which is cheaper for one ray than any occluder list
+        // gathered for it (see `Geometry::occluders_in_cone`).
+        self.clock.enter(Phase::Intersection);
+        let geom = &scene.world.surfaces.geom;
+        let answer = match &scene.light_buffers[li] {
+            Some(b) => b.occluded(&geom.prims, &ray, origin_triangle),
+            None => BufferAnswer::Unknown,
+        };
+        let blocked = match answer {
+            BufferAnswer::Clear if scene.world.dynamic.is_empty() => {
+                self.counters.shadow_listed_clear += 1;
+                false
+            }
+            BufferAnswer::Clear | BufferAnswer::Tested(false) => {
+                scene.occluded_by_dynamic(&ray, 1.0, &mut self.scratch)
+            }
+            BufferAnswer::Tested(true) => true,
+            BufferAnswer::Unknown => {
+                self.clock.enter(Phase::Traversal);
+                let cached = &mut self.shadow_cache[li];
+                shadow_through_structure(scene, &ray, origin_triangle, cached, &mut self.scratch)
+            }
+        };
         self.clock.enter(Phase::Shading);
         (!blocked).then_some((ndl, lobe))
     }

@@ -4,7 +4,8 @@
 use super::dynamic::{motion_path, swept_bounds, DynamicObject, SweptBoxes};
 use super::surfaces::SurfaceBuilder;
 use super::{RenderScene, World, MIN_DYNAMIC_FOR_TREE};
-use crate::accel::{AccelKind, KdTree};
+use crate::accel::light_buffer::MAX_PRIMS_FOR_LIGHT_BUFFER;
+use crate::accel::{AccelKind, KdTree, LightBuffer};
 use crate::geometry::Aabb;
 use crate::render::camera::Camera;
 use crate::render::lights::{Light, LightShape};
@@ -222,8 +223,21 @@ impl RenderScene {
                     path,
                 }
             })
+            .collect::<Vec<Light>>();
+        let geom = &world.surfaces.geom;
+        let buffered =
+            geom.kind() != AccelKind::None && geom.prims.len() <= MAX_PRIMS_FOR_LIGHT_BUFFER;
+        let light_buffers = lights
+            .iter()
+            .map(|l| {
+                let one_point = !l.is_area() || !options.soft_shadows;
+                (buffered && one_point && l.path.is_none())
+                    .then(|| LightBuffer::build(&geom.prims, l.shape.centre()))
+                    .flatten()
+            })
             .collect();
         RenderScene {
+            light_buffers,
             world,
             camera: Camera::new(&settings),
             settings,

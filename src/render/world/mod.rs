@@ -9,7 +9,7 @@ mod surfaces;
 
 use super::camera::Camera;
 use super::lights::Light;
-use crate::accel::{Hit, KdTree, QueryScratch};
+use crate::accel::{Hit, KdTree, LightBuffer, QueryScratch};
 use crate::geometry::robust::{gamma, next_float_up};
 use crate::geometry::{Ray, RayPrecomp};
 use crate::sampling::warp::ShutterCurve;
@@ -40,6 +40,10 @@ pub struct RenderScene {
     pub materials: Vec<MaterialDesc>,
     pub world: Arc<World>,
     pub lights: Vec<Light>,
+    /// Per light: its light buffer over the static geometry, for a light that stays put
+    /// and is cast by one ray (a point light, or an area light without soft shadows) in
+    /// a scene searched by a structure and small enough to pay for the build.
+    pub light_buffers: Vec<Option<LightBuffer>>,
     /// Present when motion blur is on and something moves.
     pub shutter: Option<ShutterCurve>,
     /// Scene time of every ray when the shutter is absent.
