@@ -174,11 +174,11 @@ impl Film {
 
     /// 8-bit RGB: clamp(c, 0, 1)·255 rounded, no transfer curve (format page).
     pub fn to_rgb8(&self) -> Vec<u8> {
-        let mut out = Vec::with_capacity(self.pixels.len() * 3);
-        for p in &self.pixels {
-            for c in p.mean.to_array() {
-                out.push(to_byte(c));
-            }
+        // Written in place: pushing byte by byte checked the capacity every time.
+        let mut out = vec![0u8; self.pixels.len() * 3];
+        for (rgb, p) in out.chunks_exact_mut(3).zip(&self.pixels) {
+            let [r, g, b] = p.mean.to_array();
+            rgb.copy_from_slice(&[to_byte(r), to_byte(g), to_byte(b)]);
         }
         out
     }
@@ -205,6 +205,18 @@ mod tests {
         assert_eq!(to_byte(2.0), 255);
         assert_eq!(to_byte(0.5), 128);
         assert_eq!(to_byte(1.0 / 255.0 * 10.4), 10);
+    }
+
+    #[test]
+    fn bytes_run_pixel_by_pixel_in_red_green_blue_order() {
+        let mut film = Film::new(2, 1);
+        let mut sums = [PixelSums::default(), PixelSums::default()];
+        sums[0].add(Vec3::new(1.0, 0.0, 0.5));
+        sums[1].add(Vec3::new(0.2, 0.4, 0.6));
+        for (i, s) in sums.into_iter().enumerate() {
+            film.set(i, s);
+        }
+        assert_eq!(film.to_rgb8(), [255, 0, 128, 51, 102, 153]);
     }
 
     #[test]
