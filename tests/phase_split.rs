@@ -57,16 +57,24 @@ fn the_shares_add_up_and_every_kind_of_work_is_seen() {
 }
 
 /// 48 samples on each of two sphere lights against one ray to each of two point lights,
-/// on the same spheres and camera: light sampling grows with the samples, against the
-/// camera's (measured at 640×480: 17 times the camera sampling, against once).
+/// on the same spheres and camera: light sampling takes most of the soft scene's time and
+/// little of the sharp one's (measured at 160×120: 63–75 % against 5–6 %). Shares of the
+/// whole, not ratios to camera sampling: a phase as short as a camera sample is of the
+/// order of the clock's own cost taken off it, so its ticks are not a stable divisor.
 #[test]
 fn area_light_samples_are_surface_sampling() {
-    let per_camera = |t: PhaseTimes| {
-        t.of(Phase::SurfaceSampling) as f64 / t.of(Phase::CameraSampling).max(1) as f64
-    };
-    let soft = per_camera(split("soft-shadows.ray", AccelKind::Bvh));
-    let sharp = per_camera(split("sharp-shadows.ray", AccelKind::Bvh));
-    assert!(soft > 4.0 * sharp, "soft {soft:.3}, sharp {sharp:.3}");
+    let soft = share(
+        &split("soft-shadows.ray", AccelKind::Bvh),
+        Phase::SurfaceSampling,
+    );
+    let sharp = share(
+        &split("sharp-shadows.ray", AccelKind::Bvh),
+        Phase::SurfaceSampling,
+    );
+    assert!(
+        soft > 0.3 && soft > 4.0 * sharp,
+        "soft {soft:.3}, sharp {sharp:.3}"
+    );
 }
 
 /// Without a structure every query is primitive tests; with the BVH part of it is the walk.
