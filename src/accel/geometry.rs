@@ -379,7 +379,10 @@ impl Geometry {
                 while m != 0 {
                     let i = g * LANES + m.trailing_zeros() as usize;
                     m &= m - 1;
-                    let faces = i < ntris || cone.may_face_sphere(&self.prims.spheres[i - ntris]);
+                    let faces = i < ntris || {
+                        let s = &self.prims.spheres[i - ntris];
+                        cone.may_face_sphere(s) && cone.may_meet_sphere(s)
+                    };
                     if i as u32 != skip && faces {
                         out.push(i as u32);
                     }

@@ -127,6 +127,13 @@ impl LightCone {
         let r = (e[0] * e[0] + e[1] * e[1] + e[2] * e[2]).sqrt() * 0.5;
         // The bounding sphere's centre, from the apex.
         let v = [0, 1, 2].map(|a| (lo[a] + hi[a]) * 0.5 - Vec4::splat(self.apex[a]));
+        ok.bitmask() & self.meets_balls4(v, r)
+    }
+
+    /// Bit l set unless ball l (centre `apex + v[..][l]`, radius `r[l]`) lies wholly off
+    /// the cone or beyond the light.
+    #[inline(always)]
+    fn meets_balls4(&self, v: [Vec4; 3], r: Vec4) -> u32 {
         // Slack for rounding, from the L1 norm (≥ the length, and needs no root).
         let r = r + (v[0].abs() + v[1].abs() + v[2].abs() + r) * SLACK + Vec4::splat(1e-30);
         let t = v[0] * self.axis.x + v[1] * self.axis.y + v[2] * self.axis.z;
@@ -140,7 +147,17 @@ impl LightCone {
         let off_cone = rhs.cmplt(Vec4::ZERO) | (perp2 * self.cos2).cmpgt(rhs * rhs);
         let holds_apex = len2.cmple(r * r);
         let near = t.cmple(r + self.reach);
-        (ok & near & (holds_apex | !off_cone)).bitmask()
+        (near & (holds_apex | !off_cone)).bitmask()
+    }
+
+    /// False when sphere `s` itself, not only its box, lies wholly off the cone or beyond
+    /// the light: the box's bounding sphere is √3 times the sphere, so the box test alone
+    /// lists spheres whose shadow is far from the point (the same test, with the same
+    /// slack, on the sphere's own centre and radius).
+    #[inline]
+    pub fn may_meet_sphere(&self, s: &SphereGeom) -> bool {
+        let v = [0, 1, 2].map(|a| Vec4::splat(s.center[a] - self.apex[a]));
+        self.meets_balls4(v, Vec4::splat(s.radius)) & 1 != 0
     }
 
     /// `reach4` on the boxes of triangles in lanes (`v[vertex][axis]`).
@@ -210,7 +227,7 @@ impl Region for LightCone {
     /// rounding.
     #[inline]
     fn may_reach_sphere(&self, s: &SphereGeom) -> bool {
-        self.may_face_sphere(s) && self.may_reach(&s.bounds())
+        self.may_face_sphere(s) && self.may_reach(&s.bounds()) && self.may_meet_sphere(s)
     }
 }
 
@@ -343,6 +360,34 @@ mod tests {
         assert!(LightCone::new(inside, light, 8.0)
             .unwrap()
             .may_reach_sphere(&s));
+    }
+
+    #[test]
+    fn a_sphere_beside_the_cone_is_left_out_though_its_box_is_not() {
+        // The cone from the origin to a ball of radius 1 at height 100 is about 0.5 wide
+        // at height 50: a sphere of radius 1 there meets it when its centre is within
+        // about 1.5 of the axis, its box's bounding sphere (radius √3) within about 2.2.
+        let cone = LightCone::new(Vec3::ZERO, Vec3::new(0.0, 100.0, 0.0), 1.0).unwrap();
+        let at = |x: f32| SphereGeom {
+            center: Vec3::new(x, 50.0, 0.0),
+            radius: 1.0,
+        };
+        assert!(cone.may_reach(&at(2.0).bounds()));
+        assert!(!cone.may_reach_sphere(&at(2.0)));
+        assert!(!cone.may_meet_sphere(&at(1.51)));
+        for x in [0.0, 1.0, 1.49] {
+            assert!(cone.may_reach_sphere(&at(x)), "{x}");
+        }
+        // Beyond the light (the ball test), and behind the apex (the box tests).
+        let far = SphereGeom {
+            center: Vec3::new(0.0, 102.5, 0.0),
+            radius: 1.0,
+        };
+        let behind = SphereGeom {
+            center: Vec3::new(0.0, -1.5, 0.0),
+            radius: 1.0,
+        };
+        assert!(!cone.may_meet_sphere(&far) && !cone.may_reach_sphere(&behind));
     }
 
     #[test]
