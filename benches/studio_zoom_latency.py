@@ -6,7 +6,7 @@ times presses `z` and polls `tmux capture-pane` until the preview's half-block c
 change (the title changes at once, so only the half-blocks are compared), then `z` again
 to go back. Prints each latency and the median.
 
-    python3 benches/studio_zoom_latency.py target/release/turboray scenes/soft-shadows.ray [N]
+    python3 benches/studio_zoom_latency.py target/release/turboray scenes/soft-shadows.ray [N] [--last-rows]
 """
 import os
 import re
@@ -32,8 +32,10 @@ def half_blocks(screen):
 
 
 def main():
-    binary, scene = os.path.abspath(sys.argv[1]), os.path.abspath(sys.argv[2])
-    n = int(sys.argv[3]) if len(sys.argv) > 3 else 10
+    args = [a for a in sys.argv[1:] if a != "--last-rows"]
+    last_rows = len(args) < len(sys.argv) - 1
+    binary, scene = os.path.abspath(args[0]), os.path.abspath(args[1])
+    n = int(args[2]) if len(args) > 2 else 10
     work = tempfile.mkdtemp(prefix="turboray-zoom-")
     name = f"turboray-zoom-{os.getpid()}"
     # 160 preview columns plus the side panel and borders; 48 rows of half blocks.
@@ -41,10 +43,20 @@ def main():
                     f"COLORTERM=truecolor {binary} studio {scene} --out-dir {work} " + os.environ.get("STUDIO_ARGS", "")],
                    check=True)
 
+    def capture(rows=None):
+        span = ["-S", str(rows[0]), "-E", str(rows[1])] if rows else []
+        return subprocess.run(["tmux", "capture-pane", "-e", "-p", "-t", name] + span,
+                              capture_output=True, text=True).stdout
+
+    # The rows a look reads: all of the pane, or with --last-rows the preview's two
+    # bottom rows, the last a frame writes (ratatui writes the changed cells row by row),
+    # so they change once the whole frame is on screen. A look at the whole pane costs
+    # about 8 ms (140 kB parsed in tmux and here), two rows about 2 ms: that cost delays
+    # the detection and takes a core from tmux and the studio while they work.
+    rows = None
+
     def preview():
-        out = subprocess.run(["tmux", "capture-pane", "-e", "-p", "-t", name],
-                             capture_output=True, text=True).stdout
-        return half_blocks(out)
+        return half_blocks(capture(rows))
 
     def settle():
         a = preview()
@@ -57,6 +69,10 @@ def main():
 
     try:
         time.sleep(2)
+        if last_rows:
+            lines = capture().splitlines()
+            blocks = [i for i, line in enumerate(lines) if "\u2580" in line]
+            rows = (blocks[-2], blocks[-1])
         lat = []
         for _ in range(n):
             before = settle()
@@ -67,6 +83,8 @@ def main():
                     raise SystemExit("the zoom changed no pixel within 5 s")
             lat.append((time.perf_counter() - t) * 1e3)
             subprocess.run(["tmux", "send-keys", "-t", name, "z"], check=True)
+        looked = "rows %d-%d of the pane" % rows if rows else "the whole pane"
+        print("looking at", looked)
         print("z -> zoomed pixels (ms), in order:", " ".join("%.1f" % x for x in lat))
         print("median %.1f ms" % sorted(lat)[len(lat) // 2])
     finally:
