@@ -884,3 +884,47 @@ fn light_buffers_answer_as_testing_every_primitive() {
         "{tested} tested, {clear} clear, {blocked} blocked"
     );
 }
+
+/// Eight shadow rays from one origin tested together against a list (a sphere four rays
+/// at a time) answer as each ray tested alone: random origins and light points among
+/// random triangles and spheres, some origins on a sphere, every subset of lanes, lists
+/// of every length.
+#[test]
+#[allow(clippy::needless_range_loop)] // rays index every axis's array
+fn eight_rays_against_a_list_answer_as_each_ray_alone() {
+    let mut rng = Rng(0x8ea7);
+    let geom = Geometry::new(random_prims(&mut rng, 30, 30, 1.5), AccelKind::Bvh);
+    let n = geom.prims.len() as u32;
+    let (mut blocked, mut rays) = (0, 0);
+    for trial in 0..3000 {
+        let origin = if trial % 4 == 0 {
+            let s = geom.prims.spheres[rng.next() as usize % geom.prims.spheres.len()];
+            s.center + rng.v(-1.0, 1.0).normalize() * s.radius
+        } else {
+            rng.v(-7.0, 7.0)
+        };
+        let light = rng.v(-12.0, 12.0);
+        let mut ends = [[0.0f32; 8]; 3];
+        for k in 0..8 {
+            let p = light + rng.v(-2.0, 2.0);
+            for a in 0..3 {
+                ends[a][k] = p[a];
+            }
+        }
+        let lanes = (rng.next() % 256) as u32;
+        let candidates: Vec<u32> = (0..n).filter(|_| rng.next().is_multiple_of(3)).collect();
+        let got = geom.occluded_by_any_of8(origin, &ends, lanes, 0.0, 1.0, &candidates);
+        for k in 0..8 {
+            let end = Vec3::new(ends[0][k], ends[1][k], ends[2][k]);
+            let ray = Ray::new(origin, end - origin, 0.0);
+            let want = lanes >> k & 1 == 1 && geom.occluded_by_any_of(&ray, 0.0, 1.0, &candidates);
+            assert_eq!(got >> k & 1 == 1, want, "trial {trial} ray {k}");
+            blocked += want as u32;
+            rays += lanes >> k & 1;
+        }
+    }
+    assert!(
+        blocked > rays / 10 && blocked < rays * 9 / 10,
+        "{blocked} of {rays}"
+    );
+}

@@ -418,6 +418,54 @@ impl Geometry {
             }
         })
     }
+
+    /// `occluded_by_any_of(ray_k, tmin, tmax, candidates)` for up to eight rays from
+    /// `origin` to the points `ends[axis][k]` (ray k's direction is its end less the
+    /// origin), those of `lanes`: bit k of the result is ray k's answer. Spheres take four
+    /// rays at a time (`SphereGeom::hits4`, each lane the one ray's test); a ray found
+    /// blocked is not tested again.
+    pub fn occluded_by_any_of8(
+        &self,
+        origin: Vec3,
+        ends: &[[f32; 8]; 3],
+        lanes: u32,
+        tmin: f32,
+        tmax: f32,
+        candidates: &[u32],
+    ) -> u32 {
+        let ntris = self.prims.tris.len();
+        // As `lp - origin` in a Vec3: one f32 subtraction per coordinate.
+        let dirs: [[f32; 8]; 3] = [0, 1, 2].map(|a| ends[a].map(|e| e - origin[a]));
+        let mut blocked = 0u32;
+        for &p in candidates {
+            let open = lanes & !blocked;
+            if open == 0 {
+                break;
+            }
+            if (p as usize) < ntris {
+                let mut m = open;
+                while m != 0 {
+                    let k = m.trailing_zeros() as usize;
+                    m &= m - 1;
+                    let d = Vec3::new(dirs[0][k], dirs[1][k], dirs[2][k]);
+                    let r = RayPrecomp::new(Ray::new(origin, d, 0.0));
+                    if self.prims.blocks(p, &r, tmin, tmax) {
+                        blocked |= 1 << k;
+                    }
+                }
+            } else {
+                let s = &self.prims.spheres[p as usize - ntris];
+                for h in 0..2 {
+                    let live = (open >> (4 * h)) & 0xf;
+                    if live != 0 {
+                        let d4 = dirs.map(|axis| [0, 1, 2, 3].map(|l| axis[4 * h + l]));
+                        blocked |= s.hits4(origin, d4, tmin, tmax, live) << (4 * h);
+                    }
+                }
+            }
+        }
+        blocked
+    }
 }
 
 const NO_HIT: Hit = Hit {

@@ -13,6 +13,12 @@ pub struct SphereGeom {
     pub radius: f32,
 }
 
+/// Four lanes of `op`.
+#[inline(always)]
+fn each4(op: impl Fn(usize) -> f64) -> [f64; 4] {
+    [op(0), op(1), op(2), op(3)]
+}
+
 /// f64 unit roundoff bound for `n` operations.
 fn gamma64(n: f64) -> f64 {
     let e = f64::EPSILON * 0.5 * n;
@@ -74,6 +80,42 @@ impl SphereGeom {
         None
     }
 
+    /// Whether `intersect(o, d, tmin, tmax)` finds a hit, for four rays from one origin
+    /// (`d[axis][lane]`), lanes with no ray given as `live`'s clear bits (their answer is
+    /// false). The same f64 operations in the same order, lane by lane, so each answer is
+    /// the one ray's; the origin's offset and its length are taken once, and the lanes'
+    /// roots and divisions, which one ray's test waits on, overlap. Bit l of the result is
+    /// lane l's answer.
+    #[inline]
+    pub fn hits4(&self, o: Vec3, d: [[f32; 4]; 3], tmin: f32, tmax: f32, live: u32) -> u32 {
+        let c = self.center.as_dvec3();
+        let r = self.radius as f64;
+        let f = o.as_dvec3() - c;
+        // The same for every lane: the origin's offset and its length.
+        let scale = f.length() + r;
+        let dd = d.map(|axis| axis.map(f64::from));
+        let a = each4(|l| dd[0][l] * dd[0][l] + dd[1][l] * dd[1][l] + dd[2][l] * dd[2][l]);
+        let t_ca = each4(|l| -(f.x * dd[0][l] + f.y * dd[1][l] + f.z * dd[2][l]) / a[l]);
+        let q = [0, 1, 2].map(|k| each4(|l| f[k] + dd[k][l] * t_ca[l]));
+        let h2 = each4(|l| r * r - (q[0][l] * q[0][l] + q[1][l] * q[1][l] + q[2][l] * q[2][l]));
+        let half = each4(|l| (h2[l] / a[l]).sqrt());
+        let t_err = each4(|l| gamma64(16.0) * scale / a[l].sqrt());
+        let (tmin64, tmax64) = (tmin as f64, tmax as f64);
+        let mut hits = 0;
+        for l in 0..4 {
+            let lo = tmin64.max(t_err[l]);
+            let (t0, t1) = (t_ca[l] - half[l], t_ca[l] + half[l]);
+            let hit = if t0 > lo && t0 < tmax64 {
+                (t0 as f32) < tmax
+            } else {
+                t1 > lo && t1 < tmax64 && (t1 as f32) < tmax
+            };
+            let valid = a[l] != 0.0 && a[l].is_finite() && h2[l] >= 0.0;
+            hits |= ((hit && valid) as u32) << l;
+        }
+        hits & live
+    }
+
     /// Hit point re-projected onto the sphere (pbrt-v4), its error bound and outward normal.
     pub fn point_error_normal(&self, o: Vec3, d: Vec3, t: f32) -> (Vec3, Vec3, Vec3) {
         let c = self.center.as_dvec3();
@@ -113,6 +155,74 @@ mod tests {
         assert!(s
             .intersect(Vec3::new(0.0, 0.0, -5.0), Vec3::Z, 0.0, 3.0)
             .is_none());
+    }
+
+    #[test]
+    #[allow(clippy::needless_range_loop)] // lanes index every axis's array
+    fn four_rays_at_once_answer_as_each_ray_alone() {
+        // Random rays from points inside, on and outside spheres at several scales, aimed
+        // at, beside and grazing them, with degenerate directions among them; the rays
+        // from surface points leave and enter the sphere at t near 0, where the error
+        // bound decides.
+        let mut h = 0x5eed_u64;
+        let mut next = || {
+            h = h
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (h >> 40) as f32 / (1u64 << 24) as f32
+        };
+        let (mut hits, mut tried) = (0, 0);
+        for trial in 0..20_000 {
+            let scale = 10f32.powf(next() * 6.0 - 3.0);
+            let s = SphereGeom {
+                center: Vec3::new(next(), next(), next()) * scale * 4.0,
+                radius: scale * (0.05 + next()),
+            };
+            let offset = Vec3::new(next() - 0.5, next() - 0.5, next() - 0.5);
+            // A quarter of the origins on the surface, as a shadow ray's from a hit point.
+            let o = if trial % 4 == 1 {
+                s.center + offset.normalize() * s.radius
+            } else {
+                s.center + offset * s.radius * 6.0 * next()
+            };
+            let mut d = [[0.0f32; 4]; 3];
+            for l in 0..4 {
+                let aim =
+                    s.center + Vec3::new(next() - 0.5, next() - 0.5, next() - 0.5) * s.radius * 2.5;
+                let mut v = (aim - o) * (0.5 + next() * 2.0);
+                match (trial + l) % 97 {
+                    0 => v = Vec3::ZERO,
+                    1 => v.x = f32::INFINITY,
+                    2 => v.y = f32::NAN,
+                    _ => {}
+                }
+                for a in 0..3 {
+                    d[a][l] = v[a];
+                }
+            }
+            let (tmin, tmax) = if trial % 3 == 0 {
+                (0.0, 1.0)
+            } else {
+                (next() * 0.5, 0.5 + next() * 2.0)
+            };
+            let live = (trial % 16) as u32 | 1;
+            let got = s.hits4(o, d, tmin, tmax, live);
+            for l in 0..4 {
+                let v = Vec3::new(d[0][l], d[1][l], d[2][l]);
+                let want = live >> l & 1 == 1 && s.intersect(o, v, tmin, tmax).is_some();
+                assert_eq!(
+                    got >> l & 1 == 1,
+                    want,
+                    "trial {trial} lane {l}: {o:?} {v:?}"
+                );
+                hits += want as u32;
+                tried += 1;
+            }
+        }
+        assert!(
+            hits > tried / 10 && hits < tried * 9 / 10,
+            "{hits} of {tried}"
+        );
     }
 
     #[test]

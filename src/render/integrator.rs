@@ -427,7 +427,7 @@ impl<'a> Tracer<'a> {
             let occluders = &self.occluders;
             let scratch = &mut self.scratch;
             let cached = &mut self.shadow_cache[li];
-            let mut blocked = |lp: Vec3, c: &mut Counters| -> bool {
+            let mut blocked = |lp: Vec3, c: &mut Counters, scratch: &mut QueryScratch| -> bool {
                 c.shadow += 1;
                 if clear {
                     c.shadow_listed_clear += 1;
@@ -460,7 +460,7 @@ impl<'a> Tracer<'a> {
                     match sample_one(&ls, pattern.get2(first, 0), &view) {
                         None => self.counters.shadow_facing_away += 1,
                         Some((lp, ndl, lobe)) => {
-                            if !blocked(lp, &mut self.counters) {
+                            if !blocked(lp, &mut self.counters, scratch) {
                                 add(ndl, lobe);
                             }
                         }
@@ -477,11 +477,36 @@ impl<'a> Tracer<'a> {
                         self.counters.shadow += cast;
                         self.counters.shadow_listed_clear += cast;
                     }
+                    // Listed rays are tested together, a sphere four rays at a time.
+                    let listed_blocked = if listed && !clear {
+                        self.counters.shadow += cast;
+                        clock.enter(Phase::Intersection);
+                        let ends = &batch.axis;
+                        let m = scene.occluded_by_listed8(
+                            origin,
+                            ends,
+                            batch.valid,
+                            time,
+                            occluders,
+                            scratch,
+                        );
+                        clock.enter(Phase::Shading);
+                        m
+                    } else {
+                        0
+                    };
                     let mut lit = batch.valid;
                     while lit != 0 {
                         let k = lit.trailing_zeros() as usize;
                         lit &= lit - 1;
-                        if clear || !blocked(batch.point(k), &mut self.counters) {
+                        let shadowed = if clear {
+                            false
+                        } else if listed {
+                            listed_blocked >> k & 1 != 0
+                        } else {
+                            blocked(batch.point(k), &mut self.counters, scratch)
+                        };
+                        if !shadowed {
                             add(batch.ndl[k], batch.lobe[k]);
                         }
                     }
@@ -510,7 +535,7 @@ impl<'a> Tracer<'a> {
                 if e.valid {
                     self.counters.probe += 1;
                     cast += 1;
-                    e.visible = !blocked(e.point, &mut self.counters);
+                    e.visible = !blocked(e.point, &mut self.counters, scratch);
                     lit += e.visible as u32;
                 }
             }
@@ -531,7 +556,7 @@ impl<'a> Tracer<'a> {
                     self.counters.saved += 1;
                     all_lit
                 } else {
-                    !blocked(e.point, &mut self.counters)
+                    !blocked(e.point, &mut self.counters, scratch)
                 };
                 if visible {
                     add(e.ndl, e.lobe);

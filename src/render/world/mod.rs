@@ -16,6 +16,7 @@ use crate::sampling::warp::ShutterCurve;
 use crate::scene::{MaterialDesc, RenderSettings};
 pub use build::{GeometryKey, RenderOptions};
 pub use dynamic::{swept_bounds, DynamicObject, MIN_DYNAMIC_FOR_TREE};
+use glam::Vec3;
 use std::sync::Arc;
 pub use surfaces::{Interaction, SphereAttr, Surfaces, TriAttr, NO_NORMAL};
 
@@ -182,6 +183,41 @@ impl RenderScene {
                 .geom
                 .occluded_by_any_of(ray, 0.0, tmax, candidates))
             || self.occluded_by_dynamic(ray, tmax, scratch)
+    }
+
+    /// `occluded_by_listed(ray_k, 1, candidates)` for up to eight shadow rays from `origin`
+    /// to the light points `ends[axis][k]` at scene time `time`, those of `lanes`: bit k
+    /// of the result is ray k's answer (see `Geometry::occluded_by_any_of8`).
+    #[inline]
+    pub fn occluded_by_listed8(
+        &self,
+        origin: Vec3,
+        ends: &[[f32; 8]; 3],
+        lanes: u32,
+        time: f32,
+        candidates: &[u32],
+        scratch: &mut QueryScratch,
+    ) -> u32 {
+        let mut blocked = if candidates.is_empty() {
+            0
+        } else {
+            self.world
+                .surfaces
+                .geom
+                .occluded_by_any_of8(origin, ends, lanes, 0.0, 1.0, candidates)
+        };
+        if !self.world.dynamic.is_empty() {
+            let mut m = lanes & !blocked;
+            while m != 0 {
+                let k = m.trailing_zeros() as usize;
+                m &= m - 1;
+                let end = Vec3::new(ends[0][k], ends[1][k], ends[2][k]);
+                if self.occluded_by_dynamic(&Ray::new(origin, end - origin, time), 1.0, scratch) {
+                    blocked |= 1 << k;
+                }
+            }
+        }
+        blocked
     }
 
     /// True when a moving object blocks `ray` for t in (0, tmax).
