@@ -56,6 +56,18 @@ impl SampleBatch {
         view: &SampleView,
     ) {
         self.valid = 0;
+        if n == 1 {
+            // One sample (the ninth of nine, say): the scalar formulas, which every lane
+            // reproduces, cost less than a half of four lanes. One that cannot light the
+            // point takes the lanes, which give its terms too.
+            if let Some((lp, ndl, lobe)) = sample_one(light, [u[0][0], u[1][0]], view) {
+                for a in 0..3 {
+                    self.axis[a][0] = lp[a];
+                }
+                (self.ndl[0], self.lobe[0], self.valid) = (ndl, lobe, 1);
+                return;
+            }
+        }
         // Only the halves that hold samples.
         for h in 0..n.div_ceil(4).min(BATCH / 4) {
             let lanes = |c: &[f32; BATCH]| Vec4::from_slice(&c[4 * h..4 * h + 4]);
