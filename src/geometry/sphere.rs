@@ -164,13 +164,7 @@ mod tests {
         // at, beside and grazing them, with degenerate directions among them; the rays
         // from surface points leave and enter the sphere at t near 0, where the error
         // bound decides.
-        let mut h = 0x5eed_u64;
-        let mut next = || {
-            h = h
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (h >> 40) as f32 / (1u64 << 24) as f32
-        };
+        let mut next = crate::sampling::test_uniforms(0x5eed);
         let (mut hits, mut tried) = (0, 0);
         for trial in 0..20_000 {
             let scale = 10f32.powf(next() * 6.0 - 3.0);

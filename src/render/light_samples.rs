@@ -182,13 +182,7 @@ mod tests {
                 ad: Vec3::new(0.0, 1.0, 10.0),
             },
         ];
-        let mut h = 7u64;
-        let mut next = || {
-            h = h
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (h >> 40) as f32 / (1u64 << 24) as f32
-        };
+        let mut next = crate::sampling::test_uniforms(7);
         let mut lit = 0;
         for shape in shapes {
             for trial in 0..500 {

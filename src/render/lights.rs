@@ -234,13 +234,7 @@ mod tests {
                 .map(|h| h.t);
             t2.or(t1)
         };
-        let mut h = 3u64;
-        let mut next = || {
-            h = h
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (h >> 40) as f32 / (1u64 << 24) as f32
-        };
+        let mut next = crate::sampling::test_uniforms(3);
         let (mut hits, mut rejected) = (0, 0);
         for i in 0..20_000 {
             let o = Vec3::new(next() * 8.0 - 4.0, next() * 3.0, next() * 8.0 - 4.0);

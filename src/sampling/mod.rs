@@ -26,6 +26,19 @@ impl SamplerKind {
     }
 }
 
+/// Uniform numbers in [0, 1) (24 bits) from a 64-bit LCG (Knuth's MMIX constants): many
+/// cheap, repeatable random values for tests.
+#[cfg(test)]
+pub(crate) fn test_uniforms(seed: u64) -> impl FnMut() -> f32 {
+    let mut h = seed;
+    move || {
+        h = h
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (h >> 40) as f32 / (1u64 << 24) as f32
+    }
+}
+
 /// A 64-bit mixer (splitmix64 finaliser).
 #[inline]
 pub fn mix64(mut z: u64) -> u64 {
