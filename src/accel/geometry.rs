@@ -436,6 +436,8 @@ impl Geometry {
         let ntris = self.prims.tris.len();
         // As `lp - origin` in a Vec3: one f32 subtraction per coordinate.
         let dirs: [[f32; 8]; 3] = [0, 1, 2].map(|a| ends[a].map(|e| e - origin[a]));
+        // The triangle test's constants, made for a ray when a triangle first needs them.
+        let mut precomp: [Option<RayPrecomp>; 8] = [None; 8];
         let mut blocked = 0u32;
         for &p in candidates {
             let open = lanes & !blocked;
@@ -447,9 +449,11 @@ impl Geometry {
                 while m != 0 {
                     let k = m.trailing_zeros() as usize;
                     m &= m - 1;
-                    let d = Vec3::new(dirs[0][k], dirs[1][k], dirs[2][k]);
-                    let r = RayPrecomp::new(Ray::new(origin, d, 0.0));
-                    if self.prims.blocks(p, &r, tmin, tmax) {
+                    let r = precomp[k].get_or_insert_with(|| {
+                        let d = Vec3::new(dirs[0][k], dirs[1][k], dirs[2][k]);
+                        RayPrecomp::new(Ray::new(origin, d, 0.0))
+                    });
+                    if self.prims.blocks(p, r, tmin, tmax) {
                         blocked |= 1 << k;
                     }
                 }

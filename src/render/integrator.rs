@@ -427,12 +427,10 @@ impl<'a> Tracer<'a> {
             let occluders = &self.occluders;
             let scratch = &mut self.scratch;
             let cached = &mut self.shadow_cache[li];
+            // One ray at a time, for lights cast by one ray and for prediction's probes;
+            // where the list is empty (`clear`) no ray is cast at all.
             let mut blocked = |lp: Vec3, c: &mut Counters, scratch: &mut QueryScratch| -> bool {
                 c.shadow += 1;
-                if clear {
-                    c.shadow_listed_clear += 1;
-                    return false;
-                }
                 let ray = Ray::new(origin, lp - origin, time);
                 let blocked = if listed {
                     clock.enter(Phase::Intersection);
@@ -481,10 +479,9 @@ impl<'a> Tracer<'a> {
                     let listed_blocked = if listed && !clear {
                         self.counters.shadow += cast;
                         clock.enter(Phase::Intersection);
-                        let ends = &batch.axis;
                         let m = scene.occluded_by_listed8(
                             origin,
-                            ends,
+                            &batch.axis,
                             batch.valid,
                             time,
                             occluders,
