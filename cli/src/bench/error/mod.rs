@@ -25,6 +25,7 @@ const ESTIMATE_PASSES: u32 = 4;
 /// Passes of a to-target render: at least (no pixel stops before), at most.
 const TO_TARGET_MIN_PASSES: u32 = 4;
 const TO_TARGET_MAX_PASSES: u32 = 512;
+const TO_TARGET_5D_PASS: u32 = 16;
 
 pub struct Options {
     pub out: PathBuf,
@@ -153,23 +154,33 @@ fn first_samples(t: &SceneTraits, v: &Variant) -> u32 {
     s.max(floor)
 }
 
-/// A to-target variant: the file as written rendered to targets falling by √2 from the
-/// estimate of its minimum passes, within the budget.
+/// Camera samples a pass of a to-target variant casts: at most as many as the speed rows
+/// take, so that the minimum passes stay within a budget; 5D, which can cast any count,
+/// a pass of 16, so that adaptive sampling takes over early.
+fn target_pass_samples(t: &SceneTraits, v: &Variant) -> u32 {
+    if v.five_d {
+        TO_TARGET_5D_PASS
+    } else {
+        speed_samples(t)
+    }
+}
+
+/// A to-target variant: its settings rendered to targets falling by √2 from the estimate
+/// of its minimum passes, within the budget.
 fn sweep_to_target(
     renderer: &mut Renderer,
     desc: &SceneDesc,
     reference: &reference::Reference,
     v: &Variant,
+    index: usize,
     budget: f64,
     progress: &dyn Fn(String),
 ) -> Result<Curve, Failure> {
     let adaptive = v.to_target == Some(true);
-    // Passes of the file's settings, at most as many camera samples a pass as the speed
-    // rows take, so that the minimum passes stay within a budget.
     let t = SceneTraits::of(desc);
-    let (mut d, passes) = variants::configure(desc, &Variant::as_written(desc), speed_samples(&t));
+    let (mut d, passes) = variants::configure(desc, v, target_pass_samples(&t, v));
     debug_assert_eq!(passes, 1);
-    d.render.seed = d.render.seed.wrapping_add(700_000 + adaptive as u64);
+    d.render.seed = d.render.seed.wrapping_add(700_000 + index as u64);
     renderer.set_scene(&d, &RenderOptions::default());
     // The first target is met by the minimum passes; each next one is √2 below the
     // estimate reached.
@@ -406,11 +417,11 @@ fn bench_scene(
         progress("as written".into());
         let (p, e) = as_written(renderer, &desc, &reference)?;
         as_written_point = Some(p);
-        let sweep = variants::sweep(&t);
+        let sweep = variants::sweep(&desc);
         let share = o.budget / sweep.len() as f64;
         for (i, v) in sweep.iter().enumerate() {
             curves.push(match v.to_target {
-                Some(_) => sweep_to_target(renderer, &desc, &reference, v, share, progress)?,
+                Some(_) => sweep_to_target(renderer, &desc, &reference, v, i, share, progress)?,
                 None => sweep_variant(renderer, &desc, &reference, v, i, share, progress)?,
             });
         }

@@ -149,11 +149,12 @@ fn fmt_speedup(s: Option<(f64, Mark)>) -> String {
     s.map_or("—".into(), |(v, m)| format!("{}{v:.2}×", m.prefix()))
 }
 
-/// The best unbiased variant (of the sweep at doubling samples) by speed-up at the thesis's error at the file's samples.
+/// The best unbiased variant (at doubling samples or to targets) by speed-up at the
+/// thesis's error at the file's samples.
 fn best(r: &SceneResult) -> Option<(&Curve, f64, Mark)> {
     r.curves
         .iter()
-        .filter(|c| !c.variant.biased() && c.variant.to_target.is_none())
+        .filter(|c| !c.variant.biased())
         .filter_map(|c| speedup_at_file_error(r, c).map(|(s, e)| (c, s, e)))
         .max_by(|a, b| a.1.total_cmp(&b.1))
 }
@@ -180,19 +181,30 @@ pub fn scene_summary(r: &SceneResult) -> String {
     }
 }
 
-/// Adaptive sampling's speed-ups over uniform passes of the file as written at equal
-/// error, at each of its points past the minimum passes (which are uniform too).
+/// Adaptive sampling's speed-ups at equal error over uniform sampling of the same
+/// settings (uniform passes to targets where the sweep has them, else the curve at
+/// doubling samples), at each adaptive point past the minimum passes (which are uniform
+/// too).
 fn adaptive_gains(r: &SceneResult) -> Vec<(f64, Mark)> {
-    let find = |a: bool| r.curves.iter().find(|c| c.variant.to_target == Some(a));
-    let (Some(u), Some(a)) = (find(false), find(true)) else {
-        return Vec::new();
+    let uniform_twin = |a: &Curve| {
+        let same = |c: &&Curve| c.variant.same_settings(&a.variant);
+        let with = |target: Option<bool>| {
+            r.curves
+                .iter()
+                .filter(same)
+                .find(|c| c.variant.to_target == target)
+        };
+        with(Some(false)).or_else(|| with(None))
     };
-    a.points
+    r.curves
         .iter()
-        .skip(1)
-        .filter_map(|p| {
-            let (t, m) = interpolate(&u.points, p.cmp.relative_rmse, false)?;
-            Some((t / p.seconds, m))
+        .filter(|c| c.variant.to_target == Some(true))
+        .filter_map(|a| Some((a, uniform_twin(a)?)))
+        .flat_map(|(a, u)| {
+            a.points.iter().skip(1).filter_map(|p| {
+                let (t, m) = interpolate(&u.points, p.cmp.relative_rmse, false)?;
+                Some((t / p.seconds, m))
+            })
         })
         .collect()
 }
@@ -288,43 +300,67 @@ pub fn thesis_time(scene: &Path) -> Option<String> {
         .filter(|t| !t.is_empty() && t != "—")
 }
 
+/// The unbiased curve that reaches relative error `e` soonest, with its time: among
+/// curves whose points reach it, else (extrapolating) among all.
+fn fastest_to(r: &SceneResult, e: f64) -> Option<(&Curve, f64, Mark)> {
+    let times: Vec<_> = r
+        .curves
+        .iter()
+        .filter(|c| !c.variant.biased())
+        .filter_map(|c| time_to(&c.points, e).map(|(t, m)| (c, t, m)))
+        .collect();
+    let reached = times.iter().any(|x| x.2 != Mark::Extrapolated);
+    times
+        .into_iter()
+        .filter(|x| !reached || x.2 != Mark::Extrapolated)
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+}
+
 /// Equal error on the full frame: per scene, the thesis's time, the thesis's method here
-/// at its settings, and the best variant's time to the same error and to the error of the
-/// file as written, scaled from the bench's size to the file's by pixels (time per pixel
-/// and error per pixel do not depend on the frame's size); and the best time to 1 %.
+/// at its settings, and the fastest unbiased variant's time to the same error and to the
+/// error of the file as written, scaled from the bench's size to the file's by pixels
+/// (time per pixel and error per pixel do not depend on the frame's size); and the
+/// fastest time to 1 %. A time whose variant is not the one named is followed by its
+/// variant's name.
 pub fn equal_error_table(results: &[SceneResult]) -> String {
     let mut s = String::from(
-        "| scene | thesis (2009) | thesis's method here, its settings | best unbiased variant | its time to that error | file as written: rel. RMSE, time | best to that error | best to 1 % rel. RMSE (bench size) |\n|---|---:|---:|---|---:|---:|---:|---:|\n",
+        "| scene | thesis (2009) | thesis's method here, its settings | fastest unbiased variant to that error | its time | file as written: rel. RMSE, time | fastest to that error | fastest to 1 % rel. RMSE (bench size) |\n|---|---:|---:|---|---:|---:|---:|---:|\n",
     );
     for r in results.iter().filter(|r| !r.deterministic) {
         let scale = r.file_pixels as f64 / (r.width as u64 * r.height as u64).max(1) as f64;
-        let (Some(th), Some((c, _, _))) = (thesis_at_file(r), best(r)) else {
+        let Some(th) = thesis_at_file(r) else {
             continue;
         };
-        let secs = |t: f64, m: Mark| format!("{}{:.2} s", m.prefix(), t * scale);
-        let at = |e: f64| time_to(&c.points, e).map_or("—".into(), |(t, m)| secs(t, m));
+        let Some((named, ..)) = fastest_to(r, th.cmp.relative_rmse) else {
+            continue;
+        };
+        let at = |e: f64, scale: f64| {
+            fastest_to(r, e).map_or("—".into(), |(c, t, m)| {
+                let by = if c.variant.name == named.variant.name {
+                    String::new()
+                } else {
+                    format!(" ({})", c.variant.name)
+                };
+                format!("{}{:.2} s{by}", m.prefix(), t * scale)
+            })
+        };
         let written = r.as_written.as_ref().map_or(("—".into(), "—".into()), |p| {
             (
-                format!(
-                    "{:.4}, {}",
-                    p.cmp.relative_rmse,
-                    secs(p.seconds, Mark::Interpolated)
-                ),
-                at(p.cmp.relative_rmse),
+                format!("{:.4}, {:.2} s", p.cmp.relative_rmse, p.seconds * scale),
+                at(p.cmp.relative_rmse, scale),
             )
         });
-        let one = time_to(&c.points, 0.01)
-            .map_or("—".into(), |(t, m)| format!("{}{t:.2} s", m.prefix()));
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {} | {} | {} | {one} |",
+            "| {} | {} | {:.2} s | {} | {} | {} | {} | {} |",
             r.name,
             r.thesis_time.as_deref().unwrap_or("—"),
-            secs(th.seconds, Mark::Interpolated),
-            c.variant.name,
-            at(th.cmp.relative_rmse),
+            th.seconds * scale,
+            named.variant.name,
+            at(th.cmp.relative_rmse, scale),
             written.0,
-            written.1
+            written.1,
+            at(0.01, 1.0)
         );
     }
     s
@@ -476,7 +512,7 @@ fn command_line(o: &Options, threads: usize) -> String {
 
 const METHOD: &str = "Errors are relative RMSE against each scene's reference (RMSE over all pixels and channels of the linear image, over the reference's mean), with the reference's own noise taken out; PSNR has a peak of 1. Time is render time (scene build apart). Speed-up at equal error: the thesis's method's time to the same error (random samples, nested loops, no heuristics; interpolated on its log–log curve, `~` where extrapolated) over the variant's time. spp: camera samples per pixel (nested loops without lens or shutter take passes).";
 
-const EQUAL: &str = "Times on the file's own frame size, scaled from the bench's by the count of pixels (`~` where a curve was extrapolated, `≤` where the variant's fewest samples already reach the error); the thesis's times are from its AthlonXP 2600 of 2009.";
+const EQUAL: &str = "Times on the file's own frame size, scaled from the bench's by the count of pixels (`~` where a curve was extrapolated, `≤` where the variant's fewest samples already reach the error); each error's fastest unbiased variant, adaptive sampling included, named where it is not the one of the thesis's error; the thesis's times are from its AthlonXP 2600 of 2009.";
 
 pub fn write(
     out: &Path,
@@ -515,14 +551,15 @@ fn range(v: &[f64], unit: &str) -> Option<String> {
     })
 }
 
-/// Speed-ups at the file's error over scenes of the curves `pick` selects.
+/// Speed-ups at the file's error over scenes of the curves at doubling samples that
+/// `pick` selects (adaptive sampling has its own paragraph).
 fn speedups(results: &[SceneResult], pick: &dyn Fn(&Curve) -> bool) -> Vec<f64> {
     results
         .iter()
         .flat_map(|r| {
             r.curves
                 .iter()
-                .filter(|c| pick(c))
+                .filter(|c| c.variant.to_target.is_none() && pick(c))
                 .filter_map(move |c| speedup_at_file_error(r, c).map(|s| s.0))
         })
         .collect()
@@ -681,6 +718,7 @@ pub fn update_readme(
 
 #[cfg(test)]
 mod tests {
+    use super::super::variants::Variant;
     use super::*;
     use turboray::film::compare::Comparison;
 
@@ -714,5 +752,116 @@ mod tests {
         let (t, _) = interpolate(&flat, 0.025, false).unwrap();
         assert_eq!(Mark::AtMost.inverse(), Mark::AtLeast);
         assert!((t - (0.1f64 / 0.025).powi(2)).abs() < 1e-6, "{t}");
+    }
+
+    fn curve(v: &Variant, name: &str, to_target: Option<bool>, pts: &[(f64, f64)]) -> Curve {
+        Curve {
+            variant: Variant {
+                name: name.into(),
+                to_target,
+                ..v.clone()
+            },
+            points: pts.iter().map(|&(t, e)| point(t, e)).collect(),
+            bias: None,
+        }
+    }
+
+    fn result(curves: Vec<Curve>) -> SceneResult {
+        SceneResult {
+            name: "t.ray".into(),
+            width: 4,
+            height: 4,
+            file_pixels: 16,
+            thesis_time: None,
+            file_samples: 16,
+            reference: crate::bench::error::reference::Reference {
+                total: turboray::film::Film::new(4, 4),
+                passes: 1,
+                seconds: 0.0,
+                variance: 0.0,
+                relative_error: 0.0,
+                origin: "computed",
+                key: String::new(),
+            },
+            deterministic: false,
+            as_written: None,
+            estimate: None,
+            curves,
+            speed: Vec::new(),
+            speed_samples: 16,
+        }
+    }
+
+    #[test]
+    fn adaptive_curves_are_set_against_uniform_sampling_of_their_own_settings() {
+        let thesis = Variant::thesis();
+        let mut written = thesis.clone();
+        written.sampler = turboray::sampling::SamplerKind::Stratified;
+        let mut fast = thesis.clone();
+        (fast.five_d, fast.one_light_ray) = (true, true);
+        // error = 0.1 / sqrt(t) for the thesis; the file's uniform passes twice as fast,
+        // the fast settings' doubling curve four times.
+        let r = result(vec![
+            curve(
+                &thesis,
+                "thesis",
+                None,
+                &[(1.0, 0.1), (4.0, 0.05), (16.0, 0.025)],
+            ),
+            curve(
+                &fast,
+                "fast",
+                None,
+                &[(0.25, 0.1), (1.0, 0.05), (4.0, 0.025)],
+            ),
+            curve(
+                &written,
+                "to target",
+                Some(false),
+                &[(0.5, 0.1), (2.0, 0.05), (8.0, 0.025)],
+            ),
+            // The file's adaptive passes reach 0.05 in 1 s (2× its uniform passes); the
+            // fast settings' in 0.25 s (4× their curve at doubling samples).
+            curve(&written, "adaptive", Some(true), &[(0.5, 0.1), (1.0, 0.05)]),
+            curve(
+                &fast,
+                "fast adaptive",
+                Some(true),
+                &[(0.25, 0.1), (0.25, 0.05)],
+            ),
+        ]);
+        let gains: Vec<f64> = adaptive_gains(&r).iter().map(|g| g.0).collect();
+        assert_eq!(gains.len(), 2, "{gains:?}");
+        assert!((gains[0] - 2.0).abs() < 1e-9, "{gains:?}");
+        assert!((gains[1] - 4.0).abs() < 1e-9, "{gains:?}");
+    }
+
+    #[test]
+    fn the_fastest_curve_to_an_error_is_one_that_reaches_it_and_is_unbiased() {
+        let thesis = Variant::thesis();
+        let mut fast = thesis.clone();
+        fast.five_d = true;
+        let mut heuristic = thesis.clone();
+        heuristic.prediction = Some(0.5);
+        let r = result(vec![
+            curve(&thesis, "thesis", None, &[(1.0, 0.1), (4.0, 0.05)]),
+            // Reaches 0.05 in 2 s.
+            curve(&fast, "uniform", None, &[(0.5, 0.1), (2.0, 0.05)]),
+            // Reaches 0.05 in 1 s.
+            curve(&fast, "adaptive", Some(true), &[(0.5, 0.1), (1.0, 0.05)]),
+            // Would reach it in 0.5 s, but is biased.
+            curve(&heuristic, "biased", None, &[(0.1, 0.1), (0.5, 0.05)]),
+            // Extrapolated from far above: 0.2 s by its slope, not a measurement.
+            curve(&fast, "short", None, &[(0.01, 0.5), (0.02, 0.2)]),
+        ]);
+        let (c, t, m) = fastest_to(&r, 0.05).expect("reached");
+        assert_eq!(
+            (c.variant.name.as_str(), m),
+            ("adaptive", Mark::Interpolated)
+        );
+        assert!((t - 1.0).abs() < 1e-9, "{t}");
+        // Past every curve's points, the extrapolations compete.
+        let (c, _, m) = fastest_to(&r, 0.001).expect("extrapolated");
+        assert_eq!(m, Mark::Extrapolated, "{}", c.variant.name);
     }
 }

@@ -17,8 +17,8 @@ pub struct Variant {
     pub mask: bool,
     /// One shadow ray per area light and hit (5D spreads the light over camera samples).
     pub one_light_ray: bool,
-    /// The file as written, rendered to a sequence of target errors (`render
-    /// --target-error`), adaptively or not; the other fields are then unused.
+    /// Rendered in passes to a sequence of target errors (`render --target-error`),
+    /// adaptively (`Some(true)`) or not, instead of at doubling samples.
     pub to_target: Option<bool>,
 }
 
@@ -53,6 +53,17 @@ impl Variant {
     /// True when the technique changes the image's expectation (a heuristic).
     pub fn biased(&self) -> bool {
         self.prediction.is_some() || self.mask
+    }
+
+    /// The same image settings, however the samples are spent.
+    pub fn same_settings(&self, o: &Variant) -> bool {
+        (
+            self.five_d,
+            self.sampler,
+            self.prediction,
+            self.mask,
+            self.one_light_ray,
+        ) == (o.five_d, o.sampler, o.prediction, o.mask, o.one_light_ray)
     }
 }
 
@@ -104,7 +115,8 @@ impl SceneTraits {
 }
 
 /// The sweep of a scene: the thesis's method first.
-pub fn sweep(t: &SceneTraits) -> Vec<Variant> {
+pub fn sweep(desc: &SceneDesc) -> Vec<Variant> {
+    let t = &SceneTraits::of(desc);
     let mut out = vec![Variant::thesis()];
     let named = |name: &str, f: &dyn Fn(&mut Variant)| {
         let mut v = Variant::thesis();
@@ -145,11 +157,33 @@ pub fn sweep(t: &SceneTraits) -> Vec<Variant> {
     if t.time.is_some() {
         out.push(named("motion mask", &|v| v.mask = true));
     }
+    let written = Variant::as_written(desc);
     for (name, adaptive) in [
         ("as written, to target", false),
         ("as written, adaptive", true),
     ] {
-        out.push(named(name, &|v| v.to_target = Some(adaptive)));
+        out.push(Variant {
+            name: name.into(),
+            to_target: Some(adaptive),
+            ..written.clone()
+        });
+    }
+    // The unbiased settings that are usually fastest, with adaptive sampling on top.
+    if t.five_d_applies() {
+        let one = t.area_lights;
+        out.push(named(
+            if one {
+                "5D sobol, 1 shadow ray, adaptive"
+            } else {
+                "5D sobol, adaptive"
+            },
+            &|v| {
+                v.five_d = true;
+                v.sampler = SamplerKind::Sobol;
+                v.one_light_ray = one;
+                v.to_target = Some(true);
+            },
+        ));
     }
     out
 }
@@ -236,26 +270,31 @@ mod tests {
             "",
             r#"<PointLight><Color r="1" g="1" b="1"/><Translate x="0" y="5" z="-5"/></PointLight>"#,
         );
-        let names: Vec<_> = sweep(&SceneTraits::of(&plain))
-            .into_iter()
-            .map(|v| v.name)
-            .collect();
+        let names: Vec<_> = sweep(&plain).into_iter().map(|v| v.name).collect();
         assert_eq!(names[0], "thesis: random, nested");
         assert!(names.iter().any(|n| n == "5D sobol"));
         assert!(!names
             .iter()
             .any(|n| n.starts_with("prediction") || n == "motion mask"));
+        assert!(names.iter().any(|n| n == "5D sobol, adaptive"));
         let soft = scene(
             r#"<MotionBlur samples="4"/>"#,
             r#"<SphereLight radius="1" samples="8"><Color r="1" g="1" b="1"/></SphereLight>"#,
         );
-        let names: Vec<_> = sweep(&SceneTraits::of(&soft))
-            .into_iter()
-            .map(|v| v.name)
-            .collect();
+        let names: Vec<_> = sweep(&soft).into_iter().map(|v| v.name).collect();
         assert!(names.iter().any(|n| n == "prediction 50 %"));
         assert!(names.iter().any(|n| n == "motion mask"));
         assert!(names.iter().any(|n| n == "5D sobol, 1 shadow ray"));
+        assert!(names
+            .iter()
+            .any(|n| n == "5D sobol, 1 shadow ray, adaptive"));
+        // Rendered to targets, the file keeps its own settings.
+        let written = sweep(&soft)
+            .into_iter()
+            .find(|v| v.name == "as written, adaptive")
+            .expect("offered");
+        assert!(written.same_settings(&Variant::as_written(&soft)));
+        assert_eq!(written.to_target, Some(true));
     }
 
     #[test]
@@ -264,7 +303,7 @@ mod tests {
             r#"<DepthOfField distance="5" samples="8" fnumber="4"/><MotionBlur samples="2"/>"#,
             "",
         );
-        for v in sweep(&SceneTraits::of(&d)) {
+        for v in sweep(&d) {
             for n in [16u32, 64, 256] {
                 let (c, passes) = configure(&d, &v, n);
                 assert_eq!(cast_samples(&c, passes), n, "{} at {n}", v.name);
