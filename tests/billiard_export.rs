@@ -6,7 +6,7 @@ mod common;
 use glam::{DQuat, DVec2, DVec3, Quat};
 use std::path::Path;
 use turboray::billiard::export::{
-    moment_ray, room_ray, scene_point, scene_rotation, Moment, Preset, KEY_TOLERANCE,
+    moment_ray, room_ray, scene_point, scene_rotation, Moment, Preset, KEY_TOLERANCE, MIN_KEY_GAP,
 };
 use turboray::billiard::{simulate, Ball, Params, Shot, Strike, Table, Trajectory};
 use turboray::scene::transform::{MotionPath, Rigid, Transform};
@@ -204,4 +204,67 @@ fn the_frame_change_is_a_rotation_keeping_spin_senses() {
     assert!((x.to_degrees() - 10.0).abs() < 1e-4);
     assert!((y.to_degrees() + 20.0).abs() < 1e-4);
     assert!((z.to_degrees() - 30.0).abs() < 1e-4);
+}
+
+/// The fifteen-ball break: frozen balls pass impulses on within microseconds, so events
+/// crowd the shutter.
+fn break_shot() -> (Shot, Trajectory) {
+    let table = Table::default();
+    let params = Params::default();
+    let shot = Shot {
+        balls: turboray::billiard::layouts::rack(&table, &params),
+        table,
+        params,
+        strike: Strike {
+            ball: 0,
+            speed: 3.5,
+            angle: 0.0,
+            a: 0.0,
+            b: 0.0,
+        },
+    };
+    let tr = simulate(&shot).unwrap();
+    (shot, tr)
+}
+
+#[test]
+fn crowded_events_still_give_keys_in_order_on_the_path() {
+    let (shot, tr) = break_shot();
+    let first = tr
+        .events
+        .iter()
+        .find(|e| e.balls.len() == 2)
+        .map(|e| e.t)
+        .unwrap();
+    let r = shot.params.r;
+    let mut checked = 0;
+    for (after, shutter) in [(0.0, 0.1), (0.05, 0.1), (0.3, 0.3), (1.0, 0.5)] {
+        let m = moment(first + after, shutter);
+        // It parses: keys come in time order as written (to the microsecond) and read.
+        let desc = export(&shot, &tr, &m);
+        for (i, b) in shot.balls.iter().enumerate() {
+            let Some(path) = path_of(&desc, &b.id) else {
+                continue;
+            };
+            for w in path.times.windows(2) {
+                let gap = f64::from(w[1] - w[0]);
+                assert!(gap >= 0.99 * MIN_KEY_GAP, "{} keys {gap} s apart", b.id);
+            }
+            for k in 0..=100 {
+                let t = m.time - m.shutter + m.shutter * k as f64 / 100.0;
+                let key = path.at(t as f32);
+                let want = scene_point(&tr.table, tr.state(i, t).pos.extend(r));
+                let centre = (key.translation.as_dvec3() - want).length() / 100.0;
+                let turn =
+                    to_d(key.rotation).angle_between(scene_rotation(tr.orientation(i, t))) * r;
+                assert!(
+                    centre + turn <= KEY_TOLERANCE,
+                    "{} at {t}: centre off by {centre} m, surface by {turn} m",
+                    b.id
+                );
+                checked += 1;
+            }
+        }
+    }
+    assert!(checked > 2000, "{checked} checks");
 }

@@ -21,6 +21,10 @@ pub const KEY_TOLERANCE: f64 = 1e-4;
 /// Keys are placed for half the tolerance, leaving the rest to the scene's f32 numbers.
 const PLACEMENT_TOLERANCE: f64 = 0.5 * KEY_TOLERANCE;
 
+/// The least time between two motion keys, s: keys written to the microsecond and read
+/// as f32 must still come in order (for moments up to a minute).
+pub const MIN_KEY_GAP: f64 = 1e-5;
+
 /// Centimetres per metre.
 const CM: f64 = 100.0;
 
@@ -150,8 +154,9 @@ pub struct Moment {
 }
 
 impl Moment {
+    /// Whether the shutter is open long enough to blur (at least two keys apart).
     pub fn blurred(&self) -> bool {
-        self.shutter > 0.0 && (self.motion_samples > 1 || self.five_d > 0)
+        self.shutter >= MIN_KEY_GAP && (self.motion_samples > 1 || self.five_d > 0)
     }
 }
 
@@ -201,8 +206,18 @@ pub fn motion_keys(tr: &Trajectory, ball: usize, open: f64, close: f64) -> Vec<K
     let mut keys = vec![key_at(open, q)];
     let mut step = close - open;
     for &stop in &stops {
+        // Events closer than the least gap to a key or to the shutter's close (frozen
+        // balls pass impulses on within microseconds) are spanned by the next key.
+        if stop < close && (stop - now < MIN_KEY_GAP || close - stop < MIN_KEY_GAP) {
+            continue;
+        }
         while now < stop {
-            let end = (now + step).min(stop);
+            // A remainder under the least gap is taken into this step.
+            let end = if stop - (now + step) < MIN_KEY_GAP {
+                stop
+            } else {
+                now + step
+            };
             let checks = [0.25, 0.5, 0.75, 1.0].map(|s| now + (end - now) * s);
             let mut qs = [q; 4];
             let mut qt = q;
@@ -218,13 +233,13 @@ pub fn motion_keys(tr: &Trajectory, ball: usize, open: f64, close: f64) -> Vec<K
                 let s = (t - now) / (end - now);
                 key_error(&lerp_key(&start, &last, s), &key_at(t, qm), r) <= PLACEMENT_TOLERANCE
             });
-            if ok || end - now < 1e-6 {
+            if ok || step <= MIN_KEY_GAP {
                 keys.push(last);
                 q = qs[3];
                 now = end;
                 step *= 1.5;
             } else {
-                step = 0.5 * (end - now);
+                step = (0.5 * (end - now)).max(MIN_KEY_GAP);
             }
         }
     }
