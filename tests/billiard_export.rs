@@ -268,3 +268,32 @@ fn crowded_events_still_give_keys_in_order_on_the_path() {
     }
     assert!(checked > 2000, "{checked} checks");
 }
+
+#[test]
+fn numbered_balls_carry_their_markings_and_named_ones_stay_plain() {
+    let (shot, tr) = break_shot();
+    let room = room_ray(&shot.table, &shot.params);
+    let text = moment_ray(&room, &tr, &shot.balls, &moment(0.0, 0.0)).unwrap();
+    let desc = turboray::format::parse_str(Path::new("moment.ray"), &text).unwrap();
+    let texture = |id: &str| {
+        let m = desc
+            .materials
+            .iter()
+            .find(|m| m.name == format!("ball-{id}"))
+            .expect("the ball's material");
+        match &m.texture {
+            Some(turboray::scene::TextureDesc::Image { file, .. }) => Some(file.written.clone()),
+            _ => None,
+        }
+    };
+    assert_eq!(texture("cue"), None);
+    for n in 1..=15 {
+        assert_eq!(
+            texture(&n.to_string()).as_deref(),
+            Some(format!("billiard-ball-{n}.png").as_str())
+        );
+    }
+    let (plain, plain_tr) = played();
+    let text = moment_ray(&room, &plain_tr, &plain.balls, &moment(0.0, 0.0));
+    assert!(!text.unwrap().contains("<Texture"));
+}

@@ -170,3 +170,35 @@ fn the_bundled_motion_figures_are_the_recorded_shot() {
         );
     }
 }
+
+#[test]
+fn a_break_exports_its_balls_markings_beside_the_scene() {
+    // The bundled break: fifteen numbered balls, events microseconds apart.
+    let shot = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenes/billiard-break.json");
+    let dir = tmp("break");
+    std::fs::create_dir_all(&dir).unwrap();
+    let scene = dir.join("break.ray");
+    let o = bin()
+        .args(["billiard", "--shot", shot, "--export"])
+        .arg(&scene)
+        .args(["--moment", "0.45", "--shutter", "0.1", "--size", "64x40"])
+        .args(["--motion-samples", "2", "--light-samples", "1"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for n in 1..=15 {
+        let png = dir.join(format!("billiard-ball-{n}.png"));
+        let img = image::open(&png).unwrap_or_else(|e| panic!("{}: {e}", png.display()));
+        assert_eq!((img.width(), img.height()), (512, 256));
+    }
+    assert!(!dir.join("billiard-ball-cue.png").exists());
+    let r = bin()
+        .arg("render")
+        .arg(&scene)
+        .arg("-o")
+        .arg(dir.join("break.png"))
+        .arg("--quiet")
+        .output()
+        .unwrap();
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+}

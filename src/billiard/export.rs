@@ -10,7 +10,7 @@
 //! sense.
 
 use super::trajectory::Trajectory;
-use super::{Ball, Motion, Params, Table};
+use super::{markings, Ball, Motion, Params, Table};
 use glam::{DMat3, DQuat, DVec3, EulerRot};
 use std::fmt::Write;
 
@@ -283,11 +283,15 @@ fn balls_xml(tr: &Trajectory, balls: &[Ball], m: &Moment) -> (String, String) {
     let open = m.time - m.shutter;
     for (i, b) in balls.iter().enumerate() {
         let name = material_name(&b.id);
+        // A marked ball's colours are its texture's (see `markings`).
+        let texture = markings::texture_file(&b.id);
+        let base = if texture.is_some() { [1.0; 3] } else { b.color };
         let _ = writeln!(
             materials,
-            "    <Material name=\"{name}\">\n      <Ambient {}/>\n      <Diffuse {}/>\n      <Specular r=\"0.5\" g=\"0.5\" b=\"0.5\" exponent=\"80\"/>\n      <Reflection r=\"0.06\" g=\"0.06\" b=\"0.06\" highlight=\"4\"/>\n    </Material>",
-            rgb(b.color, 0.12),
-            rgb(b.color, 0.75)
+            "    <Material name=\"{name}\">\n      <Ambient {}/>\n      <Diffuse {}/>\n      <Specular r=\"0.5\" g=\"0.5\" b=\"0.5\" exponent=\"80\"/>\n      <Reflection r=\"0.06\" g=\"0.06\" b=\"0.06\" highlight=\"4\"/>{}\n    </Material>",
+            rgb(base, 0.12),
+            rgb(base, 0.75),
+            texture.map_or(String::new(), |f| format!("\n      <Texture file=\"{f}\"/>"))
         );
         let end = tr.state(i, m.time);
         if tr.state(i, open).motion == Motion::Pocketed {

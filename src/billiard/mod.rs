@@ -10,6 +10,7 @@ pub mod collide;
 pub mod detect;
 pub mod export;
 pub mod layouts;
+pub mod markings;
 pub mod motion;
 pub mod roots;
 pub mod solver;

@@ -140,15 +140,20 @@ fn decode_texture(bytes: &[u8]) -> Result<TextureImage, String> {
         _ => return Err("not a PNG or JPEG image".into()),
     }
     let img = reader.decode().map_err(|e| format!("cannot decode: {e}"))?;
+    Ok(texture_from_image(&img))
+}
+
+/// An image as a texture: linear floats, texel / 255 for 8-bit images, as files are read.
+pub fn texture_from_image(img: &image::DynamicImage) -> TextureImage {
     let rgb = img.to_rgb32f();
     let (w, h) = rgb.dimensions();
     let texels = rgb
         .pixels()
         .map(|p| Vec3::new(p.0[0], p.0[1], p.0[2]))
         .collect();
-    Ok(TextureImage {
+    TextureImage {
         width: w,
         height: h,
         texels,
-    })
+    }
 }

@@ -165,9 +165,10 @@ pub fn run(threads: usize) -> Result<String, Failure> {
     };
     let mut renderer = Renderer::new(threads).map_err(Failure::failed)?;
     let path = std::path::Path::new("billiard-room.ray");
-    let first = |renderer: &mut Renderer| -> Result<(), Failure> {
+    let mut textures = turboray::billiard::markings::BallTextures::default();
+    let mut first = |renderer: &mut Renderer| -> Result<(), Failure> {
         let text = moment_ray(&room, &tr, &shot.balls, &moment).map_err(Failure::failed)?;
-        let desc = turboray::format::load_str(path, &text)?;
+        let desc = textures.load(path, &text, &shot.balls)?;
         let (desc, options) = crate::studio::worker::preview_desc(
             &desc,
             &Default::default(),

@@ -142,6 +142,11 @@ pub fn run(a: BilliardArgs) -> Result<(), Failure> {
         // What is written must read back.
         turboray::format::parse_str(out, &text)
             .map_err(|e| Failure::failed(format!("the exported scene does not parse: {e}")))?;
+        // The marked balls' textures go beside the scene, which names them relatively.
+        let dir = out.parent().unwrap_or(std::path::Path::new(""));
+        turboray::billiard::markings::BallTextures::default()
+            .write(dir, &spec.shot.balls)
+            .map_err(|e| Failure::failed(format!("cannot write {e}")))?;
         write(out, &text)?;
     }
     Ok(())

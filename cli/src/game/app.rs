@@ -7,9 +7,11 @@ use super::shot_file::{self, ShotSpec};
 use crate::studio::event::JobState;
 use crate::studio::preview::ColorMode;
 use glam::DVec2;
+use std::cell::RefCell;
 use std::path::PathBuf;
 use std::sync::Arc;
 use turboray::billiard::export::{self, Moment};
+use turboray::billiard::markings::BallTextures;
 use turboray::billiard::{
     layouts, simulate, Ball, Motion, Params, Shot, Strike, Table, Trajectory,
 };
@@ -80,6 +82,8 @@ pub struct Game {
     pub room: String,
     /// Where the room's relative file references resolve from.
     pub room_path: PathBuf,
+    /// The marked balls' textures, made once.
+    textures: RefCell<BallTextures>,
     pub render_size: (u32, u32),
     pub jobs: Vec<Job>,
     next_job: u64,
@@ -121,6 +125,7 @@ impl Game {
             rate: 1.0,
             room,
             room_path,
+            textures: Default::default(),
             render_size: (800, 500),
             jobs: Vec::new(),
             next_job: 1,
@@ -597,7 +602,12 @@ impl Game {
     ) -> Result<(String, turboray::scene::SceneDesc), String> {
         let played = &self.shots[shot];
         let text = export::moment_ray(&self.room, &played.trajectory, &played.spec.shot.balls, m)?;
-        let desc = turboray::format::load_str(&self.room_path, &text).map_err(|e| e.to_string())?;
+        let balls = &played.spec.shot.balls;
+        let desc = self
+            .textures
+            .borrow_mut()
+            .load(&self.room_path, &text, balls)
+            .map_err(|e| e.to_string())?;
         Ok((text, desc))
     }
 
@@ -645,6 +655,7 @@ impl Game {
         let m = d.moment(w, h);
         match self.moment_scene(&m, d.shot) {
             Ok((text, desc)) => {
+                let balls = self.shots[d.shot].spec.shot.balls.clone();
                 let id = self.next_job;
                 self.next_job += 1;
                 self.jobs.push(Job {
@@ -658,6 +669,7 @@ impl Game {
                     id,
                     desc: Arc::new(desc),
                     scene_text: text,
+                    balls,
                 }]
             }
             Err(e) => {

@@ -87,12 +87,13 @@ pub enum Effect {
         width: u32,
         height: u32,
     },
-    /// Write the moment's scene next to a new image and render it at full quality,
-    /// reported by `Event::JobNamed` and then `Event::Job`.
+    /// Write the moment's scene (and its balls' textures) next to a new image and render
+    /// it at full quality, reported by `Event::JobNamed` and then `Event::Job`.
     QueueJob {
         id: u64,
         desc: Arc<SceneDesc>,
         scene_text: String,
+        balls: Vec<turboray::billiard::Ball>,
     },
     CancelJob(u64),
     /// Write this shot file under a new name, reported by `Event::Saved`.

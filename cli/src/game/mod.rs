@@ -25,6 +25,7 @@ use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{mpsc, Arc};
 use std::time::{Duration, Instant};
+use turboray::billiard::markings::BallTextures;
 
 pub struct GameOptions {
     pub shot: Option<ShotSpec>,
@@ -91,6 +92,8 @@ struct Shell {
     asked: Instant,
     workers: Workers,
     outputs: Vec<PathBuf>,
+    /// The marked balls' textures, written beside the scenes that use them.
+    textures: BallTextures,
 }
 
 impl Shell {
@@ -121,18 +124,23 @@ impl Shell {
                 id,
                 desc,
                 scene_text,
+                balls,
             } => {
                 let output = worker::free_output(&self.out_dir, "billiard-moment", &self.outputs);
                 self.outputs.push(output.clone());
                 let scene = output.with_extension("ray");
-                if let Err(e) = turboray::film::output::write_atomic(&scene, scene_text.as_bytes())
-                {
+                let written = self
+                    .textures
+                    .write(&self.out_dir, &balls)
+                    .map(|_| ())
+                    .and_then(|()| {
+                        turboray::film::output::write_atomic(&scene, scene_text.as_bytes())
+                            .map_err(|e| format!("{}: {e}", scene.display()))
+                    });
+                if let Err(e) = written {
                     queue.push_back(Event::Job {
                         id,
-                        state: crate::studio::event::JobState::Failed(format!(
-                            "cannot write {}: {e}",
-                            scene.display()
-                        )),
+                        state: crate::studio::event::JobState::Failed(format!("cannot write {e}")),
                     });
                     return true;
                 }
@@ -220,6 +228,7 @@ pub fn run(opts: GameOptions) -> Result<(), String> {
         asked: Instant::now(),
         workers,
         outputs: Vec::new(),
+        textures: Default::default(),
     };
     let mut term = Terminal::start(tx.clone(), terminal_event)
         .map_err(|e| format!("cannot set up the terminal: {e}"))?;

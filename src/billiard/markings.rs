@@ -1,0 +1,350 @@
+//! The markings of numbered pool balls, as textures for the exported scenes: balls 1–8
+//! are solids (their colour, a white disc with the number on two opposite sides), 9–15
+//! stripes (white, a band of their colour round the equator, the discs on the band). A
+//! ball whose id is not such a number stays plain, as the thesis's balls are. A marked
+//! ball shows its rolling, which the motion keys carry, in a still and in motion blur.
+
+use super::layouts::CUE;
+use super::Ball;
+use crate::scene::{SceneDesc, TextureDesc, TextureImage};
+use glam::DVec3;
+use std::collections::HashMap;
+use std::f64::consts::{PI, TAU};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+/// Texels of a ball's texture: longitude across, pole to pole down (the sphere's (u, v)).
+pub const TEXTURE_SIZE: (u32, u32) = (512, 256);
+
+/// Angular radius of a number disc (a 25 mm disc on a 57 mm ball).
+const DISC: f64 = 26.0 * PI / 180.0;
+/// Half the stripe's width, as the sine of its latitude.
+const STRIPE: f64 = 0.5;
+/// A digit's cell, in units of the disc's tangent plane (sine of the angle from its centre).
+const CELL: f64 = 0.09;
+/// Subsamples per texel along each axis, so that edges are smooth.
+const SUBSAMPLES: u32 = 3;
+
+/// Digits 0–9 on a 3×5 grid, rows from the top, the high bit the left column.
+const DIGITS: [[u8; 5]; 10] = [
+    [0b111, 0b101, 0b101, 0b101, 0b111],
+    [0b010, 0b110, 0b010, 0b010, 0b111],
+    [0b111, 0b001, 0b111, 0b100, 0b111],
+    [0b111, 0b001, 0b111, 0b001, 0b111],
+    [0b101, 0b101, 0b111, 0b001, 0b001],
+    [0b111, 0b100, 0b111, 0b001, 0b111],
+    [0b111, 0b100, 0b111, 0b101, 0b111],
+    [0b111, 0b001, 0b001, 0b001, 0b001],
+    [0b111, 0b101, 0b111, 0b101, 0b111],
+    [0b111, 0b101, 0b111, 0b001, 0b111],
+];
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kind {
+    Solid,
+    Stripe,
+}
+
+/// The number and kind of a ball that carries markings: ids "1" to "15".
+pub fn marking(id: &str) -> Option<(u32, Kind)> {
+    let n: u32 = id.parse().ok().filter(|n| (1..=15).contains(n))?;
+    // Only the plain spelling: "07" or "+7" name other balls.
+    (n.to_string() == id).then_some((n, if n <= 8 { Kind::Solid } else { Kind::Stripe }))
+}
+
+/// The texture's file name, beside the scene that uses it.
+pub fn texture_file(id: &str) -> Option<String> {
+    marking(id).map(|(n, _)| format!("billiard-ball-{n}.png"))
+}
+
+/// Whether the number's glyphs cover the point (s, t) of the disc's tangent plane
+/// (s to the right, t up, seen from outside the ball).
+fn glyph_covers(n: u32, s: f64, t: f64) -> bool {
+    let digits: Vec<u32> = n.to_string().bytes().map(|b| u32::from(b - b'0')).collect();
+    let cols = 4 * digits.len() as i64 - 1;
+    let (w, h) = (cols as f64 * CELL, 5.0 * CELL);
+    let col = ((s + 0.5 * w) / CELL).floor() as i64;
+    let row = ((0.5 * h - t) / CELL).floor() as i64;
+    if !(0..cols).contains(&col) || !(0..5).contains(&row) || col % 4 == 3 {
+        return false;
+    }
+    let bits = DIGITS[digits[(col / 4) as usize] as usize][row as usize];
+    bits >> (2 - col % 4) & 1 == 1
+}
+
+/// The ball's colour in unit direction `d` of its own frame (y its pole).
+fn paint(n: u32, kind: Kind, color: [f64; 3], d: DVec3) -> [f64; 3] {
+    for side in [1.0, -1.0] {
+        // The disc centred on ±x, read from outside: right is ∓z, up is y.
+        if d.x * side > DISC.cos() {
+            let (s, t) = (-side * d.z, d.y);
+            return if glyph_covers(n, s, t) {
+                [0.02, 0.02, 0.02]
+            } else {
+                CUE
+            };
+        }
+    }
+    match kind {
+        Kind::Solid => color,
+        Kind::Stripe if d.y.abs() < STRIPE => color,
+        Kind::Stripe => CUE,
+    }
+}
+
+/// The texture of a marked ball (8-bit, linear values as the format reads them).
+pub fn texture(id: &str, color: [f64; 3]) -> Option<image::RgbImage> {
+    let (n, kind) = marking(id)?;
+    let (w, h) = TEXTURE_SIZE;
+    let k = SUBSAMPLES;
+    Some(image::RgbImage::from_fn(w, h, |i, j| {
+        let mut sum = [0.0; 3];
+        for a in 0..k {
+            for b in 0..k {
+                let u = (i as f64 + (a as f64 + 0.5) / k as f64) / w as f64;
+                // Row 0 is v = 1 (the renderer's lookup turns v up).
+                let v = 1.0 - (j as f64 + (b as f64 + 0.5) / k as f64) / h as f64;
+                // The inverse of the sphere's (u, v): u = ½ + atan2(z, x)/τ, v = acos(y)/π.
+                let (phi, theta) = ((u - 0.5) * TAU, v * PI);
+                let d = DVec3::new(
+                    theta.sin() * phi.cos(),
+                    theta.cos(),
+                    theta.sin() * phi.sin(),
+                );
+                let c = paint(n, kind, color, d);
+                for (s, c) in sum.iter_mut().zip(c) {
+                    *s += c;
+                }
+            }
+        }
+        let byte = |c: f64| (c / (k * k) as f64 * 255.0).round().clamp(0.0, 255.0) as u8;
+        image::Rgb(sum.map(byte))
+    }))
+}
+
+/// Ball textures made once and kept (a preview re-exports its moment on every change).
+#[derive(Default)]
+pub struct BallTextures {
+    made: HashMap<(String, [u64; 3]), (image::RgbImage, Arc<TextureImage>)>,
+}
+
+impl BallTextures {
+    fn get(&mut self, b: &Ball) -> Option<&(image::RgbImage, Arc<TextureImage>)> {
+        marking(&b.id)?;
+        let key = (b.id.clone(), b.color.map(f64::to_bits));
+        if !self.made.contains_key(&key) {
+            let img = texture(&b.id, b.color)?;
+            let linear = crate::scene::loader::texture_from_image(&image::DynamicImage::ImageRgb8(
+                img.clone(),
+            ));
+            self.made.insert(key.clone(), (img, Arc::new(linear)));
+        }
+        self.made.get(&key)
+    }
+
+    /// Gives the scene's ball materials their textures from memory, so that no file is
+    /// read for them: those whose `<Texture>` names a ball's texture file.
+    pub fn attach(&mut self, desc: &mut SceneDesc, balls: &[Ball]) {
+        for b in balls {
+            let Some(file) = texture_file(&b.id) else {
+                continue;
+            };
+            let Some(linear) = self.get(b).map(|t| t.1.clone()) else {
+                continue;
+            };
+            for m in &mut desc.materials {
+                if let Some(TextureDesc::Image { file: f, image }) = &mut m.texture {
+                    if image.is_none() && f.written == file {
+                        *image = Some(linear.clone());
+                    }
+                }
+            }
+        }
+    }
+
+    /// Parses a moment's RAY text (`path` locates the files it refers to) and reads what
+    /// it refers to, the balls' textures from memory and the rest from files.
+    pub fn load(
+        &mut self,
+        path: &Path,
+        text: &str,
+        balls: &[Ball],
+    ) -> Result<SceneDesc, crate::format::error::LoadError> {
+        let mut desc = crate::format::parse_str(path, text)?;
+        self.attach(&mut desc, balls);
+        crate::scene::loader::load_assets(&mut desc)?;
+        Ok(desc)
+    }
+
+    /// Writes the textures of the marked balls into `dir` (atomically; a file that
+    /// already holds the same image is left alone). Returns the files written.
+    pub fn write(&mut self, dir: &Path, balls: &[Ball]) -> Result<Vec<PathBuf>, String> {
+        let mut written = Vec::new();
+        for b in balls {
+            let Some(name) = texture_file(&b.id) else {
+                continue;
+            };
+            let Some((img, _)) = self.get(b) else {
+                continue;
+            };
+            let mut png = Vec::new();
+            img.write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
+                .map_err(|e| format!("{name}: {e}"))?;
+            let path = dir.join(&name);
+            if std::fs::read(&path).is_ok_and(|old| old == png) {
+                continue;
+            }
+            crate::film::output::write_atomic(&path, &png)
+                .map_err(|e| format!("{}: {e}", path.display()))?;
+            written.push(path);
+        }
+        Ok(written)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn numbered_balls_are_marked_and_others_plain() {
+        assert_eq!(marking("1"), Some((1, Kind::Solid)));
+        assert_eq!(marking("8"), Some((8, Kind::Solid)));
+        assert_eq!(marking("9"), Some((9, Kind::Stripe)));
+        assert_eq!(marking("15"), Some((15, Kind::Stripe)));
+        for id in ["cue", "white", "red", "0", "16", "07", "+7", ""] {
+            assert_eq!(marking(id), None, "{id}");
+            assert!(texture(id, CUE).is_none());
+        }
+        assert_eq!(texture_file("12").as_deref(), Some("billiard-ball-12.png"));
+    }
+
+    #[test]
+    fn glyphs_spell_the_number() {
+        // Reads the disc back on its 3×5 grid at the cells' centres.
+        let read = |n: u32, cols: i64| -> Vec<String> {
+            (0..5)
+                .map(|row| {
+                    (0..cols)
+                        .map(|col| {
+                            let s = (col as f64 + 0.5 - 0.5 * cols as f64) * CELL;
+                            let t = (2.0 - row as f64) * CELL;
+                            if glyph_covers(n, s, t) {
+                                '#'
+                            } else {
+                                '.'
+                            }
+                        })
+                        .collect()
+                })
+                .collect()
+        };
+        assert_eq!(read(7, 3), ["###", "..#", "..#", "..#", "..#"]);
+        assert_eq!(
+            read(12, 7),
+            [".#..###", "##....#", ".#..###", ".#..#..", "###.###"]
+        );
+        // Nothing outside the text's box.
+        assert!(!glyph_covers(7, 2.0 * CELL, 0.0));
+        assert!(!glyph_covers(12, 0.0, 3.0 * CELL));
+    }
+
+    #[test]
+    fn the_text_fits_in_its_disc() {
+        // Every covered point lies inside the disc (with a cell's margin for 15).
+        let r = DISC.sin();
+        for n in 1..=15 {
+            for i in -100..=100 {
+                for j in -100..=100 {
+                    let (s, t) = (i as f64 * 0.005, j as f64 * 0.005);
+                    if glyph_covers(n, s, t) {
+                        assert!(s.hypot(t) < r, "{n} at ({s}, {t})");
+                    }
+                }
+            }
+        }
+    }
+
+    /// The texel the renderer's bilinear lookup centres on for unit direction `d`.
+    fn texel_of(img: &image::RgbImage, d: DVec3) -> [u8; 3] {
+        let u = 0.5 + d.z.atan2(d.x) / TAU;
+        let v = d.y.clamp(-1.0, 1.0).acos() / PI;
+        let (w, h) = img.dimensions();
+        let i = ((u * w as f64).floor() as u32).min(w - 1);
+        let j = (((1.0 - v) * h as f64).floor() as u32).min(h - 1);
+        img.get_pixel(i, j).0
+    }
+
+    #[test]
+    fn solids_stripes_and_discs_sit_where_the_sphere_maps_them() {
+        let red = [0.85, 0.05, 0.05];
+        let byte = |c: [f64; 3]| c.map(|x| (x * 255.0).round() as u8);
+        let solid = texture("3", red).unwrap();
+        let stripe = texture("11", red).unwrap();
+        assert_eq!(solid.dimensions(), TEXTURE_SIZE);
+        // Away from the discs: a solid is its colour everywhere, a stripe on its band.
+        let side = DVec3::new(0.0, 0.2, 1.0).normalize();
+        let pole = DVec3::new(0.1, 1.0, 0.0).normalize();
+        assert_eq!(texel_of(&solid, side), byte(red));
+        assert_eq!(texel_of(&solid, pole), byte(red));
+        assert_eq!(texel_of(&stripe, side), byte(red));
+        assert_eq!(texel_of(&stripe, pole), byte(CUE));
+        assert_eq!(texel_of(&stripe, -pole), byte(CUE));
+        // The discs face ±x: white at the rim, the number at the centre ("3"'s middle
+        // row is ink across; "11"'s gap column is white).
+        for img in [&solid, &stripe] {
+            for x in [1.0, -1.0] {
+                let rim = DVec3::new(x, 0.0, 0.0) + DVec3::Y * 0.8 * DISC.sin();
+                assert_eq!(texel_of(img, rim.normalize()), byte(CUE));
+            }
+        }
+        assert_eq!(texel_of(&solid, DVec3::X), [5, 5, 5]);
+        assert_eq!(texel_of(&stripe, DVec3::X), byte(CUE));
+        let one = DVec3::new(1.0, 0.0, 2.0 * CELL).normalize();
+        assert_eq!(texel_of(&stripe, one), [5, 5, 5], "the left 1 of 11");
+        // Upright: a 7's top row is ink across, its bottom row only at the right.
+        let seven = texture("7", red).unwrap();
+        let at = |s: f64, t: f64| texel_of(&seven, DVec3::new(1.0, t, -s).normalize());
+        assert_eq!(at(0.0, 2.0 * CELL), [5, 5, 5]);
+        assert_eq!(at(0.0, -2.0 * CELL), byte(CUE));
+        assert_eq!(at(CELL, -2.0 * CELL), [5, 5, 5]);
+    }
+
+    #[test]
+    fn attached_textures_are_the_written_files_as_the_loader_reads_them() {
+        let dir = std::env::temp_dir().join(format!("turboray-markings-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let balls = [
+            Ball {
+                id: "9".into(),
+                color: [0.95, 0.75, 0.05],
+                pos: Default::default(),
+            },
+            Ball {
+                id: "cue".into(),
+                color: CUE,
+                pos: Default::default(),
+            },
+        ];
+        let mut t = BallTextures::default();
+        let written = t.write(&dir, &balls).unwrap();
+        assert_eq!(written, [dir.join("billiard-ball-9.png")]);
+        // The same image again: nothing to write.
+        assert!(t.write(&dir, &balls).unwrap().is_empty());
+        let text = r#"<TurboRAY><Materials><Material name="m"><Diffuse r="1" g="1" b="1"/>
+            <Texture file="billiard-ball-9.png"/></Material></Materials>
+            <Scene><Sphere radius="1" material="m"/></Scene>
+            <Render width="4" height="4"><Camera fov="40"><Position x="0" y="0" z="-5"/>
+            <LookAt x="0" y="0" z="0"/></Camera></Render></TurboRAY>"#;
+        let at = dir.join("moment.ray");
+        let from_file = crate::format::load_str(&at, text).unwrap();
+        let mut attached = crate::format::parse_str(&at, text).unwrap();
+        t.attach(&mut attached, &balls);
+        let image = |d: &SceneDesc| match &d.materials[0].texture {
+            Some(TextureDesc::Image { image, .. }) => image.clone().expect("present"),
+            other => panic!("{other:?}"),
+        };
+        assert_eq!(*image(&attached), *image(&from_file));
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
