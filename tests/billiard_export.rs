@@ -297,3 +297,66 @@ fn numbered_balls_carry_their_markings_and_named_ones_stay_plain() {
     let text = moment_ray(&room, &plain_tr, &plain.balls, &moment(0.0, 0.0));
     assert!(!text.unwrap().contains("<Texture"));
 }
+
+#[test]
+fn pockets_open_the_cushions_over_black_holes() {
+    let params = Params::default();
+    let table = Table {
+        pockets: true,
+        ..Default::default()
+    };
+    let desc =
+        turboray::format::parse_str(Path::new("room.ray"), &room_ray(&table, &params)).unwrap();
+    let material = |name: &str| desc.materials.iter().position(|m| m.name == name).unwrap();
+    let (pocket, cushion) = (material("pocket"), material("cushion"));
+    let triangles = |m: usize| -> Vec<[glam::Vec3; 3]> {
+        desc.shapes
+            .iter()
+            .filter(|s| s.material == m)
+            .filter_map(|s| match &s.kind {
+                turboray::scene::ShapeKind::Triangle { vertices } => Some(vertices.map(|v| v.p)),
+                _ => None,
+            })
+            .collect()
+    };
+    let holes: Vec<(DVec3, f64)> = table
+        .pockets(&params)
+        .iter()
+        .map(|(c, r)| {
+            (
+                scene_point(&table, c.extend(0.0)) + DVec3::Y * 0.05,
+                100.0 * r,
+            )
+        })
+        .collect();
+    assert_eq!(holes.len(), 6);
+    // Each hole is a disc just above the felt.
+    let discs = triangles(pocket);
+    assert_eq!(discs.len(), 6 * 32);
+    for (c, r) in &holes {
+        let near: Vec<_> = discs
+            .iter()
+            .filter(|t| (t[0].as_dvec3() - *c).length() < 1e-3)
+            .collect();
+        assert_eq!(near.len(), 32, "the fan about {c}");
+        for t in near {
+            for v in &t[1..] {
+                let v = v.as_dvec3();
+                assert!(((v - *c).length() - r).abs() < 1e-3 && (v.y - 0.05).abs() < 1e-6);
+            }
+        }
+    }
+    // No cushion reaches into a pocket's circle, and the cushions are cut into six.
+    for t in triangles(cushion) {
+        for v in t {
+            for (c, r) in &holes {
+                let d = (DVec3::new(v.x as f64, c.y, v.z as f64) - *c).length();
+                assert!(
+                    d >= r - 1e-3,
+                    "a cushion corner {v} inside the pocket at {c}"
+                );
+            }
+        }
+    }
+    assert_eq!(triangles(cushion).len(), 6 * 12);
+}

@@ -366,3 +366,35 @@ fn screens() {
         .iter()
         .all(|s| s.motion != Motion::Pocketed));
 }
+
+#[test]
+fn a_generated_room_follows_each_shots_table() {
+    let mut g = game();
+    g.room_for_table = true;
+    char(&mut g, 'p');
+    char(&mut g, 'o');
+    key(&mut g, Key::Esc);
+    assert!(g.table.pockets, "{}", g.message);
+    play(&mut g);
+    let Mode::Aim = g.mode else { panic!() };
+    let m = turboray::billiard::export::Moment {
+        time: 0.0,
+        shutter: 0.0,
+        camera: turboray::billiard::export::Preset::Top.camera(&g.table),
+        width: 8,
+        height: 5,
+        aa: false,
+        motion_samples: 1,
+        mask: false,
+        five_d: 0,
+        ramp: 0.0,
+    };
+    let has_pockets = |g: &Game| {
+        let (_, desc) = g.moment_scene(&m, 0).unwrap();
+        desc.materials.iter().any(|m| m.name == "pocket")
+    };
+    assert!(has_pockets(&g));
+    // A room of the user's own is kept as it is.
+    g.room_for_table = false;
+    assert!(!has_pockets(&g));
+}

@@ -487,6 +487,45 @@ fn cuboid(s: &mut String, material: &str, lo: DVec3, hi: DVec3) {
     }
 }
 
+/// What is left of [lo, hi] after taking out the intervals `cuts`, in order.
+fn spans(lo: f64, hi: f64, cuts: &[(f64, f64)]) -> Vec<(f64, f64)> {
+    let mut cuts = cuts.to_vec();
+    cuts.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut out = Vec::new();
+    let mut at = lo;
+    for (a, b) in cuts {
+        if a > at {
+            out.push((at, a.min(hi)));
+        }
+        at = at.max(b);
+    }
+    if at < hi {
+        out.push((at, hi));
+    }
+    out.retain(|(a, b)| b > a);
+    out
+}
+
+/// A horizontal disc facing up, as a fan of triangles.
+fn disc(s: &mut String, material: &str, centre: DVec3, radius: f64) {
+    const SEGMENTS: usize = 32;
+    let rim = |k: usize| {
+        let a = std::f64::consts::TAU * k as f64 / SEGMENTS as f64;
+        centre + DVec3::new(radius * a.cos(), 0.0, -radius * a.sin())
+    };
+    for k in 0..SEGMENTS {
+        let _ = write!(s, "    <Triangle material=\"{material}\">");
+        for p in [centre, rim(k), rim(k + 1)] {
+            let _ = write!(
+                s,
+                " <Vertex x=\"{:.4}\" y=\"{:.4}\" z=\"{:.4}\"/>",
+                p.x, p.y, p.z
+            );
+        }
+        s.push_str(" </Triangle>\n");
+    }
+}
+
 fn quad(s: &mut String, material: &str, v: [DVec3; 4]) {
     for tri in [[v[0], v[1], v[2]], [v[0], v[2], v[3]]] {
         let _ = write!(s, "    <Triangle material=\"{material}\">");
@@ -535,7 +574,9 @@ pub fn room_ray_with(t: &Table, p: &Params, light_samples: u32) -> String {
         ),
         ("floor", [0.03, 0.03, 0.03], [0.30, 0.26, 0.22], None),
         ("wall", [0.04, 0.04, 0.04], [0.55, 0.50, 0.42], None),
+        ("pocket", [0.0; 3], [0.01, 0.01, 0.01], None),
     ];
+    let mats = mats.into_iter().filter(|m| m.0 != "pocket" || t.pockets);
     for (name, a, d, spec) in mats {
         let _ = writeln!(
             s,
@@ -560,31 +601,55 @@ pub fn room_ray_with(t: &Table, p: &Params, light_samples: u32) -> String {
         ],
     );
     let (ox, oz) = (hl + cushion, hw + cushion);
+    // Pockets (scene x, z, radius, cm): a black disc just above the felt, where the
+    // cushions open.
+    let pockets: Vec<(f64, f64, f64)> = t
+        .pockets(p)
+        .iter()
+        .map(|(c, radius)| {
+            let q = scene_point(t, c.extend(0.0));
+            (q.x, q.z, CM * radius)
+        })
+        .collect();
+    for &(x, z, radius) in &pockets {
+        disc(&mut s, "pocket", DVec3::new(x, 0.05, z), radius);
+    }
+    // Where a pocket's circle crosses the edge line at `edge` of a cushion along x
+    // (`along_x`) or z: the cushion opens there.
+    let openings = |along_x: bool, edge: f64| -> Vec<(f64, f64)> {
+        pockets
+            .iter()
+            .filter_map(|&(x, z, radius)| {
+                let (along, across) = if along_x { (x, z) } else { (z, x) };
+                let d = (across - edge).abs();
+                (d < radius).then(|| {
+                    let half = (radius * radius - d * d).sqrt();
+                    (along - half, along + half)
+                })
+            })
+            .collect()
+    };
     // Cushions: their faces are the playing surface's edges.
-    cuboid(
-        &mut s,
-        "cushion",
-        DVec3::new(-ox, 0.0, -oz),
-        DVec3::new(ox, h, -hw),
-    );
-    cuboid(
-        &mut s,
-        "cushion",
-        DVec3::new(-ox, 0.0, hw),
-        DVec3::new(ox, h, oz),
-    );
-    cuboid(
-        &mut s,
-        "cushion",
-        DVec3::new(-ox, 0.0, -hw),
-        DVec3::new(-hl, h, hw),
-    );
-    cuboid(
-        &mut s,
-        "cushion",
-        DVec3::new(hl, 0.0, -hw),
-        DVec3::new(ox, h, hw),
-    );
+    for (lo_z, hi_z, edge) in [(-oz, -hw, -hw), (hw, oz, hw)] {
+        for (a, b) in spans(-ox, ox, &openings(true, edge)) {
+            cuboid(
+                &mut s,
+                "cushion",
+                DVec3::new(a, 0.0, lo_z),
+                DVec3::new(b, h, hi_z),
+            );
+        }
+    }
+    for (lo_x, hi_x, edge) in [(-ox, -hl, -hl), (hl, ox, hl)] {
+        for (a, b) in spans(-hw, hw, &openings(false, edge)) {
+            cuboid(
+                &mut s,
+                "cushion",
+                DVec3::new(lo_x, 0.0, a),
+                DVec3::new(hi_x, h, b),
+            );
+        }
+    }
     let (rx, rz) = (ox + rail, oz + rail);
     let top = h + 0.5;
     cuboid(

@@ -80,6 +80,9 @@ pub struct Game {
     pub playback: Option<Playback>,
     pub rate: f64,
     pub room: String,
+    /// The room is generated: each shot's moments are rendered in the room generated for
+    /// its own table (pockets on or off), not in `room`.
+    pub room_for_table: bool,
     /// Where the room's relative file references resolve from.
     pub room_path: PathBuf,
     /// The marked balls' textures, made once.
@@ -124,6 +127,7 @@ impl Game {
             playback: None,
             rate: 1.0,
             room,
+            room_for_table: false,
             room_path,
             textures: Default::default(),
             render_size: (800, 500),
@@ -601,7 +605,13 @@ impl Game {
         shot: usize,
     ) -> Result<(String, turboray::scene::SceneDesc), String> {
         let played = &self.shots[shot];
-        let text = export::moment_ray(&self.room, &played.trajectory, &played.spec.shot.balls, m)?;
+        let shot_table = &played.spec.shot;
+        let room = if self.room_for_table {
+            std::borrow::Cow::Owned(export::room_ray(&shot_table.table, &shot_table.params))
+        } else {
+            std::borrow::Cow::Borrowed(&self.room)
+        };
+        let text = export::moment_ray(&room, &played.trajectory, &shot_table.balls, m)?;
         let balls = &played.spec.shot.balls;
         let desc = self
             .textures

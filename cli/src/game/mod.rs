@@ -186,6 +186,7 @@ pub fn run(opts: GameOptions) -> Result<(), String> {
                 .into(),
         );
     }
+    let generated = opts.room.is_none();
     let (room, room_path) = match opts.room {
         Some(r) => r,
         None => {
@@ -203,6 +204,7 @@ pub fn run(opts: GameOptions) -> Result<(), String> {
     };
     let color = opts.color.unwrap_or_else(ColorMode::detect);
     let mut game = Game::new(opts.shot, room, room_path, color);
+    game.room_for_table = generated;
     game.render_size = opts.render_size;
     let (tx, rx) = mpsc::channel::<Event>();
     let (stx, srx) = mpsc::channel::<StudioEvent>();
