@@ -150,12 +150,18 @@ fn fmt_speedup(s: Option<(f64, Mark)>) -> String {
 }
 
 /// The best unbiased variant (at doubling samples or to targets) by speed-up at the
-/// thesis's error at the file's samples.
+/// thesis's error at the file's samples: among curves that reach that error, else
+/// (extrapolating) among all.
 fn best(r: &SceneResult) -> Option<(&Curve, f64, Mark)> {
-    r.curves
+    let all: Vec<_> = r
+        .curves
         .iter()
         .filter(|c| !c.variant.biased())
         .filter_map(|c| speedup_at_file_error(r, c).map(|(s, e)| (c, s, e)))
+        .collect();
+    let reached = all.iter().any(|x| x.2 != Mark::Extrapolated);
+    all.into_iter()
+        .filter(|x| !reached || x.2 != Mark::Extrapolated)
         .max_by(|a, b| a.1.total_cmp(&b.1))
 }
 
@@ -246,7 +252,7 @@ pub fn summary_table(results: &[SceneResult]) -> String {
         let pred = r
             .curves
             .iter()
-            .filter(|c| c.variant.prediction.is_some())
+            .filter(|c| c.variant.prediction.is_some() && c.variant.to_target.is_none())
             .filter_map(|c| speedup_at_file_error(r, c).map(|s| (c, s)))
             .max_by(|a, b| a.1 .0.total_cmp(&b.1 .0))
             .map_or("—".into(), |(c, s)| {
@@ -262,7 +268,7 @@ pub fn summary_table(results: &[SceneResult]) -> String {
         let mask = r
             .curves
             .iter()
-            .find(|c| c.variant.mask)
+            .find(|c| c.variant.mask && c.variant.to_target.is_none())
             .map_or("—".into(), |c| {
                 let cov = c
                     .points
@@ -626,7 +632,11 @@ pub fn readme_section(out: &Path, results: &[SceneResult], o: &Options, threads:
     );
     let cov: Vec<f64> = results
         .iter()
-        .flat_map(|r| r.curves.iter().filter(|c| c.variant.mask))
+        .flat_map(|r| {
+            r.curves
+                .iter()
+                .filter(|c| c.variant.mask && c.variant.to_target.is_none())
+        })
         .filter_map(|c| {
             c.points
                 .last()
@@ -863,5 +873,42 @@ mod tests {
         // Past every curve's points, the extrapolations compete.
         let (c, _, m) = fastest_to(&r, 0.001).expect("extrapolated");
         assert_eq!(m, Mark::Extrapolated, "{}", c.variant.name);
+    }
+
+    #[test]
+    fn the_summary_names_measured_bests_and_keeps_to_target_curves_out_of_the_heuristics() {
+        let thesis = Variant::thesis();
+        let mut fast = thesis.clone();
+        fast.five_d = true;
+        let mut predicted = thesis.clone();
+        predicted.prediction = Some(0.5);
+        // The file asks for more samples than any point has: the thesis's last point,
+        // 0.025 at 16 s, is the error to reach.
+        let r = result(vec![
+            curve(&thesis, "thesis", None, &[(4.0, 0.05), (16.0, 0.025)]),
+            // Reaches 0.025 in 4 s: 4×, measured.
+            curve(&fast, "fast", None, &[(1.0, 0.05), (4.0, 0.025)]),
+            // Far faster by extrapolation only.
+            curve(&fast, "short", Some(false), &[(0.01, 0.5), (0.02, 0.2)]),
+            curve(
+                &predicted,
+                "prediction 50 %",
+                None,
+                &[(2.0, 0.05), (8.0, 0.025)],
+            ),
+            // A file with prediction, rendered to targets: not a prediction variant's row.
+            curve(
+                &predicted,
+                "as written, to target",
+                Some(false),
+                &[(0.1, 0.05), (0.4, 0.025)],
+            ),
+        ]);
+        let (c, s, m) = best(&r).expect("a best");
+        assert_eq!((c.variant.name.as_str(), m), ("fast", Mark::Interpolated));
+        assert!((s - 4.0).abs() < 1e-9, "{s}");
+        let row = summary_table(&[r]);
+        assert!(row.contains("| fast | 4.00×"), "{row}");
+        assert!(row.contains("| 50 % 2.00×"), "{row}");
     }
 }
