@@ -150,18 +150,21 @@ fn fmt_speedup(s: Option<(f64, Mark)>) -> String {
 }
 
 /// The best unbiased variant (at doubling samples or to targets) by speed-up at the
-/// thesis's error at the file's samples: among curves that reach that error, else
-/// (extrapolating) among all.
+/// thesis's error at the file's samples: among curves with a point at or below that
+/// error (a curve whose fewest samples already beat it counts, by its rate), else among
+/// all.
 fn best(r: &SceneResult) -> Option<(&Curve, f64, Mark)> {
+    let e = thesis_at_file(r)?.cmp.relative_rmse;
+    let reaches = |c: &Curve| c.points.iter().any(|p| p.cmp.relative_rmse <= e);
     let all: Vec<_> = r
         .curves
         .iter()
         .filter(|c| !c.variant.biased())
-        .filter_map(|c| speedup_at_file_error(r, c).map(|(s, e)| (c, s, e)))
+        .filter_map(|c| speedup_at_file_error(r, c).map(|(s, m)| (c, s, m)))
         .collect();
-    let reached = all.iter().any(|x| x.2 != Mark::Extrapolated);
+    let reached = all.iter().any(|x| reaches(x.0));
     all.into_iter()
-        .filter(|x| !reached || x.2 != Mark::Extrapolated)
+        .filter(|x| !reached || reaches(x.0))
         .max_by(|a, b| a.1.total_cmp(&b.1))
 }
 
@@ -907,6 +910,15 @@ mod tests {
         let (c, s, m) = best(&r).expect("a best");
         assert_eq!((c.variant.name.as_str(), m), ("fast", Mark::Interpolated));
         assert!((s - 4.0).abs() < 1e-9, "{s}");
+        // A curve whose fewest samples already beat the error is named, by its rate
+        // (0.02 at 2 s and 0.01 at 8 s: 0.025 at 1.28 s), not the thesis itself.
+        let beats = result(vec![
+            curve(&thesis, "thesis", None, &[(4.0, 0.05), (16.0, 0.025)]),
+            curve(&fast, "beats", None, &[(2.0, 0.02), (8.0, 0.01)]),
+        ]);
+        let (c, s, m) = best(&beats).expect("a best");
+        assert_eq!((c.variant.name.as_str(), m), ("beats", Mark::Extrapolated));
+        assert!((s - 12.5).abs() < 1e-6, "{s}");
         let row = summary_table(&[r]);
         assert!(row.contains("| fast | 4.00×"), "{row}");
         assert!(row.contains("| 50 % 2.00×"), "{row}");
