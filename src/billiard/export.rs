@@ -514,30 +514,25 @@ fn disc(s: &mut String, material: &str, centre: DVec3, radius: f64) {
         centre + DVec3::new(radius * a.cos(), 0.0, -radius * a.sin())
     };
     for k in 0..SEGMENTS {
-        let _ = write!(s, "    <Triangle material=\"{material}\">");
-        for p in [centre, rim(k), rim(k + 1)] {
-            let _ = write!(
-                s,
-                " <Vertex x=\"{:.4}\" y=\"{:.4}\" z=\"{:.4}\"/>",
-                p.x, p.y, p.z
-            );
-        }
-        s.push_str(" </Triangle>\n");
+        triangle(s, material, [centre, rim(k), rim(k + 1)]);
     }
 }
 
 fn quad(s: &mut String, material: &str, v: [DVec3; 4]) {
-    for tri in [[v[0], v[1], v[2]], [v[0], v[2], v[3]]] {
-        let _ = write!(s, "    <Triangle material=\"{material}\">");
-        for p in tri {
-            let _ = write!(
-                s,
-                " <Vertex x=\"{:.4}\" y=\"{:.4}\" z=\"{:.4}\"/>",
-                p.x, p.y, p.z
-            );
-        }
-        s.push_str(" </Triangle>\n");
+    triangle(s, material, [v[0], v[1], v[2]]);
+    triangle(s, material, [v[0], v[2], v[3]]);
+}
+
+fn triangle(s: &mut String, material: &str, v: [DVec3; 3]) {
+    let _ = write!(s, "    <Triangle material=\"{material}\">");
+    for p in v {
+        let _ = write!(
+            s,
+            " <Vertex x=\"{:.4}\" y=\"{:.4}\" z=\"{:.4}\"/>",
+            p.x, p.y, p.z
+        );
     }
+    s.push_str(" </Triangle>\n");
 }
 
 /// The billiard room for a table: felt, cushions, wooden rails and body, legs, a floor and

@@ -605,18 +605,17 @@ impl Game {
         shot: usize,
     ) -> Result<(String, turboray::scene::SceneDesc), String> {
         let played = &self.shots[shot];
-        let shot_table = &played.spec.shot;
+        let s = &played.spec.shot;
         let room = if self.room_for_table {
-            std::borrow::Cow::Owned(export::room_ray(&shot_table.table, &shot_table.params))
+            std::borrow::Cow::Owned(export::room_ray(&s.table, &s.params))
         } else {
             std::borrow::Cow::Borrowed(&self.room)
         };
-        let text = export::moment_ray(&room, &played.trajectory, &shot_table.balls, m)?;
-        let balls = &played.spec.shot.balls;
+        let text = export::moment_ray(&room, &played.trajectory, &s.balls, m)?;
         let desc = self
             .textures
             .borrow_mut()
-            .load(&self.room_path, &text, balls)
+            .load(&self.room_path, &text, &s.balls)
             .map_err(|e| e.to_string())?;
         Ok((text, desc))
     }

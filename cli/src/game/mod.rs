@@ -129,14 +129,10 @@ impl Shell {
                 let output = worker::free_output(&self.out_dir, "billiard-moment", &self.outputs);
                 self.outputs.push(output.clone());
                 let scene = output.with_extension("ray");
-                let written = self
-                    .textures
-                    .write(&self.out_dir, &balls)
-                    .map(|_| ())
-                    .and_then(|()| {
-                        turboray::film::output::write_atomic(&scene, scene_text.as_bytes())
-                            .map_err(|e| format!("{}: {e}", scene.display()))
-                    });
+                let written = self.textures.write(&self.out_dir, &balls).and_then(|_| {
+                    turboray::film::output::write_atomic(&scene, scene_text.as_bytes())
+                        .map_err(|e| format!("{}: {e}", scene.display()))
+                });
                 if let Err(e) = written {
                     queue.push_back(Event::Job {
                         id,
