@@ -55,7 +55,7 @@ fn the_estimate_tracks_the_measured_error_and_the_target_stops_the_passes() {
             &r,
             &ErrorTarget {
                 target,
-                min_passes: 2,
+                min_passes: Some(2),
                 max_passes: 64,
                 adaptive: false,
             },
@@ -84,7 +84,7 @@ fn adaptive_sampling_gives_every_pixel_the_minimum_and_the_noisy_ones_more() {
         &r,
         &ErrorTarget {
             target: 0.003,
-            min_passes: 4,
+            min_passes: Some(4),
             max_passes: 64,
             adaptive: true,
         },
@@ -207,7 +207,7 @@ fn the_estimate_tracks_the_error_of_progressive_sobol_passes() {
             &sobol(seed),
             &ErrorTarget {
                 target: 1e-9,
-                min_passes: 16,
+                min_passes: Some(16),
                 max_passes: 16,
                 adaptive: false,
             },
@@ -254,4 +254,30 @@ fn mean(f: &Film) -> f64 {
         .map(|p| (p.mean.x + p.mean.y + p.mean.z) as f64)
         .sum();
     sum / (f.pixels.len() * 3) as f64
+}
+
+/// A scene with nothing random (sharp shadows, no antialiasing) has equal halves: it stops
+/// after two passes, whatever the minimum, with an estimate of 0; one random effect (the
+/// 4x4 grid's jitter) and it takes the minimum.
+#[test]
+fn a_scene_without_noise_stops_after_two_passes() {
+    let text = std::fs::read_to_string("scenes/sharp-shadows.ray")
+        .unwrap()
+        .replace(r#"width="640" height="480""#, r#"width="40" height="30""#);
+    let mut desc = common::parse(&text);
+    let mut r = Renderer::new(2).unwrap();
+    let target = ErrorTarget {
+        target: 0.01,
+        min_passes: Some(6),
+        max_passes: 64,
+        adaptive: true,
+    };
+    desc.render.aa = false;
+    r.set_scene(&desc, &RenderOptions::default());
+    let p = render_to_error(&r, &target).unwrap();
+    assert_eq!((p.passes, p.error_by_pass.clone()), (2, vec![0.0]));
+    desc.render.aa = true;
+    r.set_scene(&desc, &RenderOptions::default());
+    let p = render_to_error(&r, &target).unwrap();
+    assert!(p.passes >= 6, "{} passes", p.passes);
 }

@@ -431,6 +431,54 @@ fn a_renderer_rebuilds_geometry_only_when_it_changes() {
     );
 }
 
+/// A pass over marked pixels (adaptive sampling's) renders exactly those pixels of the
+/// whole pass, bit for bit, and leaves the rest empty: scattered pixels, a tile's last row
+/// and column, the frame's corner, a tile with none, on 1 and 3 threads.
+#[test]
+fn a_pass_over_marked_pixels_renders_exactly_those_of_the_whole_pass() {
+    use turboray::render::{RenderJob, Renderer};
+    let text = effects_scene()
+        .replace("SAMPLER", r#"sampler="sobol" raytrace5d="1" samples="4""#)
+        .replace(r#"width="48" height="36""#, r#"width="70" height="40""#);
+    let desc = parse(&text);
+    let (w, h) = (70u32, 40u32);
+    let marked: Vec<bool> = (0..w * h)
+        .map(|i| {
+            let (x, y) = (i % w, i / w);
+            // The top-left tile holds none.
+            let scattered = (x >= 32 || y >= 32) && (x * 7 + y * 13) % 11 == 0;
+            scattered || x == 31 || y == 31 || (x, y) == (w - 1, h - 1)
+        })
+        .collect();
+    for threads in [1, 3] {
+        let mut r = Renderer::new(threads).unwrap();
+        r.set_scene(&desc, &Default::default());
+        let full = r
+            .render(&RenderJob {
+                pass: 3,
+                ..Default::default()
+            })
+            .unwrap();
+        let part = r
+            .render(&RenderJob {
+                pass: 3,
+                pixels: Some(&marked),
+                ..Default::default()
+            })
+            .unwrap();
+        for (i, &m) in marked.iter().enumerate() {
+            let (f, p) = (full.film.sums[i], part.film.sums[i]);
+            if m {
+                assert_eq!(f, p, "pixel {i} on {threads} threads");
+            } else {
+                assert_eq!(p.count, 0, "pixel {i} should be empty");
+            }
+        }
+        let n = marked.iter().filter(|&&m| m).count() as u64;
+        assert_eq!(part.counters.primary, n * 4);
+    }
+}
+
 fn render_desc_with(
     desc: &turboray::scene::SceneDesc,
     o: &turboray::render::RenderOptions,

@@ -11,7 +11,7 @@ use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 use turboray_cli::studio::app::{App, Watching, RETRY_AFTER};
-use turboray_cli::studio::event::{Effect, Event, JobState, KeyInput, PreviewStats};
+use turboray_cli::studio::event::{Calibration, Effect, Event, JobState, KeyInput, PreviewStats};
 use turboray_cli::studio::preview::{ColorMode, Preview, PreviewImage};
 use turboray_cli::studio::toggles::{Effect as Toggle, Toggles};
 
@@ -306,7 +306,11 @@ fn shown(t0: Instant) -> App {
         error: 0.0123,
         relative_error: Some(0.0123),
         curve: vec![(0.05, 0.05), (0.2, 0.025), (0.5, 0.0123)],
-        calibration: Some((0.1, 0.02)),
+        calibration: Some(Calibration {
+            seconds: 0.1,
+            error: 0.02,
+            min_passes: 3,
+        }),
         render_s: 0.5,
         build_s: 0.002,
         pixels: 1564,
@@ -635,7 +639,7 @@ fn the_forecast_scales_the_calibration_by_error_squared_and_pixels() {
     assert!((jobs.forecast_seconds().unwrap() - 200.0 * per_pass).abs() < 1e-9 * per_pass);
     // A target the calibration already meets still takes a job's minimum passes.
     let easy = shown(Instant::now()).with_target_error(Some(0.5));
-    let min = turboray_cli::studio::worker::JOB_MIN_PASSES as f64;
+    let min = 3.0;
     assert!((easy.forecast_seconds().unwrap() - min * per_pass).abs() < 1e-9 * per_pass);
     // No calibration yet: no forecast.
     let (bare, _) = loaded(Instant::now());
@@ -647,7 +651,7 @@ fn the_forecast_scales_the_calibration_by_error_squared_and_pixels() {
 #[test]
 fn the_preview_estimates_like_render_and_a_job_renders_to_its_target() {
     use std::sync::atomic::{AtomicBool, AtomicU64};
-    use turboray::render::progressive::{render_to_error, ErrorTarget};
+    use turboray::render::progressive::{self, render_to_error, ErrorTarget};
     use turboray::render::Renderer;
     use turboray_cli::studio::worker::{self, JobRequest, PreviewRequest};
     let mut desc = parse(&scene_text());
@@ -706,13 +710,17 @@ fn the_preview_estimates_like_render_and_a_job_renders_to_its_target() {
         &cr,
         &ErrorTarget {
             target: 0.0,
-            min_passes: 2,
+            min_passes: Some(2),
             max_passes: 2,
             adaptive: false,
         },
     )
     .unwrap();
-    assert_eq!(Some(calibration.1), two.error_by_pass.last().copied());
+    assert_eq!(Some(calibration.error), two.error_by_pass.last().copied());
+    assert_eq!(
+        calibration.min_passes,
+        progressive::default_min_passes(cr.scene().unwrap(), false)
+    );
     // The same passes rendered here give the same estimate.
     let (d, o) = worker::preview_desc(&desc, &Toggles::default(), 24, 18);
     let mut r = Renderer::new(2).unwrap();
@@ -721,7 +729,7 @@ fn the_preview_estimates_like_render_and_a_job_renders_to_its_target() {
         &r,
         &ErrorTarget {
             target: 0.0,
-            min_passes: stats.passes,
+            min_passes: Some(stats.passes),
             max_passes: stats.passes,
             adaptive: false,
         },
@@ -761,17 +769,15 @@ fn the_preview_estimates_like_render_and_a_job_renders_to_its_target() {
     }
     drop(jobs);
     jw.join().unwrap();
-    assert!(
-        fractions.len() >= worker::JOB_MIN_PASSES as usize,
-        "{fractions:?}"
-    );
-    // The last pass met the target: its progress is whole.
-    assert_eq!(fractions.last(), Some(&1.0), "{fractions:?}");
     let (d, o) = Toggles::default().apply(&desc);
     r.set_scene(&d, &o);
+    let least = progressive::default_min_passes(r.scene().unwrap(), false);
+    assert!(fractions.len() >= least as usize, "{fractions:?}");
+    // The last pass met the target: its progress is whole.
+    assert_eq!(fractions.last(), Some(&1.0), "{fractions:?}");
     let t = ErrorTarget {
         target: 0.05,
-        min_passes: worker::JOB_MIN_PASSES,
+        min_passes: None,
         max_passes: worker::JOB_MAX_PASSES,
         adaptive: false,
     };

@@ -135,6 +135,23 @@ impl Film {
         self.pixels[i] = s.stats();
     }
 
+    /// [`Film::merge`] split over the current rayon pool's threads (the caller runs it in
+    /// the renderer's pool); the sums are the same, since each pixel is merged alone.
+    pub fn merge_parallel(&mut self, other: &Film) {
+        use rayon::prelude::*;
+        self.sums
+            .par_iter_mut()
+            .zip(self.pixels.par_iter_mut())
+            .zip(other.sums.par_iter())
+            .with_min_len(4096)
+            .for_each(|((a, p), b)| {
+                if b.count > 0 {
+                    a.merge(b);
+                    *p = a.stats();
+                }
+            });
+    }
+
     /// Adds another film's samples to this one, pixel by pixel, exactly.
     pub fn merge(&mut self, other: &Film) {
         for (i, b) in other.sums.iter().enumerate() {

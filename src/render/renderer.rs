@@ -130,6 +130,12 @@ impl Renderer {
         })
     }
 
+    /// Runs `f` in the renderer's thread pool (rayon's parallel iterators in it use its
+    /// workers, not a global pool).
+    pub fn install<R: Send>(&self, f: impl FnOnce() -> R + Send) -> R {
+        self.pool.install(f)
+    }
+
     pub fn threads(&self) -> usize {
         self.threads
     }
@@ -183,10 +189,36 @@ impl Renderer {
             .map_or(frame, |c| c.within(frame.width, frame.height));
         let (w, h) = (win.width, win.height);
         let tiles_x = w.div_ceil(TILE);
-        // The tiles of this share, in row-major order over the window.
-        let tiles: Vec<usize> = (0..(tiles_x * h.div_ceil(TILE)) as usize)
-            .filter(|&t| job.share.has_tile(t))
-            .collect();
+        // The work of this share in row-major order over the window: its tiles, or, in a
+        // pass over marked pixels (adaptive sampling's), each tile's rows that hold one,
+        // since those are few and far between and whole tiles left a worker idle at the
+        // end (the pixels are the same, whoever renders them).
+        let mut tiles: Vec<Crop> = Vec::new();
+        for t in (0..tiles_x * h.div_ceil(TILE)).filter(|&t| job.share.has_tile(t as usize)) {
+            let (x, y) = ((t % tiles_x) * TILE, (t / tiles_x) * TILE);
+            let tile = Crop {
+                x,
+                y,
+                width: TILE.min(w - x),
+                height: TILE.min(h - y),
+            };
+            match job.pixels {
+                None => tiles.push(tile),
+                Some(m) => tiles.extend(
+                    (y..y + tile.height)
+                        .map(|y| Crop {
+                            y,
+                            height: 1,
+                            ..tile
+                        })
+                        .filter(|r| {
+                            let row = (r.y * w + r.x) as usize;
+                            m.get(row..row + r.width as usize)
+                                .is_some_and(|p| p.contains(&true))
+                        }),
+                ),
+            }
+        }
         let ntiles = tiles.len();
         let next = AtomicUsize::new(0);
         let done = AtomicUsize::new(0);
@@ -224,34 +256,30 @@ impl Renderer {
                     break;
                 }
                 let k = next.fetch_add(1, Ordering::Relaxed);
-                let Some(&t) = tiles.get(k) else {
+                let Some(tile) = tiles.get(k) else {
                     break;
                 };
-                let (x0, y0) = ((t as u32 % tiles_x) * TILE, (t as u32 / tiles_x) * TILE);
-                let (x1, y1) = ((x0 + TILE).min(w), (y0 + TILE).min(h));
+                let (x0, y0) = (tile.x, tile.y);
+                let (x1, y1) = (x0 + tile.width, y0 + tile.height);
                 buf.clear();
                 for y in y0..y1 {
                     for x in x0..x1 {
+                        // Pixels left out stay empty, as the film starts.
                         if !in_stride(x, y) {
-                            buf.push(Default::default());
                             continue;
                         }
                         let (fx, fy) = (x + win.x, y + win.y);
                         let marked = mask.as_ref().is_none_or(|m| m.is_marked(fx, fy));
                         let (plan, range) = &plans[marked as usize];
-                        buf.push(render_pixel(&mut tr, (fx, fy), base, plan, range.clone()));
+                        let sums = render_pixel(&mut tr, (fx, fy), base, plan, range.clone());
+                        buf.push(((y * w + x) as usize, sums));
                     }
                 }
                 {
                     // One lock per finished tile, never per ray.
                     let mut f = film.lock().unwrap_or_else(|e| e.into_inner());
-                    let mut k = 0;
-                    for y in y0..y1 {
-                        let row = (y * w) as usize;
-                        for x in x0..x1 {
-                            f.set(row + x as usize, buf[k]);
-                            k += 1;
-                        }
+                    for &(i, sums) in &buf {
+                        f.set(i, sums);
                     }
                 }
                 let d = done.fetch_add(1, Ordering::Relaxed) + 1;

@@ -67,9 +67,10 @@ pub struct RenderArgs {
     /// whose estimate (over their 3×3 neighbourhood) is above the target.
     #[arg(long, requires = "target_error")]
     pub adaptive: bool,
-    /// Passes before the estimate is trusted and before any pixel stops.
-    #[arg(long, default_value_t = 4)]
-    pub min_passes: u32,
+    /// Passes before the estimate is trusted and before any pixel stops (at least 2); by
+    /// default 2, and with --adaptive enough for 32 camera samples a pixel.
+    #[arg(long)]
+    pub min_passes: Option<u32>,
     /// Passes at most with --target-error.
     #[arg(long, default_value_t = 256)]
     pub max_passes: u32,
@@ -113,7 +114,7 @@ pub fn run(a: RenderArgs) -> Result<(), Failure> {
                 "--target-error and --shard do not go together (a shard does its share of a fixed render)",
             ));
         }
-        if a.min_passes < 2 || a.max_passes < a.min_passes {
+        if a.min_passes.is_some_and(|m| m < 2 || a.max_passes < m) || a.max_passes < 2 {
             return Err(Failure::bad_input(
                 "--min-passes must be at least 2 and --max-passes at least --min-passes",
             ));

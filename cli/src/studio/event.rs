@@ -42,6 +42,17 @@ pub enum MouseInput {
 }
 
 /// What the latest preview frame measured.
+/// What two passes of a file's own settings cost and reach, for the forecast.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Calibration {
+    /// Their render seconds.
+    pub seconds: f64,
+    /// Their estimated relative RMSE.
+    pub error: f64,
+    /// The passes a job to a target error takes at least.
+    pub min_passes: u32,
+}
+
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct PreviewStats {
     pub counters: Counters,
@@ -53,9 +64,9 @@ pub struct PreviewStats {
     pub relative_error: Option<f64>,
     /// (render seconds, relative error) after each frame, for the convergence chart.
     pub curve: Vec<(f64, f64)>,
-    /// (render seconds, relative error) of two passes of the file's own settings at the
-    /// preview's size, once the preview has converged: what the forecast scales.
-    pub calibration: Option<(f64, f64)>,
+    /// Two passes of the file's own settings at the preview's size, once the preview has
+    /// converged: what the forecast scales.
+    pub calibration: Option<Calibration>,
     pub render_s: f64,
     pub build_s: f64,
     pub accel: AccelStats,

@@ -1,7 +1,7 @@
 //! Background work of the studio: the preview renderer (progressive passes, restarted
 //! by a generation counter checked at every tile) and the full-render job queue.
 
-use super::event::{Event, JobState, PreviewStats};
+use super::event::{Calibration, Event, JobState, PreviewStats};
 use super::preview::PreviewImage;
 use super::toggles::Toggles;
 use std::path::{Path, PathBuf};
@@ -219,9 +219,7 @@ pub fn preview_loop(
     }
 }
 
-/// Passes of a job rendered to a target error: at least (before the estimate is trusted),
-/// at most.
-pub const JOB_MIN_PASSES: u32 = 4;
+/// Passes of a job rendered to a target error at most.
 pub const JOB_MAX_PASSES: u32 = 256;
 
 /// Two passes of the file's own settings (uncapped) at the preview's size: their render
@@ -230,7 +228,7 @@ fn calibrate(
     renderer: &mut Renderer,
     req: &PreviewRequest,
     current: &AtomicU64,
-) -> Option<(f64, f64)> {
+) -> Option<Calibration> {
     let (mut desc, options) = req.toggles.apply(&req.desc);
     desc.render.width = req.width.max(1);
     desc.render.height = req.height.max(1);
@@ -254,7 +252,11 @@ fn calibrate(
     }
     let mut total = halves[0].clone();
     total.merge(&halves[1]);
-    Some((seconds, progressive::relative_error(&total, &halves[0])))
+    Some(Calibration {
+        seconds,
+        error: progressive::relative_error(&total, &halves[0]),
+        min_passes: progressive::default_min_passes(renderer.scene()?, false),
+    })
 }
 
 /// The first `STEM-NNN.png` in `dir` that is neither on disk nor in `taken`.
@@ -346,7 +348,7 @@ fn run_job(job: &JobRequest, renderer: &mut Option<Renderer>, events: &Sender<Ev
         Some(target) => {
             let t = ErrorTarget {
                 target,
-                min_passes: JOB_MIN_PASSES,
+                min_passes: None,
                 max_passes: JOB_MAX_PASSES,
                 adaptive: false,
             };

@@ -22,8 +22,7 @@ use variants::{SceneTraits, Variant};
 const MAX_SAMPLES: u32 = 16_384;
 /// Passes of the scene as written whose two halves give the estimate checked.
 const ESTIMATE_PASSES: u32 = 4;
-/// Passes of a to-target render: at least (no pixel stops before), at most.
-const TO_TARGET_MIN_PASSES: u32 = 4;
+/// Passes of a to-target render at most (at least: the renderer's default).
 const TO_TARGET_MAX_PASSES: u32 = 512;
 const TO_TARGET_5D_PASS: u32 = 16;
 
@@ -190,7 +189,7 @@ fn sweep_to_target(
         progress(format!("{} to {target:.4}", v.name));
         let t = progressive::ErrorTarget {
             target,
-            min_passes: TO_TARGET_MIN_PASSES,
+            min_passes: None,
             max_passes: TO_TARGET_MAX_PASSES,
             adaptive,
         };

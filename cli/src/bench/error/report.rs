@@ -662,7 +662,7 @@ pub fn readme_section(out: &Path, results: &[SceneResult], o: &Options, threads:
         .flat_map(|r| adaptive_gains(r).into_iter().map(|g| g.0))
         .collect();
     if let Some(g) = range(&gains, "×") {
-        let _ = writeln!(s, "- **Adaptive sampling** (`render --target-error E --adaptive`): further passes only for the pixels whose estimate (over their 3×3 neighbourhood) is above E, after 4 passes for all: {g} the speed of uniform passes to the same error, over its points. Cost: none per ray; the even/odd estimate per pixel.");
+        let _ = writeln!(s, "- **Adaptive sampling** (`render --target-error E --adaptive`): further passes only for the pixels whose estimate (over their 3×3 neighbourhood) is above E, after 32 camera samples a pixel for all: {g} the speed of uniform passes to the same error, over its points. Cost: none per ray; the even/odd estimate per pixel.");
     }
     let ratio = |what: &str| -> Vec<f64> {
         results

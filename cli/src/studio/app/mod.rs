@@ -335,7 +335,8 @@ impl App {
     /// takes at least its minimum passes.
     pub fn forecast_seconds(&self) -> Option<f64> {
         let desc = self.desc.as_ref()?;
-        let (t, e) = self.stats.calibration?;
+        let c = self.stats.calibration?;
+        let (t, e) = (c.seconds, c.error);
         if !(e > 0.0 && t > 0.0) || self.stats.pixels == 0 {
             return None;
         }
@@ -343,7 +344,7 @@ impl App {
         let per_pass = t / 2.0 * pixels / self.stats.pixels as f64;
         let passes = 2.0 * (e / self.forecast_target()).powi(2);
         let min = if self.target_error.is_some() {
-            super::worker::JOB_MIN_PASSES as f64
+            c.min_passes as f64
         } else {
             1.0
         };
