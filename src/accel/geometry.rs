@@ -250,6 +250,26 @@ impl Geometry {
         }
     }
 
+    /// [`Geometry::closest`] for each of up to eight rays with one interval (`out[i]` ray
+    /// i's hit): the wide BVH tests them together where it can.
+    pub fn closest_rays(
+        &self,
+        rays: &[Ray],
+        tmin: f32,
+        tmax: f32,
+        out: &mut [Option<Hit>],
+        s: &mut QueryScratch,
+    ) {
+        match &self.index {
+            Index::Bvh(b) => b.closest_rays(rays, tmin, tmax, out, &mut s.bvh),
+            _ => {
+                for (r, o) in rays.iter().zip(out.iter_mut()) {
+                    *o = self.closest(r, tmin, tmax, s);
+                }
+            }
+        }
+    }
+
     /// True when a primitive other than `skip` is hit with t in `[tmin, tmax)`. (The planar
     /// triangle a ray leaves from cannot block it: its origin is offset off the plane, to
     /// the side it travels to; skipping it saves a test per leaf it spans.)

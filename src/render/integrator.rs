@@ -6,7 +6,7 @@ use super::counters::Counters;
 use super::light_samples::{sample_at, sample_one, SampleBatch, SampleView, BATCH};
 use super::phase::{Phase, PhaseClock};
 use super::prediction::SampleCache;
-use super::world::{HitKind, Interaction, RenderScene};
+use super::world::{HitKind, Interaction, RenderScene, SceneHit};
 use crate::accel::light_buffer::BufferAnswer;
 use crate::accel::QueryScratch;
 use crate::geometry::robust::offset_ray_origin;
@@ -151,9 +151,47 @@ impl<'a> Tracer<'a> {
     /// Colour seen along `ray` (already counted by the caller). `highlight` scales light
     /// sources seen directly (1 for camera rays); `key` identifies the path for sampling.
     pub fn trace(&mut self, ray: &Ray, depth: u32, highlight: f32, key: u64) -> Color {
-        let scene = self.scene;
         self.clock.enter(Phase::Traversal);
-        let hit = scene.intersect(ray, true, &mut self.scratch);
+        let hit = self.scene.intersect(ray, true, &mut self.scratch);
+        self.trace_from(ray, hit, depth, highlight, key)
+    }
+
+    /// The camera rays of one pixel, up to eight: `rays[i]` is its camera sample
+    /// `indices[i]` of `count` (`pixel` its key), counted, searched together and then each
+    /// shaded as [`Tracer::trace`] does, in order; `add` takes each colour.
+    pub fn trace_camera_rays(
+        &mut self,
+        rays: &[Ray],
+        indices: &[u32],
+        (pixel, count): (u64, u32),
+        mut add: impl FnMut(&mut Self, Color),
+    ) {
+        self.clock.enter(Phase::Traversal);
+        let mut hits = [None; 8];
+        let n = rays.len().min(hits.len());
+        self.scene
+            .intersect_rays(&rays[..n], true, &mut self.scratch, &mut hits[..n]);
+        for i in 0..n {
+            self.counters.primary += 1;
+            self.camera_sample = Some((pixel, indices[i], count));
+            let key = hash2(pixel, indices[i] as u64);
+            let c = self.trace_from(&rays[i], hits[i], 0, 1.0, key);
+            self.camera_sample = None;
+            add(self, c);
+        }
+    }
+
+    /// [`Tracer::trace`] from the ray's hit.
+    #[inline(always)]
+    fn trace_from(
+        &mut self,
+        ray: &Ray,
+        hit: Option<SceneHit>,
+        depth: u32,
+        highlight: f32,
+        key: u64,
+    ) -> Color {
+        let scene = self.scene;
         self.clock.enter(Phase::Shading);
         let Some(hit) = hit else {
             return scene.settings.background;

@@ -29,9 +29,31 @@ pub struct Light {
     pub samples: u32,
     /// Rigid motion applied to `shape` (only when the shutter is open over moving things).
     pub path: Option<MotionPath>,
+    /// `shape`'s bounding ball, for the test every camera ray makes against a still light.
+    ball: (Vec3, f32),
 }
 
 impl Light {
+    pub fn new(shape: LightShape, color: Color, samples: u32, path: Option<MotionPath>) -> Light {
+        Light {
+            shape,
+            color,
+            samples,
+            path,
+            ball: shape.bounding_ball(),
+        }
+    }
+
+    /// Where `ray` meets the light's shape at its time before `tmax` (as
+    /// [`LightShape::intersect`] of [`Light::at`]; a still light's ball is kept).
+    #[inline(always)]
+    pub fn hit_by(&self, ray: &Ray, tmax: f32) -> Option<f32> {
+        match &self.path {
+            None => self.shape.intersect_within(ray, tmax, self.ball),
+            Some(path) => self.moved(path, ray.time).intersect(ray, tmax),
+        }
+    }
+
     pub fn is_area(&self) -> bool {
         !matches!(self.shape, LightShape::Point(_))
     }
@@ -160,6 +182,12 @@ impl LightShape {
     /// Distance along `ray` to the visible shape, if hit before `tmax`.
     #[inline]
     pub fn intersect(&self, ray: &Ray, tmax: f32) -> Option<f32> {
+        self.intersect_within(ray, tmax, self.bounding_ball())
+    }
+
+    /// [`LightShape::intersect`] given the shape's [`LightShape::bounding_ball`].
+    #[inline(always)]
+    fn intersect_within(&self, ray: &Ray, tmax: f32, (c, r): (Vec3, f32)) -> Option<f32> {
         match *self {
             LightShape::Point(_) => None,
             LightShape::Sphere { center, radius } => {
@@ -169,7 +197,6 @@ impl LightShape {
                 // Most rays pass far from the light: a miss of its bounding ball by more
                 // than a thousandth of its radius (computed in f64, whose rounding is far
                 // below that) is a miss of both triangles, without their set-up.
-                let (c, r) = self.bounding_ball();
                 let f = ray.o.as_dvec3() - c.as_dvec3();
                 let d = ray.d.as_dvec3();
                 let a2 = d.length_squared();

@@ -10,8 +10,9 @@ use super::mask;
 use super::phase::{Phase, PhaseTimes};
 use super::world::{RenderOptions, RenderScene};
 use crate::film::{Film, PixelSums, Share};
+use crate::geometry::Ray;
 use crate::sampling::{hash2, SamplerKind};
-use crate::scene::SceneDesc;
+use crate::scene::{Color, SceneDesc};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Mutex;
 use std::time::Instant;
@@ -250,6 +251,7 @@ impl Renderer {
                 tr.time_phases();
             }
             let mut buf = Vec::with_capacity((TILE * TILE) as usize);
+            let mut batch = CameraRays::new();
             loop {
                 if job.cancel.is_some_and(|c| c()) {
                     cancelled.store(true, Ordering::Relaxed);
@@ -271,7 +273,8 @@ impl Renderer {
                         let (fx, fy) = (x + win.x, y + win.y);
                         let marked = mask.as_ref().is_none_or(|m| m.is_marked(fx, fy));
                         let (plan, range) = &plans[marked as usize];
-                        let sums = render_pixel(&mut tr, (fx, fy), base, plan, range.clone());
+                        let sums =
+                            render_pixel(&mut tr, &mut batch, (fx, fy), base, plan, range.clone());
                         buf.push(((y * w + x) as usize, sums));
                     }
                 }
@@ -334,6 +337,7 @@ fn pass_sequence(scene: &RenderScene, pass: u32) -> (u64, u32) {
 /// Renders one pixel (x, y): the camera samples of its plan in `range`, traced and summed.
 fn render_pixel(
     tr: &mut Tracer,
+    batch: &mut CameraRays,
     (x, y): (u32, u32),
     base: u64,
     plan: &SamplePlan,
@@ -343,21 +347,70 @@ fn render_pixel(
     tr.clock.enter(Phase::CameraSampling);
     let pk = hash2(base, (y as u64) << 32 | x as u64);
     let mut acc = PixelSums::default();
+    // The camera rays go to the search eight at a time (see `Tracer::trace_camera_rays`).
+    let pixel = (pk, plan.count());
     plan.for_range(pk, range, |s| {
-        let ray = scene
-            .camera
-            .ray(x as f32 + s.film[0], y as f32 + s.film[1], s.lens, s.time);
-        tr.counters.primary += 1;
-        tr.camera_sample = Some((pk, s.index, plan.count()));
-        let c = tr.trace(&ray, 0, 1.0, hash2(pk, s.index as u64));
-        tr.camera_sample = None;
-        if c.is_finite() {
-            acc.add(c);
-        } else {
-            tr.counters.invalid += 1;
+        batch.rays[batch.n] =
+            scene
+                .camera
+                .ray(x as f32 + s.film[0], y as f32 + s.film[1], s.lens, s.time);
+        batch.indices[batch.n] = s.index;
+        batch.n += 1;
+        if batch.n == CAMERA_BATCH {
+            batch.trace(tr, pixel, &mut acc);
         }
-        tr.clock.enter(Phase::CameraSampling);
     });
+    batch.trace(tr, pixel, &mut acc);
     tr.clock.enter(Phase::Shading);
     acc
 }
+
+/// Camera rays of a pixel waiting to be traced together, with their sample indices (one
+/// per worker, reused pixel after pixel).
+struct CameraRays {
+    rays: [Ray; CAMERA_BATCH],
+    indices: [u32; CAMERA_BATCH],
+    n: usize,
+}
+
+impl CameraRays {
+    fn new() -> CameraRays {
+        CameraRays {
+            rays: [Ray::new(glam::Vec3::ZERO, glam::Vec3::Z, 0.0); CAMERA_BATCH],
+            indices: [0; CAMERA_BATCH],
+            n: 0,
+        }
+    }
+
+    /// Traces the waiting rays into `acc` and empties the batch.
+    fn trace(&mut self, tr: &mut Tracer, (pixel, count): (u64, u32), acc: &mut PixelSums) {
+        let mut add = |tr: &mut Tracer, c: Color| {
+            if c.is_finite() {
+                acc.add(c);
+            } else {
+                tr.counters.invalid += 1;
+            }
+        };
+        match self.n {
+            0 => return,
+            // One ray (a pixel of one sample, a batch's last): nothing to share.
+            1 => {
+                let i = self.indices[0];
+                tr.counters.primary += 1;
+                tr.camera_sample = Some((pixel, i, count));
+                let c = tr.trace(&self.rays[0], 0, 1.0, hash2(pixel, i as u64));
+                tr.camera_sample = None;
+                add(tr, c);
+            }
+            n => {
+                let (rays, indices) = (&self.rays[..n], &self.indices[..n]);
+                tr.trace_camera_rays(rays, indices, (pixel, count), add);
+            }
+        }
+        tr.clock.enter(Phase::CameraSampling);
+        self.n = 0;
+    }
+}
+
+/// Camera rays of a pixel searched together (the SIMD lanes of the flat search).
+const CAMERA_BATCH: usize = 8;

@@ -370,9 +370,136 @@ unsafe fn leaf_avx2(
                 )
             }};
         }
-        let (p0x, p0y, p0z) = vert!(0);
-        let (p1x, p1y, p1z) = vert!(1);
-        let (p2x, p2y, p2z) = vert!(2);
+        let tm = (_mm256_set1_ps(tmin), _mm256_set1_ps(tmax));
+        watertight_lanes([vert!(0), vert!(1), vert!(2)], tm, out)
+    }
+}
+
+/// Eight rays in lanes for [`leaf_rays_avx2`], one triangle at a time against all of
+/// them: each lane's origin in its ray's sheared axis order, its shear constants, and its
+/// axes as lane indices (to pick each triangle's coordinates in that order).
+pub(super) struct RayLanes {
+    ok: [__m256; 3],
+    shear: [__m256; 3],
+    axes: [__m256i; 3],
+    tmin: __m256,
+}
+
+/// The lanes of up to eight rays (unused lanes repeat the first), with the constants
+/// the single ray's leaf test builds (`flat::leaf_state`, `prepare_leaf_avx2`).
+#[target_feature(enable = "avx2,fma")]
+#[inline]
+fn ray_lanes(rays: &[Ray], tmin: f32) -> RayLanes {
+    let mut ok = [[0.0f32; WIDTH]; 3];
+    let mut shear = [[0.0f32; WIDTH]; 3];
+    let mut axes = [[0i32; WIDTH]; 3];
+    for l in 0..WIDTH {
+        let r = &rays[if l < rays.len() { l } else { 0 }];
+        let (inv, _) = crate::geometry::ray::reciprocal_and_signs(r.d);
+        let (k, sh) = crate::geometry::ray::shear_constants(r.d, inv);
+        let o = r.o.to_array();
+        for a in 0..3 {
+            ok[a][l] = o[k[a]];
+            shear[a][l] = sh[a];
+            axes[a][l] = k[a] as i32;
+        }
+    }
+    // SAFETY: each array holds eight 32-bit values, the size of the unaligned loads.
+    let iload = |a: &[i32; WIDTH]| unsafe { _mm256_loadu_si256(a.as_ptr().cast()) };
+    RayLanes {
+        ok: ok.each_ref().map(load8),
+        shear: shear.each_ref().map(load8),
+        axes: axes.each_ref().map(iload),
+        tmin: _mm256_set1_ps(tmin),
+    }
+}
+
+/// The watertight test of triangle `lane` of `p` against the rays of `r` in lanes, each
+/// ray's interval ending at its `tmax`: per ray the operations of [`leaf_avx2`] on that
+/// triangle, so the same hits, t and barycentrics bit for bit (`out` per ray lane).
+///
+/// # Safety
+/// As [`leaf_avx2`].
+#[inline(always)]
+unsafe fn leaf_rays_avx2(
+    p: &Packet,
+    lane: usize,
+    r: &RayLanes,
+    tmax: &[f32; WIDTH],
+    out: &mut LeafOut,
+) -> (u32, u32) {
+    // SAFETY: the caller guarantees AVX2 (see above).
+    unsafe {
+        let [kx, ky, kz] = r.axes;
+        let [ox, oy, oz] = r.ok;
+        let [sx, sy, sz] = r.shear;
+        macro_rules! vert {
+            ($k:expr) => {{
+                let v = &p.v[$k];
+                let c = _mm256_setr_ps(v[0][lane], v[1][lane], v[2][lane], 0.0, 0.0, 0.0, 0.0, 0.0);
+                let x = _mm256_sub_ps(_mm256_permutevar8x32_ps(c, kx), ox);
+                let y = _mm256_sub_ps(_mm256_permutevar8x32_ps(c, ky), oy);
+                let z = _mm256_sub_ps(_mm256_permutevar8x32_ps(c, kz), oz);
+                (
+                    _mm256_add_ps(x, _mm256_mul_ps(sx, z)),
+                    _mm256_add_ps(y, _mm256_mul_ps(sy, z)),
+                    _mm256_mul_ps(z, sz),
+                )
+            }};
+        }
+        watertight_lanes([vert!(0), vert!(1), vert!(2)], (r.tmin, load8(tmax)), out)
+    }
+}
+
+/// The closest hits of up to eight rays in a scene small enough for the flat search, as
+/// `Bvh8::closest` finds each (see `Bvh8::closest_flat_rays`).
+pub(super) fn closest_flat_rays(
+    t: Avx2,
+    bvh: &Bvh8,
+    flat: &Flat,
+    rays: &[Ray],
+    tmin: f32,
+    tmax: f32,
+    out: &mut [Option<super::Hit>],
+) {
+    // SAFETY: the token proves the CPU has AVX2 and FMA, which the function is compiled for.
+    unsafe { closest_flat_rays_compiled(t, bvh, flat, rays, tmin, tmax, out) }
+}
+
+#[target_feature(enable = "avx2,fma")]
+fn closest_flat_rays_compiled(
+    t: Avx2,
+    bvh: &Bvh8,
+    flat: &Flat,
+    rays: &[Ray],
+    tmin: f32,
+    tmax: f32,
+    out: &mut [Option<super::Hit>],
+) {
+    let lanes = ray_lanes(rays, tmin);
+    let k = Kern::<false>(t);
+    bvh.closest_flat_rays(flat, k, rays, tmin, tmax, out, |p, lane, tmax, o| {
+        // SAFETY: compiled for AVX2, which the token proves.
+        unsafe { leaf_rays_avx2(p, lane, &lanes, tmax, o) }
+    });
+}
+
+/// The rest of the watertight test on eight lanes (triangles or rays), from the three
+/// vertices sheared into the ray's frame: edge functions, determinant, t, its range
+/// (`tm`: tmin and tmax per lane) and the conservative t > δt bound, in the scalar test's
+/// order.
+///
+/// # Safety
+/// As [`leaf_avx2`].
+#[inline(always)]
+unsafe fn watertight_lanes(
+    v: [(__m256, __m256, __m256); 3],
+    (tmin, tmax): (__m256, __m256),
+    out: &mut LeafOut,
+) -> (u32, u32) {
+    // SAFETY: the caller guarantees AVX2 (see above).
+    unsafe {
+        let [(p0x, p0y, p0z), (p1x, p1y, p1z), (p2x, p2y, p2z)] = v;
         let e0 = _mm256_sub_ps(_mm256_mul_ps(p1x, p2y), _mm256_mul_ps(p1y, p2x));
         let e1 = _mm256_sub_ps(_mm256_mul_ps(p2x, p0y), _mm256_mul_ps(p2y, p0x));
         let e2 = _mm256_sub_ps(_mm256_mul_ps(p0x, p1y), _mm256_mul_ps(p0y, p1x));
@@ -399,7 +526,7 @@ unsafe fn leaf_avx2(
             _mm256_add_ps(_mm256_mul_ps(e0, p0z), _mm256_mul_ps(e1, p1z)),
             _mm256_mul_ps(e2, p2z),
         );
-        let tdet = _mm256_mul_ps(_mm256_set1_ps(tmax), det);
+        let tdet = _mm256_mul_ps(tmax, det);
         let behind_or_beyond_neg = _mm256_and_ps(
             _mm256_cmp_ps::<_CMP_LT_OQ>(det, zero),
             _mm256_or_ps(
@@ -471,8 +598,8 @@ unsafe fn leaf_avx2(
         let miss = or3(
             _mm256_cmp_ps::<_CMP_NLT_UQ>(abs(det), _mm256_set1_ps(f32::INFINITY)),
             _mm256_or_ps(
-                _mm256_cmp_ps::<_CMP_LT_OQ>(t, _mm256_set1_ps(tmin)),
-                _mm256_cmp_ps::<_CMP_GE_OQ>(t, _mm256_set1_ps(tmax)),
+                _mm256_cmp_ps::<_CMP_LT_OQ>(t, tmin),
+                _mm256_cmp_ps::<_CMP_GE_OQ>(t, tmax),
             ),
             _mm256_cmp_ps::<_CMP_LE_OQ>(t, delta_t),
         );

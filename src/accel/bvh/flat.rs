@@ -5,10 +5,13 @@
 //! constants cost more than they cull there. The tests and the merge rule are the tree's,
 //! so the hits are the same bit for bit.
 
-use super::layout::SphereLanes;
-use super::traverse::{blocker_in_packet, closest_in_packet, closest_in_sphere, Kernel, LeafState};
+use super::layout::{Packet, SphereLanes};
+use super::traverse::{
+    blocker_in_packet, closest_in_packet, closest_in_sphere, Kernel, LeafOut, LeafState,
+};
 use super::{Bvh8, Hit, LANES};
-use crate::geometry::{Ray, SphereGeom};
+use crate::geometry::robust::next_float_up;
+use crate::geometry::{Ray, RayPrecomp, SphereGeom};
 
 /// Triangle packets a flat search takes at most: each one costs every ray a leaf test that
 /// the node test might have spared it.
@@ -20,6 +23,8 @@ const FLAT_SPHERES: usize = 16;
 #[derive(Clone, Debug, PartialEq)]
 pub(super) struct Flat {
     spheres: Vec<SphereLanes>,
+    /// Triangles in the packets.
+    triangles: usize,
 }
 
 impl Flat {
@@ -54,7 +59,21 @@ impl Flat {
                 g
             })
             .collect();
-        Some(Flat { spheres: lanes })
+        let triangles = bvh
+            .packets
+            .iter()
+            .map(|p| p.valid_lanes().count_ones())
+            .sum::<u32>();
+        Some(Flat {
+            spheres: lanes,
+            triangles: triangles as usize,
+        })
+    }
+
+    /// Whether `n` rays are searched faster together, one triangle against the rays in
+    /// lanes, than one by one, each ray against a packet's triangles in lanes.
+    pub(super) fn rays_together(&self, packets: usize, n: usize) -> bool {
+        self.triangles < n * packets
     }
 }
 
@@ -164,6 +183,99 @@ impl Bvh8 {
         (best.prim != u32::MAX).then_some(best)
     }
 
+    /// The closest hits of up to [`LANES`] rays (`out[i]` ray i's), each the one
+    /// [`Bvh8::closest_flat`] finds: `tri(p, lane, tmax, out)` tests triangle `lane` of
+    /// packet `p` against every ray at once, each ray's interval ending at its limit as the
+    /// packet began (what the single ray's packet test takes), and each ray merges the
+    /// hits in lane order, then its scalar fallbacks, then its spheres, as the single ray
+    /// does. So the hits are the same bit for bit, and a packet's set-up and its lanes'
+    /// arithmetic are shared by the rays instead of the triangles (two in most flat
+    /// scenes: a floor).
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn closest_flat_rays<K: Kernel>(
+        &self,
+        flat: &Flat,
+        k: K,
+        rays: &[Ray],
+        tmin: f32,
+        tmax: f32,
+        out: &mut [Option<Hit>],
+        tri: impl Fn(&Packet, usize, &[f32; LANES], &mut LeafOut) -> (u32, u32),
+    ) {
+        let n = rays.len().min(LANES).min(out.len());
+        if self.stats.prims == 0 || !(tmin < tmax) {
+            out.fill(None);
+            return;
+        }
+        let none = Hit {
+            t: tmax,
+            prim: u32::MAX,
+            b: [0.0; 3],
+        };
+        let mut best = [none; LANES];
+        let mut limit = [tmax; LANES];
+        let used = (1u32 << n) - 1;
+        let mut lane_out = LeafOut::default();
+        let mut precomp: [Option<RayPrecomp>; LANES] = [None; LANES];
+        for p in &self.packets {
+            let start = limit;
+            let mut scalar = [0u32; LANES];
+            let mut lanes = p.valid_lanes();
+            while lanes != 0 {
+                let l = lanes.trailing_zeros() as usize;
+                lanes &= lanes - 1;
+                let (hit, fallback) = tri(p, l, &start, &mut lane_out);
+                scalar[l] = fallback & used;
+                let mut hit = hit & used;
+                let prim = p.prim[l];
+                while hit != 0 {
+                    let i = hit.trailing_zeros() as usize;
+                    hit &= hit - 1;
+                    let t = lane_out.t[i];
+                    if t < best[i].t || (t == best[i].t && prim < best[i].prim) {
+                        let b = [lane_out.b[0][i], lane_out.b[1][i], lane_out.b[2][i]];
+                        best[i] = Hit { t, prim, b };
+                        limit[i] = next_float_up(t);
+                    }
+                }
+            }
+            for (l, &mask) in scalar.iter().enumerate() {
+                let mut cand = mask;
+                while cand != 0 {
+                    let i = cand.trailing_zeros() as usize;
+                    cand &= cand - 1;
+                    let r = precomp[i].get_or_insert_with(|| RayPrecomp::new(rays[i]));
+                    if let Some(h) = p.tri(l).intersect(r, tmin, limit[i]) {
+                        let prim = p.prim[l];
+                        if h.t < best[i].t || (h.t == best[i].t && prim < best[i].prim) {
+                            best[i] = Hit {
+                                t: h.t,
+                                prim,
+                                b: h.b,
+                            };
+                            limit[i] = next_float_up(h.t);
+                        }
+                    }
+                }
+            }
+        }
+        for i in 0..n {
+            let ray = &rays[i];
+            let sr = SphereRay::new(ray);
+            for g in &flat.spheres {
+                let mut lanes = sr.map_or(g.valid, |sr| k.spheres(g, &sr));
+                while lanes != 0 {
+                    let l = lanes.trailing_zeros() as usize;
+                    lanes &= lanes - 1;
+                    let s = g.sphere(l);
+                    closest_in_sphere(g.prim[l], &s, ray, tmin, &mut best[i], &mut limit[i]);
+                }
+            }
+            out[i] = (best[i].prim != u32::MAX).then_some(best[i]);
+        }
+    }
+
     /// A primitive other than `skip` that blocks the ray, as `occluded_with` answers, by
     /// testing the spheres (eight to a filter) and then the packets.
     #[inline(always)]
@@ -226,6 +338,126 @@ mod tests {
     fn unit(h: &mut u64) -> f32 {
         *h = mix64(*h);
         (*h >> 40) as f32 / (1u64 << 24) as f32
+    }
+
+    /// Up to eight rays searched together hit what each hits alone, bit for bit (t,
+    /// primitive, barycentrics): flat scenes of random triangles (one or two packets, a
+    /// floor of two sharing an edge, integer grids whose edges rays meet exactly, for the
+    /// scalar fallback) and spheres, rays from one point (a camera) or anywhere, random,
+    /// axis parallel and through vertices, tmin 0 or above, tmax finite or not.
+    #[test]
+    fn rays_searched_together_hit_what_each_ray_hits_alone() {
+        use super::super::{BvhStack, Hit};
+        use crate::geometry::TriVerts;
+        let mut h = 5u64;
+        let (mut flats, mut hits, mut fallbacks) = (0, 0, 0);
+        let bits = |x: Option<Hit>| x.map(|x| (x.t.to_bits(), x.prim, x.b.map(f32::to_bits)));
+        let mut stack = BvhStack::default();
+        for scene in 0..400 {
+            let scale = 10f32.powf(unit(&mut h) * 4.0 - 2.0);
+            let v =
+                |h: &mut u64| Vec3::new(unit(h), unit(h), unit(h)) * (4.0 * scale) - 2.0 * scale;
+            let mut tris = Vec::new();
+            match scene % 3 {
+                0 => {
+                    // A floor, and a few triangles above it.
+                    let (a, b, c, d) = (
+                        Vec3::new(-3.0, 0.0, -3.0) * scale,
+                        Vec3::new(3.0, 0.0, -3.0) * scale,
+                        Vec3::new(3.0, 0.0, 3.0) * scale,
+                        Vec3::new(-3.0, 0.0, 3.0) * scale,
+                    );
+                    tris.push(TriVerts([a, b, c]));
+                    tris.push(TriVerts([a, c, d]));
+                    for _ in 0..(h >> 7) % 4 {
+                        tris.push(TriVerts([v(&mut h), v(&mut h), v(&mut h)]));
+                    }
+                }
+                1 => {
+                    // Integer triangles in z = 0 (exactly zero edge functions below).
+                    for i in 0..(1 + (h >> 9) % 8) as i32 {
+                        let (x, y) = ((i % 3) as f32, (i / 3) as f32);
+                        let a = Vec3::new(x, y, 0.0);
+                        tris.push(TriVerts([a, a + Vec3::X, a + Vec3::Y]));
+                        tris.push(TriVerts([
+                            a + Vec3::X,
+                            a + Vec3::ONE - Vec3::Z,
+                            a + Vec3::Y,
+                        ]));
+                    }
+                }
+                _ => {
+                    for _ in 0..(h >> 5) % 17 {
+                        tris.push(TriVerts([v(&mut h), v(&mut h), v(&mut h)]));
+                    }
+                }
+            }
+            h = mix64(h);
+            let spheres: Vec<SphereGeom> = (0..(h >> 11) % 5)
+                .map(|_| SphereGeom {
+                    center: v(&mut h),
+                    radius: scale * (0.1 + unit(&mut h)),
+                })
+                .collect();
+            let bvh = Bvh8::build(&tris, &spheres);
+            if bvh.flat.is_none() {
+                continue;
+            }
+            flats += 1;
+            for q in 0..24 {
+                let n = 1 + (mix64(h ^ q) % 8) as usize;
+                let eye = v(&mut h) + Vec3::Y * (3.0 * scale);
+                let rays: Vec<Ray> = (0..n)
+                    .map(|_| {
+                        h = mix64(h);
+                        let o = if q % 2 == 0 { eye } else { v(&mut h) };
+                        let d = match (h >> 3) % 4 {
+                            0 => Vec3::new(0.0, 0.0, if h & 1 == 0 { 1.0 } else { -1.0 }),
+                            1 => tris
+                                .get((h >> 13) as usize % tris.len().max(1))
+                                .map_or(Vec3::NEG_Y, |t| t.0[(h >> 20) as usize % 3] - o),
+                            _ => v(&mut h) - o,
+                        };
+                        if scene % 3 == 1 && (h >> 30).is_multiple_of(2) {
+                            // Straight down onto the grid at whole and half units.
+                            let p = Vec3::new(
+                                ((h >> 33) % 7) as f32 * 0.5,
+                                ((h >> 37) % 7) as f32 * 0.5,
+                                2.0,
+                            );
+                            return Ray::new(p, Vec3::NEG_Z, 0.0);
+                        }
+                        Ray::new(o, d, 0.0)
+                    })
+                    .collect();
+                let tmin = if q % 3 == 0 {
+                    unit(&mut h) * scale
+                } else {
+                    0.0
+                };
+                let tmax = if q % 5 == 0 {
+                    unit(&mut h) * 4.0
+                } else {
+                    f32::INFINITY
+                };
+                let mut out = [None; LANES];
+                bvh.closest_rays(&rays, tmin, tmax, &mut out[..n], &mut stack);
+                for (r, &got) in rays.iter().zip(&out) {
+                    let alone = bvh.closest(r, tmin, tmax, &mut stack);
+                    assert_eq!(
+                        bits(got),
+                        bits(alone),
+                        "scene {scene}, query {q}, ray {r:?}"
+                    );
+                    hits += alone.is_some() as u32;
+                    fallbacks += (scene % 3 == 1 && r.d == Vec3::NEG_Z && alone.is_some()) as u32;
+                }
+            }
+        }
+        assert!(
+            flats > 300 && hits > 3000 && fallbacks > 300,
+            "{flats} {hits} {fallbacks}"
+        );
     }
 
     /// A lane the exact test meets is never culled, on lines at every scale passing just

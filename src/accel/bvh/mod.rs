@@ -129,6 +129,33 @@ impl Bvh8 {
         answer
     }
 
+    /// `closest` for each of up to [`LANES`] rays (camera rays of a pixel), `out[i]` ray
+    /// i's hit. In a scene small enough for the flat search, with AVX2, each triangle is
+    /// tested against the rays in lanes; the hits are `closest`'s bit for bit.
+    pub fn closest_rays(
+        &self,
+        rays: &[Ray],
+        tmin: f32,
+        tmax: f32,
+        out: &mut [Option<Hit>],
+        stack: &mut BvhStack,
+    ) {
+        #[cfg(target_arch = "x86_64")]
+        if let (Some(t), Some(flat), false, true) = (
+            self.simd,
+            &self.flat,
+            stack.time_leaves,
+            rays.len() <= LANES,
+        ) {
+            if flat.rays_together(self.packets.len(), rays.len()) {
+                return avx2::closest_flat_rays(t, self, flat, rays, tmin, tmax, out);
+            }
+        }
+        for (r, o) in rays.iter().zip(out.iter_mut()) {
+            *o = self.closest(r, tmin, tmax, stack);
+        }
+    }
+
     /// True when a triangle other than `skip` is hit with t in `[tmin, tmax)`.
     pub fn occluded(&self, r: &Ray, tmin: f32, tmax: f32, skip: u32, stack: &mut BvhStack) -> bool {
         self.occluder(r, tmin, tmax, skip, stack).is_some()

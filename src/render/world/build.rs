@@ -216,12 +216,7 @@ impl RenderScene {
                         }
                     }
                 };
-                Light {
-                    shape,
-                    color: l.color,
-                    samples: cap(l.samples(), c),
-                    path,
-                }
+                Light::new(shape, l.color, cap(l.samples(), c), path)
             })
             .collect::<Vec<Light>>();
         let geom = &world.surfaces.geom;

@@ -84,15 +84,47 @@ impl RenderScene {
         with_lights: bool,
         scratch: &mut QueryScratch,
     ) -> Option<SceneHit> {
-        let mut best: Option<SceneHit> = self
+        let hit = self
             .world
             .surfaces
             .geom
-            .closest(ray, 0.0, f32::INFINITY, scratch)
-            .map(|hit| SceneHit {
-                hit,
-                kind: HitKind::Static,
-            });
+            .closest(ray, 0.0, f32::INFINITY, scratch);
+        self.beyond_static(ray, hit, with_lights, scratch)
+    }
+
+    /// [`RenderScene::intersect`] for each of up to eight rays (`out[i]` ray i's hit), the
+    /// static geometry searched for them together.
+    pub fn intersect_rays(
+        &self,
+        rays: &[Ray],
+        with_lights: bool,
+        scratch: &mut QueryScratch,
+        out: &mut [Option<SceneHit>],
+    ) {
+        let mut hits = [None; 8];
+        let n = rays.len().min(hits.len()).min(out.len());
+        let geom = &self.world.surfaces.geom;
+        geom.closest_rays(&rays[..n], 0.0, f32::INFINITY, &mut hits[..n], scratch);
+        for i in 0..n {
+            out[i] = self.beyond_static(&rays[i], hits[i], with_lights, scratch);
+        }
+    }
+
+    /// The closest hit, given the static one: moving objects and visible lights closer.
+    /// (Inlined: returned from a call, the hit went through the stack and was read back
+    /// at other widths, a store-forwarding stall per camera ray.)
+    #[inline(always)]
+    fn beyond_static(
+        &self,
+        ray: &Ray,
+        hit: Option<Hit>,
+        with_lights: bool,
+        scratch: &mut QueryScratch,
+    ) -> Option<SceneHit> {
+        let mut best: Option<SceneHit> = hit.map(|hit| SceneHit {
+            hit,
+            kind: HitKind::Static,
+        });
         let mut tmax = best.map_or(f32::INFINITY, |b| b.hit.t);
         if !self.world.dynamic.is_empty() {
             self.intersect_dynamic(ray, &mut tmax, &mut best, scratch);
@@ -100,7 +132,7 @@ impl RenderScene {
         if with_lights {
             // A point light has no shape to be seen.
             for (i, l) in self.lights.iter().enumerate().filter(|(_, l)| l.is_area()) {
-                if let Some(t) = l.at(ray.time).intersect(ray, tmax) {
+                if let Some(t) = l.hit_by(ray, tmax) {
                     tmax = t;
                     best = Some(SceneHit {
                         hit: Hit {
