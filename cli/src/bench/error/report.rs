@@ -139,6 +139,31 @@ fn speedup_at_file_error(r: &SceneResult, c: &Curve) -> Option<(f64, Mark)> {
     Some((p.seconds / t, m.inverse()))
 }
 
+/// A biased curve's speed-up as [`speedup_at_file_error`], or, where none of its points
+/// comes down to that error, its lowest error: the bias it levels off at is no rate to
+/// extrapolate along.
+fn biased_speedup_at_file_error(r: &SceneResult, c: &Curve) -> Result<(f64, Mark), f64> {
+    let e = thesis_at_file(r).map_or(0.0, |p| p.cmp.relative_rmse);
+    let floor = c
+        .points
+        .iter()
+        .map(|p| p.cmp.relative_rmse)
+        .fold(f64::INFINITY, f64::min);
+    if floor > e {
+        return Err(floor);
+    }
+    speedup_at_file_error(r, c).ok_or(floor)
+}
+
+/// A biased curve's summary: its speed-up, or that it does not reach the error.
+fn fmt_biased(s: Result<(f64, Mark), f64>) -> String {
+    match s {
+        Ok(s) => fmt_speedup(Some(s)),
+        Err(floor) if floor.is_finite() => format!("never (down to {floor:.4})"),
+        Err(_) => "—".into(),
+    }
+}
+
 /// A point's speed-up against the thesis's curve at its own error.
 fn speedup(r: &SceneResult, p: &Point) -> Option<(f64, Mark)> {
     let (t, m) = interpolate(&thesis(r)?.points, p.cmp.relative_rmse, false)?;
@@ -256,7 +281,7 @@ pub fn summary_table(results: &[SceneResult]) -> String {
             .curves
             .iter()
             .filter(|c| c.variant.prediction.is_some() && c.variant.to_target.is_none())
-            .filter_map(|c| speedup_at_file_error(r, c).map(|s| (c, s)))
+            .filter_map(|c| biased_speedup_at_file_error(r, c).ok().map(|s| (c, s)))
             .max_by(|a, b| a.1 .0.total_cmp(&b.1 .0))
             .map_or("—".into(), |(c, s)| {
                 let b = c
@@ -278,7 +303,7 @@ pub fn summary_table(results: &[SceneResult]) -> String {
                     .last()
                     .and_then(|p| p.mask_coverage)
                     .map_or("—".into(), |v| format!("{:.1} %", v * 100.0));
-                format!("{}, {cov}", fmt_speedup(speedup_at_file_error(r, c)))
+                format!("{}, {cov}", fmt_biased(biased_speedup_at_file_error(r, c)))
             });
         let _ = writeln!(
             s,
@@ -803,6 +828,33 @@ mod tests {
             speed: Vec::new(),
             speed_samples: 16,
         }
+    }
+
+    /// A biased curve that levels off above the thesis's error is reported as never
+    /// reaching it, not by extrapolating its last, nearly flat segment.
+    #[test]
+    fn a_biased_curve_above_the_error_never_reaches_it() {
+        let thesis = Variant::thesis();
+        // The thesis's method: 0.02 at its file's 16 samples (its last point here).
+        let t = curve(&thesis, "thesis", None, &[(1.0, 0.04), (4.0, 0.02)]);
+        let mask = Variant {
+            mask: true,
+            ..thesis.clone()
+        };
+        let flat = curve(
+            &mask,
+            "motion mask",
+            None,
+            &[(0.5, 0.04), (1.0, 0.031), (2.0, 0.030)],
+        );
+        let r = result(vec![t, flat]);
+        assert_eq!(biased_speedup_at_file_error(&r, &r.curves[1]), Err(0.030));
+        assert_eq!(fmt_biased(Err(0.030)), "never (down to 0.0300)");
+        let below = curve(&mask, "motion mask", None, &[(0.5, 0.04), (1.0, 0.02)]);
+        let t = curve(&thesis, "thesis", None, &[(1.0, 0.04), (4.0, 0.02)]);
+        let r = result(vec![t, below]);
+        let (s, m) = biased_speedup_at_file_error(&r, &r.curves[1]).unwrap();
+        assert!((s - 4.0).abs() < 1e-9 && m == Mark::Interpolated, "{s}");
     }
 
     #[test]
