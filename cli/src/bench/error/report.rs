@@ -159,7 +159,7 @@ fn biased_speedup_at_file_error(r: &SceneResult, c: &Curve) -> Result<(f64, Mark
 fn fmt_biased(s: Result<(f64, Mark), f64>) -> String {
     match s {
         Ok(s) => fmt_speedup(Some(s)),
-        Err(floor) if floor.is_finite() => format!("never (down to {floor:.4})"),
+        Err(floor) if floor.is_finite() => format!("not reached (lowest {floor:.4})"),
         Err(_) => "—".into(),
     }
 }
@@ -830,10 +830,10 @@ mod tests {
         }
     }
 
-    /// A biased curve that levels off above the thesis's error is reported as never
-    /// reaching it, not by extrapolating its last, nearly flat segment.
+    /// A biased curve that levels off above the thesis's error is reported as not reaching
+    /// it, not by extrapolating its last, nearly flat segment.
     #[test]
-    fn a_biased_curve_above_the_error_never_reaches_it() {
+    fn a_biased_curve_above_the_error_is_not_said_to_reach_it() {
         let thesis = Variant::thesis();
         // The thesis's method: 0.02 at its file's 16 samples (its last point here).
         let t = curve(&thesis, "thesis", None, &[(1.0, 0.04), (4.0, 0.02)]);
@@ -849,7 +849,7 @@ mod tests {
         );
         let r = result(vec![t, flat]);
         assert_eq!(biased_speedup_at_file_error(&r, &r.curves[1]), Err(0.030));
-        assert_eq!(fmt_biased(Err(0.030)), "never (down to 0.0300)");
+        assert_eq!(fmt_biased(Err(0.030)), "not reached (lowest 0.0300)");
         let below = curve(&mask, "motion mask", None, &[(0.5, 0.04), (1.0, 0.02)]);
         let t = curve(&thesis, "thesis", None, &[(1.0, 0.04), (4.0, 0.02)]);
         let r = result(vec![t, below]);
