@@ -323,7 +323,7 @@ fn camera_inside_glass_sees_no_black() {
 fn whispering_gallery_stays_inside_until_max_depth() {
     // From (0.9, 0, 0) going +y inside a glass sphere every bounce is total internal
     // reflection (the whispering gallery).
-    use turboray::render::integrator::{reflect, refract};
+    use turboray::render::surface::{reflect, refract};
     let mut p = glam::DVec3::new(0.9, 0.0, 0.0);
     let mut d = Vec3::Y;
     for _ in 0..1000 {

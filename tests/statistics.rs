@@ -4,7 +4,7 @@
 mod common;
 use common::*;
 use glam::Vec3;
-use turboray::render::integrator::perturb;
+use turboray::render::surface::perturb;
 use turboray::sampling::warp::ShutterCurve;
 use turboray::sampling::SamplerKind;
 use turboray::sampling::{unit, Pattern};

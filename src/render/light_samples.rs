@@ -4,8 +4,8 @@
 //! the same order, so images do not depend on the batching (the integrator accumulates the
 //! samples one by one, in order).
 
-use super::integrator::phong_power;
 use super::lights::LightSampler;
+use super::surface::phong_power;
 use glam::{Vec3, Vec4};
 
 /// Samples per batch.

@@ -12,6 +12,7 @@ pub mod phase;
 pub mod prediction;
 pub mod progressive;
 pub mod renderer;
+pub mod surface;
 pub mod world;
 
 pub use counters::Counters;

@@ -166,6 +166,7 @@ impl Noise {
 
 /// Pixels a parallel job takes at least.
 const CHUNK: usize = 4096;
+
 /// The pixels whose estimate is above `threshold` (an RMSE), each judged on its 3×3
 /// neighbourhood ([`Noise::noisy`]).
 #[cfg(test)]

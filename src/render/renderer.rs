@@ -384,29 +384,18 @@ impl CameraRays {
 
     /// Traces the waiting rays into `acc` and empties the batch.
     fn trace(&mut self, tr: &mut Tracer, (pixel, count): (u64, u32), acc: &mut PixelSums) {
-        let mut add = |tr: &mut Tracer, c: Color| {
+        let add = |tr: &mut Tracer, c: Color| {
             if c.is_finite() {
                 acc.add(c);
             } else {
                 tr.counters.invalid += 1;
             }
         };
-        match self.n {
-            0 => return,
-            // One ray (a pixel of one sample, a batch's last): nothing to share.
-            1 => {
-                let i = self.indices[0];
-                tr.counters.primary += 1;
-                tr.camera_sample = Some((pixel, i, count));
-                let c = tr.trace(&self.rays[0], 0, 1.0, hash2(pixel, i as u64));
-                tr.camera_sample = None;
-                add(tr, c);
-            }
-            n => {
-                let (rays, indices) = (&self.rays[..n], &self.indices[..n]);
-                tr.trace_camera_rays(rays, indices, (pixel, count), add);
-            }
+        if self.n == 0 {
+            return;
         }
+        let (rays, indices) = (&self.rays[..self.n], &self.indices[..self.n]);
+        tr.trace_camera_rays(rays, indices, (pixel, count), add);
         tr.clock.enter(Phase::CameraSampling);
         self.n = 0;
     }
