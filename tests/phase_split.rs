@@ -11,7 +11,25 @@ use turboray::render::{RenderJob, RenderOptions, Renderer};
 static ONE_AT_A_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
 
 /// Phases of a bundled scene at 160×120, rendered timed on two threads.
+///
+/// A render this small takes a few milliseconds, of the order of the scheduler's time
+/// slice: a worker preempted inside one phase adds a slice to it (seen: shares of 0.36–0.70
+/// for a phase of 0.02–0.08, in one render of six under load). Preemption only ever adds
+/// ticks, so each phase keeps its least ticks over five renders.
 fn split(name: &str, accel: AccelKind) -> PhaseTimes {
+    let mut least = PhaseTimes {
+        ticks: [u64::MAX; 5],
+    };
+    for _ in 0..5 {
+        let t = split_once(name, accel);
+        for (l, t) in least.ticks.iter_mut().zip(t.ticks) {
+            *l = (*l).min(t);
+        }
+    }
+    least
+}
+
+fn split_once(name: &str, accel: AccelKind) -> PhaseTimes {
     let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("scenes")
@@ -50,6 +68,7 @@ fn the_shares_add_up_and_every_kind_of_work_is_seen() {
     desc.render.height = 24;
     let mut r = Renderer::new(1).unwrap();
     r.set_scene(&desc, &RenderOptions::default());
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     assert_eq!(
         r.render(&RenderJob::default()).unwrap().phases,
         PhaseTimes::default()
