@@ -131,8 +131,16 @@ impl Film {
     /// Puts the sums of pixel `i`.
     #[inline]
     pub fn set(&mut self, i: usize, s: PixelSums) {
+        self.set_with_stats(i, (s, s.stats()));
+    }
+
+    /// Puts the sums of pixel `i` with their statistics, read from them before (so that
+    /// a worker can read them before it takes the film's lock).
+    #[inline]
+    pub fn set_with_stats(&mut self, i: usize, (s, stats): (PixelSums, PixelStats)) {
+        debug_assert_eq!(stats, s.stats());
         self.sums[i] = s;
-        self.pixels[i] = s.stats();
+        self.pixels[i] = stats;
     }
 
     /// [`Film::merge`] split over the current rayon pool's threads (the caller runs it in

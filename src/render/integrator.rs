@@ -85,30 +85,30 @@ impl<'a> Tracer<'a> {
         self.trace_from(ray, hit, depth, highlight, key)
     }
 
-    /// The camera rays of one pixel, up to eight: `rays[i]` is its camera sample
-    /// `indices[i]` of `count` (`pixel` its key), counted, searched together and then each
-    /// shaded as [`Tracer::trace`] does, in order; `add` takes each colour.
+    /// Camera rays, up to eight, of one pixel or of neighbours: `rays[i]` is camera sample
+    /// `samples[i]` = (pixel key, index, the pixel's count), counted, searched together and
+    /// then each shaded as [`Tracer::trace`] does, in order; `add` takes each colour with
+    /// its ray's position in the batch.
     pub fn trace_camera_rays(
         &mut self,
         rays: &[Ray],
-        indices: &[u32],
-        (pixel, count): (u64, u32),
-        mut add: impl FnMut(&mut Self, Color),
+        samples: &[(u64, u32, u32)],
+        mut add: impl FnMut(&mut Self, usize, Color),
     ) {
         self.clock.enter(Phase::Traversal);
-        // One ray (a pixel of one sample, a batch's last) has nothing to share.
-        if let ([ray], [index]) = (rays, indices) {
+        // One ray (a batch's last) has nothing to share.
+        if let ([ray], [sample]) = (rays, samples) {
             let hit = self.scene.intersect(ray, true, &mut self.scratch);
-            let c = self.shade_camera_ray(ray, hit, *index, (pixel, count));
-            return add(self, c);
+            let c = self.shade_camera_ray(ray, hit, *sample);
+            return add(self, 0, c);
         }
         let mut hits = [None; 8];
         let n = rays.len().min(hits.len());
         self.scene
             .intersect_rays(&rays[..n], true, &mut self.scratch, &mut hits[..n]);
         for i in 0..n {
-            let c = self.shade_camera_ray(&rays[i], hits[i], indices[i], (pixel, count));
-            add(self, c);
+            let c = self.shade_camera_ray(&rays[i], hits[i], samples[i]);
+            add(self, i, c);
         }
     }
 
@@ -119,8 +119,7 @@ impl<'a> Tracer<'a> {
         &mut self,
         ray: &Ray,
         hit: Option<SceneHit>,
-        index: u32,
-        (pixel, count): (u64, u32),
+        (pixel, index, count): (u64, u32, u32),
     ) -> Color {
         self.counters.primary += 1;
         self.camera_sample = Some((pixel, index, count));

@@ -12,7 +12,7 @@ use super::world::{RenderOptions, RenderScene};
 use crate::film::{Film, PixelSums, Share};
 use crate::geometry::Ray;
 use crate::sampling::{hash2, SamplerKind};
-use crate::scene::{Color, SceneDesc};
+use crate::scene::SceneDesc;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Mutex;
 use std::time::Instant;
@@ -251,6 +251,7 @@ impl Renderer {
                 tr.time_phases();
             }
             let mut buf = Vec::with_capacity((TILE * TILE) as usize);
+            let mut stats = Vec::with_capacity((TILE * TILE) as usize);
             let mut batch = CameraRays::new();
             loop {
                 if job.cancel.is_some_and(|c| c()) {
@@ -273,16 +274,24 @@ impl Renderer {
                         let (fx, fy) = (x + win.x, y + win.y);
                         let marked = mask.as_ref().is_none_or(|m| m.is_marked(fx, fy));
                         let (plan, range) = &plans[marked as usize];
-                        let sums =
-                            render_pixel(&mut tr, &mut batch, (fx, fy), base, plan, range.clone());
-                        buf.push(((y * w + x) as usize, sums));
+                        buf.push(((y * w + x) as usize, PixelSums::default()));
+                        let slot = buf.len() - 1;
+                        let (pixel, range) = ((fx, fy), range.clone());
+                        queue_pixel(
+                            &mut tr, &mut batch, &mut buf, slot, pixel, base, plan, range,
+                        );
                     }
                 }
+                batch.trace(&mut tr, &mut buf);
+                tr.clock.enter(Phase::Shading);
+                // The statistics are read before the lock, which is taken once per
+                // finished tile, never per ray.
+                stats.clear();
+                stats.extend(buf.iter().map(|(_, s)| s.stats()));
                 {
-                    // One lock per finished tile, never per ray.
                     let mut f = film.lock().unwrap_or_else(|e| e.into_inner());
-                    for &(i, sums) in &buf {
-                        f.set(i, sums);
+                    for (&(i, sums), &st) in buf.iter().zip(&stats) {
+                        f.set_with_stats(i, (sums, st));
                     }
                 }
                 let d = done.fetch_add(1, Ordering::Relaxed) + 1;
@@ -334,42 +343,45 @@ fn pass_sequence(scene: &RenderScene, pass: u32) -> (u64, u32) {
     (hash2(s.seed, pass as u64), 0)
 }
 
-/// Renders one pixel (x, y): the camera samples of its plan in `range`, traced and summed.
-fn render_pixel(
+/// Queues the camera samples of pixel (x, y) in `range` (its plan's), traced as the batch
+/// fills into the sums of `buf[slot]`.
+#[allow(clippy::too_many_arguments)]
+fn queue_pixel(
     tr: &mut Tracer,
     batch: &mut CameraRays,
+    buf: &mut [(usize, PixelSums)],
+    slot: usize,
     (x, y): (u32, u32),
     base: u64,
     plan: &SamplePlan,
     range: std::ops::Range<u32>,
-) -> PixelSums {
+) {
     let scene = tr.scene;
     tr.clock.enter(Phase::CameraSampling);
     let pk = hash2(base, (y as u64) << 32 | x as u64);
-    let mut acc = PixelSums::default();
-    // The camera rays go to the search eight at a time (see `Tracer::trace_camera_rays`).
-    let pixel = (pk, plan.count());
+    let count = plan.count();
     plan.for_range(pk, range, |s| {
-        batch.rays[batch.n] =
+        let n = batch.n;
+        batch.rays[n] =
             scene
                 .camera
                 .ray(x as f32 + s.film[0], y as f32 + s.film[1], s.lens, s.time);
-        batch.indices[batch.n] = s.index;
+        batch.samples[n] = (pk, s.index, count);
+        batch.slots[n] = slot as u32;
         batch.n += 1;
         if batch.n == CAMERA_BATCH {
-            batch.trace(tr, pixel, &mut acc);
+            batch.trace(tr, buf);
         }
     });
-    batch.trace(tr, pixel, &mut acc);
-    tr.clock.enter(Phase::Shading);
-    acc
 }
 
-/// Camera rays of a pixel waiting to be traced together, with their sample indices (one
-/// per worker, reused pixel after pixel).
+/// Camera rays waiting to be traced together, of one pixel or of neighbours in a tile
+/// (one per worker, reused): each with its sample (pixel key, index, the pixel's count)
+/// and the slot of its pixel's sums.
 struct CameraRays {
     rays: [Ray; CAMERA_BATCH],
-    indices: [u32; CAMERA_BATCH],
+    samples: [(u64, u32, u32); CAMERA_BATCH],
+    slots: [u32; CAMERA_BATCH],
     n: usize,
 }
 
@@ -377,29 +389,34 @@ impl CameraRays {
     fn new() -> CameraRays {
         CameraRays {
             rays: [Ray::new(glam::Vec3::ZERO, glam::Vec3::Z, 0.0); CAMERA_BATCH],
-            indices: [0; CAMERA_BATCH],
+            samples: [(0, 0, 0); CAMERA_BATCH],
+            slots: [0; CAMERA_BATCH],
             n: 0,
         }
     }
 
-    /// Traces the waiting rays into `acc` and empties the batch.
-    fn trace(&mut self, tr: &mut Tracer, (pixel, count): (u64, u32), acc: &mut PixelSums) {
-        let add = |tr: &mut Tracer, c: Color| {
-            if c.is_finite() {
-                acc.add(c);
-            } else {
-                tr.counters.invalid += 1;
-            }
-        };
+    /// Traces the waiting rays into their pixels' sums and empties the batch.
+    fn trace(&mut self, tr: &mut Tracer, buf: &mut [(usize, PixelSums)]) {
         if self.n == 0 {
             return;
         }
-        let (rays, indices) = (&self.rays[..self.n], &self.indices[..self.n]);
-        tr.trace_camera_rays(rays, indices, (pixel, count), add);
+        let (rays, samples, slots) = (
+            &self.rays[..self.n],
+            &self.samples[..self.n],
+            &self.slots[..self.n],
+        );
+        tr.trace_camera_rays(rays, samples, |tr, i, c| {
+            if c.is_finite() {
+                buf[slots[i] as usize].1.add(c);
+            } else {
+                tr.counters.invalid += 1;
+            }
+        });
         tr.clock.enter(Phase::CameraSampling);
         self.n = 0;
     }
 }
 
-/// Camera rays of a pixel searched together (the SIMD lanes of the flat search).
+/// Camera rays searched together (the SIMD lanes of the flat search): a pixel's, or those
+/// of neighbouring pixels when each has fewer.
 const CAMERA_BATCH: usize = 8;
