@@ -260,13 +260,13 @@ impl Geometry {
         out: &mut [Option<Hit>],
         s: &mut QueryScratch,
     ) {
-        match &self.index {
-            Index::Bvh(b) => b.closest_rays(rays, tmin, tmax, out, &mut s.bvh),
-            _ => {
-                for (r, o) in rays.iter().zip(out.iter_mut()) {
-                    *o = self.closest(r, tmin, tmax, s);
-                }
+        if let Index::Bvh(b) = &self.index {
+            if b.closest_rays_together(rays, tmin, tmax, out, &s.bvh) {
+                return;
             }
+        }
+        for (r, o) in rays.iter().zip(out.iter_mut()) {
+            *o = self.closest(r, tmin, tmax, s);
         }
     }
 

@@ -14,6 +14,20 @@ pub struct Hit {
     pub b: [f32; 3],
 }
 
+impl Hit {
+    /// Takes the hit of `prim` at `t` (barycentrics from `b`) if it is closer: the lower
+    /// t, an equal t to the lower primitive, so that every structure and every order of
+    /// tests gives the same hit. True when it was taken.
+    #[inline(always)]
+    pub fn take_closer(&mut self, t: f32, prim: u32, b: impl FnOnce() -> [f32; 3]) -> bool {
+        let closer = t < self.t || (t == self.t && prim < self.prim);
+        if closer {
+            *self = Hit { t, prim, b: b() };
+        }
+        closer
+    }
+}
+
 #[derive(Clone, Debug, Default)]
 pub struct PrimSet {
     pub tris: Vec<TriVerts>,
@@ -69,9 +83,7 @@ impl PrimSet {
                 .map(|t| (t, [0.0; 3]))
         };
         if let Some((t, b)) = cand {
-            if t < best.t || (t == best.t && prim < best.prim) {
-                *best = Hit { t, prim, b };
-            }
+            best.take_closer(t, prim, || b);
         }
     }
 

@@ -233,9 +233,8 @@ impl Bvh8 {
                     let i = hit.trailing_zeros() as usize;
                     hit &= hit - 1;
                     let t = lane_out.t[i];
-                    if t < best[i].t || (t == best[i].t && prim < best[i].prim) {
-                        let b = [lane_out.b[0][i], lane_out.b[1][i], lane_out.b[2][i]];
-                        best[i] = Hit { t, prim, b };
+                    let b = || [lane_out.b[0][i], lane_out.b[1][i], lane_out.b[2][i]];
+                    if best[i].take_closer(t, prim, b) {
                         limit[i] = next_float_up(t);
                     }
                 }
@@ -248,12 +247,7 @@ impl Bvh8 {
                     let r = precomp[i].get_or_insert_with(|| RayPrecomp::new(rays[i]));
                     if let Some(h) = p.tri(l).intersect(r, tmin, limit[i]) {
                         let prim = p.prim[l];
-                        if h.t < best[i].t || (h.t == best[i].t && prim < best[i].prim) {
-                            best[i] = Hit {
-                                t: h.t,
-                                prim,
-                                b: h.b,
-                            };
+                        if best[i].take_closer(h.t, prim, || h.b) {
                             limit[i] = next_float_up(h.t);
                         }
                     }
@@ -350,7 +344,8 @@ mod tests {
         use super::super::{BvhStack, Hit};
         use crate::geometry::TriVerts;
         let mut h = 5u64;
-        let (mut flats, mut hits, mut fallbacks) = (0, 0, 0);
+        let (mut flats, mut hits, mut fallbacks, mut together) = (0, 0, 0, 0);
+        let mut simd = false;
         let bits = |x: Option<Hit>| x.map(|x| (x.t.to_bits(), x.prim, x.b.map(f32::to_bits)));
         let mut stack = BvhStack::default();
         for scene in 0..400 {
@@ -404,6 +399,7 @@ mod tests {
                 continue;
             }
             flats += 1;
+            simd |= bvh.uses_simd();
             for q in 0..24 {
                 let n = 1 + (mix64(h ^ q) % 8) as usize;
                 let eye = v(&mut h) + Vec3::Y * (3.0 * scale);
@@ -441,7 +437,10 @@ mod tests {
                     f32::INFINITY
                 };
                 let mut out = [None; LANES];
-                bvh.closest_rays(&rays, tmin, tmax, &mut out[..n], &mut stack);
+                if !bvh.closest_rays_together(&rays, tmin, tmax, &mut out[..n], &stack) {
+                    continue;
+                }
+                together += 1;
                 for (r, &got) in rays.iter().zip(&out) {
                     let alone = bvh.closest(r, tmin, tmax, &mut stack);
                     assert_eq!(
@@ -457,6 +456,11 @@ mod tests {
         assert!(
             flats > 300 && hits > 3000 && fallbacks > 300,
             "{flats} {hits} {fallbacks}"
+        );
+        // Without AVX2 nothing is searched together, and nothing was compared.
+        assert!(
+            !simd || together > 2000,
+            "{together} batches searched together"
         );
     }
 

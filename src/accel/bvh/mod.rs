@@ -130,16 +130,17 @@ impl Bvh8 {
     }
 
     /// `closest` for each of up to [`LANES`] rays (camera rays of a pixel), `out[i]` ray
-    /// i's hit. In a scene small enough for the flat search, with AVX2, each triangle is
-    /// tested against the rays in lanes; the hits are `closest`'s bit for bit.
-    pub fn closest_rays(
+    /// i's hit, when they can be searched together: in a scene small enough for the flat
+    /// search, with AVX2, each triangle is tested against the rays in lanes; the hits are
+    /// `closest`'s bit for bit. False (and `out` untouched) when they cannot.
+    pub fn closest_rays_together(
         &self,
         rays: &[Ray],
         tmin: f32,
         tmax: f32,
         out: &mut [Option<Hit>],
-        stack: &mut BvhStack,
-    ) {
+        stack: &BvhStack,
+    ) -> bool {
         #[cfg(target_arch = "x86_64")]
         if let (Some(t), Some(flat), false, true) = (
             self.simd,
@@ -148,12 +149,12 @@ impl Bvh8 {
             rays.len() <= LANES,
         ) {
             if flat.rays_together(self.packets.len(), rays.len()) {
-                return avx2::closest_flat_rays(t, self, flat, rays, tmin, tmax, out);
+                avx2::closest_flat_rays(t, self, flat, rays, tmin, tmax, out);
+                return true;
             }
         }
-        for (r, o) in rays.iter().zip(out.iter_mut()) {
-            *o = self.closest(r, tmin, tmax, stack);
-        }
+        let _ = (rays, tmin, tmax, out, stack);
+        false
     }
 
     /// True when a triangle other than `skip` is hit with t in `[tmin, tmax)`.

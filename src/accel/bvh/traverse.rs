@@ -306,9 +306,7 @@ pub(super) fn closest_in_packet<K: Kernel>(
         let l = hit.trailing_zeros() as usize;
         hit &= hit - 1;
         let (t, prim) = (out.t[l], p.prim[l]);
-        if t < best.t || (t == best.t && prim < best.prim) {
-            let b = [out.b[0][l], out.b[1][l], out.b[2][l]];
-            *best = Hit { t, prim, b };
+        if best.take_closer(t, prim, || [out.b[0][l], out.b[1][l], out.b[2][l]]) {
             *limit = next_float_up(best.t);
         }
     }
@@ -319,12 +317,7 @@ pub(super) fn closest_in_packet<K: Kernel>(
         let prim = p.prim[l];
         let r = rp.get_or_insert_with(|| scalar_constants(ray));
         if let Some(h) = p.tri(l).intersect(r, tmin, *limit) {
-            if h.t < best.t || (h.t == best.t && prim < best.prim) {
-                *best = Hit {
-                    t: h.t,
-                    prim,
-                    b: h.b,
-                };
+            if best.take_closer(h.t, prim, || h.b) {
                 *limit = next_float_up(best.t);
             }
         }
@@ -342,12 +335,7 @@ pub(super) fn closest_in_sphere(
     limit: &mut f32,
 ) {
     if let Some(t) = s.intersect(ray.o, ray.d, tmin, *limit) {
-        if t < best.t || (t == best.t && prim < best.prim) {
-            *best = Hit {
-                t,
-                prim,
-                b: [0.0; 3],
-            };
+        if best.take_closer(t, prim, || [0.0; 3]) {
             *limit = next_float_up(best.t);
         }
     }
