@@ -112,6 +112,29 @@ impl Film {
         }
     }
 
+    /// [`Film::new`], its memory first written by the current rayon pool's threads: a
+    /// film of a megapixel or so is hundreds of fresh pages, and their faults took a
+    /// fifth of a pass of one sample a pixel when taken on one thread.
+    pub fn new_parallel(width: u32, height: u32) -> Film {
+        use rayon::prelude::*;
+        let n = width as usize * height as usize;
+        let chunk = 16 * 1024;
+        Film {
+            width,
+            height,
+            sums: (0..n)
+                .into_par_iter()
+                .with_min_len(chunk)
+                .map(|_| PixelSums::default())
+                .collect(),
+            pixels: (0..n)
+                .into_par_iter()
+                .with_min_len(chunk)
+                .map(|_| PixelStats::default())
+                .collect(),
+        }
+    }
+
     /// A film of these sums (row-major, `width × height` of them).
     pub fn from_sums(width: u32, height: u32, sums: Vec<PixelSums>) -> Film {
         let pixels = sums.iter().map(PixelSums::stats).collect();
@@ -223,6 +246,17 @@ pub fn to_byte(c: f32) -> u8 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_film_made_in_parallel_is_an_empty_film() {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(3)
+            .build()
+            .unwrap();
+        for (w, h) in [(0, 0), (1, 1), (640, 480), (1000, 33)] {
+            assert_eq!(pool.install(|| Film::new_parallel(w, h)), Film::new(w, h));
+        }
+    }
 
     #[test]
     fn bytes_are_clamped_and_rounded() {

@@ -223,7 +223,7 @@ impl Renderer {
         let ntiles = tiles.len();
         let next = AtomicUsize::new(0);
         let done = AtomicUsize::new(0);
-        let film = Mutex::new(Film::new(w, h));
+        let film = Mutex::new(self.pool.install(|| Film::new_parallel(w, h)));
         let totals = Mutex::new((Counters::default(), PhaseTimes::default()));
         let cancelled = AtomicBool::new(false);
         let (base, first) = pass_sequence(scene, job.pass);
