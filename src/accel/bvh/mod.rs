@@ -129,7 +129,7 @@ impl Bvh8 {
         answer
     }
 
-    /// `closest` for each of up to [`LANES`] rays (camera rays of a pixel), `out[i]` ray
+    /// `closest` for each of up to [`LANES`] rays (camera rays of a pixel or of neighbours), `out[i]` ray
     /// i's hit, when they can be searched together: in a scene small enough for the flat
     /// search, with AVX2, each triangle is tested against the rays in lanes; the hits are
     /// `closest`'s bit for bit. False (and `out` untouched) when they cannot.
