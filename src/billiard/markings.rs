@@ -20,24 +20,99 @@ pub const TEXTURE_SIZE: (u32, u32) = (512, 256);
 const DISC: f64 = 26.0 * PI / 180.0;
 /// Half the stripe's width, as the sine of its latitude.
 const STRIPE: f64 = 0.5;
-/// A digit's cell, in units of the disc's tangent plane (sine of the angle from its centre).
-const CELL: f64 = 0.09;
+/// The text's height, in units of the disc's tangent plane (sine of the angle from its
+/// centre); a digit is 0.6 of it wide, digits a fifth of it apart.
+const TEXT_HEIGHT: f64 = 0.45;
+/// Half a stroke's width, in units of the text's height.
+const STROKE: f64 = 0.1;
 /// Subsamples per texel along each axis, so that edges are smooth.
 const SUBSAMPLES: u32 = 3;
 
-/// Digits 0–9 on a 3×5 grid, rows from the top, the high bit the left column.
-const DIGITS: [[u8; 5]; 10] = [
-    [0b111, 0b101, 0b101, 0b101, 0b111],
-    [0b010, 0b110, 0b010, 0b010, 0b111],
-    [0b111, 0b001, 0b111, 0b100, 0b111],
-    [0b111, 0b001, 0b111, 0b001, 0b111],
-    [0b101, 0b101, 0b111, 0b001, 0b001],
-    [0b111, 0b100, 0b111, 0b001, 0b111],
-    [0b111, 0b100, 0b111, 0b101, 0b111],
-    [0b111, 0b001, 0b001, 0b001, 0b001],
-    [0b111, 0b101, 0b111, 0b101, 0b111],
-    [0b111, 0b101, 0b111, 0b001, 0b111],
-];
+/// A digit's pen strokes, in units of the text's height: x across (0 to 0.6), y up (0
+/// to 1), the centre lines kept a half stroke inside that box.
+#[derive(Clone, Copy, Debug)]
+enum Stroke {
+    Line([f64; 2], [f64; 2]),
+    /// Centre, radius, and the angles (degrees, counter-clockwise from +x) it runs
+    /// between, the first below the second.
+    Arc([f64; 2], f64, f64, f64),
+}
+
+/// Digits 0–9 as strokes of a plain sans-serif hand.
+fn strokes(digit: u32) -> &'static [Stroke] {
+    use Stroke::{Arc, Line};
+    match digit {
+        0 => &[
+            Arc([0.3, 0.7], 0.2, 0.0, 180.0),
+            Arc([0.3, 0.3], 0.2, 180.0, 360.0),
+            Line([0.1, 0.3], [0.1, 0.7]),
+            Line([0.5, 0.3], [0.5, 0.7]),
+        ],
+        1 => &[
+            Line([0.32, 0.1], [0.32, 0.9]),
+            Line([0.32, 0.9], [0.14, 0.74]),
+        ],
+        2 => &[
+            Arc([0.3, 0.7], 0.2, -35.0, 160.0),
+            Line([0.464, 0.585], [0.1, 0.1]),
+            Line([0.1, 0.1], [0.5, 0.1]),
+        ],
+        3 => &[
+            Arc([0.3, 0.705], 0.195, -90.0, 150.0),
+            Arc([0.3, 0.305], 0.205, -150.0, 90.0),
+        ],
+        4 => &[
+            Line([0.42, 0.1], [0.42, 0.9]),
+            Line([0.42, 0.9], [0.1, 0.36]),
+            Line([0.1, 0.36], [0.5, 0.36]),
+        ],
+        5 => &[
+            Line([0.48, 0.9], [0.14, 0.9]),
+            Line([0.14, 0.9], [0.12, 0.56]),
+            Arc([0.29, 0.32], 0.21, -150.0, 125.0),
+        ],
+        6 => &[
+            Arc([0.3, 0.3], 0.2, 0.0, 360.0),
+            Line([0.1, 0.3], [0.1, 0.45]),
+            Arc([0.5, 0.45], 0.4, 100.0, 180.0),
+        ],
+        7 => &[Line([0.1, 0.9], [0.5, 0.9]), Line([0.5, 0.9], [0.2, 0.1])],
+        8 => &[
+            Arc([0.3, 0.72], 0.18, 0.0, 360.0),
+            Arc([0.3, 0.3], 0.2, 0.0, 360.0),
+        ],
+        _ => &[
+            Arc([0.3, 0.7], 0.2, 0.0, 360.0),
+            Line([0.5, 0.7], [0.5, 0.55]),
+            Arc([0.1, 0.55], 0.4, 280.0, 360.0),
+        ],
+    }
+}
+
+/// Distance from `p` to a stroke's centre line.
+fn distance(stroke: Stroke, [x, y]: [f64; 2]) -> f64 {
+    match stroke {
+        Stroke::Line([ax, ay], [bx, by]) => {
+            let (dx, dy) = (bx - ax, by - ay);
+            let k = (((x - ax) * dx + (y - ay) * dy) / (dx * dx + dy * dy)).clamp(0.0, 1.0);
+            (x - ax - k * dx).hypot(y - ay - k * dy)
+        }
+        Stroke::Arc([cx, cy], r, from, to) => {
+            let (dx, dy) = (x - cx, y - cy);
+            // The point's angle taken into [from, from + 360).
+            let a = from + (dy.atan2(dx).to_degrees() - from).rem_euclid(360.0);
+            if a <= to {
+                (dx.hypot(dy) - r).abs()
+            } else {
+                let end = |deg: f64| {
+                    let t = deg.to_radians();
+                    (x - cx - r * t.cos()).hypot(y - cy - r * t.sin())
+                };
+                end(from).min(end(to))
+            }
+        }
+    }
+}
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Kind {
@@ -61,15 +136,18 @@ pub fn texture_file(id: &str) -> Option<String> {
 /// (s to the right, t up, seen from outside the ball).
 fn glyph_covers(n: u32, s: f64, t: f64) -> bool {
     let digits: Vec<u32> = n.to_string().bytes().map(|b| u32::from(b - b'0')).collect();
-    let cols = 4 * digits.len() as i64 - 1;
-    let (w, h) = (cols as f64 * CELL, 5.0 * CELL);
-    let col = ((s + 0.5 * w) / CELL).floor() as i64;
-    let row = ((0.5 * h - t) / CELL).floor() as i64;
-    if !(0..cols).contains(&col) || !(0..5).contains(&row) || col % 4 == 3 {
+    let (advance, width) = (0.8, 0.6);
+    let total = advance * (digits.len() - 1) as f64 + width;
+    // In units of the text's height, from the text box's lower left corner.
+    let (x, y) = (s / TEXT_HEIGHT + 0.5 * total, t / TEXT_HEIGHT + 0.5);
+    if !(0.0..=total).contains(&x) || !(0.0..=1.0).contains(&y) {
         return false;
     }
-    let bits = DIGITS[digits[(col / 4) as usize] as usize][row as usize];
-    bits >> (2 - col % 4) & 1 == 1
+    let k = ((x / advance) as usize).min(digits.len() - 1);
+    let p = [x - advance * k as f64, y];
+    strokes(digits[k])
+        .iter()
+        .any(|&st| distance(st, p) < STROKE)
 }
 
 /// The ball's colour in unit direction `d` of its own frame (y its pole).
@@ -205,6 +283,7 @@ impl BallTextures {
 #[cfg(test)]
 mod tests {
     use super::*;
+    const CELL: f64 = TEXT_HEIGHT / 5.0;
 
     #[test]
     fn numbered_balls_are_marked_and_others_plain() {
@@ -219,34 +298,116 @@ mod tests {
         assert_eq!(texture_file("12").as_deref(), Some("billiard-ball-12.png"));
     }
 
+    /// Whether a digit's strokes cover (x, y) of its box (units of the text's height).
+    fn ink(digit: u32, x: f64, y: f64) -> bool {
+        let n = if digit == 0 { 10 } else { digit };
+        // A 0 is read as the right digit of 10.
+        let shift = if digit == 0 { 0.8 } else { 0.0 };
+        let total = if digit == 0 { 1.4 } else { 0.6 };
+        glyph_covers(
+            n,
+            (x + shift - 0.5 * total) * TEXT_HEIGHT,
+            (y - 0.5) * TEXT_HEIGHT,
+        )
+    }
+
     #[test]
-    fn glyphs_spell_the_number() {
-        // Reads the disc back on its 3×5 grid at the cells' centres.
-        let read = |n: u32, cols: i64| -> Vec<String> {
-            (0..5)
-                .map(|row| {
-                    (0..cols)
-                        .map(|col| {
-                            let s = (col as f64 + 0.5 - 0.5 * cols as f64) * CELL;
-                            let t = (2.0 - row as f64) * CELL;
-                            if glyph_covers(n, s, t) {
-                                '#'
-                            } else {
-                                '.'
-                            }
-                        })
-                        .collect()
+    fn glyphs_read_as_their_digits() {
+        // Points where a reader looks for each digit's strokes (true) and its openings.
+        let marks: [&[(f64, f64, bool)]; 10] = [
+            &[
+                (0.1, 0.5, true),
+                (0.3, 0.5, false),
+                (0.3, 0.9, true),
+                (0.3, 0.1, true),
+            ],
+            &[
+                (0.32, 0.5, true),
+                (0.32, 0.1, true),
+                (0.1, 0.3, false),
+                (0.5, 0.5, false),
+            ],
+            &[
+                (0.3, 0.9, true),
+                (0.5, 0.1, true),
+                (0.1, 0.55, false),
+                (0.5, 0.3, false),
+            ],
+            &[
+                (0.3, 0.5, true),
+                (0.5, 0.7, true),
+                (0.5, 0.3, true),
+                (0.1, 0.5, false),
+            ],
+            &[
+                (0.42, 0.2, true),
+                (0.1, 0.36, true),
+                (0.1, 0.8, false),
+                (0.2, 0.1, false),
+            ],
+            &[
+                (0.3, 0.9, true),
+                (0.12, 0.7, true),
+                (0.5, 0.3, true),
+                (0.5, 0.7, false),
+            ],
+            &[
+                (0.1, 0.3, true),
+                (0.45, 0.85, true),
+                (0.3, 0.3, false),
+                (0.5, 0.6, false),
+            ],
+            &[
+                (0.3, 0.9, true),
+                (0.2, 0.1, true),
+                (0.5, 0.1, false),
+                (0.1, 0.5, false),
+            ],
+            &[
+                (0.3, 0.52, true),
+                (0.1, 0.3, true),
+                (0.3, 0.72, false),
+                (0.3, 0.3, false),
+            ],
+            &[
+                (0.5, 0.6, true),
+                (0.3, 0.9, true),
+                (0.3, 0.7, false),
+                (0.1, 0.35, false),
+            ],
+        ];
+        for (d, marks) in marks.iter().enumerate() {
+            for &(x, y, want) in marks.iter() {
+                assert_eq!(ink(d as u32, x, y), want, "{d} at ({x}, {y})");
+            }
+        }
+        // No two digits alike: over a 30x50 grid of their box, any two differ in at least
+        // a tenth of the points.
+        let grid = |d: u32| -> Vec<bool> {
+            (0..50)
+                .flat_map(|j| {
+                    (0..30).map(move |i| ink(d, (i as f64 + 0.5) / 50.0, (j as f64 + 0.5) / 50.0))
                 })
                 .collect()
         };
-        assert_eq!(read(7, 3), ["###", "..#", "..#", "..#", "..#"]);
-        assert_eq!(
-            read(12, 7),
-            [".#..###", "##....#", ".#..###", ".#..#..", "###.###"]
-        );
-        // Nothing outside the text's box.
-        assert!(!glyph_covers(7, 2.0 * CELL, 0.0));
-        assert!(!glyph_covers(12, 0.0, 3.0 * CELL));
+        let grids: Vec<Vec<bool>> = (0..10).map(grid).collect();
+        for a in 0..10 {
+            for b in a + 1..10 {
+                let differ = grids[a]
+                    .iter()
+                    .zip(&grids[b])
+                    .filter(|(x, y)| x != y)
+                    .count();
+                assert!(differ > 150, "{a} and {b} differ in {differ} of 1500");
+            }
+        }
+        // In 12 the left box reads 1 and the right 2; nothing outside the text's box.
+        let twelve =
+            |x: f64, y: f64| glyph_covers(12, (x - 0.7) * TEXT_HEIGHT, (y - 0.5) * TEXT_HEIGHT);
+        assert!(twelve(0.32, 0.5) && !twelve(0.1, 0.3));
+        assert!(twelve(0.8 + 0.5, 0.1) && !twelve(0.8 + 0.1, 0.55));
+        assert!(!glyph_covers(7, 0.31 * TEXT_HEIGHT, 0.0));
+        assert!(!glyph_covers(12, 0.0, 0.51 * TEXT_HEIGHT));
     }
 
     #[test]
@@ -290,8 +451,8 @@ mod tests {
         assert_eq!(texel_of(&stripe, side), byte(red));
         assert_eq!(texel_of(&stripe, pole), byte(CUE));
         assert_eq!(texel_of(&stripe, -pole), byte(CUE));
-        // The discs face ±x: white at the rim, the number at the centre ("3"'s middle
-        // row is ink across; "11"'s gap column is white).
+        // The discs face ±x: white at the rim, the number at the centre ("3"'s strokes
+        // meet there; "11"'s gap is white).
         for img in [&solid, &stripe] {
             for x in [1.0, -1.0] {
                 let rim = DVec3::new(x, 0.0, 0.0) + DVec3::Y * 0.8 * DISC.sin();
@@ -302,12 +463,12 @@ mod tests {
         assert_eq!(texel_of(&stripe, DVec3::X), byte(CUE));
         let one = DVec3::new(1.0, 0.0, 2.0 * CELL).normalize();
         assert_eq!(texel_of(&stripe, one), [5, 5, 5], "the left 1 of 11");
-        // Upright: a 7's top row is ink across, its bottom row only at the right.
+        // Upright: a 7's top bar is ink, its stem ends left of centre at the bottom.
         let seven = texture("7", red).unwrap();
         let at = |s: f64, t: f64| texel_of(&seven, DVec3::new(1.0, t, -s).normalize());
         assert_eq!(at(0.0, 2.0 * CELL), [5, 5, 5]);
-        assert_eq!(at(0.0, -2.0 * CELL), byte(CUE));
-        assert_eq!(at(CELL, -2.0 * CELL), [5, 5, 5]);
+        assert_eq!(at(-0.1 * TEXT_HEIGHT, -2.0 * CELL), [5, 5, 5]);
+        assert_eq!(at(CELL, -2.0 * CELL), byte(CUE));
     }
 
     #[test]
