@@ -89,27 +89,28 @@ fn strokes(digit: u32) -> &'static [Stroke] {
     }
 }
 
-/// Distance from `p` to a stroke's centre line.
-fn distance(stroke: Stroke, [x, y]: [f64; 2]) -> f64 {
+/// Whether `p` lies within half a stroke of a stroke's centre line.
+fn covers(stroke: Stroke, [x, y]: [f64; 2]) -> bool {
     match stroke {
         Stroke::Line([ax, ay], [bx, by]) => {
             let (dx, dy) = (bx - ax, by - ay);
             let k = (((x - ax) * dx + (y - ay) * dy) / (dx * dx + dy * dy)).clamp(0.0, 1.0);
-            (x - ax - k * dx).hypot(y - ay - k * dy)
+            (x - ax - k * dx).hypot(y - ay - k * dy) < STROKE
         }
         Stroke::Arc([cx, cy], r, from, to) => {
             let (dx, dy) = (x - cx, y - cy);
+            // No point of the arc is nearer than the circle: most points end here,
+            // before the angle is taken.
+            if (dx.hypot(dy) - r).abs() >= STROKE {
+                return false;
+            }
             // The point's angle taken into [from, from + 360).
             let a = from + (dy.atan2(dx).to_degrees() - from).rem_euclid(360.0);
-            if a <= to {
-                (dx.hypot(dy) - r).abs()
-            } else {
-                let end = |deg: f64| {
-                    let t = deg.to_radians();
-                    (x - cx - r * t.cos()).hypot(y - cy - r * t.sin())
-                };
-                end(from).min(end(to))
-            }
+            let near_end = |deg: f64| {
+                let t = deg.to_radians();
+                (x - cx - r * t.cos()).hypot(y - cy - r * t.sin()) < STROKE
+            };
+            a <= to || near_end(from) || near_end(to)
         }
     }
 }
@@ -135,19 +136,22 @@ pub fn texture_file(id: &str) -> Option<String> {
 /// Whether the number's glyphs cover the point (s, t) of the disc's tangent plane
 /// (s to the right, t up, seen from outside the ball).
 fn glyph_covers(n: u32, s: f64, t: f64) -> bool {
-    let digits: Vec<u32> = n.to_string().bytes().map(|b| u32::from(b - b'0')).collect();
+    // Balls are numbered up to 15: one digit or two.
+    let digits = if n >= 10 {
+        ([n / 10 % 10, n % 10], 2)
+    } else {
+        ([n, 0], 1)
+    };
     let (advance, width) = (0.8, 0.6);
-    let total = advance * (digits.len() - 1) as f64 + width;
+    let total = advance * (digits.1 - 1) as f64 + width;
     // In units of the text's height, from the text box's lower left corner.
     let (x, y) = (s / TEXT_HEIGHT + 0.5 * total, t / TEXT_HEIGHT + 0.5);
     if !(0.0..=total).contains(&x) || !(0.0..=1.0).contains(&y) {
         return false;
     }
-    let k = ((x / advance) as usize).min(digits.len() - 1);
+    let k = ((x / advance) as usize).min(digits.1 - 1);
     let p = [x - advance * k as f64, y];
-    strokes(digits[k])
-        .iter()
-        .any(|&st| distance(st, p) < STROKE)
+    strokes(digits.0[k]).iter().any(|&st| covers(st, p))
 }
 
 /// The ball's colour in unit direction `d` of its own frame (y its pole).
@@ -170,12 +174,25 @@ fn paint(n: u32, kind: Kind, color: [f64; 3], d: DVec3) -> [f64; 3] {
     }
 }
 
-/// The texture of a marked ball (8-bit, linear values as the format reads them).
+/// The texture of a marked ball (8-bit, linear values as the format reads them), its
+/// rows made on the current rayon pool (a rack's fifteen take 0.15 s on one thread).
 pub fn texture(id: &str, color: [f64; 3]) -> Option<image::RgbImage> {
+    use rayon::prelude::*;
     let (n, kind) = marking(id)?;
     let (w, h) = TEXTURE_SIZE;
+    let mut bytes = vec![0u8; (w * h * 3) as usize];
+    bytes
+        .par_chunks_mut((w * 3) as usize)
+        .enumerate()
+        .for_each(|(j, row)| texture_row(n, kind, color, j as u32, row));
+    image::RgbImage::from_raw(w, h, bytes)
+}
+
+/// Row `j` of a marked ball's texture, each texel the mean of its subsamples.
+fn texture_row(n: u32, kind: Kind, color: [f64; 3], j: u32, row: &mut [u8]) {
+    let (w, h) = TEXTURE_SIZE;
     let k = SUBSAMPLES;
-    Some(image::RgbImage::from_fn(w, h, |i, j| {
+    for (i, px) in row.chunks_exact_mut(3).enumerate() {
         let mut sum = [0.0; 3];
         for a in 0..k {
             for b in 0..k {
@@ -196,18 +213,43 @@ pub fn texture(id: &str, color: [f64; 3]) -> Option<image::RgbImage> {
             }
         }
         let byte = |c: f64| (c / (k * k) as f64 * 255.0).round().clamp(0.0, 255.0) as u8;
-        image::Rgb(sum.map(byte))
-    }))
+        px.copy_from_slice(&sum.map(byte));
+    }
+}
+
+/// The marked balls' textures by file name, to be written beside a scene.
+pub type TextureFiles = Vec<(String, Arc<image::RgbImage>)>;
+
+/// Writes textures into `dir` (atomically; a file that already holds the same image is
+/// left alone). Returns the files written.
+pub fn write_textures(dir: &Path, files: &TextureFiles) -> Result<Vec<PathBuf>, String> {
+    let mut written = Vec::new();
+    for (name, img) in files {
+        let mut png = Vec::new();
+        img.write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
+            .map_err(|e| format!("{name}: {e}"))?;
+        let path = dir.join(name);
+        if std::fs::read(&path).is_ok_and(|old| old == png) {
+            continue;
+        }
+        crate::film::output::write_atomic(&path, &png)
+            .map_err(|e| format!("{}: {e}", path.display()))?;
+        written.push(path);
+    }
+    Ok(written)
 }
 
 /// Ball textures made once and kept (a preview re-exports its moment on every change).
 #[derive(Default)]
 pub struct BallTextures {
-    made: HashMap<(String, [u64; 3]), (image::RgbImage, Arc<TextureImage>)>,
+    made: HashMap<(String, [u64; 3]), MadeTexture>,
 }
 
+/// A ball's texture as written to its file and as the renderer reads it.
+type MadeTexture = (Arc<image::RgbImage>, Arc<TextureImage>);
+
 impl BallTextures {
-    fn get(&mut self, b: &Ball) -> Option<&(image::RgbImage, Arc<TextureImage>)> {
+    fn get(&mut self, b: &Ball) -> Option<&MadeTexture> {
         marking(&b.id)?;
         let key = (b.id.clone(), b.color.map(f64::to_bits));
         if !self.made.contains_key(&key) {
@@ -215,7 +257,8 @@ impl BallTextures {
             let linear = crate::scene::loader::texture_from_image(&image::DynamicImage::ImageRgb8(
                 img.clone(),
             ));
-            self.made.insert(key.clone(), (img, Arc::new(linear)));
+            self.made
+                .insert(key.clone(), (Arc::new(img), Arc::new(linear)));
         }
         self.made.get(&key)
     }
@@ -254,29 +297,17 @@ impl BallTextures {
         Ok(desc)
     }
 
-    /// Writes the textures of the marked balls into `dir` (atomically; a file that
-    /// already holds the same image is left alone). Returns the files written.
+    /// The textures of the marked balls among `balls`, by file name.
+    pub fn files(&mut self, balls: &[Ball]) -> TextureFiles {
+        balls
+            .iter()
+            .filter_map(|b| Some((texture_file(&b.id)?, self.get(b)?.0.clone())))
+            .collect()
+    }
+
+    /// Writes the textures of the marked balls into `dir` (see [`write_textures`]).
     pub fn write(&mut self, dir: &Path, balls: &[Ball]) -> Result<Vec<PathBuf>, String> {
-        let mut written = Vec::new();
-        for b in balls {
-            let Some(name) = texture_file(&b.id) else {
-                continue;
-            };
-            let Some((img, _)) = self.get(b) else {
-                continue;
-            };
-            let mut png = Vec::new();
-            img.write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
-                .map_err(|e| format!("{name}: {e}"))?;
-            let path = dir.join(&name);
-            if std::fs::read(&path).is_ok_and(|old| old == png) {
-                continue;
-            }
-            crate::film::output::write_atomic(&path, &png)
-                .map_err(|e| format!("{}: {e}", path.display()))?;
-            written.push(path);
-        }
-        Ok(written)
+        write_textures(dir, &self.files(balls))
     }
 }
 

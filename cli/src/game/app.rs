@@ -664,7 +664,8 @@ impl Game {
         let m = d.moment(w, h);
         match self.moment_scene(&m, d.shot) {
             Ok((text, desc)) => {
-                let balls = self.shots[d.shot].spec.shot.balls.clone();
+                let balls = &self.shots[d.shot].spec.shot.balls;
+                let textures = self.textures.borrow_mut().files(balls);
                 let id = self.next_job;
                 self.next_job += 1;
                 self.jobs.push(Job {
@@ -678,7 +679,7 @@ impl Game {
                     id,
                     desc: Arc::new(desc),
                     scene_text: text,
-                    balls,
+                    textures,
                 }]
             }
             Err(e) => {

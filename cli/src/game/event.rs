@@ -93,7 +93,8 @@ pub enum Effect {
         id: u64,
         desc: Arc<SceneDesc>,
         scene_text: String,
-        balls: Vec<turboray::billiard::Ball>,
+        /// The marked balls' textures, to be written beside the scene.
+        textures: turboray::billiard::markings::TextureFiles,
     },
     CancelJob(u64),
     /// Write this shot file under a new name, reported by `Event::Saved`.

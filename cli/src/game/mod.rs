@@ -25,7 +25,7 @@ use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{mpsc, Arc};
 use std::time::{Duration, Instant};
-use turboray::billiard::markings::BallTextures;
+use turboray::billiard::markings::write_textures;
 
 pub struct GameOptions {
     pub shot: Option<ShotSpec>,
@@ -92,8 +92,6 @@ struct Shell {
     asked: Instant,
     workers: Workers,
     outputs: Vec<PathBuf>,
-    /// The marked balls' textures, written beside the scenes that use them.
-    textures: BallTextures,
 }
 
 impl Shell {
@@ -124,12 +122,12 @@ impl Shell {
                 id,
                 desc,
                 scene_text,
-                balls,
+                textures,
             } => {
                 let output = worker::free_output(&self.out_dir, "billiard-moment", &self.outputs);
                 self.outputs.push(output.clone());
                 let scene = output.with_extension("ray");
-                let written = self.textures.write(&self.out_dir, &balls).and_then(|_| {
+                let written = write_textures(&self.out_dir, &textures).and_then(|_| {
                     turboray::film::output::write_atomic(&scene, scene_text.as_bytes())
                         .map_err(|e| format!("{}: {e}", scene.display()))
                 });
@@ -226,7 +224,6 @@ pub fn run(opts: GameOptions) -> Result<(), String> {
         asked: Instant::now(),
         workers,
         outputs: Vec::new(),
-        textures: Default::default(),
     };
     let mut term = Terminal::start(tx.clone(), terminal_event)
         .map_err(|e| format!("cannot set up the terminal: {e}"))?;
