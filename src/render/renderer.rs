@@ -262,28 +262,13 @@ impl Renderer {
                 let Some(tile) = tiles.get(k) else {
                     break;
                 };
-                let (x0, y0) = (tile.x, tile.y);
-                let (x1, y1) = (x0 + tile.width, y0 + tile.height);
-                buf.clear();
-                for y in y0..y1 {
-                    for x in x0..x1 {
-                        // Pixels left out stay empty, as the film starts.
-                        if !in_stride(x, y) {
-                            continue;
-                        }
-                        let (fx, fy) = (x + win.x, y + win.y);
-                        let marked = mask.as_ref().is_none_or(|m| m.is_marked(fx, fy));
-                        let (plan, range) = &plans[marked as usize];
-                        buf.push(((y * w + x) as usize, PixelSums::default()));
-                        let slot = buf.len() - 1;
-                        let (pixel, range) = ((fx, fy), range.clone());
-                        queue_pixel(
-                            &mut tr, &mut batch, &mut buf, slot, pixel, base, plan, range,
-                        );
-                    }
-                }
-                batch.trace(&mut tr, &mut buf);
-                tr.clock.enter(Phase::Shading);
+                let pass = PassPixels {
+                    win,
+                    base,
+                    plans: &plans,
+                    mask: mask.as_ref(),
+                };
+                trace_tile(&mut tr, &mut batch, &mut buf, *tile, &pass, &in_stride);
                 // The statistics are read before the lock, which is taken once per
                 // finished tile, never per ray.
                 stats.clear();
@@ -341,6 +326,51 @@ fn pass_sequence(scene: &RenderScene, pass: u32) -> (u64, u32) {
         }
     }
     (hash2(s.seed, pass as u64), 0)
+}
+
+/// What the tiles of a pass share: the window (in the frame), the pass's key, the sample
+/// plans (of a pixel the motion mask leaves out, of one it marks, each with the samples
+/// of this share) and the mask.
+struct PassPixels<'a> {
+    win: Crop,
+    base: u64,
+    plans: &'a [(SamplePlan, std::ops::Range<u32>); 2],
+    mask: Option<&'a mask::MotionMask>,
+}
+
+/// The pixels of `tile` (in the window) that `in_stride` takes, traced into `buf`: (index
+/// in the window, sums). A function of its own rather than part of the worker's closure,
+/// whose code it slowed.
+#[inline(never)]
+fn trace_tile(
+    tr: &mut Tracer,
+    batch: &mut CameraRays,
+    buf: &mut Vec<(usize, PixelSums)>,
+    tile: Crop,
+    pass: &PassPixels,
+    in_stride: &impl Fn(u32, u32) -> bool,
+) {
+    let win = pass.win;
+    let (x0, y0) = (tile.x, tile.y);
+    let (x1, y1) = (x0 + tile.width, y0 + tile.height);
+    buf.clear();
+    for y in y0..y1 {
+        for x in x0..x1 {
+            // Pixels left out stay empty, as the film starts.
+            if !in_stride(x, y) {
+                continue;
+            }
+            let (fx, fy) = (x + win.x, y + win.y);
+            let marked = pass.mask.is_none_or(|m| m.is_marked(fx, fy));
+            let (plan, range) = &pass.plans[marked as usize];
+            buf.push(((y * win.width + x) as usize, PixelSums::default()));
+            let slot = buf.len() - 1;
+            let (pixel, range) = ((fx, fy), range.clone());
+            queue_pixel(tr, batch, buf, slot, pixel, pass.base, plan, range);
+        }
+    }
+    batch.trace(tr, buf);
+    tr.clock.enter(Phase::Shading);
 }
 
 /// Queues the camera samples of pixel (x, y) in `range` (its plan's), traced as the batch
