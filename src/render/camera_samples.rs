@@ -3,19 +3,25 @@
 //! time) point.
 
 use super::world::RenderScene;
-use crate::sampling::warp::{concentric_disc, ShutterCurve};
+use crate::sampling::warp::ShutterCurve;
 use crate::sampling::{hash2, permute, Pattern, SamplerKind};
 
 const TAG_AA: u64 = 0xAA;
 const TAG_LENS: u64 = 0x1E45;
 const TAG_TIME: u64 = 0x7173;
 const TAG_5D: u64 = 0x5D;
+/// The lens sample of a pinhole camera: the square's centre, which the disc map takes to
+/// the disc's.
+pub const LENS_CENTRE: [f32; 2] = [0.5, 0.5];
 
-/// One camera sample: offset in the pixel, point on the unit lens disc, scene time, and its
-/// index in the pixel (which keys everything sampled along its path).
+/// One camera sample: offset in the pixel, the point of the unit square the lens is
+/// sampled at, scene time, and its index in the pixel (which keys everything sampled
+/// along its path).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CameraSample {
     pub film: [f32; 2],
+    /// Mapped onto the unit lens disc by `concentric_disc` (the caller maps several at
+    /// once in SIMD lanes); the square's centre, the disc's, without depth of field.
     pub lens: [f32; 2],
     pub time: f32,
     pub index: u32,
@@ -92,9 +98,9 @@ impl SamplePlan {
 
     fn lens_of(&self, u: [f32; 2]) -> [f32; 2] {
         if self.dof {
-            concentric_disc(u)
+            u
         } else {
-            [0.0, 0.0]
+            LENS_CENTRE
         }
     }
 
@@ -153,7 +159,7 @@ impl SamplePlan {
                 if range.contains(&0) {
                     f(CameraSample {
                         film: [0.5, 0.5],
-                        lens: [0.0, 0.0],
+                        lens: LENS_CENTRE,
                         time: self.static_time,
                         index: 0,
                     });
@@ -203,7 +209,7 @@ impl SamplePlan {
                 if (idx + 1) * times <= range.start || idx * times >= range.end {
                     continue;
                 }
-                let lens_point = lens_pat.map_or([0.0; 2], |p| self.lens_of(p.get2(d, 0)));
+                let lens_point = lens_pat.map_or(LENS_CENTRE, |p| self.lens_of(p.get2(d, 0)));
                 let time_pat = self.shutter.map(|_| {
                     let time_key = hash2(pixel_key, TAG_TIME + ((idx as u64) << 8));
                     Pattern::new(kind, time_key, times)
@@ -267,7 +273,7 @@ mod tests {
             assert_eq!(one.len(), 1);
             assert_eq!(
                 (one[0].film, one[0].lens, one[0].index),
-                ([0.5, 0.5], [0.0; 2], 0)
+                ([0.5, 0.5], LENS_CENTRE, 0)
             );
             assert!(listed(&plan, key, 1..1).is_empty());
             assert!(nested_listed(&plan, key, 1..1).is_empty());

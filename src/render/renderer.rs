@@ -11,6 +11,7 @@ use super::phase::{Phase, PhaseTimes};
 use super::world::{RenderOptions, RenderScene};
 use crate::film::{Film, PixelSums, Share};
 use crate::geometry::Ray;
+use crate::sampling::warp::concentric_discs;
 use crate::sampling::{hash2, SamplerKind};
 use crate::scene::SceneDesc;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
@@ -386,16 +387,14 @@ fn queue_pixel(
     plan: &SamplePlan,
     range: std::ops::Range<u32>,
 ) {
-    let scene = tr.scene;
     tr.clock.enter(Phase::CameraSampling);
     let pk = hash2(base, (y as u64) << 32 | x as u64);
     let count = plan.count();
     plan.for_range(pk, range, |s| {
         let n = batch.n;
-        batch.rays[n] =
-            scene
-                .camera
-                .ray(x as f32 + s.film[0], y as f32 + s.film[1], s.lens, s.time);
+        batch.film[n] = [x as f32 + s.film[0], y as f32 + s.film[1]];
+        batch.lens[n] = s.lens;
+        batch.time[n] = s.time;
         batch.samples[n] = (pk, s.index, count);
         batch.slots[n] = slot as u32;
         batch.n += 1;
@@ -405,36 +404,48 @@ fn queue_pixel(
     });
 }
 
-/// Camera rays waiting to be traced together, of one pixel or of neighbours in a tile
-/// (one per worker, reused): each with its sample (pixel key, index, the pixel's count)
-/// and the slot of its pixel's sums.
+/// Camera samples waiting to be traced together, of one pixel or of neighbours in a tile
+/// (one per worker, reused): each with its point on the film (in pixels), on the lens
+/// (the unit square's, see `CameraSample::lens`) and in time, its sample (pixel key,
+/// index, the pixel's count) and the slot of its pixel's sums.
 struct CameraRays {
-    rays: [Ray; CAMERA_BATCH],
+    film: [[f32; 2]; CAMERA_BATCH],
+    lens: [[f32; 2]; CAMERA_BATCH],
+    time: [f32; CAMERA_BATCH],
     samples: [(u64, u32, u32); CAMERA_BATCH],
     slots: [u32; CAMERA_BATCH],
     n: usize,
+    rays: [Ray; CAMERA_BATCH],
 }
 
 impl CameraRays {
     fn new() -> CameraRays {
         CameraRays {
-            rays: [Ray::new(glam::Vec3::ZERO, glam::Vec3::Z, 0.0); CAMERA_BATCH],
+            film: [[0.0; 2]; CAMERA_BATCH],
+            lens: [[0.0; 2]; CAMERA_BATCH],
+            time: [0.0; CAMERA_BATCH],
             samples: [(0, 0, 0); CAMERA_BATCH],
             slots: [0; CAMERA_BATCH],
             n: 0,
+            rays: [Ray::new(glam::Vec3::ZERO, glam::Vec3::Z, 0.0); CAMERA_BATCH],
         }
     }
 
-    /// Traces the waiting rays into their pixels' sums and empties the batch.
+    /// Traces the waiting samples into their pixels' sums and empties the batch (their
+    /// lens points mapped onto the disc together).
     fn trace(&mut self, tr: &mut Tracer, buf: &mut [(usize, PixelSums)]) {
-        if self.n == 0 {
+        let n = self.n;
+        if n == 0 {
             return;
         }
-        let (rays, samples, slots) = (
-            &self.rays[..self.n],
-            &self.samples[..self.n],
-            &self.slots[..self.n],
-        );
+        let camera = &tr.scene.camera;
+        let mut discs = [[0.0; 2]; CAMERA_BATCH];
+        concentric_discs(&self.lens[..n], &mut discs);
+        let points = self.film.iter().zip(&discs).zip(&self.time);
+        for (ray, (([fx, fy], &lens), &time)) in self.rays[..n].iter_mut().zip(points) {
+            *ray = camera.ray(*fx, *fy, lens, time);
+        }
+        let (rays, samples, slots) = (&self.rays[..n], &self.samples[..n], &self.slots[..n]);
         tr.trace_camera_rays(rays, samples, |tr, i, c| {
             if c.is_finite() {
                 buf[slots[i] as usize].1.add(c);

@@ -42,6 +42,28 @@ pub fn concentric_disc4(u0: Vec4, u1: Vec4) -> (Vec4, Vec4) {
     )
 }
 
+/// `concentric_disc` of each point of `u` into `out` (up to 8), four at a time in lanes
+/// where there are more than one: the same bits as one by one.
+#[inline]
+pub fn concentric_discs(u: &[[f32; 2]], out: &mut [[f32; 2]; 8]) {
+    let n = u.len().min(8);
+    if n == 1 {
+        out[0] = concentric_disc(u[0]);
+        return;
+    }
+    for h in 0..n.div_ceil(4) {
+        // Lanes past the end take the centre (their results are not read).
+        let at = |l: usize, axis: usize| u.get(4 * h + l).map_or(0.5, |p| p[axis]);
+        let (x, y) = concentric_disc4(
+            Vec4::from_array([0, 1, 2, 3].map(|l| at(l, 0))),
+            Vec4::from_array([0, 1, 2, 3].map(|l| at(l, 1))),
+        );
+        for l in 0..4 {
+            out[4 * h + l] = [x[l], y[l]];
+        }
+    }
+}
+
 /// Uniform point on the unit disc (Shirley–Chiu concentric map: keeps strata compact).
 #[inline]
 pub fn concentric_disc(u: [f32; 2]) -> [f32; 2] {
@@ -178,6 +200,25 @@ mod tests {
                     (sx.to_bits(), sy.to_bits()),
                     "{:?}",
                     q[l]
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn discs_of_a_batch_are_each_points_disc_bit_for_bit() {
+        let mut next = crate::sampling::test_uniforms(3);
+        for trial in 0..2000 {
+            let n = 1 + trial % 8;
+            let u: Vec<[f32; 2]> = (0..n).map(|_| [next(), next()]).collect();
+            let mut out = [[f32::NAN; 2]; 8];
+            concentric_discs(&u, &mut out);
+            for (p, got) in u.iter().zip(&out) {
+                let want = concentric_disc(*p);
+                assert_eq!(
+                    got.map(f32::to_bits),
+                    want.map(f32::to_bits),
+                    "{p:?} of {n}"
                 );
             }
         }
