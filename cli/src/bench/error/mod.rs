@@ -3,7 +3,9 @@
 //! doubling camera samples per pixel within a time budget, measured against the reference;
 //! written as `REPORT.md`, `results.csv` and one error-against-time plot per scene.
 
+pub mod curves;
 pub mod plot;
+pub mod readme;
 pub mod reference;
 pub mod report;
 pub mod variants;
@@ -485,7 +487,7 @@ pub fn run(scenes: &[PathBuf], o: &Options) -> Result<String, Failure> {
     }
     bar.finish_and_clear();
     if let Some(readme) = &o.readme {
-        report::update_readme(readme, &o.out, &results, o)?;
+        readme::update_readme(readme, &o.out, &results, o)?;
     }
     Ok(report::summary_table(&results))
 }
