@@ -12,6 +12,7 @@ pub mod export;
 pub mod layouts;
 pub mod markings;
 pub mod motion;
+pub mod room;
 pub mod roots;
 pub mod solver;
 pub mod trajectory;

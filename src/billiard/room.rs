@@ -1,0 +1,318 @@
+//! The billiard room generated for a table: the playing surface (with round holes and
+//! cups where the table has pockets), cushions, wooden rails and body, legs, a floor, two
+//! walls and two rectangle lights, in the scene's frame (cm, y up, the table centred).
+
+use super::export::{render_xml, rgb, scene_point, Moment, Preset, CM};
+use super::{Params, Table};
+use glam::DVec3;
+use std::fmt::Write;
+
+/// Twelve triangles of an axis-aligned box in scene coordinates (cm).
+fn cuboid(s: &mut String, material: &str, lo: DVec3, hi: DVec3) {
+    let c = |x: bool, y: bool, z: bool| {
+        DVec3::new(
+            if x { hi.x } else { lo.x },
+            if y { hi.y } else { lo.y },
+            if z { hi.z } else { lo.z },
+        )
+    };
+    let faces = [
+        [
+            c(false, true, false),
+            c(false, true, true),
+            c(true, true, true),
+            c(true, true, false),
+        ],
+        [
+            c(false, false, false),
+            c(true, false, false),
+            c(true, false, true),
+            c(false, false, true),
+        ],
+        [
+            c(false, false, false),
+            c(false, false, true),
+            c(false, true, true),
+            c(false, true, false),
+        ],
+        [
+            c(true, false, false),
+            c(true, true, false),
+            c(true, true, true),
+            c(true, false, true),
+        ],
+        [
+            c(false, false, false),
+            c(false, true, false),
+            c(true, true, false),
+            c(true, false, false),
+        ],
+        [
+            c(false, false, true),
+            c(true, false, true),
+            c(true, true, true),
+            c(false, true, true),
+        ],
+    ];
+    for f in faces {
+        quad(s, material, f);
+    }
+}
+
+/// What is left of [lo, hi] after taking out the intervals `cuts`, in order.
+fn spans(lo: f64, hi: f64, cuts: &[(f64, f64)]) -> Vec<(f64, f64)> {
+    let mut cuts = cuts.to_vec();
+    cuts.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut out = Vec::new();
+    let mut at = lo;
+    for (a, b) in cuts {
+        if a > at {
+            out.push((at, a.min(hi)));
+        }
+        at = at.max(b);
+    }
+    if at < hi {
+        out.push((at, hi));
+    }
+    out.retain(|(a, b)| b > a);
+    out
+}
+
+/// A horizontal disc facing up, as a fan of triangles.
+fn disc(s: &mut String, material: &str, centre: DVec3, radius: f64) {
+    const SEGMENTS: usize = 32;
+    let rim = |k: usize| {
+        let a = std::f64::consts::TAU * k as f64 / SEGMENTS as f64;
+        centre + DVec3::new(radius * a.cos(), 0.0, -radius * a.sin())
+    };
+    for k in 0..SEGMENTS {
+        triangle(s, material, [centre, rim(k), rim(k + 1)]);
+    }
+}
+
+fn quad(s: &mut String, material: &str, v: [DVec3; 4]) {
+    triangle(s, material, [v[0], v[1], v[2]]);
+    triangle(s, material, [v[0], v[2], v[3]]);
+}
+
+fn triangle(s: &mut String, material: &str, v: [DVec3; 3]) {
+    let _ = write!(s, "    <Triangle material=\"{material}\">");
+    for p in v {
+        let _ = write!(
+            s,
+            " <Vertex x=\"{:.4}\" y=\"{:.4}\" z=\"{:.4}\"/>",
+            p.x, p.y, p.z
+        );
+    }
+    s.push_str(" </Triangle>\n");
+}
+
+/// The billiard room for a table: felt, cushions, wooden rails and body, legs, a floor and
+/// two walls, and two rectangle lights over the table (16 shadow rays each); the camera at
+/// the `End` preset.
+pub fn room_ray(t: &Table, p: &Params) -> String {
+    room_ray_with(t, p, 16)
+}
+
+/// [`room_ray`] with `light_samples` shadow rays per light.
+pub fn room_ray_with(t: &Table, p: &Params, light_samples: u32) -> String {
+    let (hl, hw) = (CM * 0.5 * t.length, CM * 0.5 * t.width);
+    let h = CM * t.cushion_height;
+    let (cushion, rail) = (5.0, 12.0);
+    let floor = -76.0;
+    let mut s = String::new();
+    s.push_str("<?xml version=\"1.0\"?>\n");
+    let _ = writeln!(
+        s,
+        "<!-- A billiard room for a {:.2} m x {:.2} m table (turboray billiard generates it; balls of R = {:.3} cm are added at y = R). Units: cm, y up, the table's centre at the origin, its length along x. -->",
+        t.length,
+        t.width,
+        CM * p.r
+    );
+    s.push_str("<TurboRAY>\n  <Materials>\n");
+    let mats = [
+        ("felt", [0.02, 0.07, 0.03], [0.08, 0.42, 0.14], None),
+        ("cushion", [0.02, 0.06, 0.03], [0.07, 0.34, 0.12], None),
+        (
+            "wood",
+            [0.05, 0.025, 0.01],
+            [0.35, 0.16, 0.06],
+            Some((0.3, 40)),
+        ),
+        ("floor", [0.03, 0.03, 0.03], [0.30, 0.26, 0.22], None),
+        ("wall", [0.04, 0.04, 0.04], [0.55, 0.50, 0.42], None),
+        ("pocket", [0.0; 3], [0.01, 0.01, 0.01], None),
+    ];
+    let mats = mats.into_iter().filter(|m| m.0 != "pocket" || t.pockets);
+    for (name, a, d, spec) in mats {
+        let _ = writeln!(
+            s,
+            "    <Material name=\"{name}\">\n      <Ambient {}/>\n      <Diffuse {}/>",
+            rgb(a, 1.0),
+            rgb(d, 1.0)
+        );
+        if let Some((k, e)) = spec {
+            let _ = writeln!(s, "      <Specular {} exponent=\"{e}\"/>", rgb([k; 3], 1.0));
+        }
+        s.push_str("    </Material>\n");
+    }
+    s.push_str("  </Materials>\n  <Scene>\n");
+    quad(
+        &mut s,
+        "felt",
+        [
+            DVec3::new(-hl, 0.0, -hw),
+            DVec3::new(-hl, 0.0, hw),
+            DVec3::new(hl, 0.0, hw),
+            DVec3::new(hl, 0.0, -hw),
+        ],
+    );
+    let (ox, oz) = (hl + cushion, hw + cushion);
+    // Pockets (scene x, z, radius, cm): a black disc just above the felt, where the
+    // cushions open.
+    let pockets: Vec<(f64, f64, f64)> = t
+        .pockets(p)
+        .iter()
+        .map(|(c, radius)| {
+            let q = scene_point(t, c.extend(0.0));
+            (q.x, q.z, CM * radius)
+        })
+        .collect();
+    for &(x, z, radius) in &pockets {
+        disc(&mut s, "pocket", DVec3::new(x, 0.05, z), radius);
+    }
+    // Where a pocket's circle crosses the edge line at `edge` of a cushion along x
+    // (`along_x`) or z: the cushion opens there.
+    let openings = |along_x: bool, edge: f64| -> Vec<(f64, f64)> {
+        pockets
+            .iter()
+            .filter_map(|&(x, z, radius)| {
+                let (along, across) = if along_x { (x, z) } else { (z, x) };
+                let d = (across - edge).abs();
+                (d < radius).then(|| {
+                    let half = (radius * radius - d * d).sqrt();
+                    (along - half, along + half)
+                })
+            })
+            .collect()
+    };
+    // Cushions: their faces are the playing surface's edges.
+    for (lo_z, hi_z, edge) in [(-oz, -hw, -hw), (hw, oz, hw)] {
+        for (a, b) in spans(-ox, ox, &openings(true, edge)) {
+            cuboid(
+                &mut s,
+                "cushion",
+                DVec3::new(a, 0.0, lo_z),
+                DVec3::new(b, h, hi_z),
+            );
+        }
+    }
+    for (lo_x, hi_x, edge) in [(-ox, -hl, -hl), (hl, ox, hl)] {
+        for (a, b) in spans(-hw, hw, &openings(false, edge)) {
+            cuboid(
+                &mut s,
+                "cushion",
+                DVec3::new(lo_x, 0.0, a),
+                DVec3::new(hi_x, h, b),
+            );
+        }
+    }
+    let (rx, rz) = (ox + rail, oz + rail);
+    let top = h + 0.5;
+    cuboid(
+        &mut s,
+        "wood",
+        DVec3::new(-rx, -18.0, -rz),
+        DVec3::new(rx, top, -oz),
+    );
+    cuboid(
+        &mut s,
+        "wood",
+        DVec3::new(-rx, -18.0, oz),
+        DVec3::new(rx, top, rz),
+    );
+    cuboid(
+        &mut s,
+        "wood",
+        DVec3::new(-rx, -18.0, -oz),
+        DVec3::new(-ox, top, oz),
+    );
+    cuboid(
+        &mut s,
+        "wood",
+        DVec3::new(ox, -18.0, -oz),
+        DVec3::new(rx, top, oz),
+    );
+    cuboid(
+        &mut s,
+        "wood",
+        DVec3::new(-ox, -18.0, -oz),
+        DVec3::new(ox, -0.01, oz),
+    );
+    for (sx, sz) in [(-1.0, -1.0), (1.0, -1.0), (-1.0, 1.0), (1.0, 1.0)] {
+        let (x, z) = (sx * (rx - 12.0), sz * (rz - 12.0));
+        cuboid(
+            &mut s,
+            "wood",
+            DVec3::new(x - 6.0, floor, z - 6.0),
+            DVec3::new(x + 6.0, -18.0, z + 6.0),
+        );
+    }
+    let (fx, fz) = (rx + 250.0, rz + 250.0);
+    quad(
+        &mut s,
+        "floor",
+        [
+            DVec3::new(-fx, floor, -fz),
+            DVec3::new(-fx, floor, fz),
+            DVec3::new(fx, floor, fz),
+            DVec3::new(fx, floor, -fz),
+        ],
+    );
+    let wall_top = floor + 300.0;
+    quad(
+        &mut s,
+        "wall",
+        [
+            DVec3::new(fx, floor, -fz),
+            DVec3::new(fx, floor, fz),
+            DVec3::new(fx, wall_top, fz),
+            DVec3::new(fx, wall_top, -fz),
+        ],
+    );
+    quad(
+        &mut s,
+        "wall",
+        [
+            DVec3::new(-fx, floor, fz),
+            DVec3::new(fx, floor, fz),
+            DVec3::new(fx, wall_top, fz),
+            DVec3::new(-fx, wall_top, fz),
+        ],
+    );
+    for x in [-0.5 * hl, 0.5 * hl] {
+        let (a, b) = (30.0, 22.0);
+        let y = 110.0;
+        let _ = writeln!(
+            s,
+            "    <RectangleLight samples=\"{light_samples}\">\n      <Vertex x=\"{:.2}\" y=\"{y}\" z=\"{:.2}\"/> <Vertex x=\"{:.2}\" y=\"{y}\" z=\"{:.2}\"/>\n      <Vertex x=\"{:.2}\" y=\"{y}\" z=\"{:.2}\"/> <Vertex x=\"{:.2}\" y=\"{y}\" z=\"{:.2}\"/>\n      <Color r=\"0.55\" g=\"0.52\" b=\"0.46\"/>\n    </RectangleLight>",
+            x - a, -b, x + a, -b, x + a, b, x - a, b
+        );
+    }
+    s.push_str("  </Scene>\n");
+    let m = Moment {
+        time: 0.0,
+        shutter: 0.0,
+        camera: Preset::End.camera(t),
+        width: 640,
+        height: 400,
+        aa: false,
+        motion_samples: 1,
+        mask: false,
+        five_d: 0,
+        ramp: 0.0,
+    };
+    s.push_str(&render_xml(t, &m));
+    s.push_str("</TurboRAY>\n");
+    s
+}
