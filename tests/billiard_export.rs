@@ -299,7 +299,7 @@ fn numbered_balls_carry_their_markings_and_named_ones_stay_plain() {
 }
 
 #[test]
-fn pockets_open_the_cushions_over_black_holes() {
+fn pockets_open_the_cloth_and_the_cushions_over_cups() {
     let params = Params::default();
     let table = Table {
         pockets: true,
@@ -322,29 +322,50 @@ fn pockets_open_the_cushions_over_black_holes() {
     let holes: Vec<(DVec3, f64)> = table
         .pockets(&params)
         .iter()
-        .map(|(c, r)| {
-            (
-                scene_point(&table, c.extend(0.0)) + DVec3::Y * 0.05,
-                100.0 * r,
-            )
-        })
+        .map(|(c, r)| (scene_point(&table, c.extend(0.0)), 100.0 * r))
         .collect();
     assert_eq!(holes.len(), 6);
-    // Each hole is a disc just above the felt.
-    let discs = triangles(pocket);
-    assert_eq!(discs.len(), 6 * 32);
+    // Each hole is open in the cloth, over a cup 12 cm deep hugging its circle.
+    let felt = triangles(material("felt"));
+    let covers = |t: &[glam::Vec3; 3], x: f64, z: f64| {
+        let e = |a: glam::Vec3, b: glam::Vec3| {
+            (b.x as f64 - a.x as f64) * (z - a.z as f64)
+                - (b.z as f64 - a.z as f64) * (x - a.x as f64)
+        };
+        let s = [e(t[0], t[1]), e(t[1], t[2]), e(t[2], t[0])];
+        s.iter().all(|&v| v >= 0.0) || s.iter().all(|&v| v <= 0.0)
+    };
+    let cups = triangles(pocket);
+    assert_eq!(cups.len(), 6 * 3 * turboray::billiard::deck::SEGMENTS);
     for (c, r) in &holes {
-        let near: Vec<_> = discs
-            .iter()
-            .filter(|t| (t[0].as_dvec3() - *c).length() < 1e-3)
-            .collect();
-        assert_eq!(near.len(), 32, "the fan about {c}");
-        for t in near {
-            for v in &t[1..] {
-                let v = v.as_dvec3();
-                assert!(((v - *c).length() - r).abs() < 1e-3 && (v.y - 0.05).abs() < 1e-6);
+        for k in 0..24 {
+            let a = std::f64::consts::TAU * k as f64 / 24.0;
+            for f in [0.0, 0.5, 0.95] {
+                let (x, z) = (c.x + f * r * a.cos(), c.z + f * r * a.sin());
+                assert!(
+                    !felt.iter().any(|t| covers(t, x, z)),
+                    "cloth over the pocket at {c}, at ({x}, {z})"
+                );
             }
         }
+        let own: Vec<_> = cups
+            .iter()
+            .filter(|t| {
+                t.iter()
+                    .all(|v| (v.as_dvec3() - *c).with_y(0.0).length() < 1.02 * r)
+            })
+            .collect();
+        assert_eq!(
+            own.len(),
+            3 * turboray::billiard::deck::SEGMENTS,
+            "the cup at {c}"
+        );
+        let depth = own
+            .iter()
+            .flat_map(|t| t.iter())
+            .map(|v| v.y)
+            .fold(0.0f32, f32::min);
+        assert!((depth + 12.0).abs() < 1e-4, "{depth}");
     }
     // No cushion reaches into a pocket's circle, and the cushions are cut into six.
     for t in triangles(cushion) {

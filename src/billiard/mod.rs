@@ -7,6 +7,7 @@
 //! collisions are roots of polynomials of degree 4 at most ([`roots`]).
 
 pub mod collide;
+pub mod deck;
 pub mod detect;
 pub mod export;
 pub mod layouts;

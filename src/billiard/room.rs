@@ -3,9 +3,12 @@
 //! walls and two rectangle lights, in the scene's frame (cm, y up, the table centred).
 
 use super::export::{render_xml, rgb, scene_point, Moment, Preset, CM};
-use super::{Params, Table};
+use super::{deck, Params, Table};
 use glam::DVec3;
 use std::fmt::Write;
+
+/// How deep a pocket's cup goes below the cloth, cm.
+const POCKET_DEPTH: f64 = 12.0;
 
 /// Twelve triangles of an axis-aligned box in scene coordinates (cm).
 fn cuboid(s: &mut String, material: &str, lo: DVec3, hi: DVec3) {
@@ -60,7 +63,7 @@ fn cuboid(s: &mut String, material: &str, lo: DVec3, hi: DVec3) {
 }
 
 /// What is left of [lo, hi] after taking out the intervals `cuts`, in order.
-fn spans(lo: f64, hi: f64, cuts: &[(f64, f64)]) -> Vec<(f64, f64)> {
+pub(super) fn spans(lo: f64, hi: f64, cuts: &[(f64, f64)]) -> Vec<(f64, f64)> {
     let mut cuts = cuts.to_vec();
     cuts.sort_by(|a, b| a.0.total_cmp(&b.0));
     let mut out = Vec::new();
@@ -76,18 +79,6 @@ fn spans(lo: f64, hi: f64, cuts: &[(f64, f64)]) -> Vec<(f64, f64)> {
     }
     out.retain(|(a, b)| b > a);
     out
-}
-
-/// A horizontal disc facing up, as a fan of triangles.
-fn disc(s: &mut String, material: &str, centre: DVec3, radius: f64) {
-    const SEGMENTS: usize = 32;
-    let rim = |k: usize| {
-        let a = std::f64::consts::TAU * k as f64 / SEGMENTS as f64;
-        centre + DVec3::new(radius * a.cos(), 0.0, -radius * a.sin())
-    };
-    for k in 0..SEGMENTS {
-        triangle(s, material, [centre, rim(k), rim(k + 1)]);
-    }
 }
 
 fn quad(s: &mut String, material: &str, v: [DVec3; 4]) {
@@ -141,7 +132,8 @@ pub fn room_ray_with(t: &Table, p: &Params, light_samples: u32) -> String {
         ),
         ("floor", [0.03, 0.03, 0.03], [0.30, 0.26, 0.22], None),
         ("wall", [0.04, 0.04, 0.04], [0.55, 0.50, 0.42], None),
-        ("pocket", [0.0; 3], [0.01, 0.01, 0.01], None),
+        // Dark leather: the cup's wall shows where light falls in.
+        ("pocket", [0.004, 0.003, 0.003], [0.06, 0.045, 0.035], None),
     ];
     let mats = mats.into_iter().filter(|m| m.0 != "pocket" || t.pockets);
     for (name, a, d, spec) in mats {
@@ -157,19 +149,8 @@ pub fn room_ray_with(t: &Table, p: &Params, light_samples: u32) -> String {
         s.push_str("    </Material>\n");
     }
     s.push_str("  </Materials>\n  <Scene>\n");
-    quad(
-        &mut s,
-        "felt",
-        [
-            DVec3::new(-hl, 0.0, -hw),
-            DVec3::new(-hl, 0.0, hw),
-            DVec3::new(hl, 0.0, hw),
-            DVec3::new(hl, 0.0, -hw),
-        ],
-    );
     let (ox, oz) = (hl + cushion, hw + cushion);
-    // Pockets (scene x, z, radius, cm): a black disc just above the felt, where the
-    // cushions open.
+    // Pockets (scene x, z, radius, cm).
     let pockets: Vec<(f64, f64, f64)> = t
         .pockets(p)
         .iter()
@@ -178,8 +159,28 @@ pub fn room_ray_with(t: &Table, p: &Params, light_samples: u32) -> String {
             (q.x, q.z, CM * radius)
         })
         .collect();
-    for &(x, z, radius) in &pockets {
-        disc(&mut s, "pocket", DVec3::new(x, 0.05, z), radius);
+    if pockets.is_empty() {
+        quad(
+            &mut s,
+            "felt",
+            [
+                DVec3::new(-hl, 0.0, -hw),
+                DVec3::new(-hl, 0.0, hw),
+                DVec3::new(hl, 0.0, hw),
+                DVec3::new(hl, 0.0, -hw),
+            ],
+        );
+    } else {
+        // The cloth reaches under the cushions to the rails, with a hole where each pocket
+        // opens (its mouth between the cushions' ends too), and a dark cup below.
+        for v in deck::surface(ox, oz, &pockets) {
+            triangle(&mut s, "felt", v);
+        }
+        for &pocket in &pockets {
+            for v in deck::cup(pocket, POCKET_DEPTH) {
+                triangle(&mut s, "pocket", v);
+            }
+        }
     }
     // Where a pocket's circle crosses the edge line at `edge` of a cushion along x
     // (`along_x`) or z: the cushion opens there.
@@ -247,7 +248,16 @@ pub fn room_ray_with(t: &Table, p: &Params, light_samples: u32) -> String {
         &mut s,
         "wood",
         DVec3::new(-ox, -18.0, -oz),
-        DVec3::new(ox, -0.01, oz),
+        // Under the cups where there are pockets.
+        DVec3::new(
+            ox,
+            if pockets.is_empty() {
+                -0.01
+            } else {
+                -POCKET_DEPTH - 0.5
+            },
+            oz,
+        ),
     );
     for (sx, sz) in [(-1.0, -1.0), (1.0, -1.0), (-1.0, 1.0), (1.0, 1.0)] {
         let (x, z) = (sx * (rx - 12.0), sz * (rz - 12.0));
