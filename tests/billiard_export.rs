@@ -380,4 +380,17 @@ fn pockets_open_the_cloth_and_the_cushions_over_cups() {
         }
     }
     assert_eq!(triangles(cushion).len(), 6 * 12);
+    // At each pocket both cushion ends run along its circle, from the face to the back
+    // (the jaws), at the bottom and the top: eight corners on the circle.
+    for (c, r) in &holes {
+        let mut on: Vec<[i64; 3]> = triangles(cushion)
+            .iter()
+            .flatten()
+            .filter(|v| ((v.as_dvec3() - *c).with_y(0.0).length() - r).abs() < 1e-3)
+            .map(|v| [v.x, v.y, v.z].map(|x| (x * 1e3).round() as i64))
+            .collect();
+        on.sort();
+        on.dedup();
+        assert_eq!(on.len(), 8, "the jaws at {c}: {on:?}");
+    }
 }

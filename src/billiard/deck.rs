@@ -141,7 +141,7 @@ pub fn cup((cx, cz, r): Pocket, depth: f64) -> Vec<[DVec3; 3]> {
 }
 
 /// `t`, its corners reordered if need be so that its normal points along `towards`.
-fn facing(t: [DVec3; 3], towards: DVec3) -> [DVec3; 3] {
+pub(super) fn facing(t: [DVec3; 3], towards: DVec3) -> [DVec3; 3] {
     if (t[1] - t[0]).cross(t[2] - t[0]).dot(towards) < 0.0 {
         [t[0], t[2], t[1]]
     } else {

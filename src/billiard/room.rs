@@ -7,6 +7,9 @@ use super::{deck, Params, Table};
 use glam::DVec3;
 use std::fmt::Write;
 
+/// An interval along a cushion (from, to), cm.
+type Stretch = (f64, f64);
+
 /// How deep a pocket's cup goes below the cloth, cm.
 const POCKET_DEPTH: f64 = 12.0;
 
@@ -59,6 +62,25 @@ fn cuboid(s: &mut String, material: &str, lo: DVec3, hi: DVec3) {
     ];
     for f in faces {
         quad(s, material, f);
+    }
+}
+
+/// A convex footprint (four corners in order, at y = 0) raised to `height`: twelve
+/// triangles facing out.
+fn prism(s: &mut String, material: &str, foot: [DVec3; 4], height: f64) {
+    let up = DVec3::Y * height;
+    let centre = foot.iter().sum::<DVec3>() / 4.0 + up * 0.5;
+    let mut face = |q: [DVec3; 4]| {
+        let out = q.iter().sum::<DVec3>() / 4.0 - centre;
+        for t in [[q[0], q[1], q[2]], [q[0], q[2], q[3]]] {
+            triangle(s, material, deck::facing(t, out));
+        }
+    };
+    face(foot.map(|v| v + up));
+    face(foot);
+    for k in 0..4 {
+        let (a, b) = (foot[k], foot[(k + 1) % 4]);
+        face([a, b, b + up, a + up]);
     }
 }
 
@@ -182,41 +204,59 @@ pub fn room_ray_with(t: &Table, p: &Params, light_samples: u32) -> String {
             }
         }
     }
-    // Where a pocket's circle crosses the edge line at `edge` of a cushion along x
-    // (`along_x`) or z: the cushion opens there.
-    let openings = |along_x: bool, edge: f64| -> Vec<(f64, f64)> {
-        pockets
-            .iter()
-            .filter_map(|&(x, z, radius)| {
-                let (along, across) = if along_x { (x, z) } else { (z, x) };
-                let d = (across - edge).abs();
-                (d < radius).then(|| {
-                    let half = (radius * radius - d * d).sqrt();
-                    (along - half, along + half)
-                })
-            })
-            .collect()
+    // Where a pocket's circle crosses the line at `across` of a cushion along x
+    // (`along_x`) or z: the stretch it opens there.
+    let crossing = |(x, z, radius): (f64, f64, f64), along_x: bool, across: f64| {
+        let (along, at) = if along_x { (x, z) } else { (z, x) };
+        let d = (at - across).abs();
+        (d < radius).then(|| {
+            let half = (radius * radius - d * d).sqrt();
+            (along - half, along + half)
+        })
     };
-    // Cushions: their faces are the playing surface's edges.
-    for (lo_z, hi_z, edge) in [(-oz, -hw, -hw), (hw, oz, hw)] {
-        for (a, b) in spans(-ox, ox, &openings(true, edge)) {
-            cuboid(
-                &mut s,
-                "cushion",
-                DVec3::new(a, 0.0, lo_z),
-                DVec3::new(b, h, hi_z),
-            );
+    // Cushions: their faces are the playing surface's edges. Each opens where a pocket's
+    // circle crosses its face, and its end there runs to where the circle crosses its
+    // back (the pocket's jaw: the throat narrower than the mouth).
+    let cushion = |s: &mut String, along_x: bool, edge: f64, back: f64, extent: f64| {
+        let cuts: Vec<(Stretch, Option<Stretch>)> = pockets
+            .iter()
+            .filter_map(|&p| Some((crossing(p, along_x, edge)?, crossing(p, along_x, back))))
+            .collect();
+        let nose: Vec<(f64, f64)> = cuts.iter().map(|c| c.0).collect();
+        for (a, b) in spans(-extent, extent, &nose) {
+            // The back ends where the circle that opened the face crosses the back.
+            let end = |e: f64, low: bool| {
+                cuts.iter()
+                    .find(|(n, _)| if low { n.1 == e } else { n.0 == e })
+                    .and_then(|(_, back)| *back)
+                    .map_or(e, |bk| if low { bk.1 } else { bk.0 })
+            };
+            let (ba, bb) = (end(a, true), end(b, false));
+            let at = |along: f64, across: f64| {
+                if along_x {
+                    DVec3::new(along, 0.0, across)
+                } else {
+                    DVec3::new(across, 0.0, along)
+                }
+            };
+            if (ba, bb) == (a, b) {
+                let (lo, hi) = (edge.min(back), edge.max(back));
+                cuboid(s, "cushion", at(a, lo), at(b, hi) + DVec3::Y * h);
+            } else {
+                prism(
+                    s,
+                    "cushion",
+                    [at(a, edge), at(b, edge), at(bb, back), at(ba, back)],
+                    h,
+                );
+            }
         }
+    };
+    for (edge, back) in [(-hw, -oz), (hw, oz)] {
+        cushion(&mut s, true, edge, back, ox);
     }
-    for (lo_x, hi_x, edge) in [(-ox, -hl, -hl), (hl, ox, hl)] {
-        for (a, b) in spans(-hw, hw, &openings(false, edge)) {
-            cuboid(
-                &mut s,
-                "cushion",
-                DVec3::new(lo_x, 0.0, a),
-                DVec3::new(hi_x, h, b),
-            );
-        }
+    for (edge, back) in [(-hl, -ox), (hl, ox)] {
+        cushion(&mut s, false, edge, back, hw);
     }
     let (rx, rz) = (ox + rail, oz + rail);
     let top = h + 0.5;
