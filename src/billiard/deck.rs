@@ -175,7 +175,7 @@ mod tests {
         0.5 * (t[1] - t[0]).cross(t[2] - t[0]).length()
     }
 
-    /// Barycentric inside test in the plane, with a margin (negative: strictly inside).
+    /// Whether (x, z) lies inside `t`, off its edges' lines by more than rounding.
     fn covers(t: &[DVec3; 3], x: f64, z: f64) -> bool {
         let e = |a: DVec3, b: DVec3| (b.x - a.x) * (z - a.z) - (b.z - a.z) * (x - a.x);
         let s = [e(t[0], t[1]), e(t[1], t[2]), e(t[2], t[0])];
@@ -202,7 +202,7 @@ mod tests {
         let (mut x, n) = (0.1234f64, 400);
         for i in 0..n {
             for j in 0..n / 2 {
-                // A jittered grid, denser near the pockets by its many points.
+                // A jittered grid over the rectangle.
                 x = (x * 9301.0 + 0.49297).fract();
                 let px = -ox + 2.0 * ox * (i as f64 + x) / n as f64;
                 let pz = -oz + 2.0 * oz * (j as f64 + (x * 7.0).fract()) / (n / 2) as f64;

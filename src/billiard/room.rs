@@ -173,7 +173,7 @@ pub fn room_ray_with(t: &Table, p: &Params, light_samples: u32) -> String {
     s.push_str("  </Materials>\n  <Scene>\n");
     let (ox, oz) = (hl + cushion, hw + cushion);
     // Pockets (scene x, z, radius, cm).
-    let pockets: Vec<(f64, f64, f64)> = t
+    let pockets: Vec<deck::Pocket> = t
         .pockets(p)
         .iter()
         .map(|(c, radius)| {
@@ -206,7 +206,7 @@ pub fn room_ray_with(t: &Table, p: &Params, light_samples: u32) -> String {
     }
     // Where a pocket's circle crosses the line at `across` of a cushion along x
     // (`along_x`) or z: the stretch it opens there.
-    let crossing = |(x, z, radius): (f64, f64, f64), along_x: bool, across: f64| {
+    let crossing = |(x, z, radius): deck::Pocket, along_x: bool, across: f64| {
         let (along, at) = if along_x { (x, z) } else { (z, x) };
         let d = (at - across).abs();
         (d < radius).then(|| {
@@ -224,14 +224,15 @@ pub fn room_ray_with(t: &Table, p: &Params, light_samples: u32) -> String {
             .collect();
         let nose: Vec<(f64, f64)> = cuts.iter().map(|c| c.0).collect();
         for (a, b) in spans(-extent, extent, &nose) {
-            // The back ends where the circle that opened the face crosses the back.
-            let end = |e: f64, low: bool| {
+            // The back ends where the circle that opened the face there crosses the back:
+            // a span starts where an opening ends, and ends where the next one starts.
+            let back_end = |e: f64, start: bool| {
                 cuts.iter()
-                    .find(|(n, _)| if low { n.1 == e } else { n.0 == e })
+                    .find(|(n, _)| if start { n.1 == e } else { n.0 == e })
                     .and_then(|(_, back)| *back)
-                    .map_or(e, |bk| if low { bk.1 } else { bk.0 })
+                    .map_or(e, |bk| if start { bk.1 } else { bk.0 })
             };
-            let (ba, bb) = (end(a, true), end(b, false));
+            let (ba, bb) = (back_end(a, true), back_end(b, false));
             let at = |along: f64, across: f64| {
                 if along_x {
                     DVec3::new(along, 0.0, across)
@@ -239,6 +240,7 @@ pub fn room_ray_with(t: &Table, p: &Params, light_samples: u32) -> String {
                     DVec3::new(across, 0.0, along)
                 }
             };
+            // Square ends: a plain box, as the rails are.
             if (ba, bb) == (a, b) {
                 let (lo, hi) = (edge.min(back), edge.max(back));
                 cuboid(s, "cushion", at(a, lo), at(b, hi) + DVec3::Y * h);
