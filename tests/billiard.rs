@@ -1,7 +1,8 @@
 //! Billiard physics against closed forms, conservation laws and hard cases.
 
-use glam::DVec2;
+use glam::{DVec2, DVec3};
 use proptest::prelude::*;
+use turboray::billiard::drop::{Drop, CUP_DEPTH};
 use turboray::billiard::{
     layouts, simulate, Ball, BallState, EventKind, Motion, Params, Shot, Strike, Table, Trajectory,
 };
@@ -226,6 +227,7 @@ fn check_sound(tr: &Trajectory) {
             );
         }
     }
+    check_drops(tr);
     let end = tr.end_time();
     let mut times: Vec<f64> = tr.events.iter().map(|e| e.t).collect();
     let steps = 400;
@@ -252,6 +254,63 @@ fn check_sound(tr: &Trajectory) {
                 assert!(gap >= -1e-9, "balls {i} {j} overlap by {gap} at {t}");
             }
         }
+    }
+}
+
+/// A ball dropping into a pocket touches neither the cloth round the hole, nor the cup's
+/// wall or floor, nor a ball already at rest in the cup; balls at rest in a cup do not
+/// overlap.
+fn check_drops(tr: &Trajectory) {
+    let r = tr.params.r;
+    let eps = 1e-9;
+    // In the order the balls went in.
+    let mut drops: Vec<&Drop> = tr.drops.iter().flatten().collect();
+    drops.sort_by(|a, b| a.t0.total_cmp(&b.t0));
+    let pocketed = tr
+        .events
+        .iter()
+        .filter(|e| e.kind == EventKind::Pocket)
+        .count();
+    assert_eq!(drops.len(), pocketed, "a drop for every ball pocketed");
+    for (i, d) in drops.iter().enumerate() {
+        let (hole, radius) = d.pocket();
+        // The balls that went into the same cup before.
+        let resting: Vec<DVec3> = drops[..i]
+            .iter()
+            .filter(|o| o.pocket() == d.pocket())
+            .map(|o| o.rest())
+            .collect();
+        for o in &resting {
+            let gap = d.rest().distance(*o) - 2.0 * r;
+            assert!(gap >= -eps, "balls at rest in a cup overlap by {gap}");
+        }
+        for k in 0..=200 {
+            let tau = d.rest_after * k as f64 / 200.0;
+            let c = d.centre(tau);
+            let across = c.truncate().distance(hole);
+            let cloth = if across >= radius {
+                c.z.abs()
+            } else {
+                (radius - across).hypot(c.z)
+            };
+            assert!(cloth >= r - eps, "into the cloth at {tau}: {c}");
+            if c.z <= 0.0 {
+                assert!(
+                    radius - across >= r - eps,
+                    "into the cup's wall at {tau}: {c}"
+                );
+            }
+            assert!(
+                c.z - r >= -CUP_DEPTH - eps,
+                "through the cup's floor at {tau}: {c}"
+            );
+            for o in &resting {
+                let gap = c.distance(*o) - 2.0 * r;
+                assert!(gap >= -eps, "through a ball at rest at {tau}: gap {gap}");
+            }
+        }
+        // It stays where it came to rest.
+        assert_eq!(d.centre(d.rest_after + 1.0), d.rest());
     }
 }
 

@@ -394,3 +394,85 @@ fn pockets_open_the_cloth_and_the_cushions_over_cups() {
         assert_eq!(on.len(), 8, "the jaws at {c}: {on:?}");
     }
 }
+
+/// A shot that pots ball "9" in the corner pocket at (length, 0).
+fn pot_shot() -> (Shot, Trajectory) {
+    let p = Params::default();
+    let table = Table {
+        pockets: true,
+        ..Table::default()
+    };
+    let (pocket, object, cue) = (
+        DVec2::new(table.length, 0.0),
+        DVec2::new(2.2, 0.3),
+        DVec2::new(1.5, 0.62),
+    );
+    let ghost = object - 2.0 * p.r * (pocket - object).normalize();
+    let aim = ghost - cue;
+    let shot = Shot {
+        table,
+        params: p,
+        balls: vec![
+            ball("cue", cue.x, cue.y, [1.0, 1.0, 1.0]),
+            ball("9", object.x, object.y, [0.9, 0.7, 0.1]),
+        ],
+        strike: Strike {
+            ball: 0,
+            speed: 1.6,
+            angle: aim.y.atan2(aim.x).to_degrees(),
+            a: 0.0,
+            b: 0.0,
+        },
+    };
+    let tr = simulate(&shot).unwrap();
+    (shot, tr)
+}
+
+#[test]
+fn a_potted_ball_drops_into_its_cup_and_stays_there() {
+    let (shot, tr) = pot_shot();
+    let r = shot.params.r;
+    let d = tr.drops[1].clone().expect("the 9 goes in");
+    assert!(tr.drops[0].is_none(), "the cue ball stays on the table");
+    // A shutter from before the capture to after the rest: keys follow the drop.
+    let m = moment(d.t0 + d.rest_after + 0.02, d.rest_after + 0.05);
+    let desc = export(&shot, &tr, &m);
+    let path = path_of(&desc, "9").expect("a dropping ball has keys");
+    let mut lowest = f64::INFINITY;
+    for k in 0..=600 {
+        let t = m.time - m.shutter + m.shutter * k as f64 / 600.0;
+        let key = path.at(t as f32);
+        let want = scene_point(&tr.table, tr.centre(1, t));
+        let centre = (key.translation.as_dvec3() - want).length() / 100.0;
+        let turn = to_d(key.rotation).angle_between(scene_rotation(tr.orientation(1, t))) * r;
+        assert!(
+            centre + turn <= KEY_TOLERANCE,
+            "at {t}: centre off by {centre} m, surface by {turn} m"
+        );
+        lowest = lowest.min(want.y);
+    }
+    let floor = 100.0 * (r - turboray::billiard::drop::CUP_DEPTH);
+    assert!(
+        (lowest - floor).abs() < 1e-6,
+        "lowest {lowest} cm, floor at {floor}"
+    );
+    // It turned as it went over the rim.
+    let (before, after) = (
+        tr.orientation(1, d.t0),
+        tr.orientation(1, d.t0 + d.rest_after),
+    );
+    assert!(before.angle_between(after) > 0.5);
+    // Later, still, on the cup's floor.
+    let later = export(&shot, &tr, &moment(d.t0 + 5.0, 0.0));
+    let sphere = later
+        .shapes
+        .iter()
+        .find(|s| later.materials[s.material].name == "ball-9")
+        .expect("a ball in a cup is drawn");
+    let at = Rigid::from_list(&sphere.transforms).translation.as_dvec3();
+    let want = scene_point(&tr.table, d.rest());
+    assert!(
+        (at - want).length() < 1e-4 && (at.y - floor).abs() < 1e-4,
+        "{at}"
+    );
+}

@@ -202,3 +202,44 @@ fn a_break_exports_its_balls_markings_beside_the_scene() {
         .unwrap();
     assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
 }
+
+#[test]
+fn the_bundled_pot_drops_the_nine_into_a_corner_pocket() {
+    // The README's pot: the 9 goes into the pocket at (length, 0) and lies in its cup.
+    let shot = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenes/billiard-pot.json");
+    let (o, out) = simulate(&std::fs::read_to_string(shot).unwrap(), "pot");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let tr: serde_json::Value = serde_json::from_slice(&std::fs::read(&out).unwrap()).unwrap();
+    let pots: Vec<_> = tr["events"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|e| e["kind"] == "pocket")
+        .collect();
+    assert_eq!(pots.len(), 1, "{pots:?}");
+    assert_eq!(pots[0]["balls"], serde_json::json!(["9"]));
+    let dir = tmp("pot");
+    std::fs::create_dir_all(&dir).unwrap();
+    let scene = dir.join("pot.ray");
+    let o = bin()
+        .args(["billiard", "--shot", shot, "--export"])
+        .arg(&scene)
+        .args(["--moment", "3", "--size", "64x40"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // At rest in the cup, its centre a ball's radius over the cup's floor, 12 cm down.
+    let text = std::fs::read_to_string(&scene).unwrap();
+    let nine = text.split("<!-- 9 -->").nth(1).unwrap();
+    let y = nine
+        .split("y=\"")
+        .nth(1)
+        .unwrap()
+        .split('"')
+        .next()
+        .unwrap();
+    assert!(
+        (y.parse::<f64>().unwrap() - (2.8575 - 12.0)).abs() < 1e-4,
+        "{y}"
+    );
+}

@@ -189,18 +189,23 @@ fn lerp_key(a: &Key, b: &Key, s: f64) -> Key {
 /// The keys of ball `ball` over [open, close]: at both ends, at every event of the ball
 /// inside, and between them as many as the tolerance needs (tested at quarter points).
 pub fn motion_keys(tr: &Trajectory, ball: usize, open: f64, close: f64) -> Vec<Key> {
-    let p = &tr.params;
-    let r = p.r;
+    let r = tr.params.r;
     let key_at = |t: f64, q: DQuat| Key {
         time: t,
-        translation: scene_point(&tr.table, tr.state(ball, t).pos.extend(r)),
+        translation: scene_point(&tr.table, tr.centre(ball, t)),
         rotation: scene_rotation(q),
     };
+    // The ball's events, and a drop's leaving the rim and coming to rest.
+    let drop_stops = tr.drops[ball]
+        .iter()
+        .flat_map(|d| [d.t0 + d.depart, d.t0 + d.rest_after]);
     let mut stops: Vec<f64> = tr.segments[ball]
         .iter()
         .map(|s| s.t0)
+        .chain(drop_stops)
         .filter(|&t| t > open && t < close)
         .collect();
+    stops.sort_by(f64::total_cmp);
     stops.push(close);
     stops.dedup();
     let mut q = tr.orientation(ball, open);
@@ -295,8 +300,7 @@ fn balls_xml(tr: &Trajectory, balls: &[Ball], m: &Moment) -> (String, String) {
             rgb(base, 0.75),
             texture.map_or(String::new(), |f| format!("\n      <Texture file=\"{f}\"/>"))
         );
-        let end = tr.state(i, m.time);
-        if tr.state(i, open).motion == Motion::Pocketed {
+        if tr.state(i, open).motion == Motion::Pocketed && tr.drops[i].is_none() {
             continue;
         }
         let radius = CM * tr.params.r;
@@ -318,7 +322,7 @@ fn balls_xml(tr: &Trajectory, balls: &[Ball], m: &Moment) -> (String, String) {
             let _ = writeln!(shapes, "      </Motion>\n    </Sphere>");
         } else {
             let q = scene_rotation(tr.orientation(i, m.time));
-            let c = scene_point(&tr.table, end.pos.extend(tr.params.r));
+            let c = scene_point(&tr.table, tr.centre(i, m.time));
             let _ = writeln!(
                 shapes,
                 "    <Sphere radius=\"{radius:.6}\" material=\"{name}\"> {} </Sphere>",
@@ -329,14 +333,19 @@ fn balls_xml(tr: &Trajectory, balls: &[Ball], m: &Moment) -> (String, String) {
     (materials, shapes)
 }
 
-/// Whether ball `i` moves or turns at some time in (open, close).
+/// Whether ball `i` moves or turns at some time in (open, close), on the cloth or
+/// dropping into a pocket.
 fn moves_during(tr: &Trajectory, i: usize, open: f64, close: f64) -> bool {
     let segs = &tr.segments[i];
-    segs.iter().enumerate().any(|(k, s)| {
-        let end = segs.get(k + 1).map_or(f64::INFINITY, |n| n.t0);
-        let live = !matches!(s.start.motion, Motion::Stationary | Motion::Pocketed);
-        live && s.t0 < close && end > open
-    })
+    let dropping = tr.drops[i]
+        .as_ref()
+        .is_some_and(|d| d.t0 < close && d.t0 + d.rest_after > open);
+    dropping
+        || segs.iter().enumerate().any(|(k, s)| {
+            let end = segs.get(k + 1).map_or(f64::INFINITY, |n| n.t0);
+            let live = !matches!(s.start.motion, Motion::Stationary | Motion::Pocketed);
+            live && s.t0 < close && end > open
+        })
 }
 
 pub(super) fn render_xml(table: &Table, m: &Moment) -> String {

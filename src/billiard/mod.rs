@@ -9,6 +9,7 @@
 pub mod collide;
 pub mod deck;
 pub mod detect;
+pub mod drop;
 pub mod export;
 pub mod layouts;
 pub mod markings;

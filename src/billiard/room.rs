@@ -3,15 +3,12 @@
 //! walls and two rectangle lights, in the scene's frame (cm, y up, the table centred).
 
 use super::export::{render_xml, rgb, scene_point, Moment, Preset, CM};
-use super::{deck, Params, Table};
+use super::{deck, drop, Params, Table};
 use glam::DVec3;
 use std::fmt::Write;
 
 /// An interval along a cushion (from, to), cm.
 type Stretch = (f64, f64);
-
-/// How deep a pocket's cup goes below the cloth, cm.
-const POCKET_DEPTH: f64 = 12.0;
 
 /// Twelve triangles of an axis-aligned box in scene coordinates (cm).
 fn cuboid(s: &mut String, material: &str, lo: DVec3, hi: DVec3) {
@@ -199,7 +196,7 @@ pub fn room_ray_with(t: &Table, p: &Params, light_samples: u32) -> String {
             triangle(&mut s, "felt", v);
         }
         for &pocket in &pockets {
-            for v in deck::cup(pocket, POCKET_DEPTH) {
+            for v in deck::cup(pocket, CM * drop::CUP_DEPTH) {
                 triangle(&mut s, "pocket", v);
             }
         }
@@ -296,7 +293,7 @@ pub fn room_ray_with(t: &Table, p: &Params, light_samples: u32) -> String {
             if pockets.is_empty() {
                 -0.01
             } else {
-                -POCKET_DEPTH - 0.5
+                -CM * drop::CUP_DEPTH - 0.5
             },
             oz,
         ),

@@ -6,6 +6,7 @@
 
 use super::collide::{self, Cushion};
 use super::detect::{self, Path};
+use super::drop::Drop;
 use super::motion::{evolve, settle, transition_time};
 use super::trajectory::{Event, EventKind, Segment, Trajectory};
 use super::{BallState, Motion, Shot};
@@ -68,6 +69,7 @@ pub fn simulate(shot: &Shot) -> Result<Trajectory, SimError> {
             params: *p,
             segments: start.into_iter().map(|s| vec![s]).collect(),
             events: Vec::new(),
+            drops: vec![None; n],
         },
     };
     let k = shot.strike.ball;
@@ -216,6 +218,7 @@ impl Solver<'_> {
             }
             Next::Pocket(i) => {
                 let mut s = self.state(i, t);
+                self.drop_in(i, t, &s);
                 s.vel = glam::DVec2::ZERO;
                 s.omega = glam::DVec3::ZERO;
                 s.motion = Motion::Pocketed;
@@ -243,6 +246,28 @@ impl Solver<'_> {
                 self.predict(j, t);
             }
         }
+    }
+}
+
+impl Solver<'_> {
+    /// Ball `i`, its centre entering a pocket's circle at `t` in state `s`, drops into
+    /// the nearest pocket's cup, onto the balls already resting there.
+    fn drop_in(&mut self, i: usize, t: f64, s: &BallState) {
+        let Some(&pocket) = self.pockets.iter().min_by(|a, b| {
+            let (da, db) = (a.0.distance(s.pos), b.0.distance(s.pos));
+            da.total_cmp(&db)
+        }) else {
+            return;
+        };
+        let drops = &self.trajectory.drops;
+        let resting: Vec<glam::DVec3> = drops
+            .iter()
+            .flatten()
+            .filter(|d| d.pocket() == pocket)
+            .map(|d| d.rest())
+            .collect();
+        let d = Drop::new(t, s, pocket, &self.shot.params, &resting);
+        self.trajectory.drops[i] = Some(d);
     }
 }
 

@@ -2,8 +2,9 @@
 //! went through) and the events that separate the segments.
 
 use super::collide::Cushion;
+use super::drop::Drop;
 use super::motion::evolve;
-use super::{BallState, Params, Table};
+use super::{BallState, Motion, Params, Table};
 use glam::{DQuat, DVec3};
 
 /// What happened at an event.
@@ -58,6 +59,8 @@ pub struct Trajectory {
     /// Per ball, its segments in time order (the first starts at 0).
     pub segments: Vec<Vec<Segment>>,
     pub events: Vec<Event>,
+    /// Per ball, its drop into a pocket, if it went into one.
+    pub drops: Vec<Option<Drop>>,
 }
 
 /// Orientation is integrated in steps of at most this (s).
@@ -83,6 +86,17 @@ impl Trajectory {
     pub fn state(&self, ball: usize, t: f64) -> BallState {
         let s = self.segment(ball, t);
         evolve(&s.start, t - s.t0, &self.params)
+    }
+
+    /// Ball `ball`'s centre at time `t`, over the cloth or dropping into a pocket.
+    pub fn centre(&self, ball: usize, t: f64) -> DVec3 {
+        let s = self.segment(ball, t);
+        match &self.drops[ball] {
+            Some(d) if s.start.motion == Motion::Pocketed => d.centre(t - d.t0),
+            _ => evolve(&s.start, t - s.t0, &self.params)
+                .pos
+                .extend(self.params.r),
+        }
     }
 
     pub fn states(&self, t: f64) -> Vec<BallState> {
@@ -118,6 +132,17 @@ impl Trajectory {
             let i = segs.partition_point(|s| s.t0 <= now);
             let seg = &segs[i.saturating_sub(1)];
             let seg_end = segs.get(i).map_or(f64::INFINITY, |s| s.t0);
+            if let Some(d) = self.drops[ball]
+                .as_ref()
+                .filter(|_| seg.start.motion == Motion::Pocketed)
+            {
+                // About one axis, so exactly.
+                let end = to.min(seg_end);
+                let turn = d.turned(end - d.t0) - d.turned(now - d.t0);
+                q = (rotation(d.axis() * turn) * q).normalize();
+                now = end;
+                continue;
+            }
             let end = to.min(seg_end).min(now + ORIENTATION_STEP);
             let mid = 0.5 * (now + end);
             let w = evolve(&seg.start, mid - seg.t0, &self.params).omega;
