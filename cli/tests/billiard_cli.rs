@@ -218,6 +218,15 @@ fn the_bundled_pot_drops_the_nine_into_a_corner_pocket() {
         .collect();
     assert_eq!(pots.len(), 1, "{pots:?}");
     assert_eq!(pots[0]["balls"], serde_json::json!(["9"]));
+    // The file says where it lies: 12 cm down, a radius over the cup's floor.
+    let drop = &tr["drops"][0];
+    assert_eq!(drop["ball"], "9");
+    assert_eq!(drop["t"], pots[0]["t"]);
+    let rest_z = drop["rest"][2].as_f64().unwrap();
+    assert!((rest_z - (0.028575 - 0.12)).abs() < 1e-9, "{drop}");
+    let last = tr["states"].as_array().unwrap().last().unwrap();
+    assert_eq!(last["balls"]["9"]["centre"], drop["rest"]);
+    assert!(drop["at_rest"].as_f64().unwrap() > drop["t"].as_f64().unwrap());
     let dir = tmp("pot");
     std::fs::create_dir_all(&dir).unwrap();
     let scene = dir.join("pot.ray");

@@ -2,7 +2,7 @@
 //! JSON and SI units: what `turboray billiard --shot` reads and `--trajectory` writes, and
 //! what the game saves and loads.
 
-use glam::DVec2;
+use glam::{DVec2, DVec3};
 use serde::{Deserialize, Serialize};
 use serde_json::{json, Map, Value};
 use std::path::Path;
@@ -253,19 +253,21 @@ pub fn to_json(spec: &ShotSpec) -> String {
     text
 }
 
-fn state_json(s: &BallState) -> Value {
+/// A ball's state, with its centre in 3D (over the cloth, or dropping into a pocket).
+fn state_json(s: &BallState, centre: DVec3) -> Value {
     json!({
         "pos": [s.pos.x, s.pos.y],
+        "centre": [centre.x, centre.y, centre.z],
         "vel": [s.vel.x, s.vel.y],
         "omega": [s.omega.x, s.omega.y, s.omega.z],
         "state": s.motion.name(),
     })
 }
 
-fn snapshot(t: f64, states: &[BallState], shot: &Shot) -> Value {
+fn snapshot(t: f64, states: &[BallState], shot: &Shot, tr: &Trajectory) -> Value {
     let mut balls = Map::new();
-    for (b, s) in shot.balls.iter().zip(states) {
-        balls.insert(b.id.clone(), state_json(s));
+    for (i, (b, s)) in shot.balls.iter().zip(states).enumerate() {
+        balls.insert(b.id.clone(), state_json(s, tr.centre(i, t)));
     }
     json!({"t": t, "balls": balls})
 }
@@ -287,17 +289,35 @@ pub fn trajectory_json(spec: &ShotSpec, tr: &Trajectory) -> String {
         })
         .collect();
     let states: Vec<Value> = (0..tr.events.len())
-        .map(|k| snapshot(tr.events[k].t, &tr.states_after(k), shot))
+        .map(|k| snapshot(tr.events[k].t, &tr.states_after(k), shot, tr))
         .collect();
     let samples: Vec<Value> = spec
         .sample_times
         .iter()
-        .map(|&t| snapshot(t, &tr.states(t), shot))
+        .map(|&t| snapshot(t, &tr.states(t), shot, tr))
+        .collect();
+    // Each potted ball's drop: when it went in, left the rim and came to rest, and where.
+    let drops: Vec<Value> = tr
+        .drops
+        .iter()
+        .enumerate()
+        .filter_map(|(i, d)| {
+            let d = d.as_ref()?;
+            let rest = d.rest();
+            Some(json!({
+                "ball": shot.balls[i].id,
+                "t": d.t0,
+                "leaves_rim": d.t0 + d.depart,
+                "at_rest": d.t0 + d.rest_after,
+                "rest": [rest.x, rest.y, rest.z],
+            }))
+        })
         .collect();
     let mut text = serde_json::to_string_pretty(&json!({
         "events": events,
         "states": states,
         "samples": samples,
+        "drops": drops,
     }))
     .unwrap_or_default();
     text.push('\n');
