@@ -238,6 +238,9 @@ fn studio_in_tmux() {
     s.wait("first preview", 20, |t| {
         t.contains('▀') && t.contains("watching")
     });
+    // The terminal's questions did not become the pane's title.
+    let title = s.tmux(&["display-message", "-p", "-t", &s.name, "#{pane_title}"]);
+    assert!(!title.contains("Gi="), "pane title {title:?}");
     let red = channel_sums(&preview_colors(&s));
     assert!(red[0] > 2 * red[2], "a red floor: {red:?}");
 

@@ -198,14 +198,19 @@ pub fn decide(
 
 /// The queries sent to the terminal: its version, kitty graphics, device attributes
 /// (sixel), cell size, and a status report that every terminal answers, so the answer has
-/// an end.
-pub fn query_text(tmux: bool) -> String {
-    let version = if tmux {
-        format!("\x1bPtmux;\x1b{VERSION_QUERY}{STRING_END}")
-    } else {
-        VERSION_QUERY.to_string()
+/// an end. Inside tmux, which answers them itself, kitty's query is left out: tmux takes
+/// an APC string as the pane's title (it showed `"Gi=31,s=1,v=1,a=q,t=d"` in the status
+/// line after the studio had gone) and cannot answer it anyway.
+pub fn query_text(inside_tmux: bool) -> String {
+    let options = QueryStdioOptions {
+        blacklist_protocols: if inside_tmux {
+            vec![ProtocolType::Kitty]
+        } else {
+            Vec::new()
+        },
+        ..QueryStdioOptions::default()
     };
-    version + &Parser::query(tmux, QueryStdioOptions::default())
+    VERSION_QUERY.to_string() + &Parser::query(false, options)
 }
 
 /// How long the terminal has to answer.
@@ -214,10 +219,10 @@ pub const QUERY_TIMEOUT: Duration = Duration::from_millis(500);
 /// Asks the terminal (in raw mode, before anything else reads its input) and returns its
 /// answer up to the status report, or what came before the timeout (None: nothing).
 #[cfg(unix)]
-pub fn ask_terminal(tmux: bool) -> Option<String> {
+pub fn ask_terminal(inside_tmux: bool) -> Option<String> {
     use std::io::Write;
     let mut out = std::io::stdout();
-    out.write_all(query_text(tmux).as_bytes()).ok()?;
+    out.write_all(query_text(inside_tmux).as_bytes()).ok()?;
     out.flush().ok()?;
     let deadline = std::time::Instant::now() + QUERY_TIMEOUT;
     let mut answer = Vec::new();
@@ -251,7 +256,7 @@ pub fn ask_terminal(tmux: bool) -> Option<String> {
 }
 
 #[cfg(not(unix))]
-pub fn ask_terminal(_tmux: bool) -> Option<String> {
+pub fn ask_terminal(_inside_tmux: bool) -> Option<String> {
     None
 }
 
@@ -491,7 +496,9 @@ mod tests {
         assert!(q.contains("\x1b_Gi=31"), "{q:?}");
         assert!(q.contains("\x1b[c") && q.contains("\x1b[16t") && q.ends_with("\x1b[5n"));
         assert!(q.starts_with("\x1b[>0q"));
-        // Inside tmux the queries pass through to the outer terminal.
-        assert!(query_text(true).starts_with("\x1bPtmux;\x1b\x1b[>0q\x1b\\"));
+        // Inside tmux, no APC string (tmux would make it the pane's title).
+        let t = query_text(true);
+        assert!(!t.contains("\x1b_"), "{t:?}");
+        assert!(t.starts_with("\x1b[>0q") && t.contains("\x1b[c") && t.ends_with("\x1b[5n"));
     }
 }

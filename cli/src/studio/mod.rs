@@ -288,7 +288,7 @@ pub fn run(opts: StudioOptions) -> Result<(), StudioError> {
     // timeout at every start (kitty through tmux: `--graphics kitty`).
     let answer = match opts.graphics {
         graphics::GraphicsChoice::Halfblocks => None,
-        _ => graphics::ask_terminal(false),
+        _ => graphics::ask_terminal(env.tmux),
     };
     let cell = graphics::cell_size(answer.as_deref(), graphics::tty_cell_size());
     let decision = match opts.graphics {
