@@ -128,6 +128,19 @@ impl Terminal {
         drawn
     }
 
+    /// [`Terminal::draw`] on a cleared screen (images too), every cell drawn anew, in
+    /// the same synchronized update as the clearing.
+    pub fn draw_cleared(&mut self, view: impl FnOnce(&mut ratatui::Frame)) -> std::io::Result<()> {
+        use ratatui::crossterm::{execute, terminal};
+        let _ = execute!(std::io::stdout(), terminal::BeginSynchronizedUpdate);
+        let drawn = self
+            .inner
+            .clear()
+            .and_then(|_| self.inner.draw(view).map(|_| ()));
+        let _ = execute!(std::io::stdout(), terminal::EndSynchronizedUpdate);
+        drawn
+    }
+
     /// Asks the terminal for mouse presses, drags and the wheel (given back on stop). The
     /// terminal's own selection then needs Shift held, in most terminals.
     pub fn capture_mouse(&mut self) -> std::io::Result<()> {

@@ -47,8 +47,11 @@ pub struct TermEnv {
     pub term_program: String,
     pub lc_terminal: String,
     /// WezTerm and Konsole answer the kitty and sixel queries but draw them wrongly
-    /// (ratatui-image's compatibility notes): iTerm2's protocol or half-blocks there.
+    /// (ratatui-image's compatibility notes; Konsole 22.12 seen here to show kitty's
+    /// placeholders as boxes under the image and sixels over the pane's border), so
+    /// iTerm2's protocol there, which Konsole 22.12 draws in place.
     pub wezterm_or_konsole: bool,
+    pub konsole: bool,
     pub tmux: bool,
     pub ssh: bool,
 }
@@ -62,6 +65,7 @@ impl TermEnv {
             lc_terminal: var("LC_TERMINAL"),
             wezterm_or_konsole: !var("WEZTERM_EXECUTABLE").is_empty()
                 || !var("KONSOLE_VERSION").is_empty(),
+            konsole: !var("KONSOLE_VERSION").is_empty(),
             tmux: !var("TMUX").is_empty() || var("TERM").starts_with("tmux"),
             ssh: !var("SSH_CONNECTION").is_empty() || !var("SSH_TTY").is_empty(),
         }
@@ -72,6 +76,7 @@ impl TermEnv {
             .iter()
             .any(|t| self.term_program.contains(t))
             || self.lc_terminal.contains("iTerm")
+            || self.konsole
     }
 }
 
@@ -291,6 +296,10 @@ pub struct Graphics {
     picker: Picker,
     decision: Decision,
     shown: Option<(PreviewImage, Rect, Protocol)>,
+    /// Where this frame drew the image, and whether a frame drew it elsewhere than the
+    /// one before (see [`Graphics::end_frame`]).
+    drawn: Option<Rect>,
+    reframed: bool,
 }
 
 impl Graphics {
@@ -309,7 +318,27 @@ impl Graphics {
             picker,
             decision,
             shown: None,
+            drawn: None,
+            reframed: false,
         })
+    }
+
+    /// Called before each frame is drawn.
+    pub fn begin_frame(&mut self) {
+        self.drawn = None;
+    }
+
+    /// Called after each frame: true when the image moved, changed its size or was not
+    /// drawn at all after being shown, so that the screen must be cleared and drawn again.
+    /// Some terminals keep an image's pixels until the whole screen is cleared (Konsole
+    /// 22.12 kept them under written text, ECH, EL and ED 0 alike, so a whole preview's
+    /// strips stayed around the smaller side-by-side compare).
+    pub fn end_frame(&mut self) -> bool {
+        let gone = self.drawn.is_none() && self.shown.is_some();
+        if gone {
+            self.shown = None;
+        }
+        std::mem::take(&mut self.reframed) || gone
     }
 
     pub fn decision(&self) -> Decision {
@@ -330,6 +359,7 @@ impl Graphics {
             cols,
             rows,
         );
+        let before = self.shown.as_ref().map(|(_, r, _)| *r);
         let stale = self
             .shown
             .as_ref()
@@ -350,6 +380,8 @@ impl Graphics {
         }
         if let Some((_, r, p)) = &self.shown {
             f.render_widget(Image::new(p), *r);
+            self.drawn = Some(*r);
+            self.reframed |= before.is_some_and(|old| old != *r);
         }
     }
 }
@@ -441,9 +473,16 @@ mod tests {
         assert_eq!(auto(&answer, &wezterm).protocol, ProtocolType::Iterm2);
         let konsole = TermEnv {
             wezterm_or_konsole: true,
+            konsole: true,
             ..TermEnv::default()
         };
-        assert_eq!(auto(&answer, &konsole), Decision::HALFBLOCKS);
+        assert_eq!(auto(&answer, &konsole).protocol, ProtocolType::Iterm2);
+        // Another that draws badly and is not known to take iTerm2's images.
+        let untrusted = TermEnv {
+            wezterm_or_konsole: true,
+            ..TermEnv::default()
+        };
+        assert_eq!(auto(&answer, &untrusted), Decision::HALFBLOCKS);
         let iterm = TermEnv {
             lc_terminal: "iTerm2".into(),
             ..TermEnv::default()
@@ -470,6 +509,41 @@ mod tests {
         );
         assert!("sixel".parse::<GraphicsChoice>().is_ok());
         assert!("png".parse::<GraphicsChoice>().is_err());
+    }
+
+    #[test]
+    fn an_image_that_moves_or_goes_asks_for_a_cleared_screen() {
+        let decision = Decision {
+            protocol: ProtocolType::Iterm2,
+            cell_px: Some((10, 20)),
+        };
+        let mut g = Graphics::new(decision).expect("an image protocol");
+        let mut term = ratatui::Terminal::new(ratatui::backend::TestBackend::new(40, 12)).unwrap();
+        let area = Rect::new(0, 0, 40, 12);
+        let mut frame = |g: &mut Graphics, image: Option<&PreviewImage>| {
+            g.begin_frame();
+            term.draw(|f| {
+                if let Some(image) = image {
+                    g.draw(f, area, image);
+                }
+            })
+            .unwrap();
+            g.end_frame()
+        };
+        let full = PreviewImage::filled(400, 240, [0, 90, 0]);
+        let wide = PreviewImage::filled(400, 100, [0, 90, 0]);
+        assert!(!frame(&mut g, Some(&full)), "the first image");
+        assert!(!frame(&mut g, Some(&full)), "the same place");
+        let other = PreviewImage::filled(400, 240, [9, 90, 0]);
+        assert!(
+            !frame(&mut g, Some(&other)),
+            "another image in the same place"
+        );
+        assert!(frame(&mut g, Some(&wide)), "a smaller image, centred lower");
+        assert!(!frame(&mut g, Some(&wide)));
+        assert!(frame(&mut g, None), "no image where one was");
+        assert!(!frame(&mut g, None));
+        assert!(!frame(&mut g, Some(&full)), "an image where none was");
     }
 
     #[test]

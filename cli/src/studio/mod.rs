@@ -372,8 +372,23 @@ fn event_loop(
         // when it does, so the latest state is always drawn.
         if app.is_dirty() && !app.terminal_closed() && cap.take(Instant::now()) {
             app.take_dirty();
+            let failed = |e: std::io::Error| StudioError::Failed(format!("cannot draw: {e}"));
+            if let Some(g) = gfx.as_deref_mut() {
+                g.begin_frame();
+            }
             term.draw(|f| app.draw_with(f, gfx.as_deref_mut()))
-                .map_err(|e| StudioError::Failed(format!("cannot draw: {e}")))?;
+                .map_err(failed)?;
+            // An image that moved or went: the screen cleared and drawn again.
+            if gfx.as_deref_mut().is_some_and(|g| g.end_frame()) {
+                if let Some(g) = gfx.as_deref_mut() {
+                    g.begin_frame();
+                }
+                term.draw_cleared(|f| app.draw_with(f, gfx.as_deref_mut()))
+                    .map_err(failed)?;
+                if let Some(g) = gfx.as_deref_mut() {
+                    g.end_frame();
+                }
+            }
         }
         let wait = if app.is_dirty() {
             cap.wait(Instant::now()).min(TICK)

@@ -94,7 +94,9 @@ impl App {
         f.render_widget(block, cols[0]);
         let (bw, bh) = self.pane_pixels(self.size.0, self.size.1);
         let image = self.shown_image(bw, bh);
-        match graphics {
+        // Under the help the preview is drawn in half-blocks: an image would show through
+        // the help's text in terminals that draw text over images (Konsole).
+        match graphics.filter(|_| !self.help) {
             Some(g) => g.draw(f, inner, &image),
             None => {
                 // Square pixels onto half blocks of another shape.
