@@ -398,3 +398,23 @@ fn a_generated_room_follows_each_shots_table() {
     g.room_for_table = false;
     assert!(!has_pockets(&g));
 }
+
+#[test]
+fn with_an_image_protocol_the_dialog_previews_at_the_panes_pixels() {
+    // Render size 64 × 40 (8:5); terminal 100 × 30: the preview pane is 48 × 21 cells.
+    let preview_size = |cell: Option<(u16, u16)>| {
+        let mut g = game();
+        g.render_size = (800, 500);
+        g.cell_px = cell;
+        play(&mut g);
+        let fx = char(&mut g, 'r');
+        let Some(&Effect::RenderPreview { width, height, .. }) = fx.first() else {
+            panic!("{fx:?}")
+        };
+        (width, height)
+    };
+    // Half-blocks: a pixel a cell across, two down (48 × 42 at most).
+    assert_eq!(preview_size(None), (48, 30));
+    // 10 × 20-pixel cells: 480 × 420 pixels at most, the render's 8:5 kept.
+    assert_eq!(preview_size(Some((10, 20))), (480, 300));
+}

@@ -65,6 +65,10 @@ pub struct BilliardArgs {
     /// Where the game writes renders, scenes and shot files (default: the current directory).
     #[arg(long)]
     pub out_dir: Option<PathBuf>,
+    /// How the render dialog's preview is drawn: auto (ask the terminal), kitty, sixel,
+    /// iterm2 or halfblocks, as in the studio.
+    #[arg(long, default_value = "auto")]
+    pub graphics: String,
 }
 
 fn read(path: &Path) -> Result<String, Failure> {
@@ -111,12 +115,17 @@ pub fn run(a: BilliardArgs) -> Result<(), Failure> {
             .out_dir
             .or(beside_room)
             .unwrap_or_else(|| PathBuf::from("."));
+        let graphics = a
+            .graphics
+            .parse()
+            .map_err(|e| Failure::bad_input(format!("--graphics {e}")))?;
         return crate::game::run(crate::game::GameOptions {
             shot: spec,
             room,
             out_dir,
             render_size: size,
             color: None,
+            graphics,
         })
         .map_err(Failure::failed);
     }

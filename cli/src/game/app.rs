@@ -88,6 +88,8 @@ pub struct Game {
     /// The marked balls' textures, made once.
     textures: RefCell<BallTextures>,
     pub render_size: (u32, u32),
+    /// A cell's pixels when the dialog's preview is drawn as an image (None: half-blocks).
+    pub cell_px: Option<(u16, u16)>,
     pub jobs: Vec<Job>,
     next_job: u64,
     generation: u64,
@@ -131,6 +133,7 @@ impl Game {
             room_path,
             textures: Default::default(),
             render_size: (800, 500),
+            cell_px: None,
             jobs: Vec::new(),
             next_job: 1,
             generation: 0,
@@ -632,7 +635,15 @@ impl Game {
         };
         let (cols, rows) = self.preview_cells();
         let (fw, fh) = self.render_size;
-        let (w, h) = crate::studio::preview::fit(fw, fh, cols, rows);
+        let (w, h) = match self.cell_px {
+            Some((cw, ch)) => crate::studio::preview::fit_box(
+                fw,
+                fh,
+                cols as u32 * cw as u32,
+                rows as u32 * ch as u32,
+            ),
+            None => crate::studio::preview::fit(fw, fh, cols, rows),
+        };
         let m = d.moment(w, h);
         let shot = d.shot;
         self.generation += 1;

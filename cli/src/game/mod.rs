@@ -13,6 +13,7 @@ pub mod table_view;
 mod view;
 
 use crate::studio::event::Event as StudioEvent;
+use crate::studio::graphics;
 use crate::studio::preview::ColorMode;
 use crate::studio::worker::{self, JobRequest, PreviewRequest};
 use crate::studio::Workers;
@@ -34,6 +35,7 @@ pub struct GameOptions {
     pub out_dir: PathBuf,
     pub render_size: (u32, u32),
     pub color: Option<ColorMode>,
+    pub graphics: graphics::GraphicsChoice,
 }
 
 /// Playback and redraws run at 30 frames per second.
@@ -225,10 +227,14 @@ pub fn run(opts: GameOptions) -> Result<(), String> {
         workers,
         outputs: Vec::new(),
     };
-    let mut term = Terminal::start(tx.clone(), terminal_event)
-        .map_err(|e| format!("cannot set up the terminal: {e}"))?;
+    let mut term = Terminal::open().map_err(|e| format!("cannot set up the terminal: {e}"))?;
+    // The terminal is asked before the input thread reads its answers as keys.
+    let mut gfx = graphics::Graphics::ask(opts.graphics);
+    game.cell_px = gfx.as_ref().and_then(|g| g.decision().cell_px);
+    term.listen(tx.clone(), terminal_event)
+        .map_err(|e| format!("cannot read the terminal: {e}"))?;
     drop(tx);
-    let result = event_loop(&mut game, &mut shell, &mut term, &rx);
+    let result = event_loop(&mut game, &mut shell, &mut term, &rx, gfx.as_mut());
     shell.workers.stop();
     term.stop();
     let _ = adapter.join();
@@ -240,6 +246,7 @@ fn event_loop(
     shell: &mut Shell,
     term: &mut Terminal,
     rx: &mpsc::Receiver<Event>,
+    mut gfx: Option<&mut graphics::Graphics>,
 ) -> Result<(), String> {
     let (width, height) = term.size();
     let mut queue = VecDeque::from([Event::Resize { width, height }]);
@@ -258,7 +265,7 @@ fn event_loop(
             }
         }
         if game.take_dirty() {
-            term.draw(|f| game.draw(f))
+            graphics::draw(term, gfx.as_deref_mut(), |f, g| game.draw_with(f, g))
                 .map_err(|e| format!("cannot draw: {e}"))?;
         }
         let wait = (last + FRAME).saturating_duration_since(Instant::now());

@@ -5,6 +5,7 @@ use super::app::{Game, Mode};
 use super::dialog::Dialog;
 use super::table_view::TableView;
 use crate::studio::event::JobState;
+use crate::studio::graphics::Graphics;
 use crate::studio::preview::Preview;
 use ratatui::layout::{Constraint, Layout, Rect};
 use ratatui::style::{Modifier, Style};
@@ -84,9 +85,14 @@ fn job_line(j: &super::app::Job) -> String {
 
 impl Game {
     pub fn draw(&self, f: &mut Frame) {
+        self.draw_with(f, None);
+    }
+
+    /// Draws the screen, the render dialog's preview through `graphics` when given.
+    pub fn draw_with(&self, f: &mut Frame, graphics: Option<&mut Graphics>) {
         let area = f.area();
         if let Mode::Dialog(d) = &self.mode {
-            self.draw_dialog(f, area, d);
+            self.draw_dialog(f, area, d, graphics);
             return;
         }
         let rows = Layout::vertical([Constraint::Min(3), Constraint::Length(1)]).split(area);
@@ -215,7 +221,7 @@ impl Game {
         l
     }
 
-    fn draw_dialog(&self, f: &mut Frame, area: Rect, d: &Dialog) {
+    fn draw_dialog(&self, f: &mut Frame, area: Rect, d: &Dialog, graphics: Option<&mut Graphics>) {
         let rows = Layout::vertical([Constraint::Min(3), Constraint::Length(7)]).split(area);
         let (pw, _) = self.preview_cells();
         let cols =
@@ -235,13 +241,16 @@ impl Game {
         let block = Block::bordered().title(" preview ");
         let inner = block.inner(cols[1]);
         f.render_widget(block, cols[1]);
-        f.render_widget(
-            Preview {
-                image: &d.preview,
-                mode: self.color,
-            },
-            inner,
-        );
+        match graphics {
+            Some(g) => g.draw(f, inner, &d.preview),
+            None => f.render_widget(
+                Preview {
+                    image: &d.preview,
+                    mode: self.color,
+                },
+                inner,
+            ),
+        }
         let end = self.shots[d.shot].trajectory.end_time();
         let on = |b: bool| if b { "on" } else { "off" };
         let mut lines = vec![

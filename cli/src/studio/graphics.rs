@@ -201,6 +201,50 @@ pub fn decide(
     }
 }
 
+/// Asks the terminal (unless half-blocks are forced) and decides: the decision and the
+/// cell's pixels as far as known (the half-block preview's shape needs them too). Call
+/// in raw mode, before the input thread reads the terminal.
+pub fn detect(choice: GraphicsChoice) -> (Decision, Option<(u16, u16)>) {
+    let env = TermEnv::from_env();
+    // Inside tmux, tmux answers itself at once: a query passed through to the outer
+    // terminal goes unanswered in a detached or plain session, and would cost the whole
+    // timeout at every start (kitty through tmux: `--graphics kitty`).
+    let answer = match choice {
+        GraphicsChoice::Halfblocks => None,
+        _ => ask_terminal(env.tmux),
+    };
+    let cell = cell_size(answer.as_deref(), tty_cell_size());
+    let decision = match choice {
+        GraphicsChoice::Halfblocks => Decision::HALFBLOCKS,
+        choice => decide(choice, answer.as_deref(), &env, cell),
+    };
+    (decision, cell)
+}
+
+/// Draws a frame of `view` with the images of `gfx`, and again on a cleared screen when
+/// an image moved or went (see [`Graphics::end_frame`]).
+pub fn draw(
+    term: &mut crate::tui::Terminal,
+    mut gfx: Option<&mut Graphics>,
+    mut view: impl FnMut(&mut Frame, Option<&mut Graphics>),
+) -> std::io::Result<()> {
+    if let Some(g) = gfx.as_deref_mut() {
+        g.begin_frame();
+    }
+    term.draw(|f| view(f, gfx.as_deref_mut()))?;
+    if !gfx.as_deref_mut().is_some_and(|g| g.end_frame()) {
+        return Ok(());
+    }
+    if let Some(g) = gfx.as_deref_mut() {
+        g.begin_frame();
+    }
+    term.draw_cleared(|f| view(f, gfx.as_deref_mut()))?;
+    if let Some(g) = gfx {
+        g.end_frame();
+    }
+    Ok(())
+}
+
 /// The queries sent to the terminal: its version, kitty graphics, device attributes
 /// (sixel), cell size, and a status report that every terminal answers, so the answer has
 /// an end. Inside tmux, which answers them itself, kitty's query is left out: tmux takes
@@ -321,6 +365,11 @@ impl Graphics {
             drawn: None,
             reframed: false,
         })
+    }
+
+    /// The terminal asked and the preview's protocol decided (None: half-blocks).
+    pub fn ask(choice: GraphicsChoice) -> Option<Graphics> {
+        Graphics::new(detect(choice).0)
     }
 
     /// Called before each frame is drawn.

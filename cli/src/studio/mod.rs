@@ -281,20 +281,8 @@ pub fn run(opts: StudioOptions) -> Result<(), StudioError> {
         .then(|| Duration::from_millis(if notifications { 1000 } else { 250 }));
     let mut term = Terminal::open()
         .map_err(|e| StudioError::Failed(format!("cannot set up the terminal: {e}")))?;
-    let env = graphics::TermEnv::from_env();
     // The terminal is asked before the input thread reads its answers as keys.
-    // Inside tmux, tmux answers itself at once: a query passed through to the outer
-    // terminal goes unanswered in a detached or plain session, and would cost the whole
-    // timeout at every start (kitty through tmux: `--graphics kitty`).
-    let answer = match opts.graphics {
-        graphics::GraphicsChoice::Halfblocks => None,
-        _ => graphics::ask_terminal(env.tmux),
-    };
-    let cell = graphics::cell_size(answer.as_deref(), graphics::tty_cell_size());
-    let decision = match opts.graphics {
-        graphics::GraphicsChoice::Halfblocks => graphics::Decision::HALFBLOCKS,
-        choice => graphics::decide(choice, answer.as_deref(), &env, cell),
-    };
+    let (decision, cell) = graphics::detect(opts.graphics);
     let mut gfx = graphics::Graphics::new(decision);
     let mut app = App::new(
         scene.clone(),
@@ -334,7 +322,7 @@ pub fn run(opts: StudioOptions) -> Result<(), StudioError> {
     drop(tx);
     let cap = redraw::RedrawCap::new(
         opts.max_fps
-            .unwrap_or_else(|| graphics::default_max_fps(&env)),
+            .unwrap_or_else(|| graphics::default_max_fps(&graphics::TermEnv::from_env())),
     );
     let result = event_loop(&mut app, &mut shell, &mut term, &rx, cap, gfx.as_mut());
     drop(shell.watcher.take());
@@ -372,23 +360,8 @@ fn event_loop(
         // when it does, so the latest state is always drawn.
         if app.is_dirty() && !app.terminal_closed() && cap.take(Instant::now()) {
             app.take_dirty();
-            let failed = |e: std::io::Error| StudioError::Failed(format!("cannot draw: {e}"));
-            if let Some(g) = gfx.as_deref_mut() {
-                g.begin_frame();
-            }
-            term.draw(|f| app.draw_with(f, gfx.as_deref_mut()))
-                .map_err(failed)?;
-            // An image that moved or went: the screen cleared and drawn again.
-            if gfx.as_deref_mut().is_some_and(|g| g.end_frame()) {
-                if let Some(g) = gfx.as_deref_mut() {
-                    g.begin_frame();
-                }
-                term.draw_cleared(|f| app.draw_with(f, gfx.as_deref_mut()))
-                    .map_err(failed)?;
-                if let Some(g) = gfx.as_deref_mut() {
-                    g.end_frame();
-                }
-            }
+            graphics::draw(term, gfx.as_deref_mut(), |f, g| app.draw_with(f, g))
+                .map_err(|e| StudioError::Failed(format!("cannot draw: {e}")))?;
         }
         let wait = if app.is_dirty() {
             cap.wait(Instant::now()).min(TICK)
