@@ -10,7 +10,9 @@
 //! m (g cos θ − R θ'²), is positive: it lets go at cos θ = (7R θ'₀²/g + 10)/17, at once when
 //! the ball comes in at √(gR) or faster. Then the ball flies, kept inside the cup's wall
 //! (sliding down it), its speed along the rim carried on, until it touches the cup's floor
-//! or a ball at rest in the cup, where it stops.
+//! or a ball at rest in the cup. From a ball it slides on down, kept out of the floor, the
+//! wall and the balls, at a steady pace (not a simulated roll), until nothing lower can
+//! be reached.
 
 use super::{BallState, Params};
 use glam::{DVec2, DVec3};
@@ -32,13 +34,22 @@ const MIN_INWARD: f64 = 1e-3;
 /// Longest roll over the rim and longest fall, s (guards; a drop takes a fraction of it).
 const MAX_TIME: f64 = 5.0;
 
+/// After landing on a ball, each step down is this long, m, and takes this long, s.
+const SETTLE_STEP: f64 = 5e-4;
+const SETTLE_DT: f64 = 2e-3;
+
+/// The most steps down (a cup is 12 cm deep).
+const MAX_SETTLE: usize = 2000;
+
 /// One ball's drop into a pocket.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Drop {
     /// When the centre entered the pocket's circle.
     pub t0: f64,
-    /// How long after `t0` the ball leaves the rim, and comes to rest.
+    /// How long after `t0` the ball leaves the rim, first touches the floor or a ball,
+    /// and comes to rest.
     pub depart: f64,
+    pub landed: f64,
     pub rest_after: f64,
     /// The pocket: its centre and radius (the cup's wall).
     pocket: DVec2,
@@ -56,6 +67,10 @@ pub struct Drop {
     /// point with their speeds.
     leave_angle: [f64; 2],
     leave: [f64; 4],
+    /// The balls already at rest in the cup, and the way down from the first touch, a
+    /// point every [`SETTLE_DT`].
+    resting: Vec<DVec3>,
+    settle: Vec<DVec3>,
     rest: DVec3,
 }
 
@@ -123,6 +138,7 @@ impl Drop {
         let mut d = Drop {
             t0,
             depart,
+            landed: 0.0,
             rest_after: 0.0,
             pocket,
             radius,
@@ -134,6 +150,8 @@ impl Drop {
             pivot,
             leave_angle,
             leave: [r * a.sin(), r * a.cos(), r * w * a.cos(), -r * w * a.sin()],
+            resting: resting.to_vec(),
+            settle: Vec::new(),
             rest: DVec3::ZERO,
         };
         let touches = |tau: f64| {
@@ -141,7 +159,7 @@ impl Drop {
             c.z - r <= -CUP_DEPTH || resting.iter().any(|q| c.distance(*q) <= 2.0 * r)
         };
         let mut tau = 0.0;
-        let rest_after = if touches(0.0) {
+        let landed = if touches(0.0) {
             0.0
         } else {
             loop {
@@ -152,15 +170,73 @@ impl Drop {
                 tau = next;
             }
         };
-        d.rest = d.moving(rest_after);
-        d.rest_after = rest_after;
+        // (Out of what it touched: it may start inside a cup filled to the rim.)
+        let mut c = d.held(d.moving(landed));
+        let mut settle = vec![c];
+        if c.z - r > 1e-9 - CUP_DEPTH {
+            // On a ball: down, with a nudge on inwards that tips a ball off another's top.
+            let nudge = inward.extend(0.0) * (0.02 * SETTLE_STEP);
+            for _ in 0..MAX_SETTLE {
+                let next = d.held(c - DVec3::Z * SETTLE_STEP + nudge);
+                if c.z - next.z < 1e-3 * SETTLE_STEP || d.overlap(next) > 1e-12 {
+                    break;
+                }
+                settle.push(next);
+                c = next;
+            }
+        }
+        d.landed = landed;
+        d.rest_after = landed + (settle.len() - 1) as f64 * SETTLE_DT;
+        d.rest = c;
+        d.settle = settle;
         d
+    }
+
+    /// `p` pushed out of the cup's floor and wall and of the balls at rest, in rounds.
+    fn held(&self, mut p: DVec3) -> DVec3 {
+        let r = self.r;
+        for _ in 0..16 {
+            p.z = p.z.max(r - CUP_DEPTH);
+            p = self.inside(p.truncate(), p.z).extend(p.z);
+            for q in &self.resting {
+                let off = p - *q;
+                let l = off.length();
+                if l < 2.0 * r {
+                    p = *q + off.try_normalize().unwrap_or(DVec3::Z) * (2.0 * r);
+                }
+            }
+        }
+        p
+    }
+
+    /// How far a ball at `p` is into the floor, the wall or a ball at rest, m.
+    fn overlap(&self, p: DVec3) -> f64 {
+        let r = self.r;
+        let floor = (r - CUP_DEPTH) - p.z;
+        let wall = if p.z < r {
+            p.truncate().distance(self.pocket) - (self.radius - r)
+        } else {
+            0.0
+        };
+        let balls = self
+            .resting
+            .iter()
+            .map(|q| 2.0 * r - p.distance(*q))
+            .fold(0.0, f64::max);
+        floor.max(wall).max(balls)
     }
 
     /// The centre `tau` after `t0`.
     pub fn centre(&self, tau: f64) -> DVec3 {
         if tau >= self.rest_after {
             self.rest
+        } else if tau >= self.landed {
+            // Between the points of the way down, pushed out again (a chord cuts into
+            // the ball it passes over).
+            let s = (tau - self.landed) / SETTLE_DT;
+            let k = (s as usize).min(self.settle.len() - 2);
+            let p = self.settle[k].lerp(self.settle[k + 1], s - k as f64);
+            self.held(p)
         } else {
             self.moving(tau.max(0.0))
         }
@@ -182,8 +258,9 @@ impl Drop {
         DVec3::new(-self.inward.y, self.inward.x, 0.0)
     }
 
+    /// (It turns no more once it has touched down.)
     pub fn turned(&self, tau: f64) -> f64 {
-        let tau = tau.clamp(0.0, self.rest_after);
+        let tau = tau.clamp(0.0, self.landed);
         if tau <= self.depart {
             self.over_rim(tau)[0]
         } else {
@@ -299,12 +376,43 @@ mod tests {
     }
 
     #[test]
-    fn a_second_ball_stops_on_the_first() {
+    fn balls_in_one_cup_slide_off_each_other_and_rest_apart() {
         let (s, pocket, p) = capture(DVec2::new(-0.5, 0.0));
-        let first = Drop::new(0.0, &s, pocket, &p, &[]);
-        let second = Drop::new(1.0, &s, pocket, &p, &[first.rest()]);
-        let gap = second.rest().distance(first.rest()) - 2.0 * p.r;
-        assert!((-1e-9..1e-6).contains(&gap), "gap {gap}");
-        assert!(second.rest().z > first.rest().z);
+        let mut rests: Vec<DVec3> = Vec::new();
+        let mut drops = Vec::new();
+        for k in 0..5 {
+            let d = Drop::new(k as f64, &s, pocket, &p, &rests);
+            rests.push(d.rest());
+            drops.push(d);
+        }
+        for (i, a) in rests.iter().enumerate() {
+            assert!(a.z - p.r >= -CUP_DEPTH - 1e-12, "{i} under the floor");
+            // In the cup, clear of its wall; at the rim's height, clear of the rim.
+            let across = a.truncate().length();
+            if a.z <= 0.0 {
+                assert!(
+                    across <= pocket.1 - p.r + 1e-9,
+                    "{i} in the wall: {rests:?}"
+                );
+            } else if across < pocket.1 {
+                assert!(
+                    (pocket.1 - across).hypot(a.z) >= p.r - 1e-9,
+                    "{i} in the rim"
+                );
+            }
+            for b in &rests[..i] {
+                assert!(a.distance(*b) >= 2.0 * p.r - 1e-9, "{i} into another");
+            }
+        }
+        // The second lands on the first and slides off it, down to the floor beside it.
+        let second = &drops[1];
+        assert!(second.settle.len() > 10, "{} steps", second.settle.len());
+        assert!(second.rest().z < second.settle[0].z - 0.01);
+        // Each stays touching what holds it: the last rests on balls, not in mid-air.
+        let top = rests[4];
+        let held = rests[..4]
+            .iter()
+            .any(|b| top.distance(*b) < 2.0 * p.r + 1e-6);
+        assert!(held && top.z > rests[0].z, "{rests:?}");
     }
 }
