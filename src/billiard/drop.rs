@@ -56,6 +56,8 @@ pub struct Drop {
     radius: f64,
     r: f64,
     g: f64,
+    /// θ'' / sin θ over the rim, 5g/(7R).
+    tipping: f64,
     /// The centre at `t0` (over the rim), the unit direction into the pocket, and the
     /// velocity along the rim.
     start: DVec2,
@@ -72,6 +74,11 @@ pub struct Drop {
     resting: Vec<DVec3>,
     settle: Vec<DVec3>,
     rest: DVec3,
+}
+
+/// θ'' / sin θ of a ball rolling over an edge: 5g/(7R).
+fn tipping(p: &Params) -> f64 {
+    5.0 * p.g / (7.0 * p.r)
 }
 
 /// dθ/dt and dθ'/dt over the rim: θ'' = k sin θ.
@@ -115,7 +122,7 @@ impl Drop {
         let inward = (pocket - s.pos).try_normalize().unwrap_or(DVec2::X);
         let v_in = s.vel.dot(inward);
         let along = s.vel - v_in * inward;
-        let k = 5.0 * g / (7.0 * r);
+        let k = tipping(p);
         let normal = |[a, w]: [f64; 2]| g * a.cos() - r * w * w;
         let mut pivot = vec![[0.0, v_in.max(MIN_INWARD) / r]];
         let mut depart = 0.0;
@@ -144,6 +151,7 @@ impl Drop {
             radius,
             r,
             g,
+            tipping: k,
             start: s.pos,
             inward,
             along,
@@ -213,11 +221,9 @@ impl Drop {
     fn overlap(&self, p: DVec3) -> f64 {
         let r = self.r;
         let floor = (r - CUP_DEPTH) - p.z;
-        let wall = if p.z < r {
-            p.truncate().distance(self.pocket) - (self.radius - r)
-        } else {
-            0.0
-        };
+        let wall = self
+            .reach(p.z)
+            .map_or(0.0, |reach| p.truncate().distance(self.pocket) - reach);
         let balls = self
             .resting
             .iter()
@@ -271,8 +277,7 @@ impl Drop {
     /// (θ, θ') `tau` ≤ `depart` after `t0`.
     fn over_rim(&self, tau: f64) -> [f64; 2] {
         let i = ((tau / PIVOT_STEP) as usize).min(self.pivot.len() - 1);
-        let k = 5.0 * self.g / (7.0 * self.r);
-        rk4(self.pivot[i], tau - i as f64 * PIVOT_STEP, k)
+        rk4(self.pivot[i], tau - i as f64 * PIVOT_STEP, self.tipping)
     }
 
     /// The centre on the path, before any contact stops it.
@@ -289,13 +294,18 @@ impl Drop {
         self.inside(c, z).extend(z)
     }
 
+    /// How far from the pocket's centre a ball's centre at height `z` may be, clear of
+    /// the cup's wall and the rim (None above the cloth, where nothing holds it in).
+    fn reach(&self, z: f64) -> Option<f64> {
+        (z < self.r).then(|| self.radius - (self.r * self.r - z.max(0.0).powi(2)).sqrt())
+    }
+
     /// `c` moved towards the pocket's centre as far as a ball at height `z` must be to
     /// touch neither the cup's wall nor the rim (nothing above the cloth).
     fn inside(&self, c: DVec2, z: f64) -> DVec2 {
-        if z >= self.r {
+        let Some(reach) = self.reach(z) else {
             return c;
-        }
-        let reach = self.radius - (self.r * self.r - z.max(0.0).powi(2)).sqrt();
+        };
         let off = c - self.pocket;
         let d = off.length();
         if d > reach {

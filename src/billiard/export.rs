@@ -195,10 +195,10 @@ pub fn motion_keys(tr: &Trajectory, ball: usize, open: f64, close: f64) -> Vec<K
         translation: scene_point(&tr.table, tr.centre(ball, t)),
         rotation: scene_rotation(q),
     };
-    // The ball's events, and a drop's leaving the rim and coming to rest.
+    // The ball's events, and a drop's leaving the rim, touching down and coming to rest.
     let drop_stops = tr.drops[ball]
         .iter()
-        .flat_map(|d| [d.t0 + d.depart, d.t0 + d.rest_after]);
+        .flat_map(|d| [d.depart, d.landed, d.rest_after].map(|tau| d.t0 + tau));
     let mut stops: Vec<f64> = tr.segments[ball]
         .iter()
         .map(|s| s.t0)
