@@ -46,11 +46,9 @@ pub struct TermEnv {
     pub term: String,
     pub term_program: String,
     pub lc_terminal: String,
-    /// WezTerm and Konsole answer the kitty and sixel queries but draw them wrongly
-    /// (ratatui-image's compatibility notes; Konsole 22.12 seen here to show kitty's
-    /// placeholders as boxes under the image and sixels over the pane's border), so
-    /// iTerm2's protocol there, which Konsole 22.12 draws in place.
-    pub wezterm_or_konsole: bool,
+    /// WezTerm (its executable in the environment) and Konsole (KONSOLE_VERSION); see
+    /// [`TermEnv::draws_kitty_and_sixel_badly`].
+    pub wezterm: bool,
     pub konsole: bool,
     pub tmux: bool,
     pub ssh: bool,
@@ -63,12 +61,19 @@ impl TermEnv {
             term: var("TERM"),
             term_program: var("TERM_PROGRAM"),
             lc_terminal: var("LC_TERMINAL"),
-            wezterm_or_konsole: !var("WEZTERM_EXECUTABLE").is_empty()
-                || !var("KONSOLE_VERSION").is_empty(),
+            wezterm: !var("WEZTERM_EXECUTABLE").is_empty(),
             konsole: !var("KONSOLE_VERSION").is_empty(),
             tmux: !var("TMUX").is_empty() || var("TERM").starts_with("tmux"),
             ssh: !var("SSH_CONNECTION").is_empty() || !var("SSH_TTY").is_empty(),
         }
+    }
+
+    /// WezTerm and Konsole answer the kitty and sixel queries but draw them wrongly
+    /// (ratatui-image's compatibility notes; Konsole 22.12 seen here to show kitty's
+    /// placeholders as boxes under the image and sixels over the pane's border), so
+    /// iTerm2's protocol there, which Konsole 22.12 draws in place.
+    fn draws_kitty_and_sixel_badly(&self) -> bool {
+        self.wezterm || self.konsole
     }
 
     fn iterm2(&self) -> bool {
@@ -180,7 +185,7 @@ pub fn decide(
         GraphicsChoice::Sixel => ProtocolType::Sixel,
         GraphicsChoice::Iterm2 => ProtocolType::Iterm2,
         GraphicsChoice::Auto => {
-            let trusted = !env.wezterm_or_konsole;
+            let trusted = !env.draws_kitty_and_sixel_badly();
             if trusted && placeholders && has(&Response::Kitty) {
                 ProtocolType::Kitty
             } else if trusted && has(&Response::Sixel) {
@@ -515,20 +520,19 @@ mod tests {
     fn terminals_that_draw_badly_and_iterm2_are_told_apart_by_the_environment() {
         let wezterm = TermEnv {
             term_program: "WezTerm".into(),
-            wezterm_or_konsole: true,
+            wezterm: true,
             ..TermEnv::default()
         };
         let answer = format!("{KITTY_OK}{DA1_SIXEL}{CELL_10X20}{STATUS}");
         assert_eq!(auto(&answer, &wezterm).protocol, ProtocolType::Iterm2);
         let konsole = TermEnv {
-            wezterm_or_konsole: true,
             konsole: true,
             ..TermEnv::default()
         };
         assert_eq!(auto(&answer, &konsole).protocol, ProtocolType::Iterm2);
-        // Another that draws badly and is not known to take iTerm2's images.
+        // WezTerm that does not say so in TERM_PROGRAM: not known to take iTerm2's images.
         let untrusted = TermEnv {
-            wezterm_or_konsole: true,
+            wezterm: true,
             ..TermEnv::default()
         };
         assert_eq!(auto(&answer, &untrusted), Decision::HALFBLOCKS);
