@@ -400,3 +400,42 @@ fn a_fast_spinning_shot_found_by_the_proptest_stays_sound() {
     s.table.pockets = false;
     check_sound(&simulate(&s).unwrap());
 }
+
+/// Four balls frozen in a line towards a corner pocket, the cue ball behind them struck
+/// along it with follow: the cue ball and the balls behind push the ones in front for
+/// tenths of a second, which without a spacer is a bounce sequence without end.
+fn frozen_line_into_a_corner(pockets: bool) -> Shot {
+    let p = Params::default();
+    let d = DVec2::new(-1.0, 1.0).normalize();
+    let first = DVec2::new(2.4268629150101524, 0.11313708498984759);
+    let mut balls = vec![ball("cue", 2.0227867449011, 0.5172132550989001)];
+    for k in 0..4 {
+        let c = first + d * (2.0 * p.r * k as f64);
+        balls.push(ball(&format!("{}", k + 1), c.x, c.y));
+    }
+    let mut s = shot(balls, 4.0, -45.0, 0.0, 0.3);
+    s.table.pockets = pockets;
+    s
+}
+
+#[test]
+fn a_ball_pushing_others_comes_to_rest_in_few_events() {
+    for pockets in [false, true] {
+        let tr = simulate(&frozen_line_into_a_corner(pockets)).unwrap();
+        let n = tr.events.len();
+        assert!(n < 10_000, "pockets {pockets}: {n} events");
+        check_sound(&tr);
+    }
+}
+
+#[test]
+fn a_ball_pressed_into_a_dead_cushion_comes_to_rest_in_few_events() {
+    // Follow into a cushion without bounce: the slip left after the contact drives the
+    // ball back into it for as long as it slides.
+    let mut s = shot(vec![ball("cue", 0.5, 0.3)], 2.0, -30.0, 0.0, 0.4);
+    s.params.e_cushion = 0.0;
+    let tr = simulate(&s).unwrap();
+    let n = tr.events.len();
+    assert!(n < 2_000, "{n} events");
+    check_sound(&tr);
+}

@@ -39,6 +39,10 @@ struct Solver<'a> {
     pocket: Vec<Option<f64>>,
     /// Upper triangle, i < j at i·n + j.
     pair: Vec<Option<f64>>,
+    /// When each pair last collided, upper triangle as `pair`.
+    last_contact: Vec<f64>,
+    /// When and which cushion each ball last met.
+    last_cushion: Vec<Option<(f64, Cushion)>>,
     trajectory: Trajectory,
 }
 
@@ -64,6 +68,8 @@ pub fn simulate(shot: &Shot) -> Result<Trajectory, SimError> {
         cushion: vec![None; n],
         pocket: vec![None; n],
         pair: vec![None; n * n],
+        last_contact: vec![f64::NEG_INFINITY; n * n],
+        last_cushion: vec![None; n],
         trajectory: Trajectory {
             table: shot.table,
             params: *p,
@@ -207,10 +213,18 @@ impl Solver<'_> {
             Next::Cushion(i, c) => {
                 let before = self.state(i, t);
                 let mut after = collide::cushion(&before, c, &self.shot.table, &p);
-                if after.vel == before.vel {
-                    // Pressed against the cushion without approaching: a hair's gap.
+                // Pressed against the cushion without approaching, or back at once: a
+                // spacer off it, as for two balls.
+                let again =
+                    self.last_cushion[i].is_some_and(|(t0, c0)| c0 == c && t - t0 < CONTACT_TIME);
+                self.last_cushion[i] = Some((t, c));
+                let pressing = after.vel == before.vel;
+                if pressing || again {
+                    let away = -c.normal();
+                    let room = self.room(t, after.pos, away, [i, i]);
+                    let least = if pressing { RESTING_GAP } else { 0.0 };
                     let (axis, _) = c.contact_line(&self.shot.table, p.r);
-                    after.pos[axis] -= c.normal()[axis] * RESTING_GAP;
+                    after.pos[axis] += away[axis] * SPACER.min(room).max(least);
                 }
                 self.record(t, EventKind::BallCushion(c), vec![i]);
                 self.begin(i, t, after);
@@ -230,15 +244,17 @@ impl Solver<'_> {
                 let (a, b) = (self.state(i, t), self.state(j, t));
                 let (mut na, mut nb) = collide::ball_ball(&a, &b, &p);
                 // A contact that is not approaching (one ball pressing on the other by
-                // its acceleration) has no impulse to give: open a hair's gap instead, so
-                // the balls meet again with a speed, never through each other.
+                // its acceleration) has no impulse to give; one that comes again at once
+                // is a ball pushing another, each bounce slower than the last. Either
+                // way the balls are set a spacer apart, as far as the room around them
+                // allows, so that they meet again after a while, never through each other.
+                let n = self.current.len();
+                let again = t - self.last_contact[i * n + j] < CONTACT_TIME;
+                self.last_contact[i * n + j] = t;
                 let pressing = na.vel == a.vel && nb.vel == b.vel;
-                separate(
-                    &mut na,
-                    &mut nb,
-                    p.r,
-                    if pressing { RESTING_GAP } else { 0.0 },
-                );
+                let least = if pressing { RESTING_GAP } else { 0.0 };
+                let gap = if pressing || again { SPACER } else { least };
+                self.separate(t, (i, &mut na), (j, &mut nb), least, gap);
                 self.record(t, EventKind::BallBall, vec![i, j]);
                 self.begin(i, t, na);
                 self.begin(j, t, nb);
@@ -271,19 +287,90 @@ impl Solver<'_> {
     }
 }
 
-/// The gap (m) opened between balls, or a ball and a cushion, pressed together without
-/// approaching (far below the 1e-9 m the tests allow to overlap).
+/// A pair that meets again within this time (s) of its last collision is one ball
+/// pushing the other: without a spacer each bounce would come sooner than the last, at
+/// a slower speed, without end (inelastic collapse). About the time real balls touch.
+const CONTACT_TIME: f64 = 2.5e-4;
+
+/// The gap (m) set between a pushing pair: about how far real balls' surfaces give under
+/// such a push (Hertz: half a micrometre for 0.2 N), so the balls next meet a
+/// millisecond or so later instead of at once.
+const SPACER: f64 = 1e-6;
+
+/// The gap (m) always opened between balls, or a ball and a cushion, pressed together
+/// without approaching (far below the 1e-9 m the tests allow to overlap).
 const RESTING_GAP: f64 = 1e-10;
 
-/// Rounding can leave touching balls a hair inside each other: move both apart along the
-/// line of centres to 2R + `gap`.
-fn separate(a: &mut BallState, b: &mut BallState, r: f64, gap: f64) {
-    let d = b.pos - a.pos;
-    let len = d.length();
-    let overlap = 2.0 * r + gap - len;
-    if overlap > 0.0 && len > 0.0 {
-        let push = d / len * (0.5 * overlap);
-        a.pos -= push;
-        b.pos += push;
+impl Solver<'_> {
+    /// Moves balls `i` and `j` (states `a`, `b` just after their collision at `t`) apart
+    /// along their line of centres: to `2R + least` always (out of any overlap rounding
+    /// left), and on to `2R + gap` as far as each ball has room before another ball or a
+    /// cushion.
+    fn separate(
+        &self,
+        t: f64,
+        (i, a): (usize, &mut BallState),
+        (j, b): (usize, &mut BallState),
+        least: f64,
+        gap: f64,
+    ) {
+        let r = self.shot.params.r;
+        let d = b.pos - a.pos;
+        let len = d.length();
+        if len == 0.0 {
+            return;
+        }
+        let n = d / len;
+        let overlap = (2.0 * r + least - len).max(0.0);
+        let want = (2.0 * r + gap - len).max(0.0) - overlap;
+        let (room_a, room_b) = if want > 0.0 {
+            (
+                self.room(t, a.pos, -n, [i, j]),
+                self.room(t, b.pos, n, [i, j]),
+            )
+        } else {
+            (0.0, 0.0)
+        };
+        // The least half each; the rest where there is room, the other taking up what
+        // one cannot.
+        let mut sa = (0.5 * want).min(room_a);
+        let sb = (want - sa).min(room_b);
+        sa = (want - sb).min(room_a);
+        a.pos -= n * (0.5 * overlap + sa);
+        b.pos += n * (0.5 * overlap + sb);
+    }
+
+    /// How far a ball at `pos` can move along unit `dir` before it touches a ball other
+    /// than `pair` at `t`, or a cushion.
+    fn room(&self, t: f64, pos: glam::DVec2, dir: glam::DVec2, pair: [usize; 2]) -> f64 {
+        let r = self.shot.params.r;
+        let table = &self.shot.table;
+        let mut room = f64::INFINITY;
+        for axis in 0..2 {
+            let hi = if axis == 0 { table.length } else { table.width } - r;
+            if dir[axis] < 0.0 {
+                room = room.min((pos[axis] - r) / -dir[axis]);
+            } else if dir[axis] > 0.0 {
+                room = room.min((hi - pos[axis]) / dir[axis]);
+            }
+        }
+        for k in 0..self.current.len() {
+            let o = self.state(k, t);
+            if pair.contains(&k) || o.motion == Motion::Pocketed {
+                continue;
+            }
+            // |q + s·dir| = 2R at its smallest s > 0, if the ball moves towards `o`.
+            let q = pos - o.pos;
+            let qd = q.dot(dir);
+            let c = q.length_squared() - 4.0 * r * r;
+            if qd >= 0.0 {
+                continue;
+            }
+            let disc = qd * qd - c;
+            if disc >= 0.0 {
+                room = room.min((-qd - disc.sqrt()).max(0.0));
+            }
+        }
+        room.max(0.0)
     }
 }
