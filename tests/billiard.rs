@@ -362,6 +362,61 @@ proptest! {
     }
 }
 
+/// Tables where balls touch: the rack (where it stands, or moved against a cushion) or a
+/// frozen line of two to seven balls, and the cue ball anywhere clear of them.
+fn random_cluster() -> impl Strategy<Value = Shot> {
+    let p = Params::default();
+    let t = Table::default();
+    let r = p.r;
+    (
+        0..3u8,
+        (0.0..360.0f64, (0.3..2.2f64, 0.2..1.05f64), 2..8usize),
+        (0.2..2.3f64, 0.1..1.15f64),
+        (0.0..9.0f64, 0.0..360.0f64, -0.35..0.35f64, -0.35..0.35f64),
+        any::<bool>(),
+    )
+        .prop_filter_map(
+            "the cue ball or the line is not on the table",
+            move |(kind, (heading, start, count), cue, (speed, angle, a, b), pockets)| {
+                let table = Table { pockets, ..t };
+                let mut balls = layouts::rack(&table, &p);
+                if kind == 1 {
+                    let d = DVec2::from_angle(heading.to_radians());
+                    balls.truncate(1);
+                    for k in 0..count {
+                        let c = DVec2::new(start.0, start.1) + d * (2.0 * r * k as f64);
+                        balls.push(ball(&format!("l{k}"), c.x, c.y));
+                    }
+                } else if kind == 2 {
+                    let top = balls.iter().map(|b| b.pos.y).fold(0.0, f64::max);
+                    for b in balls.iter_mut().skip(1) {
+                        b.pos.y += t.width - r - top;
+                    }
+                }
+                balls[0].pos = DVec2::new(cue.0, cue.1);
+                let mut s = shot(balls, speed, angle, a, b);
+                s.table = table;
+                s.check().is_ok().then_some(s)
+            },
+        )
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig {
+        cases: std::env::var("PROPTEST_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(300),
+        ..ProptestConfig::default()
+    })]
+    /// Touching balls pushed by others come to rest in a bounded number of events (in
+    /// 22 000 such shots the most was 4 339, the mean 72), soundly and the same each time.
+    #[test]
+    fn random_clusters_are_sound_and_settle(s in random_cluster()) {
+        let tr = simulate(&s).unwrap();
+        prop_assert!(tr.events.len() < 20_000, "{} events", tr.events.len());
+        check_sound(&tr);
+        prop_assert_eq!(&tr, &simulate(&s).unwrap());
+    }
+}
+
 #[test]
 fn a_ball_struck_along_a_cushion_runs_along_it() {
     let p = Params::default();
@@ -437,5 +492,38 @@ fn a_ball_pressed_into_a_dead_cushion_comes_to_rest_in_few_events() {
     let tr = simulate(&s).unwrap();
     let n = tr.events.len();
     assert!(n < 2_000, "{n} events");
+    check_sound(&tr);
+}
+
+#[test]
+fn a_ball_squeezed_along_a_frozen_line_settles_at_once() {
+    // A case the random clusters found: the cue ball comes back after four cushions and
+    // squeezes the line's second ball sideways, which presses the five behind it against
+    // the last; a gap opened for one pair closed the next, and the seven met each other
+    // 24 000 times at one instant, until a push took the balls in its way with it.
+    let at = [
+        (0.8827707613375821, 0.20310364458692973),
+        (0.9181543662329735, 0.24798262635575816),
+        (0.9535379711283649, 0.2928616081245866),
+        (0.9889215760237563, 0.33774058989341504),
+        (1.0243051809191477, 0.3826195716622435),
+        (1.0596887858145392, 0.4274985534310719),
+        (1.0950723907099305, 0.47237753519990033),
+    ];
+    let mut balls = vec![ball("cue", 0.4414679828579594, 0.5091957187878573)];
+    for (k, (x, y)) in at.into_iter().enumerate() {
+        balls.push(ball(&format!("l{k}"), x, y));
+    }
+    let mut s = shot(
+        balls,
+        3.5232266374989685,
+        219.58664404217035,
+        -0.3023328986672558,
+        0.10255526723776132,
+    );
+    s.table.pockets = true;
+    let tr = simulate(&s).unwrap();
+    let n = tr.events.len();
+    assert!(n < 1_000, "{n} events");
     check_sound(&tr);
 }

@@ -17,6 +17,7 @@ pub mod motion;
 pub mod room;
 pub mod roots;
 pub mod solver;
+pub mod spacer;
 pub mod trajectory;
 
 pub use solver::{simulate, SimError};

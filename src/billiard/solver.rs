@@ -8,6 +8,7 @@ use super::collide::{self, Cushion};
 use super::detect::{self, Path};
 use super::drop::Drop;
 use super::motion::{evolve, settle, transition_time};
+use super::spacer::{Layout, Moved};
 use super::trajectory::{Event, EventKind, Segment, Trajectory};
 use super::{BallState, Motion, Shot};
 
@@ -212,22 +213,28 @@ impl Solver<'_> {
             }
             Next::Cushion(i, c) => {
                 let before = self.state(i, t);
-                let mut after = collide::cushion(&before, c, &self.shot.table, &p);
+                let after = collide::cushion(&before, c, &self.shot.table, &p);
                 // Pressed against the cushion without approaching, or back at once: a
                 // spacer off it, as for two balls.
                 let again =
                     self.last_cushion[i].is_some_and(|(t0, c0)| c0 == c && t - t0 < CONTACT_TIME);
                 self.last_cushion[i] = Some((t, c));
                 let pressing = after.vel == before.vel;
-                if pressing || again {
-                    let away = -c.normal();
-                    let room = self.room(t, after.pos, away, [i, i]);
+                let moved = if pressing || again {
                     let least = if pressing { RESTING_GAP } else { 0.0 };
-                    let (axis, _) = c.contact_line(&self.shot.table, p.r);
-                    after.pos[axis] += away[axis] * SPACER.min(room).max(least);
-                }
+                    let away = -c.normal();
+                    self.layout(t, |pos| pos.off_cushion(i, away, least, SPACER))
+                } else {
+                    Vec::new()
+                };
                 self.record(t, EventKind::BallCushion(c), vec![i]);
                 self.begin(i, t, after);
+                self.place(t, &moved);
+                for &(k, _) in &moved {
+                    if k != i {
+                        self.predict(k, t);
+                    }
+                }
                 self.predict(i, t);
             }
             Next::Pocket(i) => {
@@ -242,7 +249,7 @@ impl Solver<'_> {
             }
             Next::Pair(i, j) => {
                 let (a, b) = (self.state(i, t), self.state(j, t));
-                let (mut na, mut nb) = collide::ball_ball(&a, &b, &p);
+                let (na, nb) = collide::ball_ball(&a, &b, &p);
                 // A contact that is not approaching (one ball pressing on the other by
                 // its acceleration) has no impulse to give; one that comes again at once
                 // is a ball pushing another, each bounce slower than the last. Either
@@ -254,12 +261,18 @@ impl Solver<'_> {
                 let pressing = na.vel == a.vel && nb.vel == b.vel;
                 let least = if pressing { RESTING_GAP } else { 0.0 };
                 let gap = if pressing || again { SPACER } else { least };
-                self.separate(t, (i, &mut na), (j, &mut nb), least, gap);
+                let moved = self.layout(t, |pos| pos.separate(i, j, least, gap));
                 self.record(t, EventKind::BallBall, vec![i, j]);
                 self.begin(i, t, na);
                 self.begin(j, t, nb);
+                self.place(t, &moved);
                 self.predict(i, t);
                 self.predict(j, t);
+                for &(k, _) in &moved {
+                    if k != i && k != j {
+                        self.predict(k, t);
+                    }
+                }
             }
         }
     }
@@ -302,75 +315,33 @@ const SPACER: f64 = 1e-6;
 const RESTING_GAP: f64 = 1e-10;
 
 impl Solver<'_> {
-    /// Moves balls `i` and `j` (states `a`, `b` just after their collision at `t`) apart
-    /// along their line of centres: to `2R + least` always (out of any overlap rounding
-    /// left), and on to `2R + gap` as far as each ball has room before another ball or a
-    /// cushion.
-    fn separate(
-        &self,
-        t: f64,
-        (i, a): (usize, &mut BallState),
-        (j, b): (usize, &mut BallState),
-        least: f64,
-        gap: f64,
-    ) {
-        let r = self.shot.params.r;
-        let d = b.pos - a.pos;
-        let len = d.length();
-        if len == 0.0 {
-            return;
-        }
-        let n = d / len;
-        let overlap = (2.0 * r + least - len).max(0.0);
-        let want = (2.0 * r + gap - len).max(0.0) - overlap;
-        let (room_a, room_b) = if want > 0.0 {
-            (
-                self.room(t, a.pos, -n, [i, j]),
-                self.room(t, b.pos, n, [i, j]),
-            )
-        } else {
-            (0.0, 0.0)
-        };
-        // The least half each; the rest where there is room, the other taking up what
-        // one cannot.
-        let mut sa = (0.5 * want).min(room_a);
-        let sb = (want - sa).min(room_b);
-        sa = (want - sb).min(room_a);
-        a.pos -= n * (0.5 * overlap + sa);
-        b.pos += n * (0.5 * overlap + sb);
+    /// What `f` makes of where the balls are at `t` (the segments just begun included).
+    fn layout(&self, t: f64, f: impl FnOnce(&Layout) -> Vec<Moved>) -> Vec<Moved> {
+        let pos: Vec<Option<glam::DVec2>> = (0..self.current.len())
+            .map(|k| {
+                let s = self.state(k, t);
+                (s.motion != Motion::Pocketed).then_some(s.pos)
+            })
+            .collect();
+        f(&Layout {
+            pos: &pos,
+            r: self.shot.params.r,
+            table: &self.shot.table,
+        })
     }
 
-    /// How far a ball at `pos` can move along unit `dir` before it touches a ball other
-    /// than `pair` at `t`, or a cushion.
-    fn room(&self, t: f64, pos: glam::DVec2, dir: glam::DVec2, pair: [usize; 2]) -> f64 {
-        let r = self.shot.params.r;
-        let table = &self.shot.table;
-        let mut room = f64::INFINITY;
-        for axis in 0..2 {
-            let hi = if axis == 0 { table.length } else { table.width } - r;
-            if dir[axis] < 0.0 {
-                room = room.min((pos[axis] - r) / -dir[axis]);
-            } else if dir[axis] > 0.0 {
-                room = room.min((hi - pos[axis]) / dir[axis]);
+    /// Balls moved by a spacer at `t` (for the event just recorded) go on from there; those
+    /// the event has begun a segment for keep it, moved.
+    fn place(&mut self, t: f64, moved: &[Moved]) {
+        for &(k, pos) in moved {
+            let mut s = self.state(k, t);
+            s.pos = pos;
+            if self.current[k].event == self.trajectory.events.len() - 1 {
+                self.current[k].start = s;
+                *self.trajectory.segments[k].last_mut().unwrap() = self.current[k];
+            } else {
+                self.begin(k, t, s);
             }
         }
-        for k in 0..self.current.len() {
-            let o = self.state(k, t);
-            if pair.contains(&k) || o.motion == Motion::Pocketed {
-                continue;
-            }
-            // |q + s·dir| = 2R at its smallest s > 0, if the ball moves towards `o`.
-            let q = pos - o.pos;
-            let qd = q.dot(dir);
-            let c = q.length_squared() - 4.0 * r * r;
-            if qd >= 0.0 {
-                continue;
-            }
-            let disc = qd * qd - c;
-            if disc >= 0.0 {
-                room = room.min((-qd - disc.sqrt()).max(0.0));
-            }
-        }
-        room.max(0.0)
     }
 }

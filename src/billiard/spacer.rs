@@ -1,0 +1,269 @@
+//! Gaps opened between touching balls, or a ball and a cushion, so that contacts which
+//! press without approaching (or come back at once) meet again after a while: a ball
+//! moved pushes every ball it would touch on the way along with it, so that no gap
+//! opened closes another into an overlap.
+
+use super::Table;
+use glam::DVec2;
+
+/// Where the balls are at one instant (`None` for those out of play), and the geometry
+/// they move in.
+pub struct Layout<'a> {
+    pub pos: &'a [Option<DVec2>],
+    pub r: f64,
+    pub table: &'a Table,
+}
+
+/// A ball moved to a new centre.
+pub type Moved = (usize, DVec2);
+
+impl Layout<'_> {
+    /// Balls `a` and `b`, touching, moved apart along their line of centres: to `2R +
+    /// least` whatever the room (rounding's overlaps and the smallest gap), and on to
+    /// `2R + gap` as far as each side, pushing what it meets, has room. Gives every ball
+    /// moved with its new centre.
+    pub fn separate(&self, a: usize, b: usize, least: f64, gap: f64) -> Vec<Moved> {
+        let (Some(pa), Some(pb)) = (self.pos[a], self.pos[b]) else {
+            return Vec::new();
+        };
+        let d = pb - pa;
+        let len = d.length();
+        if len == 0.0 {
+            return Vec::new();
+        }
+        let n = d / len;
+        let forced = (2.0 * self.r + least - len).max(0.0);
+        let total = (2.0 * self.r + gap - len).max(forced);
+        let (side_a, room_a) = self.pushed(a, -n, total, b);
+        let (side_b, room_b) = self.pushed(b, n, total, a);
+        let apart = side_a.iter().all(|k| !side_b.contains(k));
+        let (room_a, room_b) = if apart { (room_a, room_b) } else { (0.0, 0.0) };
+        // As far as the rooms allow, half each where both can; what they cannot give of
+        // the forced part is split between the two balls alone.
+        let mut sa = (0.5 * total).min(room_a);
+        let sb = (total - sa).min(room_b);
+        sa = (total - sb).min(room_a);
+        let short = (forced - sa - sb).max(0.0);
+        let mut moved = Vec::new();
+        for (side, s, dir) in [(&side_a, sa, -n), (&side_b, sb, n)] {
+            if s > 0.0 && apart {
+                moved.extend(side.iter().map(|&k| (k, self.pos[k].unwrap() + dir * s)));
+            }
+        }
+        for (k, dir) in [(a, -n), (b, n)] {
+            if short > 0.0 {
+                match moved.iter_mut().find(|(m, _)| *m == k) {
+                    Some((_, p)) => *p += dir * (0.5 * short),
+                    None => moved.push((k, self.pos[k].unwrap() + dir * (0.5 * short))),
+                }
+            }
+        }
+        moved
+    }
+
+    /// Ball `k` moved `gap` off a cushion along its inward normal `dir`, pushing what it
+    /// meets, as far as there is room, but at least `least`.
+    pub fn off_cushion(&self, k: usize, dir: DVec2, least: f64, gap: f64) -> Vec<Moved> {
+        let (side, room) = self.pushed(k, dir, gap, usize::MAX);
+        let s = gap.min(room);
+        if s >= least {
+            if s == 0.0 {
+                return Vec::new();
+            }
+            return side
+                .iter()
+                .filter_map(|&m| Some((m, self.pos[m]? + dir * s)))
+                .collect();
+        }
+        self.pos[k]
+            .map(|p| vec![(k, p + dir * least)])
+            .unwrap_or_default()
+    }
+
+    /// The balls that move when ball `k` moves up to `s` along unit `dir`: it and, in turn,
+    /// every ball one of them would touch on the way; and how far they can go together
+    /// before one of them touches a ball outside them or a cushion. A push that comes
+    /// round to `not` has no room.
+    fn pushed(&self, k: usize, dir: DVec2, s: f64, not: usize) -> (Vec<usize>, f64) {
+        let mut side = vec![k];
+        let mut at = 0;
+        while at < side.len() {
+            let p = self.pos[side[at]].unwrap();
+            at += 1;
+            for (o, q) in self.pos.iter().enumerate() {
+                let Some(q) = *q else { continue };
+                if side.contains(&o) || self.reach(p, dir, q) > s {
+                    continue;
+                }
+                if o == not {
+                    return (side, 0.0);
+                }
+                side.push(o);
+            }
+        }
+        let mut room = f64::INFINITY;
+        for &m in &side {
+            let p = self.pos[m].unwrap();
+            room = room.min(self.to_cushion(p, dir));
+            for (o, q) in self.pos.iter().enumerate() {
+                if let Some(q) = *q {
+                    if !side.contains(&o) {
+                        room = room.min(self.reach(p, dir, q));
+                    }
+                }
+            }
+        }
+        (side, room.max(0.0))
+    }
+
+    /// How far a ball at `p` moves along unit `dir` before it touches the one at `q`
+    /// (at once if they touch or overlap and it moves towards it; infinite if never).
+    fn reach(&self, p: DVec2, dir: DVec2, q: DVec2) -> f64 {
+        // |p − q + s·dir| = 2R at its smallest s ≥ 0, moving towards q.
+        let w = p - q;
+        let wd = w.dot(dir);
+        if wd >= 0.0 {
+            return f64::INFINITY;
+        }
+        let disc = wd * wd - (w.length_squared() - 4.0 * self.r * self.r);
+        if disc < 0.0 {
+            return f64::INFINITY;
+        }
+        (-wd - disc.sqrt()).max(0.0)
+    }
+
+    /// How far a ball at `p` moves along unit `dir` before its centre reaches a cushion's
+    /// contact line.
+    fn to_cushion(&self, p: DVec2, dir: DVec2) -> f64 {
+        let r = self.r;
+        let hi = [self.table.length - r, self.table.width - r];
+        let mut room = f64::INFINITY;
+        for axis in 0..2 {
+            if dir[axis] < 0.0 {
+                room = room.min((p[axis] - r) / -dir[axis]);
+            } else if dir[axis] > 0.0 {
+                room = room.min((hi[axis] - p[axis]) / dir[axis]);
+            }
+        }
+        room
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const R: f64 = 0.028575;
+
+    fn gaps(pos: &[Option<DVec2>]) -> f64 {
+        let mut least = f64::INFINITY;
+        for (i, a) in pos.iter().enumerate() {
+            for b in &pos[i + 1..] {
+                if let (Some(a), Some(b)) = (a, b) {
+                    least = least.min(a.distance(*b) - 2.0 * R);
+                }
+            }
+        }
+        least
+    }
+
+    fn apply(pos: &mut [Option<DVec2>], moved: &[Moved]) {
+        for &(k, p) in moved {
+            pos[k] = Some(p);
+        }
+    }
+
+    /// Five balls touching in a line along x, from x0.
+    fn line(x0: f64) -> Vec<Option<DVec2>> {
+        (0..5)
+            .map(|k| Some(DVec2::new(x0 + 2.0 * R * k as f64, 0.5)))
+            .collect()
+    }
+
+    #[test]
+    fn a_gap_in_a_line_pushes_each_side_as_a_block() {
+        let table = Table::default();
+        let mut pos = line(1.0);
+        let l = Layout {
+            pos: &pos,
+            r: R,
+            table: &table,
+        };
+        let moved = l.separate(2, 3, 0.0, 1e-6);
+        assert_eq!(moved.len(), 5);
+        apply(&mut pos, &moved);
+        let d = pos[3].unwrap().distance(pos[2].unwrap()) - 2.0 * R;
+        assert!((d - 1e-6).abs() < 1e-12, "gap {d}");
+        assert!(gaps(&pos) >= -1e-12, "overlap {}", gaps(&pos));
+    }
+
+    #[test]
+    fn a_line_against_a_cushion_opens_the_gap_on_its_free_side() {
+        let table = Table::default();
+        // The first ball on the left cushion's contact line.
+        let mut pos = line(R);
+        let l = Layout {
+            pos: &pos,
+            r: R,
+            table: &table,
+        };
+        let moved = l.separate(1, 2, 0.0, 1e-6);
+        apply(&mut pos, &moved);
+        assert_eq!(pos[0].unwrap().x, R);
+        let d = pos[2].unwrap().distance(pos[1].unwrap()) - 2.0 * R;
+        assert!((d - 1e-6).abs() < 1e-12, "gap {d}");
+        assert!(gaps(&pos) >= -1e-12);
+    }
+
+    #[test]
+    fn a_line_between_cushions_moves_only_by_the_least_gap() {
+        let p = crate::billiard::Params::default();
+        // Exactly five balls wide.
+        let table = Table {
+            length: 10.0 * R,
+            ..Table::default()
+        };
+        assert!(table.check(&p).is_ok());
+        let mut pos = line(R);
+        let l = Layout {
+            pos: &pos,
+            r: R,
+            table: &table,
+        };
+        let moved = l.separate(1, 2, 1e-10, 1e-6);
+        apply(&mut pos, &moved);
+        let d = pos[2].unwrap().distance(pos[1].unwrap()) - 2.0 * R;
+        assert!((d - 1e-10).abs() < 1e-15, "gap {d}");
+    }
+
+    #[test]
+    fn a_ball_pushed_off_a_cushion_takes_the_balls_in_its_way() {
+        let table = Table::default();
+        let mut pos = line(R);
+        let l = Layout {
+            pos: &pos,
+            r: R,
+            table: &table,
+        };
+        let moved = l.off_cushion(0, DVec2::X, 1e-10, 1e-6);
+        assert_eq!(moved.len(), 5);
+        apply(&mut pos, &moved);
+        assert!((pos[0].unwrap().x - R - 1e-6).abs() < 1e-12);
+        assert!(gaps(&pos) >= -1e-12);
+    }
+
+    #[test]
+    fn balls_out_of_play_and_far_away_stay() {
+        let table = Table::default();
+        let mut pos = line(1.0);
+        pos[4] = None;
+        pos.push(Some(DVec2::new(2.0, 1.0)));
+        let l = Layout {
+            pos: &pos,
+            r: R,
+            table: &table,
+        };
+        let moved = l.separate(0, 1, 0.0, 1e-6);
+        assert!(moved.iter().all(|(k, _)| *k < 4), "{moved:?}");
+    }
+}
