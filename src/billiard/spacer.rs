@@ -34,6 +34,9 @@ impl Layout<'_> {
         let n = d / len;
         let forced = (2.0 * self.r + least - len).max(0.0);
         let total = (2.0 * self.r + gap - len).max(forced);
+        if total == 0.0 {
+            return Vec::new();
+        }
         let (side_a, room_a) = self.pushed(a, -n, total, b);
         let (side_b, room_b) = self.pushed(b, n, total, a);
         let apart = side_a.iter().all(|k| !side_b.contains(k));
