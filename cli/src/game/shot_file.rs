@@ -288,9 +288,11 @@ pub fn trajectory_json(spec: &ShotSpec, tr: &Trajectory) -> String {
             v
         })
         .collect();
-    let states: Vec<Value> = (0..tr.events.len())
-        .map(|k| snapshot(tr.events[k].t, &tr.states_after(k), shot, tr))
-        .collect();
+    // Every ball's state after every event: the bulk of the file, so each snapshot is made
+    // as it is written, never all held as values at once.
+    let states = Lazy(tr.events.len(), |k: usize| {
+        snapshot(tr.events[k].t, &tr.states_after(k), shot, tr)
+    });
     let samples: Vec<Value> = spec
         .sample_times
         .iter()
@@ -313,20 +315,63 @@ pub fn trajectory_json(spec: &ShotSpec, tr: &Trajectory) -> String {
             }))
         })
         .collect();
-    let mut text = serde_json::to_string_pretty(&json!({
-        "events": events,
-        "states": states,
-        "samples": samples,
-        "drops": drops,
-    }))
-    .unwrap_or_default();
+    // The keys in the order a JSON object of them would have (sorted).
+    #[derive(Serialize)]
+    struct File<S: Serialize> {
+        drops: Vec<Value>,
+        events: Vec<Value>,
+        samples: Vec<Value>,
+        states: S,
+    }
+    let file = File {
+        drops,
+        events,
+        samples,
+        states,
+    };
+    let mut text = serde_json::to_string_pretty(&file).unwrap_or_default();
     text.push('\n');
     text
+}
+
+/// A JSON array of `.0` values, the k-th made by `.1(k)` when it is written.
+struct Lazy<F>(usize, F);
+
+impl<F: Fn(usize) -> Value> Serialize for Lazy<F> {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeSeq;
+        let mut seq = s.serialize_seq(Some(self.0))?;
+        for k in 0..self.0 {
+            seq.serialize_element(&(self.1)(k))?;
+        }
+        seq.end()
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_lazy_array_is_written_as_the_array_of_its_values() {
+        let f = |k: usize| json!({"k": k, "half": k as f64 / 2.0});
+        let all: Vec<Value> = (0..5).map(f).collect();
+        for pretty in [false, true] {
+            let (a, b) = if pretty {
+                (
+                    serde_json::to_string_pretty(&Lazy(5, f)).unwrap(),
+                    serde_json::to_string_pretty(&all).unwrap(),
+                )
+            } else {
+                (
+                    serde_json::to_string(&Lazy(5, f)).unwrap(),
+                    serde_json::to_string(&all).unwrap(),
+                )
+            };
+            assert_eq!(a, b);
+        }
+        assert_eq!(serde_json::to_string(&Lazy(0, f)).unwrap(), "[]");
+    }
 
     const EXAMPLE: &str = r#"{"table": {"length": 2.54, "width": 1.27, "cushion_height": 0.0366, "pockets": false},
  "params": {"R": 0.028575, "m": 0.17, "g": 9.81, "mu_slide": 0.2, "mu_roll": 0.01,
