@@ -348,12 +348,19 @@ fn random_table() -> impl Strategy<Value = Shot> {
         })
 }
 
-proptest! {
-    // 1000 tables a run (PROPTEST_CASES asks for more).
-    #![proptest_config(ProptestConfig {
-        cases: std::env::var("PROPTEST_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(1000),
+/// `cases` tables a run, unless PROPTEST_CASES asks for another number.
+fn tables(cases: u32) -> ProptestConfig {
+    ProptestConfig {
+        cases: std::env::var("PROPTEST_CASES")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(cases),
         ..ProptestConfig::default()
-    })]
+    }
+}
+
+proptest! {
+    #![proptest_config(tables(1000))]
     #[test]
     fn random_shots_are_sound(s in random_table()) {
         let tr = simulate(&s).unwrap();
@@ -402,10 +409,7 @@ fn random_cluster() -> impl Strategy<Value = Shot> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig {
-        cases: std::env::var("PROPTEST_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(300),
-        ..ProptestConfig::default()
-    })]
+    #![proptest_config(tables(300))]
     /// Touching balls pushed by others come to rest in a bounded number of events (in
     /// 22 000 such shots the most was 4 339, the mean 72), soundly and the same each time.
     #[test]

@@ -158,7 +158,8 @@ mod tests {
 
     const R: f64 = 0.028575;
 
-    fn gaps(pos: &[Option<DVec2>]) -> f64 {
+    /// The least gap between any two balls in play.
+    fn least_gap(pos: &[Option<DVec2>]) -> f64 {
         let mut least = f64::INFINITY;
         for (i, a) in pos.iter().enumerate() {
             for b in &pos[i + 1..] {
@@ -170,10 +171,25 @@ mod tests {
         least
     }
 
-    fn apply(pos: &mut [Option<DVec2>], moved: &[Moved]) {
-        for &(k, p) in moved {
+    fn gap(pos: &[Option<DVec2>], i: usize, j: usize) -> f64 {
+        pos[i].unwrap().distance(pos[j].unwrap()) - 2.0 * R
+    }
+
+    /// How many balls `f` moves in `table` from `pos`, and where all then are.
+    fn after(
+        table: &Table,
+        mut pos: Vec<Option<DVec2>>,
+        f: impl FnOnce(&Layout) -> Vec<Moved>,
+    ) -> (usize, Vec<Option<DVec2>>) {
+        let moved = f(&Layout {
+            pos: &pos,
+            r: R,
+            table,
+        });
+        for &(k, p) in &moved {
             pos[k] = Some(p);
         }
+        (moved.len(), pos)
     }
 
     /// Five balls touching in a line along x, from x0.
@@ -185,88 +201,66 @@ mod tests {
 
     #[test]
     fn a_gap_in_a_line_pushes_each_side_as_a_block() {
-        let table = Table::default();
-        let mut pos = line(1.0);
-        let l = Layout {
-            pos: &pos,
-            r: R,
-            table: &table,
-        };
-        let moved = l.separate(2, 3, 0.0, 1e-6);
-        assert_eq!(moved.len(), 5);
-        apply(&mut pos, &moved);
-        let d = pos[3].unwrap().distance(pos[2].unwrap()) - 2.0 * R;
-        assert!((d - 1e-6).abs() < 1e-12, "gap {d}");
-        assert!(gaps(&pos) >= -1e-12, "overlap {}", gaps(&pos));
+        let (n, pos) = after(&Table::default(), line(1.0), |l| {
+            l.separate(2, 3, 0.0, 1e-6)
+        });
+        assert_eq!(n, 5);
+        assert!(
+            (gap(&pos, 2, 3) - 1e-6).abs() < 1e-12,
+            "gap {}",
+            gap(&pos, 2, 3)
+        );
+        assert!(least_gap(&pos) >= -1e-12, "overlap {}", least_gap(&pos));
     }
 
     #[test]
     fn a_line_against_a_cushion_opens_the_gap_on_its_free_side() {
-        let table = Table::default();
         // The first ball on the left cushion's contact line.
-        let mut pos = line(R);
-        let l = Layout {
-            pos: &pos,
-            r: R,
-            table: &table,
-        };
-        let moved = l.separate(1, 2, 0.0, 1e-6);
-        apply(&mut pos, &moved);
+        let (_, pos) = after(&Table::default(), line(R), |l| l.separate(1, 2, 0.0, 1e-6));
         assert_eq!(pos[0].unwrap().x, R);
-        let d = pos[2].unwrap().distance(pos[1].unwrap()) - 2.0 * R;
-        assert!((d - 1e-6).abs() < 1e-12, "gap {d}");
-        assert!(gaps(&pos) >= -1e-12);
+        assert!(
+            (gap(&pos, 1, 2) - 1e-6).abs() < 1e-12,
+            "gap {}",
+            gap(&pos, 1, 2)
+        );
+        assert!(least_gap(&pos) >= -1e-12);
     }
 
     #[test]
     fn a_line_between_cushions_moves_only_by_the_least_gap() {
-        let p = crate::billiard::Params::default();
         // Exactly five balls wide.
         let table = Table {
             length: 10.0 * R,
             ..Table::default()
         };
-        assert!(table.check(&p).is_ok());
-        let mut pos = line(R);
-        let l = Layout {
-            pos: &pos,
-            r: R,
-            table: &table,
-        };
-        let moved = l.separate(1, 2, 1e-10, 1e-6);
-        apply(&mut pos, &moved);
-        let d = pos[2].unwrap().distance(pos[1].unwrap()) - 2.0 * R;
-        assert!((d - 1e-10).abs() < 1e-15, "gap {d}");
+        assert!(table.check(&crate::billiard::Params::default()).is_ok());
+        let (_, pos) = after(&table, line(R), |l| l.separate(1, 2, 1e-10, 1e-6));
+        assert!(
+            (gap(&pos, 1, 2) - 1e-10).abs() < 1e-15,
+            "gap {}",
+            gap(&pos, 1, 2)
+        );
     }
 
     #[test]
     fn a_ball_pushed_off_a_cushion_takes_the_balls_in_its_way() {
-        let table = Table::default();
-        let mut pos = line(R);
-        let l = Layout {
-            pos: &pos,
-            r: R,
-            table: &table,
-        };
-        let moved = l.off_cushion(0, DVec2::X, 1e-10, 1e-6);
-        assert_eq!(moved.len(), 5);
-        apply(&mut pos, &moved);
+        let (n, pos) = after(&Table::default(), line(R), |l| {
+            l.off_cushion(0, DVec2::X, 1e-10, 1e-6)
+        });
+        assert_eq!(n, 5);
         assert!((pos[0].unwrap().x - R - 1e-6).abs() < 1e-12);
-        assert!(gaps(&pos) >= -1e-12);
+        assert!(least_gap(&pos) >= -1e-12);
     }
 
     #[test]
     fn balls_out_of_play_and_far_away_stay() {
-        let table = Table::default();
         let mut pos = line(1.0);
         pos[4] = None;
         pos.push(Some(DVec2::new(2.0, 1.0)));
-        let l = Layout {
-            pos: &pos,
-            r: R,
-            table: &table,
-        };
-        let moved = l.separate(0, 1, 0.0, 1e-6);
-        assert!(moved.iter().all(|(k, _)| *k < 4), "{moved:?}");
+        let far = pos[5];
+        let (n, after) = after(&Table::default(), pos, |l| l.separate(0, 1, 0.0, 1e-6));
+        assert_eq!(n, 4);
+        assert_eq!(after[4], None);
+        assert_eq!(after[5], far);
     }
 }
