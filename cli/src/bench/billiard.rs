@@ -97,6 +97,23 @@ pub fn run(threads: usize) -> Result<String, Failure> {
         "| four-ball opening shot (3 m/s) | {ms:.3} ms | 1000 | {} events |\n",
         tr4.events.len()
     );
+    // Touching balls pushed about: how many events they take to come to rest.
+    let tables = touching_tables(2000);
+    let t = Instant::now();
+    let mut counts = Vec::with_capacity(tables.len());
+    for s in &tables {
+        let tr = simulate(s).map_err(|e| Failure::failed(e.to_string()))?;
+        counts.push(tr.events.len());
+    }
+    let each = t.elapsed().as_secs_f64() * 1e3 / tables.len() as f64;
+    let mean = counts.iter().sum::<usize>() as f64 / counts.len() as f64;
+    counts.sort_unstable();
+    out += &format!(
+        "| touching tables to rest (rack, rack on a cushion, frozen lines; cue ball and strike at random) | {each:.3} ms a table | {} | events: mean {mean:.0}, median {}, worst {} |\n",
+        tables.len(),
+        counts[counts.len() / 2],
+        counts[counts.len() - 1],
+    );
     // The table view: a frame of playback drawn into the terminal's buffer and the bytes
     // ratatui sends for it (only changed cells), at two terminal sizes.
     for (w, h) in [(120u16, 40u16), (200, 60)] {
@@ -193,4 +210,91 @@ pub fn run(threads: usize) -> Result<String, Failure> {
         renderer.threads()
     );
     Ok(out)
+}
+
+/// `n` tables of touching balls, the same every run: the rack where it stands, the rack
+/// against the top cushion, or a frozen line of 2 to 7 balls at any heading; the cue ball
+/// anywhere clear, struck at up to 9 m/s with any spin, pockets on or off.
+fn touching_tables(n: usize) -> Vec<Shot> {
+    let p = Params::default();
+    let r = p.r;
+    let mut k = 0u64;
+    let mut next = || {
+        k += 1;
+        turboray::sampling::mix64(k) as f64 / u64::MAX as f64
+    };
+    let mut out = Vec::with_capacity(n);
+    while out.len() < n {
+        let table = Table {
+            pockets: next() < 0.5,
+            ..Table::default()
+        };
+        let mut balls = layouts::rack(&table, &p);
+        match (next() * 3.0) as u32 {
+            1 => {
+                let d = glam::DVec2::from_angle(next() * std::f64::consts::TAU);
+                let start = glam::DVec2::new(0.3 + 1.9 * next(), 0.2 + 0.85 * next());
+                let count = 2 + (6.0 * next()) as usize;
+                balls.truncate(1);
+                for i in 0..count {
+                    let mut b = balls[0].clone();
+                    b.id = format!("l{i}");
+                    b.pos = start + d * (2.0 * r * i as f64);
+                    balls.push(b);
+                }
+            }
+            2 => {
+                let top = balls.iter().map(|b| b.pos.y).fold(0.0, f64::max);
+                for b in balls.iter_mut().skip(1) {
+                    b.pos.y += table.width - r - top;
+                }
+            }
+            _ => {}
+        }
+        balls[0].pos = glam::DVec2::new(0.2 + 2.1 * next(), 0.1 + 1.05 * next());
+        let strike = Strike {
+            ball: 0,
+            speed: 9.0 * next(),
+            angle: 360.0 * next(),
+            a: 0.7 * (next() - 0.5),
+            b: 0.7 * (next() - 0.5),
+        };
+        let shot = Shot {
+            table,
+            params: p,
+            balls,
+            strike,
+        };
+        if shot.check().is_ok() {
+            out.push(shot);
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn touching_tables_are_valid_the_same_every_run_and_of_every_kind() {
+        let a = touching_tables(60);
+        assert_eq!(a, touching_tables(60));
+        assert!(a.iter().all(|s| s.check().is_ok()));
+        let r = Params::default().r;
+        let touching = |s: &Shot| {
+            let b = &s.balls;
+            (1..b.len())
+                .any(|i| (1..i).any(|j| (b[i].pos.distance(b[j].pos) - 2.0 * r).abs() < 1e-9))
+        };
+        assert!(a.iter().all(touching));
+        let lines = a.iter().filter(|s| s.balls.len() < 16).count();
+        let on_cushion = a
+            .iter()
+            .filter(|s| {
+                s.balls.len() == 16 && s.balls[1..].iter().any(|b| b.pos.y > 1.27 - r - 1e-9)
+            })
+            .count();
+        assert!(lines > 0 && on_cushion > 0 && lines + on_cushion < a.len());
+    }
 }
