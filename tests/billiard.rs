@@ -374,7 +374,6 @@ proptest! {
 fn random_cluster() -> impl Strategy<Value = Shot> {
     let p = Params::default();
     let t = Table::default();
-    let r = p.r;
     (
         0..3u8,
         (0.0..360.0f64, (0.3..2.2f64, 0.2..1.05f64), 2..8usize),
@@ -386,20 +385,18 @@ fn random_cluster() -> impl Strategy<Value = Shot> {
             "the cue ball or the line is not on the table",
             move |(kind, (heading, start, count), cue, (speed, angle, a, b), pockets)| {
                 let table = Table { pockets, ..t };
-                let mut balls = layouts::rack(&table, &p);
-                if kind == 1 {
-                    let d = DVec2::from_angle(heading.to_radians());
-                    balls.truncate(1);
-                    for k in 0..count {
-                        let c = DVec2::new(start.0, start.1) + d * (2.0 * r * k as f64);
-                        balls.push(ball(&format!("l{k}"), c.x, c.y));
+                let mut balls = match kind {
+                    1 => {
+                        let mut balls = layouts::rack(&table, &p);
+                        balls.truncate(1);
+                        let d = DVec2::from_angle(heading.to_radians());
+                        let start = DVec2::new(start.0, start.1);
+                        balls.extend(layouts::frozen_line(start, d, count, &p));
+                        balls
                     }
-                } else if kind == 2 {
-                    let top = balls.iter().map(|b| b.pos.y).fold(0.0, f64::max);
-                    for b in balls.iter_mut().skip(1) {
-                        b.pos.y += t.width - r - top;
-                    }
-                }
+                    2 => layouts::rack_against_top(&table, &p),
+                    _ => layouts::rack(&table, &p),
+                };
                 balls[0].pos = DVec2::new(cue.0, cue.1);
                 let mut s = shot(balls, speed, angle, a, b);
                 s.table = table;
@@ -479,6 +476,8 @@ fn frozen_line_into_a_corner(pockets: bool) -> Shot {
 
 #[test]
 fn a_ball_pushing_others_comes_to_rest_in_few_events() {
+    // 238 events without pockets and 3 775 with them; 31 175 and 728 783 without a spacer:
+    // the bound lies between, with room for changes elsewhere in the physics.
     for pockets in [false, true] {
         let tr = simulate(&frozen_line_into_a_corner(pockets)).unwrap();
         let n = tr.events.len();
@@ -490,7 +489,7 @@ fn a_ball_pushing_others_comes_to_rest_in_few_events() {
 #[test]
 fn a_ball_pressed_into_a_dead_cushion_comes_to_rest_in_few_events() {
     // Follow into a cushion without bounce: the slip left after the contact drives the
-    // ball back into it for as long as it slides.
+    // ball back into it for as long as it slides. 557 events; 53 250 without a spacer.
     let mut s = shot(vec![ball("cue", 0.5, 0.3)], 2.0, -30.0, 0.0, 0.4);
     s.params.e_cushion = 0.0;
     let tr = simulate(&s).unwrap();
@@ -504,7 +503,8 @@ fn a_ball_squeezed_along_a_frozen_line_settles_at_once() {
     // A case the random clusters found: the cue ball comes back after four cushions and
     // squeezes the line's second ball sideways, which presses the five behind it against
     // the last; a gap opened for one pair closed the next, and the seven met each other
-    // 24 000 times at one instant, until a push took the balls in its way with it.
+    // 24 000 times at one instant, until a push took the balls in its way with it (40
+    // events now; without the push, too many to simulate).
     let at = [
         (0.8827707613375821, 0.20310364458692973),
         (0.9181543662329735, 0.24798262635575816),

@@ -53,3 +53,24 @@ pub fn rack(t: &Table, p: &Params) -> Vec<Ball> {
     }
     balls
 }
+
+/// The rack of [`rack`] moved across the table until its outer row touches the top
+/// cushion (the cue ball where it was).
+pub fn rack_against_top(t: &Table, p: &Params) -> Vec<Ball> {
+    let mut balls = rack(t, p);
+    let top = balls.iter().map(|b| b.pos.y).fold(0.0, f64::max);
+    for b in balls.iter_mut().skip(1) {
+        b.pos.y += t.width - p.r - top;
+    }
+    balls
+}
+
+/// `count` balls frozen in a line from `start` along unit `dir`, called l0, l1, …
+pub fn frozen_line(start: DVec2, dir: DVec2, count: usize, p: &Params) -> Vec<Ball> {
+    (0..count)
+        .map(|k| {
+            let pos = start + dir * (2.0 * p.r * k as f64);
+            ball(&format!("l{k}"), PALETTE[k % 8], pos)
+        })
+        .collect()
+}

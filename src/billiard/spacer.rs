@@ -3,6 +3,7 @@
 //! moved pushes every ball it would touch on the way along with it, so that no gap
 //! opened closes another into an overlap.
 
+use super::collide::Cushion;
 use super::Table;
 use glam::DVec2;
 
@@ -37,8 +38,8 @@ impl Layout<'_> {
         if total == 0.0 {
             return Vec::new();
         }
-        let (side_a, room_a) = self.pushed(a, -n, total, b);
-        let (side_b, room_b) = self.pushed(b, n, total, a);
+        let (side_a, room_a) = self.pushed(a, -n, total, Some(b));
+        let (side_b, room_b) = self.pushed(b, n, total, Some(a));
         let apart = side_a.iter().all(|k| !side_b.contains(k));
         let (room_a, room_b) = if apart { (room_a, room_b) } else { (0.0, 0.0) };
         // As far as the rooms allow, half each where both can; what they cannot give of
@@ -67,7 +68,7 @@ impl Layout<'_> {
     /// Ball `k` moved `gap` off a cushion along its inward normal `dir`, pushing what it
     /// meets, as far as there is room, but at least `least`.
     pub fn off_cushion(&self, k: usize, dir: DVec2, least: f64, gap: f64) -> Vec<Moved> {
-        let (side, room) = self.pushed(k, dir, gap, usize::MAX);
+        let (side, room) = self.pushed(k, dir, gap, None);
         let s = gap.min(room);
         if s >= least {
             if s == 0.0 {
@@ -87,7 +88,7 @@ impl Layout<'_> {
     /// every ball one of them would touch on the way; and how far they can go together
     /// before one of them touches a ball outside them or a cushion. A push that comes
     /// round to `not` has no room.
-    fn pushed(&self, k: usize, dir: DVec2, s: f64, not: usize) -> (Vec<usize>, f64) {
+    fn pushed(&self, k: usize, dir: DVec2, s: f64, not: Option<usize>) -> (Vec<usize>, f64) {
         let mut side = vec![k];
         let mut at = 0;
         while at < side.len() {
@@ -98,7 +99,7 @@ impl Layout<'_> {
                 if side.contains(&o) || self.reach(p, dir, q) > s {
                     continue;
                 }
-                if o == not {
+                if Some(o) == not {
                     return (side, 0.0);
                 }
                 side.push(o);
@@ -138,14 +139,12 @@ impl Layout<'_> {
     /// How far a ball at `p` moves along unit `dir` before its centre reaches a cushion's
     /// contact line.
     fn to_cushion(&self, p: DVec2, dir: DVec2) -> f64 {
-        let r = self.r;
-        let hi = [self.table.length - r, self.table.width - r];
         let mut room = f64::INFINITY;
-        for axis in 0..2 {
-            if dir[axis] < 0.0 {
-                room = room.min((p[axis] - r) / -dir[axis]);
-            } else if dir[axis] > 0.0 {
-                room = room.min((hi[axis] - p[axis]) / dir[axis]);
+        for c in Cushion::ALL {
+            let towards = dir.dot(c.normal());
+            if towards > 0.0 {
+                let (axis, line) = c.contact_line(self.table, self.r);
+                room = room.min((line - p[axis]) * c.normal()[axis] / towards);
             }
         }
         room

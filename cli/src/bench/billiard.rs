@@ -217,7 +217,6 @@ pub fn run(threads: usize) -> Result<String, Failure> {
 /// anywhere clear, struck at up to 9 m/s with any spin, pockets on or off.
 fn touching_tables(n: usize) -> Vec<Shot> {
     let p = Params::default();
-    let r = p.r;
     let mut k = 0u64;
     let mut next = || {
         k += 1;
@@ -229,28 +228,19 @@ fn touching_tables(n: usize) -> Vec<Shot> {
             pockets: next() < 0.5,
             ..Table::default()
         };
-        let mut balls = layouts::rack(&table, &p);
-        match (next() * 3.0) as u32 {
+        let mut balls = match (next() * 3.0) as u32 {
             1 => {
                 let d = glam::DVec2::from_angle(next() * std::f64::consts::TAU);
                 let start = glam::DVec2::new(0.3 + 1.9 * next(), 0.2 + 0.85 * next());
                 let count = 2 + (6.0 * next()) as usize;
+                let mut balls = layouts::rack(&table, &p);
                 balls.truncate(1);
-                for i in 0..count {
-                    let mut b = balls[0].clone();
-                    b.id = format!("l{i}");
-                    b.pos = start + d * (2.0 * r * i as f64);
-                    balls.push(b);
-                }
+                balls.extend(layouts::frozen_line(start, d, count, &p));
+                balls
             }
-            2 => {
-                let top = balls.iter().map(|b| b.pos.y).fold(0.0, f64::max);
-                for b in balls.iter_mut().skip(1) {
-                    b.pos.y += table.width - r - top;
-                }
-            }
-            _ => {}
-        }
+            2 => layouts::rack_against_top(&table, &p),
+            _ => layouts::rack(&table, &p),
+        };
         balls[0].pos = glam::DVec2::new(0.2 + 2.1 * next(), 0.1 + 1.05 * next());
         let strike = Strike {
             ball: 0,
