@@ -120,23 +120,54 @@ impl Terminal {
     }
 
     /// Draws the whole screen as one synchronized update (no tearing over slow links).
-    pub fn draw(&mut self, view: impl FnOnce(&mut ratatui::Frame)) -> std::io::Result<()> {
-        use ratatui::crossterm::{execute, terminal};
-        let _ = execute!(std::io::stdout(), terminal::BeginSynchronizedUpdate);
-        let drawn = self.inner.draw(view).map(|_| ());
-        let _ = execute!(std::io::stdout(), terminal::EndSynchronizedUpdate);
-        drawn
+    /// `view` composes the frame and returns what must reach the terminal before the
+    /// update begins (kitty image transmissions, larger than kitty keeps of an update).
+    pub fn draw_after(
+        &mut self,
+        view: impl FnOnce(&mut ratatui::Frame) -> Option<String>,
+    ) -> std::io::Result<()> {
+        self.present(false, view)
     }
 
-    /// [`Terminal::draw`] on a cleared screen (images too), every cell drawn anew, in
-    /// the same synchronized update as the clearing.
-    pub fn draw_cleared(&mut self, view: impl FnOnce(&mut ratatui::Frame)) -> std::io::Result<()> {
+    /// [`Terminal::draw_after`] on a cleared screen (images too), every cell drawn anew,
+    /// in the same synchronized update as the clearing.
+    pub fn draw_cleared(
+        &mut self,
+        view: impl FnOnce(&mut ratatui::Frame) -> Option<String>,
+    ) -> std::io::Result<()> {
+        self.present(true, view)
+    }
+
+    fn present(
+        &mut self,
+        cleared: bool,
+        view: impl FnOnce(&mut ratatui::Frame) -> Option<String>,
+    ) -> std::io::Result<()> {
         use ratatui::crossterm::{execute, terminal};
-        let _ = execute!(std::io::stdout(), terminal::BeginSynchronizedUpdate);
-        let drawn = self
-            .inner
-            .clear()
-            .and_then(|_| self.inner.draw(view).map(|_| ()));
+        use std::io::Write;
+        // ratatui's `draw` split in two: the frame composed, the prelude written, then
+        // the buffer's changes sent (the studio and the game show no cursor).
+        self.inner.autoresize()?;
+        if cleared {
+            // Both buffers blank, so that every cell of the frame is sent onto the cleared
+            // screen. (Not ratatui's `clear`: it asks for the cursor's position, which a
+            // terminal holding a synchronized update answers only at its end: kitty's 2 s
+            // timeout, and the studio gave up.)
+            self.inner.swap_buffers();
+            self.inner.swap_buffers();
+        }
+        let prelude = view(&mut self.inner.get_frame());
+        let mut out = std::io::stdout();
+        if let Some(p) = prelude.filter(|p| !p.is_empty()) {
+            out.write_all(p.as_bytes())?;
+        }
+        let _ = execute!(out, terminal::BeginSynchronizedUpdate);
+        let drawn = if cleared {
+            ratatui::backend::Backend::clear(self.inner.backend_mut())
+        } else {
+            Ok(())
+        }
+        .and_then(|_| self.inner.apply_buffer().map(|_| ()));
         let _ = execute!(std::io::stdout(), terminal::EndSynchronizedUpdate);
         drawn
     }

@@ -2,6 +2,7 @@
 //! or forced with `--graphics`), and drawing the preview through it with ratatui-image.
 //! Terminals that answer with none keep the half-block preview.
 
+use super::kitty::{self, KittyImages, Transfer};
 use super::preview::PreviewImage;
 use ratatui::layout::{Rect, Size};
 use ratatui::Frame;
@@ -85,24 +86,31 @@ impl TermEnv {
     }
 }
 
-/// The protocol the preview is drawn with and a cell's size in pixels (None: half-blocks).
+/// The protocol the preview is drawn with, a cell's size in pixels (None: half-blocks)
+/// and, for kitty's, how the pixels travel.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Decision {
     pub protocol: ProtocolType,
     pub cell_px: Option<(u16, u16)>,
+    pub kitty: Transfer,
 }
 
 impl Decision {
     pub const HALFBLOCKS: Decision = Decision {
         protocol: ProtocolType::Halfblocks,
         cell_px: None,
+        kitty: Transfer::Direct,
     };
 
     pub fn name(&self) -> &'static str {
         match self.protocol {
             ProtocolType::Halfblocks => "half-blocks",
             ProtocolType::Sixel => "sixel",
-            ProtocolType::Kitty => "kitty",
+            ProtocolType::Kitty => match self.kitty {
+                Transfer::Direct => "kitty",
+                Transfer::Compressed => "kitty/zlib",
+                Transfer::SharedMemory => "kitty/shm",
+            },
             ProtocolType::Iterm2 => "iTerm2",
         }
     }
@@ -202,6 +210,7 @@ pub fn decide(
         (protocol, Some(c)) => Decision {
             protocol,
             cell_px: Some(c),
+            kitty: Transfer::from_answers(&responses),
         },
     }
 }
@@ -236,32 +245,42 @@ pub fn draw(
     if let Some(g) = gfx.as_deref_mut() {
         g.begin_frame();
     }
-    term.draw(|f| view(f, gfx.as_deref_mut()))?;
+    term.draw_after(|f| {
+        view(f, gfx.as_deref_mut());
+        gfx.as_deref_mut().map(Graphics::take_prelude)
+    })?;
     if !gfx.as_deref_mut().is_some_and(|g| g.end_frame()) {
         return Ok(());
     }
     if let Some(g) = gfx.as_deref_mut() {
         g.begin_frame();
     }
-    term.draw_cleared(|f| view(f, gfx.as_deref_mut()))?;
+    term.draw_cleared(|f| {
+        view(f, gfx.as_deref_mut());
+        gfx.as_deref_mut().map(Graphics::take_prelude)
+    })?;
     if let Some(g) = gfx {
         g.end_frame();
     }
     Ok(())
 }
 
-/// The queries sent to the terminal: its version, kitty graphics, device attributes
-/// (sixel), cell size, and a status report that every terminal answers, so the answer has
-/// an end. Inside tmux, which answers them itself, kitty's query is left out: tmux takes
-/// an APC string as the pane's title (it showed `"Gi=31,s=1,v=1,a=q,t=d"` in the status
-/// line after the studio had gone) and cannot answer it anyway.
-pub fn query_text(inside_tmux: bool) -> String {
+/// The queries sent to the terminal: its version, kitty graphics (with deflated pixels,
+/// and, where `shared_memory` names a probe object, read from this machine's shared
+/// memory), device attributes (sixel), cell size, and a status report that every terminal
+/// answers, so the answer has an end. Inside tmux, which answers them itself, kitty's
+/// queries are left out: tmux takes an APC string as the pane's title (it showed
+/// `"Gi=31,s=1,v=1,a=q,t=d"` in the status line after the studio had gone) and cannot
+/// answer them anyway.
+pub fn query_text(inside_tmux: bool, shared_memory: Option<String>) -> String {
     let options = QueryStdioOptions {
         blacklist_protocols: if inside_tmux {
             vec![ProtocolType::Kitty]
         } else {
             Vec::new()
         },
+        kitty_compression: true,
+        kitty_shared_memory_object: shared_memory.filter(|_| !inside_tmux),
         ..QueryStdioOptions::default()
     };
     VERSION_QUERY.to_string() + &Parser::query(false, options)
@@ -274,9 +293,20 @@ pub const QUERY_TIMEOUT: Duration = Duration::from_millis(500);
 /// answer up to the status report, or what came before the timeout (None: nothing).
 #[cfg(unix)]
 pub fn ask_terminal(inside_tmux: bool) -> Option<String> {
+    let probe = kitty::probe_name();
+    let answer = read_answer(&query_text(inside_tmux, probe.clone()));
+    if let Some(name) = probe {
+        kitty::remove_probe(&name);
+    }
+    answer
+}
+
+/// Writes `query` and reads the answer up to the status report, or to the timeout.
+#[cfg(unix)]
+fn read_answer(query: &str) -> Option<String> {
     use std::io::Write;
     let mut out = std::io::stdout();
-    out.write_all(query_text(inside_tmux).as_bytes()).ok()?;
+    out.write_all(query.as_bytes()).ok()?;
     out.flush().ok()?;
     let deadline = std::time::Instant::now() + QUERY_TIMEOUT;
     let mut answer = Vec::new();
@@ -344,6 +374,10 @@ pub fn default_max_fps(env: &TermEnv) -> u32 {
 pub struct Graphics {
     picker: Picker,
     decision: Decision,
+    kitty: KittyImages,
+    /// Kitty transmissions of this frame's images, to be written before its synchronized
+    /// update (see [`super::kitty`]).
+    prelude: String,
     shown: Option<(PreviewImage, Rect, Protocol)>,
     /// Where this frame drew the image, and whether a frame drew it elsewhere than the
     /// one before (see [`Graphics::end_frame`]).
@@ -363,9 +397,12 @@ impl Graphics {
         #[allow(deprecated)]
         let mut picker = Picker::from_fontsize(FontSize::new(cw, ch));
         picker.set_protocol_type(decision.protocol);
+        let kitty = KittyImages::new(decision.kitty, picker.tmux_detected());
         Some(Graphics {
             picker,
             decision,
+            kitty,
+            prelude: String::new(),
             shown: None,
             drawn: None,
             reframed: false,
@@ -399,6 +436,12 @@ impl Graphics {
         self.decision
     }
 
+    /// What must reach the terminal before this frame's synchronized update (kitty
+    /// transmissions), taken.
+    pub fn take_prelude(&mut self) -> String {
+        std::mem::take(&mut self.prelude)
+    }
+
     /// Draws `image` centred in `area` (the image is at most the area's pixels).
     pub fn draw(&mut self, f: &mut Frame, area: Rect, image: &PreviewImage) {
         if image.width == 0 || image.height == 0 || area.width == 0 || area.height == 0 {
@@ -423,11 +466,18 @@ impl Graphics {
             else {
                 return;
             };
-            match self.picker.new_protocol(
-                image::DynamicImage::ImageRgb8(rgb),
-                Size::new(cols, rows),
-                Resize::Fit(None),
-            ) {
+            let rgb = image::DynamicImage::ImageRgb8(rgb);
+            let size = Size::new(cols, rows);
+            let made = if self.decision.protocol == ProtocolType::Kitty {
+                // The image is the pane's pixels at most: no resize.
+                self.kitty.encode(rgb, size).map(|(p, transmit)| {
+                    self.prelude.push_str(&transmit);
+                    p
+                })
+            } else {
+                self.picker.new_protocol(rgb, size, Resize::Fit(None))
+            };
+            match made {
                 Ok(p) => self.shown = Some((image.clone(), at, p)),
                 Err(_) => return,
             }
@@ -491,6 +541,21 @@ mod tests {
         let kitty = auto(&format!("{KITTY_OK}{DA1_SIXEL}{CELL_10X20}{STATUS}"), &env);
         assert_eq!(kitty.protocol, ProtocolType::Kitty, "kitty is preferred");
         assert_eq!(kitty.cell_px, Some((10, 20)));
+        assert_eq!((kitty.kitty, kitty.name()), (Transfer::Direct, "kitty"));
+        // Its answers to the deflated and the shared-memory probes choose the transfer.
+        let zlib = auto(
+            &format!("{KITTY_OK}\x1b_Gi=32;OK\x1b\\{CELL_10X20}{STATUS}"),
+            &env,
+        );
+        assert_eq!(
+            (zlib.kitty, zlib.name()),
+            (Transfer::Compressed, "kitty/zlib")
+        );
+        let shm = format!("{KITTY_OK}\x1b_Gi=32;OK\x1b\\\x1b_Gi=33;OK\x1b\\{CELL_10X20}{STATUS}");
+        assert_eq!(auto(&shm, &env).kitty, Transfer::SharedMemory);
+        let refused =
+            format!("{KITTY_OK}\x1b_Gi=33;ENOENT:no such object\x1b\\{CELL_10X20}{STATUS}");
+        assert_eq!(auto(&refused, &env).kitty, Transfer::Direct);
         let sixel = auto(&format!("{DA1_SIXEL}{CELL_10X20}{STATUS}"), &env);
         assert_eq!(sixel.protocol, ProtocolType::Sixel);
         let plain = auto(&format!("{DA1_PLAIN}{CELL_10X20}{STATUS}"), &env);
@@ -569,6 +634,7 @@ mod tests {
         let decision = Decision {
             protocol: ProtocolType::Iterm2,
             cell_px: Some((10, 20)),
+            kitty: Transfer::Direct,
         };
         let mut g = Graphics::new(decision).expect("an image protocol");
         let mut term = ratatui::Terminal::new(ratatui::backend::TestBackend::new(40, 12)).unwrap();
@@ -619,12 +685,26 @@ mod tests {
 
     #[test]
     fn the_query_asks_for_kitty_sixel_the_cell_size_and_a_status() {
-        let q = query_text(false);
+        let q = query_text(false, None);
         assert!(q.contains("\x1b_Gi=31"), "{q:?}");
         assert!(q.contains("\x1b[c") && q.contains("\x1b[16t") && q.ends_with("\x1b[5n"));
         assert!(q.starts_with("\x1b[>0q"));
+        // Deflated pixels asked for always, shared memory only with a probe object.
+        assert!(q.contains("\x1b_Gi=32,") && q.contains("o=z;"), "{q:?}");
+        assert!(!q.contains("t=s"), "{q:?}");
+        #[cfg(unix)]
+        {
+            let name = kitty::probe_name().expect("a probe name");
+            let q = query_text(false, Some(name.clone()));
+            assert!(q.contains("\x1b_Gi=33,s=1,v=1,a=q,t=s,f=32;"), "{q:?}");
+            let object = std::path::Path::new("/dev/shm").join(&name[1..]);
+            let written = object.exists();
+            kitty::remove_probe(&name);
+            assert!(!object.exists(), "the probe object is removed");
+            assert!(written || !std::path::Path::new("/dev/shm").is_dir());
+        }
         // Inside tmux, no APC string (tmux would make it the pane's title).
-        let t = query_text(true);
+        let t = query_text(true, Some("/rtui-probe".into()));
         assert!(!t.contains("\x1b_"), "{t:?}");
         assert!(t.starts_with("\x1b[>0q") && t.contains("\x1b[c") && t.ends_with("\x1b[5n"));
     }

@@ -11,6 +11,7 @@
 pub mod app;
 pub mod event;
 pub mod graphics;
+pub mod kitty;
 pub mod preview;
 pub mod redraw;
 pub mod toggles;

@@ -1,0 +1,207 @@
+//! Kitty images: how their pixels travel (shared memory where the terminal can read this
+//! machine's, deflated where it answered for that, else plain base64), and each image's
+//! transmission taken out of the frame so that it is written before the frame's
+//! synchronized update. kitty holds at most 1 MiB of a synchronized update (0.32's
+//! parser) and a preview's pixels are 2–3 MB of base64: inside the update they ended it
+//! early (frames drawn half old, half new, and a logged error a frame).
+
+use ratatui::buffer::Buffer;
+use ratatui::layout::{Rect, Size};
+use ratatui::widgets::Widget;
+use ratatui_image::errors::Errors;
+use ratatui_image::picker::cap_parser::Response;
+use ratatui_image::protocol::kitty::Kitty;
+use ratatui_image::protocol::Protocol;
+use ratatui_image::Image;
+
+/// How a kitty image's pixels reach the terminal.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Transfer {
+    /// Base64 in the escape (a forced `--graphics kitty`, or a terminal that answered for
+    /// neither of the others).
+    #[default]
+    Direct,
+    /// Deflated, then base64 (`o=z`): a terminal that cannot read this machine's shared
+    /// memory is on another one, where the link is what costs.
+    Compressed,
+    /// A shared-memory object the terminal reads and unlinks (`t=s`): a few bytes on the
+    /// terminal's input whatever the image's size.
+    SharedMemory,
+}
+
+impl Transfer {
+    /// The best transfer the terminal answered for.
+    pub fn from_answers(responses: &[Response]) -> Transfer {
+        let has = |want: &Response| responses.iter().any(|r| r == want);
+        if has(&Response::KittySharedMemory) {
+            Transfer::SharedMemory
+        } else if has(&Response::KittyCompression) {
+            Transfer::Compressed
+        } else {
+            Transfer::Direct
+        }
+    }
+}
+
+/// Makes kitty images under two ids taken in turn: the image on screen keeps its id
+/// while the next one is sent, and the terminal never holds more than those two (a new
+/// image under an id replaces the old one).
+#[derive(Clone, Debug)]
+pub struct KittyImages {
+    ids: [u32; 2],
+    next: usize,
+    transfer: Transfer,
+    is_tmux: bool,
+}
+
+impl KittyImages {
+    pub fn new(transfer: Transfer, is_tmux: bool) -> KittyImages {
+        // Ids of this process's own (another program's images in the same window keep
+        // theirs); the top byte is the placeholders' third diacritic, kept small.
+        let base = 0x0054_0000 | ((std::process::id() & 0x7fff) << 1);
+        KittyImages {
+            ids: [base, base + 1],
+            next: 0,
+            transfer,
+            is_tmux,
+        }
+    }
+
+    /// `image` as a kitty image `size` cells large: the protocol (which draws only the
+    /// placeholders) and the transmission to write before the frame that shows it.
+    pub fn encode(
+        &mut self,
+        image: image::DynamicImage,
+        size: Size,
+    ) -> Result<(Protocol, String), Errors> {
+        let id = self.ids[self.next];
+        self.next = 1 - self.next;
+        let protocol = Protocol::Kitty(Kitty::new(
+            image,
+            size,
+            id,
+            self.is_tmux,
+            self.transfer == Transfer::Compressed,
+            self.transfer == Transfer::SharedMemory,
+        )?);
+        // The protocol puts its transmission in front of the first cell's placeholder the
+        // first time it is drawn, and never again: drawn once here, the frame's drawing
+        // gives only placeholders.
+        let area = Rect::new(0, 0, size.width.max(1), size.height.max(1));
+        let mut scratch = Buffer::empty(area);
+        Image::new(&protocol).render(area, &mut scratch);
+        let first = scratch.content.first().map_or("", |c| c.symbol());
+        let transmit = first
+            .find(PLACEHOLDER)
+            .map_or(first, |end| &first[..end])
+            .to_string();
+        Ok((protocol, transmit))
+    }
+}
+
+/// The character kitty reserves for image placeholders.
+const PLACEHOLDER: char = '\u{10EEEE}';
+
+/// A fresh name for the shared-memory probe of the terminal query, and its removal once
+/// the answer is in (a terminal that read it has removed it already).
+#[cfg(unix)]
+pub fn probe_name() -> Option<String> {
+    ratatui_image::picker::cap_parser::QueryStdioOptions::probe_kitty_smo()
+}
+
+#[cfg(not(unix))]
+pub fn probe_name() -> Option<String> {
+    None
+}
+
+#[cfg(unix)]
+pub fn remove_probe(name: &str) {
+    if let Ok(c) = std::ffi::CString::new(name) {
+        // SAFETY: a NUL-terminated name that lives through the call; a name already gone
+        // only makes the call fail.
+        unsafe { libc::shm_unlink(c.as_ptr()) };
+    }
+}
+
+#[cfg(not(unix))]
+pub fn remove_probe(_name: &str) {}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn picture() -> image::DynamicImage {
+        let mut img = image::RgbImage::new(40, 60);
+        for (x, y, p) in img.enumerate_pixels_mut() {
+            *p = image::Rgb([(x * 6) as u8, (y * 4) as u8, 90]);
+        }
+        image::DynamicImage::ImageRgb8(img)
+    }
+
+    #[test]
+    fn the_transfer_follows_the_answers() {
+        use Response::*;
+        assert_eq!(Transfer::from_answers(&[Kitty, Status]), Transfer::Direct);
+        assert_eq!(
+            Transfer::from_answers(&[Kitty, KittyCompression, Status]),
+            Transfer::Compressed
+        );
+        assert_eq!(
+            Transfer::from_answers(&[Kitty, KittyCompression, KittySharedMemory]),
+            Transfer::SharedMemory
+        );
+    }
+
+    /// The frame holds only placeholders; the transmission, apart, names the image's id,
+    /// and two ids are taken in turn.
+    #[test]
+    fn the_transmission_is_taken_out_of_the_frame() {
+        let mut images = KittyImages::new(Transfer::Direct, false);
+        let size = Size::new(4, 3);
+        let mut ids = Vec::new();
+        for _ in 0..3 {
+            let (protocol, transmit) = images.encode(picture(), size).unwrap();
+            assert!(transmit.starts_with("\x1b_Gq=2,i="), "{transmit:.40?}");
+            assert!(transmit.contains("a=T,U=1,f=32,t=d,s=40,v=60,c=4,r=3"));
+            assert!(transmit.ends_with("\x1b\\") && !transmit.contains(PLACEHOLDER));
+            let id: u32 = transmit["\x1b_Gq=2,i=".len()..]
+                .split(',')
+                .next()
+                .unwrap()
+                .parse()
+                .unwrap();
+            ids.push(id);
+            let area = Rect::new(0, 0, 4, 3);
+            let mut buf = Buffer::empty(area);
+            Image::new(&protocol).render(area, &mut buf);
+            for cell in &buf.content {
+                assert!(
+                    cell.symbol().starts_with(PLACEHOLDER),
+                    "{:?}",
+                    cell.symbol()
+                );
+                assert!(!cell.symbol().contains('\x1b'));
+            }
+        }
+        assert_ne!(ids[0], ids[1]);
+        assert_eq!(ids[0], ids[2]);
+    }
+
+    #[test]
+    fn compressed_images_say_so_and_are_smaller() {
+        let size = Size::new(4, 3);
+        let (_, plain) = KittyImages::new(Transfer::Direct, false)
+            .encode(picture(), size)
+            .unwrap();
+        let (_, deflated) = KittyImages::new(Transfer::Compressed, false)
+            .encode(picture(), size)
+            .unwrap();
+        assert!(deflated.contains("o=z,") && !plain.contains("o=z"));
+        assert!(
+            deflated.len() * 2 < plain.len(),
+            "{} {}",
+            deflated.len(),
+            plain.len()
+        );
+    }
+}
