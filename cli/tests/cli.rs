@@ -435,6 +435,31 @@ fn failures_that_are_not_bad_input_exit_1_with_their_cause() {
 fn bad_input_to_the_studio_and_the_benchmarks_exits_2() {
     let o = bin().args(["studio", "/nonexistent.ray"]).output().unwrap();
     assert_eq!(o.status.code(), Some(2), "{o:?}");
+    // An output folder that cannot be made (under a file), said before the terminal is
+    // taken; one that can be is made.
+    let file = tmp("studio-out-file");
+    std::fs::write(&file, "").unwrap();
+    let studio = |out: &Path| {
+        bin()
+            .arg("studio")
+            .arg(scene("sharp-shadows.ray"))
+            .arg("--out-dir")
+            .arg(out)
+            .stdin(std::process::Stdio::null())
+            .output()
+            .unwrap()
+    };
+    let o = studio(&file.join("renders"));
+    assert_eq!(o.status.code(), Some(2), "{o:?}");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("--out-dir") && err.contains("cannot create it"),
+        "{err}"
+    );
+    let made = tmp("studio-out-new").join("renders");
+    let _ = std::fs::remove_dir_all(&made);
+    assert_eq!(studio(&made).status.code(), Some(1), "no terminal");
+    assert!(made.is_dir());
     let o = bin()
         .args(["bench", "scenes", "/nonexistent-dir"])
         .output()

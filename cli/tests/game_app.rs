@@ -249,6 +249,7 @@ fn the_render_dialog_previews_scrubs_and_queues() {
             seconds: 1.5,
             rays: 1_234_567,
             error: Some(0.0123),
+            moved: None,
         },
     });
     assert!(g.message.contains("1.5 s"));

@@ -273,6 +273,7 @@ fn a_closed_terminal_quits_once_the_queued_renders_are_done() {
         seconds: 1.0,
         rays: 1,
         error: None,
+        moved: None,
     };
     assert_eq!(
         app.update(Event::Job { id: 1, state: done }, t0),

@@ -95,6 +95,7 @@ fn screen_job_queue() {
             seconds: 12.5,
             rays: 1_234_567,
             error: Some(0.0123),
+            moved: None,
         },
         JobState::Running {
             done: 0.42,
@@ -440,4 +441,64 @@ fn the_preview_estimates_like_render_and_a_job_renders_to_its_target() {
     let png = image::open(&out).unwrap().to_rgb8();
     assert_eq!(png.as_raw(), &direct.film.to_rgb8());
     let _ = std::fs::remove_file(&out);
+}
+
+/// A render whose folder has gone by the time it is written is kept in the temporary
+/// folder, and the status line says where and why.
+#[test]
+fn a_render_that_cannot_be_written_is_kept_and_the_status_line_says_so() {
+    use std::sync::atomic::AtomicBool;
+    use turboray_cli::studio::worker::{self, JobRequest};
+    let mut desc = parse(&scene_text());
+    desc.render.width = 16;
+    desc.render.height = 12;
+    let gone = std::env::temp_dir().join(format!("turboray-gone-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&gone);
+    let wanted = gone.join("scene-001.png");
+    let kept = worker::fallback_output(&wanted);
+    assert_eq!(kept.parent(), Some(std::env::temp_dir().as_path()));
+    let (jobs, inbox) = std::sync::mpsc::channel();
+    let (events, reports) = std::sync::mpsc::channel();
+    let busy = Arc::new(AtomicBool::new(false));
+    let jw = std::thread::spawn(move || worker::job_loop(inbox, busy, events));
+    jobs.send(JobRequest {
+        id: 1,
+        desc: Arc::new(desc),
+        toggles: Toggles::default(),
+        output: wanted.clone(),
+        cancel: Arc::new(AtomicBool::new(false)),
+        target_error: None,
+    })
+    .unwrap();
+    let state = loop {
+        match reports.recv_timeout(Duration::from_secs(60)).unwrap() {
+            Event::Job {
+                state: JobState::Running { .. },
+                ..
+            } => {}
+            Event::Job { state, .. } => break state,
+            _ => {}
+        }
+    };
+    drop(jobs);
+    jw.join().unwrap();
+    let JobState::Done { path, moved, .. } = &state else {
+        panic!("{state:?}");
+    };
+    assert_eq!(path, &kept);
+    let why = moved.as_deref().expect("the reason");
+    assert!(
+        why.contains("cannot write") && why.contains("kept as"),
+        "{why}"
+    );
+    assert_eq!(image::open(&kept).unwrap().width(), 16);
+    // Taken: the next one goes beside it.
+    assert_ne!(worker::fallback_output(&wanted), kept);
+    let _ = std::fs::remove_file(&kept);
+    // The app shows it on the status line.
+    let t0 = Instant::now();
+    let mut app = shown(t0);
+    queue_jobs(&mut app, [state], t0);
+    let screen = format!("{:?}", draw(&app, 80, 24).backend());
+    assert!(screen.contains("scene-001.png: cannot write"), "{screen}");
 }

@@ -186,6 +186,7 @@ fn v_shows_a_finished_render_and_esc_goes_back() {
                 seconds: 12.5,
                 rays: 1_234_567,
                 error: Some(0.0123),
+                moved: None,
             },
         ),
         (2, JobState::Queued),
@@ -302,6 +303,7 @@ fn a_finished_render_pinned_as_b_is_compared_with_the_preview() {
         seconds: 3.0,
         rays: 10,
         error: Some(0.004),
+        moved: None,
     };
     queue_job(&mut app, 1, done, t0);
     app.update(Event::Key(KeyInput::Char('v')), t0);
@@ -337,6 +339,7 @@ fn a_finished_render_zooms_and_pans_without_rendering() {
         seconds: 3.0,
         rays: 10,
         error: None,
+        moved: None,
     };
     queue_job(&mut app, 1, done, t0);
     app.update(Event::Key(KeyInput::Char('v')), t0);

@@ -73,7 +73,7 @@ pub fn run(a: StudioArgs) -> Result<(), Failure> {
         mouse: !a.no_mouse,
     })
     .map_err(|e| match e {
-        StudioError::NoScene(m) => Failure::bad_input(m),
+        StudioError::BadInput(m) => Failure::bad_input(m),
         StudioError::Failed(m) => Failure::failed(m),
     })
 }

@@ -248,8 +248,17 @@ impl Game {
             }
             Event::Job { id, state } => {
                 if let Some(j) = self.jobs.iter_mut().find(|j| j.id == id) {
-                    if let JobState::Done { path, seconds, .. } = &state {
-                        self.message = format!("rendered {} in {seconds:.1} s", path.display());
+                    if let JobState::Done {
+                        path,
+                        seconds,
+                        moved,
+                        ..
+                    } = &state
+                    {
+                        self.message = match moved {
+                            None => format!("rendered {} in {seconds:.1} s", path.display()),
+                            Some(why) => format!("rendered in {seconds:.1} s: {why}"),
+                        };
                     }
                     if let JobState::Failed(why) = &state {
                         self.message = format!("render failed: {why}");

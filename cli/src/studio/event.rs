@@ -92,6 +92,8 @@ pub enum JobState {
         /// Its estimated relative RMSE: the two-half estimate of a render to a target, else
         /// from its pixels' sample variance (None with one sample a pixel).
         error: Option<f64>,
+        /// Why `path` is not where the image was to go (it could not be written there).
+        moved: Option<String>,
     },
     Failed(String),
     Cancelled,

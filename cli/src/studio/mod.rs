@@ -89,8 +89,8 @@ const TICK: Duration = Duration::from_millis(50);
 /// Why the studio stopped early.
 #[derive(Debug)]
 pub enum StudioError {
-    /// The scene file is not there (bad input, exit code 2).
-    NoScene(String),
+    /// The scene file is not there, or the output folder cannot be made (exit code 2).
+    BadInput(String),
     /// The terminal or a thread failed (exit code 1).
     Failed(String),
 }
@@ -260,10 +260,19 @@ impl Shell {
 pub fn run(opts: StudioOptions) -> Result<(), StudioError> {
     let scene = watch::absolute(&opts.scene);
     if !scene.is_file() {
-        return Err(StudioError::NoScene(format!(
+        return Err(StudioError::BadInput(format!(
             "{}: cannot read: no such file",
             opts.scene.display()
         )));
+    }
+    // Made now, not found missing when the first queued render is done.
+    if let Some(dir) = &opts.out_dir {
+        std::fs::create_dir_all(dir).map_err(|e| {
+            StudioError::BadInput(format!(
+                "--out-dir {}: cannot create it: {e}",
+                dir.display()
+            ))
+        })?;
     }
     let (tx, rx) = mpsc::channel::<Event>();
     let mut watcher = {

@@ -378,15 +378,47 @@ fn run_job(job: &JobRequest, renderer: &mut Option<Renderer>, events: &Sender<Ev
             }
         }
     };
+    let seconds = start.elapsed().as_secs_f64();
+    let done = |path: PathBuf, moved| JobState::Done {
+        path,
+        seconds,
+        rays,
+        error,
+        moved,
+    };
     match turboray::film::output::save(&film, &job.output) {
-        Ok(()) => JobState::Done {
-            path: job.output.clone(),
-            seconds: start.elapsed().as_secs_f64(),
-            rays,
-            error,
-        },
-        Err(e) => JobState::Failed(e),
+        Ok(()) => done(job.output.clone(), None),
+        // The render is not lost to a missing folder or a full disk: kept elsewhere.
+        Err(e) => {
+            let kept = fallback_output(&job.output);
+            match turboray::film::output::save(&film, &kept) {
+                Ok(()) => {
+                    let why = format!("{e}; kept as {}", kept.display());
+                    done(kept, Some(why))
+                }
+                Err(again) => JobState::Failed(format!("{e}; and {again}")),
+            }
+        }
     }
+}
+
+/// Where a render that cannot be written to `wanted` is kept: the temporary folder, under
+/// the same name (or the first free one after it).
+pub fn fallback_output(wanted: &Path) -> PathBuf {
+    let dir = std::env::temp_dir();
+    let name = wanted
+        .file_name()
+        .map_or("render.png".into(), |n| n.to_owned());
+    let first = dir.join(&name);
+    if !first.exists() {
+        return first;
+    }
+    let path = Path::new(&name);
+    let stem = path.file_stem().unwrap_or_default().to_string_lossy();
+    let ext = path
+        .extension()
+        .map_or("png".into(), |e| e.to_string_lossy());
+    free_output(&dir, &format!("{stem}-kept"), &[]).with_extension(ext.as_ref())
 }
 
 /// A one-pass image's relative error from its pixels' sample variance: the RMS standard

@@ -472,6 +472,7 @@ impl App {
                             seconds,
                             rays,
                             error,
+                            ..
                         } => Some((path.clone(), *seconds, *rays, *error)),
                         _ => None,
                     });
@@ -500,6 +501,18 @@ impl App {
                 if let Some(j) = self.jobs.iter_mut().find(|j| j.id == id) {
                     // A cancelled job stays cancelled whatever its worker reports afterwards.
                     if j.state != JobState::Cancelled {
+                        // Why a render failed, or went elsewhere, is said on the status line.
+                        let name = j.output.as_ref().and_then(|o| o.file_name());
+                        let name = name.map_or("a render".into(), |n| n.to_string_lossy());
+                        match &state {
+                            JobState::Failed(why) => {
+                                self.error = Some(format!("{name} failed: {why}"))
+                            }
+                            JobState::Done {
+                                moved: Some(why), ..
+                            } => self.error = Some(format!("{name}: {why}")),
+                            _ => {}
+                        }
                         j.state = state;
                         self.dirty = true;
                     }
