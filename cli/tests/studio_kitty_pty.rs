@@ -44,6 +44,16 @@ fn pty() -> (RawFd, RawFd) {
     (master, slave)
 }
 
+/// The studio, killed if a failed assertion leaves it running (it would render on).
+struct Studio(std::process::Child);
+
+impl Drop for Studio {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
 fn find(hay: &[u8], needle: &[u8], from: usize) -> Option<usize> {
     hay.get(from..)?
         .windows(needle.len())
@@ -88,7 +98,8 @@ fn kitty_images_are_sent_before_the_synchronized_update_that_shows_them() {
             Ok(())
         });
     }
-    let mut child = cmd.spawn().expect("the studio starts");
+    let mut child = Studio(cmd.spawn().expect("the studio starts"));
+    let child = &mut child.0;
     // SAFETY: the slave is no longer needed here; the master is owned by one File.
     unsafe { libc::close(slave) };
     let mut master = unsafe { File::from_raw_fd(master) };
@@ -151,10 +162,10 @@ fn kitty_images_are_sent_before_the_synchronized_update_that_shows_them() {
             out.extend_from_slice(&bytes);
         }
     }
-    if child.try_wait().unwrap().is_none() {
-        let _ = child.kill();
-        panic!("the studio did not quit on q");
-    }
+    assert!(
+        child.try_wait().unwrap().is_some(),
+        "the studio did not quit on q"
+    );
     let _ = std::fs::remove_dir_all(&dir);
     assert!(seen >= 3, "{seen} images in {} bytes", out.len());
 
