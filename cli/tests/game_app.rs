@@ -336,6 +336,85 @@ fn the_table_view_draws_balls_in_their_colours_and_the_aim() {
     assert!((ratio - 2.0).abs() < 1e-9, "{ratio}");
 }
 
+/// At a terminal's pixels a ball has a darker rim blended into the felt; inside it, and
+/// in half-blocks, a ball is its own colour only.
+#[test]
+fn the_table_in_pixels_has_smooth_ball_edges() {
+    let t = Table::default();
+    let p = Params::default();
+    let balls = vec![(DVec2::new(1.0, 0.6), [1.0, 0.0, 0.0], true)];
+    let view = TableView {
+        table: &t,
+        params: &p,
+        balls: &balls,
+        aim: None,
+        selected: None,
+        mode: ColorMode::TrueColor,
+    };
+    let (w, h) = (900, 480);
+    let image = view.image(w, h);
+    assert_eq!(
+        (image.width, image.height, image.rgb.len()),
+        (w, h, (w * h * 3) as usize)
+    );
+    let hard = view.pixels(w, h).concat();
+    let lay = Layout::fit(&t, w, h);
+    let c = lay.to_pixel(DVec2::new(1.0, 0.6));
+    let rp = p.r * lay.scale;
+    let (mut edge, mut differ) = (0, 0);
+    for py in (c.y - rp - 2.0) as u32..(c.y + rp + 2.0) as u32 {
+        for px in (c.x - rp - 2.0) as u32..(c.x + rp + 2.0) as u32 {
+            let k = ((py * w + px) * 3) as usize;
+            let (soft, sharp) = (&image.rgb[k..k + 3], &hard[k..k + 3]);
+            let d = ((px as f64 + 0.5 - c.x).powi(2) + (py as f64 + 0.5 - c.y).powi(2)).sqrt();
+            if d < rp - 2.0 || d > rp + 1.0 {
+                assert_eq!(soft, sharp, "away from the rim at {px},{py}");
+            } else if d >= rp - 1.0 && d <= rp {
+                // The rim: darker than the ball, blended into the felt outside it.
+                edge += 1;
+                differ += (soft != sharp && soft[0] < 255) as u32;
+            }
+        }
+    }
+    // Most rim pixels are neither the ball's red nor the half-blocks' pixel.
+    assert!(edge > 20 && differ * 2 > edge, "{differ} of {edge}");
+}
+
+/// With a graphics protocol the table is an image; under the help, half-blocks.
+#[test]
+fn with_a_graphics_protocol_the_table_is_an_image() {
+    use ratatui_image::picker::ProtocolType;
+    use turboray_cli::studio::graphics::{Decision, Graphics};
+    use turboray_cli::studio::kitty::Transfer;
+    let mut g = game();
+    g.update(Event::Resize {
+        width: 100,
+        height: 30,
+    });
+    let mut gfx = Graphics::new(Decision {
+        protocol: ProtocolType::Iterm2,
+        cell_px: Some((10, 20)),
+        kitty: Transfer::Direct,
+    })
+    .unwrap();
+    let mut t = Terminal::new(TestBackend::new(100, 30)).unwrap();
+    let mut screen = |g: &Game, gfx: &mut Graphics| {
+        t.draw(|f| g.draw_with(f, Some(gfx))).unwrap();
+        let buf = t.backend().buffer().clone();
+        let image = buf
+            .content
+            .iter()
+            .any(|c| c.symbol().contains("\x1b]1337;File="));
+        let blocks = buf.content.iter().filter(|c| c.symbol() == "▀").count();
+        (image, blocks)
+    };
+    let (image, blocks) = screen(&g, &mut gfx);
+    assert!(image && blocks == 0, "{image} {blocks}");
+    char(&mut g, '?');
+    let (image, blocks) = screen(&g, &mut gfx);
+    assert!(!image && blocks > 100, "{image} {blocks}");
+}
+
 fn draw(g: &Game, w: u16, h: u16) -> Terminal<TestBackend> {
     let mut t = Terminal::new(TestBackend::new(w, h)).unwrap();
     t.draw(|f| g.draw(f)).unwrap();

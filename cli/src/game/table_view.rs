@@ -1,8 +1,8 @@
-//! The table seen from above, in half blocks (two square-ish pixels per cell): rails,
-//! cushions, felt, pockets, the balls in their colours, and the cue line with a ghost ball
-//! where the cue ball would first touch something.
+//! The table seen from above, in half blocks (two square-ish pixels per cell) or at a
+//! terminal's own pixels: rails, cushions, felt, pockets, the balls in their colours, and
+//! the cue line with a ghost ball where the cue ball would first touch something.
 
-use crate::studio::preview::{ansi256, ColorMode};
+use crate::studio::preview::{ansi256, ColorMode, PreviewImage};
 use glam::DVec2;
 use ratatui::buffer::Buffer;
 use ratatui::layout::Rect;
@@ -73,6 +73,11 @@ impl Layout {
     }
 }
 
+/// `over` on `under`, `cover` of it (0–1).
+fn blend(under: [u8; 3], over: [u8; 3], cover: f64) -> [u8; 3] {
+    [0, 1, 2].map(|k| (under[k] as f64 + (over[k] as f64 - under[k] as f64) * cover).round() as u8)
+}
+
 fn to_srgb8(c: [f64; 3]) -> [u8; 3] {
     c.map(|v| (v.clamp(0.0, 1.0) * 255.0).round() as u8)
 }
@@ -103,8 +108,23 @@ pub fn first_touch(t: &Table, r: f64, from: DVec2, dir: DVec2, others: &[DVec2])
 }
 
 impl TableView<'_> {
-    /// The picture, `w × h` pixels, row-major RGB.
+    /// The picture, `w × h` pixels, row-major RGB (for half-blocks: balls whole pixels).
     pub fn pixels(&self, w: u32, h: u32) -> Vec<[u8; 3]> {
+        self.raster(w, h, false)
+    }
+
+    /// The picture at a terminal's own pixels (a graphics protocol): balls, rings and the
+    /// ghost ball with smoothed edges.
+    pub fn image(&self, w: u32, h: u32) -> PreviewImage {
+        PreviewImage {
+            width: w,
+            height: h,
+            rgb: self.raster(w, h, true).concat(),
+        }
+    }
+
+    /// Edges of discs are blended by the pixel's covered fraction when `smooth`.
+    fn raster(&self, w: u32, h: u32, smooth: bool) -> Vec<[u8; 3]> {
         let t = self.table;
         let r = self.params.r;
         let lay = Layout::fit(t, w, h);
@@ -148,13 +168,20 @@ impl TableView<'_> {
             for py in y0..y1 {
                 for px in x0..x1 {
                     let d = DVec2::new(px as f64 + 0.5, py as f64 + 0.5).distance(cpx);
-                    let hit = if ring {
-                        d <= rp && d >= rp - 1.0
-                    } else {
-                        d <= rp
-                    };
-                    if hit {
-                        img[(py * w + px) as usize] = c;
+                    let at = &mut img[(py * w + px) as usize];
+                    if smooth {
+                        // The covered fraction, from the distance to the edge(s).
+                        let inside = (rp - d + 0.5).clamp(0.0, 1.0);
+                        let cover = if ring {
+                            inside.min((d - (rp - 1.0) + 0.5).clamp(0.0, 1.0))
+                        } else {
+                            inside
+                        };
+                        if cover > 0.0 {
+                            *at = blend(*at, c, cover);
+                        }
+                    } else if d <= rp && (!ring || d >= rp - 1.0) {
+                        *at = c;
                     }
                 }
             }
@@ -179,7 +206,12 @@ impl TableView<'_> {
         }
         for (i, &(q, color, visible)) in self.balls.iter().enumerate() {
             if visible {
-                dot(&mut img, q, ball_r, to_srgb8(color), false);
+                let c = to_srgb8(color);
+                dot(&mut img, q, ball_r, c, false);
+                if smooth {
+                    // A darker rim: a ball of the felt's colour (the 6) shows too.
+                    dot(&mut img, q, ball_r, c.map(|v| v / 3), true);
+                }
                 if self.selected == Some(i) {
                     dot(&mut img, q, ball_r + 1.5 / s, [255, 255, 255], true);
                 }

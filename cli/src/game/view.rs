@@ -105,17 +105,28 @@ impl Game {
             Mode::Panel { selected, .. } => Some(selected),
             _ => None,
         };
-        f.render_widget(
-            TableView {
-                table: &self.table,
-                params: &self.params,
-                balls: &balls,
-                aim: aiming.then_some(self.aim),
-                selected,
-                mode: self.color,
-            },
-            cols[0],
-        );
+        let table = TableView {
+            table: &self.table,
+            params: &self.params,
+            balls: &balls,
+            aim: aiming.then_some(self.aim),
+            selected,
+            mode: self.color,
+        };
+        // At the terminal's pixels where it shows images; in half-blocks under the help,
+        // which some terminals would not draw over an image.
+        let cell = graphics.as_ref().and_then(|g| g.decision().cell_px);
+        match (graphics, cell) {
+            (Some(g), Some((cw, ch))) if self.mode != Mode::Help => {
+                let area = cols[0];
+                let image = table.image(
+                    area.width as u32 * cw as u32,
+                    area.height as u32 * ch as u32,
+                );
+                g.draw(f, area, &image);
+            }
+            _ => f.render_widget(table, cols[0]),
+        }
         if side > 0 {
             f.render_widget(
                 Paragraph::new(self.side_lines()).block(Block::default().borders(Borders::LEFT)),
