@@ -448,8 +448,18 @@ impl Graphics {
             return;
         }
         let (cw, ch) = self.decision.cell_px.unwrap_or((1, 1));
-        let cols = (image.width.div_ceil(cw as u32) as u16).min(area.width);
-        let rows = (image.height.div_ceil(ch as u32) as u16).min(area.height);
+        let (cw, ch) = (cw.max(1) as u32, ch.max(1) as u32);
+        // An image larger than the area is shrunk to fit it, its proportions kept.
+        let (aw, ah) = (area.width as u32 * cw, area.height as u32 * ch);
+        let (iw, ih) = if image.width > aw || image.height > ah {
+            let s = (aw as f64 / image.width as f64).min(ah as f64 / image.height as f64);
+            let side = |v: u32| ((v as f64 * s).floor() as u32).max(1);
+            (side(image.width), side(image.height))
+        } else {
+            (image.width, image.height)
+        };
+        let cols = (iw.div_ceil(cw) as u16).min(area.width);
+        let rows = (ih.div_ceil(ch) as u16).min(area.height);
         let at = Rect::new(
             area.x + (area.width - cols) / 2,
             area.y + (area.height - rows) / 2,
@@ -466,10 +476,12 @@ impl Graphics {
             else {
                 return;
             };
-            let rgb = image::DynamicImage::ImageRgb8(rgb);
+            let mut rgb = image::DynamicImage::ImageRgb8(rgb);
+            if (iw, ih) != (image.width, image.height) {
+                rgb = rgb.resize_exact(iw, ih, image::imageops::FilterType::Triangle);
+            }
             let size = Size::new(cols, rows);
             let made = if self.decision.protocol == ProtocolType::Kitty {
-                // The image is the pane's pixels at most: no resize.
                 self.kitty.encode(rgb, size).map(|(p, transmit)| {
                     self.prelude.push_str(&transmit);
                     p
@@ -663,6 +675,33 @@ mod tests {
         assert!(frame(&mut g, None), "no image where one was");
         assert!(!frame(&mut g, None));
         assert!(!frame(&mut g, Some(&full)), "an image where none was");
+    }
+
+    /// A kitty image is sent before the frame (the prelude), at most the area's pixels in
+    /// its own proportions, on as many cells as it covers.
+    #[test]
+    fn a_kitty_image_fits_the_area_and_is_sent_apart() {
+        let decision = Decision {
+            protocol: ProtocolType::Kitty,
+            cell_px: Some((10, 20)),
+            kitty: Transfer::Direct,
+        };
+        let mut g = Graphics::new(decision).expect("an image protocol");
+        let mut term = ratatui::Terminal::new(ratatui::backend::TestBackend::new(10, 10)).unwrap();
+        let area = Rect::new(0, 0, 10, 10);
+        for ((w, h), want) in [
+            ((800, 800), "s=100,v=100,c=10,r=5"),
+            ((60, 60), "s=60,v=60,c=6,r=3"),
+            ((100, 400), "s=50,v=200,c=5,r=10"),
+        ] {
+            let image = PreviewImage::filled(w, h, [0, 90, 0]);
+            term.draw(|f| g.draw(f, area, &image)).unwrap();
+            let prelude = g.take_prelude();
+            let head = &prelude[..prelude.len().min(80)];
+            assert!(prelude.contains(want), "{w}x{h}: {head:?}");
+            let cells = &term.backend().buffer().content;
+            assert!(cells.iter().all(|c| !c.symbol().contains('\x1b')));
+        }
     }
 
     #[test]
