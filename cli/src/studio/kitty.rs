@@ -46,12 +46,26 @@ impl Transfer {
 /// Makes kitty images under two ids taken in turn: the image on screen keeps its id
 /// while the next one is sent, and the terminal never holds more than those two (a new
 /// image under an id replaces the old one).
-#[derive(Clone, Debug)]
+#[derive(Debug)]
 pub struct KittyImages {
     ids: [u32; 2],
     next: usize,
     transfer: Transfer,
     is_tmux: bool,
+    /// The shared-memory objects of the last images sent: the terminal removes those it
+    /// reads; those it never read (its window closed mid-stream) are removed on drop.
+    objects: std::collections::VecDeque<String>,
+}
+
+/// Objects kept track of: more than can be in flight to a terminal that still reads.
+const OBJECTS_KEPT: usize = 8;
+
+impl Drop for KittyImages {
+    fn drop(&mut self) {
+        for name in &self.objects {
+            remove_probe(name);
+        }
+    }
 }
 
 impl KittyImages {
@@ -64,6 +78,7 @@ impl KittyImages {
             next: 0,
             transfer,
             is_tmux,
+            objects: Default::default(),
         }
     }
 
@@ -95,8 +110,48 @@ impl KittyImages {
             .find(PLACEHOLDER)
             .map_or(first, |end| &first[..end])
             .to_string();
+        if let Some(name) = shared_object(&transmit) {
+            if self.objects.len() == OBJECTS_KEPT {
+                self.objects.pop_front();
+            }
+            self.objects.push_back(name);
+        }
         Ok((protocol, transmit))
     }
+}
+
+/// The shared-memory object a transmission names (`t=s`: its payload is the name in
+/// base64).
+fn shared_object(transmit: &str) -> Option<String> {
+    let head = transmit.strip_prefix("\x1b_G")?;
+    let (keys, rest) = head.split_once(';')?;
+    if !keys.split(',').any(|k| k == "t=s") {
+        return None;
+    }
+    let payload = &rest[..rest.find('\x1b')?];
+    String::from_utf8(base64_decode(payload)?).ok()
+}
+
+/// Standard base64 (padding optional).
+fn base64_decode(text: &str) -> Option<Vec<u8>> {
+    let value = |c: u8| match c {
+        b'A'..=b'Z' => Some(c - b'A'),
+        b'a'..=b'z' => Some(c - b'a' + 26),
+        b'0'..=b'9' => Some(c - b'0' + 52),
+        b'+' => Some(62),
+        b'/' => Some(63),
+        _ => None,
+    };
+    let (mut out, mut acc, mut bits) = (Vec::new(), 0u32, 0);
+    for c in text.trim_end_matches('=').bytes() {
+        acc = acc << 6 | value(c)? as u32;
+        bits += 6;
+        if bits >= 8 {
+            bits -= 8;
+            out.push((acc >> bits) as u8);
+        }
+    }
+    Some(out)
 }
 
 /// The character kitty reserves for image placeholders.
@@ -185,6 +240,37 @@ mod tests {
         }
         assert_ne!(ids[0], ids[1]);
         assert_eq!(ids[0], ids[2]);
+    }
+
+    /// Objects the terminal never read are removed when the images go; the names are
+    /// read back from the transmissions.
+    #[cfg(target_os = "linux")]
+    #[test]
+    fn unread_shared_memory_is_removed_on_drop() {
+        assert_eq!(base64_decode("L3J0dWktYQ==").unwrap(), b"/rtui-a");
+        assert_eq!(base64_decode("L3J0dWktYQ").unwrap(), b"/rtui-a");
+        let mut images = KittyImages::new(Transfer::SharedMemory, false);
+        let mut paths = Vec::new();
+        for _ in 0..OBJECTS_KEPT + 2 {
+            let (_, transmit) = images.encode(picture(), Size::new(4, 3)).unwrap();
+            assert!(transmit.contains(",t=s,"), "{transmit}");
+            let name = shared_object(&transmit).expect("the object's name");
+            let path = std::path::Path::new("/dev/shm").join(&name[1..]);
+            assert!(path.exists(), "{path:?}");
+            paths.push(path);
+        }
+        // The oldest are no longer kept track of: a terminal reads them long before.
+        for p in &paths[..2] {
+            std::fs::remove_file(p).unwrap();
+        }
+        drop(images);
+        for p in &paths {
+            assert!(!p.exists(), "{p:?} left");
+        }
+        let (_, direct) = KittyImages::new(Transfer::Direct, false)
+            .encode(picture(), Size::new(4, 3))
+            .unwrap();
+        assert_eq!(shared_object(&direct), None);
     }
 
     #[test]
