@@ -296,7 +296,7 @@ pub fn ask_terminal(inside_tmux: bool) -> Option<String> {
     let probe = kitty::probe_name();
     let answer = read_answer(&query_text(inside_tmux, probe.clone()));
     if let Some(name) = probe {
-        kitty::remove_probe(&name);
+        kitty::remove_object(&name);
     }
     answer
 }
@@ -738,7 +738,7 @@ mod tests {
             assert!(q.contains("\x1b_Gi=33,s=1,v=1,a=q,t=s,f=32;"), "{q:?}");
             let object = std::path::Path::new("/dev/shm").join(&name[1..]);
             let written = object.exists();
-            kitty::remove_probe(&name);
+            kitty::remove_object(&name);
             assert!(!object.exists(), "the probe object is removed");
             assert!(written || !std::path::Path::new("/dev/shm").is_dir());
         }

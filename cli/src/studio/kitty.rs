@@ -63,7 +63,7 @@ const OBJECTS_KEPT: usize = 8;
 impl Drop for KittyImages {
     fn drop(&mut self) {
         for name in &self.objects {
-            remove_probe(name);
+            remove_object(name);
         }
     }
 }
@@ -157,8 +157,8 @@ fn base64_decode(text: &str) -> Option<Vec<u8>> {
 /// The character kitty reserves for image placeholders.
 const PLACEHOLDER: char = '\u{10EEEE}';
 
-/// A fresh name for the shared-memory probe of the terminal query, and its removal once
-/// the answer is in (a terminal that read it has removed it already).
+/// A fresh name for the shared-memory probe of the terminal query; [`remove_object`]
+/// removes it (or an image's object) where the terminal has not already.
 #[cfg(unix)]
 pub fn probe_name() -> Option<String> {
     ratatui_image::picker::cap_parser::QueryStdioOptions::probe_kitty_smo()
@@ -170,7 +170,7 @@ pub fn probe_name() -> Option<String> {
 }
 
 #[cfg(unix)]
-pub fn remove_probe(name: &str) {
+pub fn remove_object(name: &str) {
     if let Ok(c) = std::ffi::CString::new(name) {
         // SAFETY: a NUL-terminated name that lives through the call; a name already gone
         // only makes the call fail.
@@ -179,7 +179,7 @@ pub fn remove_probe(name: &str) {
 }
 
 #[cfg(not(unix))]
-pub fn remove_probe(_name: &str) {}
+pub fn remove_object(_name: &str) {}
 
 #[cfg(test)]
 mod tests {
