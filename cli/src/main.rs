@@ -37,13 +37,19 @@ fn no_arguments(args: Vec<String>) -> Option<Vec<String>> {
 fn cpu_supported() -> bool {
     #[cfg(target_arch = "x86_64")]
     if !(is_x86_feature_detected!("sse4.2") && is_x86_feature_detected!("popcnt")) {
-        eprintln!(
+        say(
             "error: this build needs an x86-64-v2 CPU (SSE4.2, POPCNT); rebuild with \
-             RUSTFLAGS=\"-C target-cpu=x86-64\" for an older one"
+             RUSTFLAGS=\"-C target-cpu=x86-64\" for an older one",
         );
         return false;
     }
     true
+}
+
+/// One line on stderr, which may be a terminal that hung up (`eprintln!` would panic).
+fn say(line: &str) {
+    use std::io::Write;
+    let _ = writeln!(std::io::stderr(), "{line}");
 }
 
 fn main() -> ExitCode {
@@ -65,13 +71,11 @@ fn main() -> ExitCode {
     match std::panic::catch_unwind(move || cli.command.run()) {
         Ok(Ok(())) => ExitCode::SUCCESS,
         Ok(Err(f)) => {
-            eprintln!("error: {}", f.message);
+            say(&format!("error: {}", f.message));
             ExitCode::from(f.code)
         }
         Err(_) => {
-            eprintln!(
-                "error: internal error (a bug): please report it with the input that caused it"
-            );
+            say("error: internal error (a bug): please report it with the input that caused it");
             ExitCode::from(1)
         }
     }

@@ -14,13 +14,17 @@ use std::time::Duration;
 pub struct Terminal {
     inner: ratatui::DefaultTerminal,
     stop: Arc<AtomicBool>,
+    /// Set by the hang-up signal (once the input thread runs).
+    hung_up: Arc<AtomicBool>,
+    /// The input is read from standard input, a terminal when the input thread started.
+    on_stdin: bool,
     input: Option<std::thread::JoinHandle<()>>,
     restored: bool,
     mouse: bool,
 }
 
-/// What the input thread passes on: key presses, new sizes, and the terminal gone (its
-/// input cannot be read any more: a closed window or a dropped SSH link).
+/// What the input thread passes on: key presses, new sizes, and the terminal gone (a hang-up
+/// signal, or its input cannot be read any more: a closed window or a dropped SSH link).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Input {
     Key(KeyEvent),
@@ -48,6 +52,8 @@ impl Terminal {
         Ok(Terminal {
             inner: ratatui::try_init()?,
             stop: Arc::new(AtomicBool::new(false)),
+            hung_up: Arc::new(AtomicBool::new(false)),
+            on_stdin: false,
             input: None,
             restored: false,
             mouse: false,
@@ -64,10 +70,33 @@ impl Terminal {
             return Ok(());
         }
         let flag = self.stop.clone();
+        // A closed window or a dropped link sends the hang-up signal, whose default action
+        // ends the process at once: queued renders would be lost. Caught, it is the
+        // terminal gone, and the program decides (the studio finishes its renders).
+        let hung_up = self.hung_up.clone();
+        #[cfg(unix)]
+        signal_hook::flag::register(signal_hook::consts::SIGHUP, hung_up.clone())?;
+        use std::io::IsTerminal;
+        // The input source reads standard input when it is the terminal.
+        let on_stdin = std::io::stdin().is_terminal();
+        self.on_stdin = on_stdin;
+        let outputs = [
+            (std::io::stdout().is_terminal(), 1),
+            (std::io::stderr().is_terminal(), 2),
+        ];
         let input = std::thread::Builder::new()
             .name("input".into())
             .spawn(move || {
+                let gone = || {
+                    silence(&outputs);
+                    if let Some(ev) = map(Input::Closed) {
+                        let _ = events.send(ev);
+                    }
+                };
                 while !flag.load(Ordering::Relaxed) {
+                    if hung_up.load(Ordering::Relaxed) || (on_stdin && stdin_hung_up()) {
+                        return gone();
+                    }
                     let ev = match event::poll(Duration::from_millis(50)).and_then(|ready| {
                         if ready {
                             event::read().map(Some)
@@ -85,12 +114,7 @@ impl Terminal {
                         Ok(Some(TermEvent::Mouse(m))) => map(Input::Mouse(m)),
                         Ok(Some(_)) => None,
                         // Reading again would fail at once, for ever (a busy loop).
-                        Err(_) => {
-                            if let Some(ev) = map(Input::Closed) {
-                                let _ = events.send(ev);
-                            }
-                            return;
-                        }
+                        Err(_) => return gone(),
                     };
                     if let Some(ev) = ev {
                         if events.send(ev).is_err() {
@@ -109,6 +133,11 @@ impl Terminal {
                 Err(e)
             }
         }
+    }
+
+    /// Whether the terminal hung up (a failed draw is then no failure of the program).
+    pub fn hung_up(&self) -> bool {
+        self.hung_up.load(Ordering::Relaxed) || (self.on_stdin && stdin_hung_up())
     }
 
     /// The size in cells.
@@ -193,8 +222,50 @@ impl Terminal {
                 use ratatui::crossterm::{event::DisableMouseCapture, execute};
                 let _ = execute!(std::io::stdout(), DisableMouseCapture);
             }
-            ratatui::restore();
+            // Not `ratatui::restore`: it reports a failure on stderr, and printing to a
+            // terminal that hung up panics.
+            let _ = ratatui::try_restore();
         }
+    }
+}
+
+/// Whether standard input, a terminal when the input thread started, has hung up. Not every hang-up comes with the
+/// signal (a program started with `nohup`, or outside the terminal's foreground group),
+/// and the input source then only sees reads of nothing.
+fn stdin_hung_up() -> bool {
+    #[cfg(unix)]
+    {
+        let mut fd = libc::pollfd {
+            fd: 0,
+            events: libc::POLLIN,
+            revents: 0,
+        };
+        // SAFETY: one valid pollfd, a zero timeout; poll only writes its `revents`.
+        let ready = unsafe { libc::poll(&mut fd, 1, 0) };
+        ready == 1 && fd.revents & libc::POLLHUP != 0
+    }
+    #[cfg(not(unix))]
+    false
+}
+
+/// Points the standard outputs that were the terminal at /dev/null. A terminal that hung
+/// up fails every write, and the standard library's printing and ratatui's restoring of
+/// the terminal (on its drop) panic on such a failure.
+fn silence(outputs: &[(bool, i32)]) {
+    #[cfg(unix)]
+    {
+        // SAFETY: a path that is a C string; the descriptor is checked before use.
+        let null = unsafe { libc::open(c"/dev/null".as_ptr(), libc::O_WRONLY | libc::O_CLOEXEC) };
+        if null < 0 {
+            return;
+        }
+        for &(_, fd) in outputs.iter().filter(|(tty, _)| *tty) {
+            // SAFETY: dup2 replaces the descriptor atomically; a writer in another thread
+            // writes to the dead terminal or to /dev/null, never to a closed descriptor.
+            unsafe { libc::dup2(null, fd) };
+        }
+        // SAFETY: `null` is ours and no longer needed (its duplicates stay open).
+        unsafe { libc::close(null) };
     }
 }
 

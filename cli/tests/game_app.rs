@@ -258,6 +258,35 @@ fn the_render_dialog_previews_scrubs_and_queues() {
 }
 
 #[test]
+fn a_closed_terminal_ends_the_game_when_its_renders_are_done() {
+    let mut g = game();
+    play(&mut g);
+    char(&mut g, 'r');
+    let fx = key(&mut g, Key::Enter);
+    let Some(Effect::QueueJob { id, .. }) = fx.first() else {
+        panic!("{fx:?}")
+    };
+    let id = *id;
+    assert!(g.update(Event::TerminalClosed).is_empty());
+    assert!(g.terminal_closed());
+    let running = JobState::Running {
+        done: 0.5,
+        eta_s: Some(1.0),
+    };
+    assert!(g.update(Event::Job { id, state: running }).is_empty());
+    let done = JobState::Done {
+        path: PathBuf::from("/tmp/x.png"),
+        seconds: 1.5,
+        rays: 1,
+        error: None,
+        moved: None,
+    };
+    assert_eq!(g.update(Event::Job { id, state: done }), vec![Effect::Quit]);
+    // With nothing queued it ends at once.
+    assert_eq!(game().update(Event::TerminalClosed), vec![Effect::Quit]);
+}
+
+#[test]
 fn quitting_asks_while_renders_are_queued() {
     let mut g = game();
     play(&mut g);

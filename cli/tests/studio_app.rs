@@ -5,6 +5,7 @@
 mod common;
 mod studio_support;
 use common::parse;
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 use studio_support::*;
 use turboray_cli::studio::app::RETRY_AFTER;
@@ -268,6 +269,12 @@ fn a_closed_terminal_quits_once_the_queued_renders_are_done() {
     queue_job(&mut app, 1, running, t0);
     assert!(app.update(Event::TerminalClosed, t0).is_empty());
     assert!(app.terminal_closed());
+    // A save meanwhile is read, but nobody would see its preview: the cores go to the job.
+    let fx = app.update(Event::Loaded(Ok(Arc::new(parse(&scene_text())))), t0);
+    assert!(
+        !fx.iter().any(|e| matches!(e, Effect::RenderPreview { .. })),
+        "{fx:?}"
+    );
     let done = JobState::Done {
         path: "/s/scene-001.png".into(),
         seconds: 1.0,

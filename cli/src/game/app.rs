@@ -97,6 +97,8 @@ pub struct Game {
     pub message: String,
     pub color: ColorMode,
     dirty: bool,
+    /// The terminal went away: the game ends when its queued renders have.
+    closed: bool,
 }
 
 impl Game {
@@ -141,11 +143,30 @@ impl Game {
             message: "←/→ aim  ↑/↓ power  Space strike  ? help".into(),
             color,
             dirty: true,
+            closed: false,
         }
     }
 
     pub fn take_dirty(&mut self) -> bool {
         std::mem::take(&mut self.dirty)
+    }
+
+    pub fn terminal_closed(&self) -> bool {
+        self.closed
+    }
+
+    fn unfinished_jobs(&self) -> bool {
+        self.jobs
+            .iter()
+            .any(|j| matches!(j.state, JobState::Queued | JobState::Running { .. }))
+    }
+
+    fn quit_if_closed(&self) -> Vec<Effect> {
+        if self.closed && !self.unfinished_jobs() {
+            vec![Effect::Quit]
+        } else {
+            Vec::new()
+        }
     }
 
     pub fn generation(&self) -> u64 {
@@ -212,6 +233,11 @@ impl Game {
                 Vec::new()
             }
             Event::Key(p) => self.key(p),
+            // Queued renders are the player's work: they finish first.
+            Event::TerminalClosed => {
+                self.closed = true;
+                self.quit_if_closed()
+            }
             Event::Preview {
                 generation,
                 image,
@@ -265,7 +291,7 @@ impl Game {
                     }
                     j.state = state;
                 }
-                Vec::new()
+                self.quit_if_closed()
             }
             Event::Saved(r) => {
                 self.message = match r {
@@ -397,11 +423,7 @@ impl Game {
         let aim_step = if p.fine { AIM_FINE } else { AIM_STEP };
         match p.key {
             Key::Char('q') => {
-                if self
-                    .jobs
-                    .iter()
-                    .any(|j| matches!(j.state, JobState::Queued | JobState::Running { .. }))
-                {
+                if self.unfinished_jobs() {
                     self.mode = Mode::ConfirmQuit;
                 } else {
                     return vec![Effect::Quit];

@@ -51,6 +51,8 @@ pub enum Event {
     },
     /// Wall-clock seconds since the last tick (playback advances by it).
     Tick(f64),
+    /// The terminal went away (a closed window, a dropped link).
+    TerminalClosed,
     /// A preview pass of the render dialog (stale generations are ignored).
     Preview {
         generation: u64,

@@ -42,11 +42,11 @@ pub struct GameOptions {
 const FRAME: Duration = Duration::from_millis(33);
 
 fn terminal_event(input: Input) -> Option<Event> {
-    let Input::Key(k) = input else {
-        let Input::Resize(width, height) = input else {
-            return None;
-        };
-        return Some(Event::Resize { width, height });
+    let k = match input {
+        Input::Key(k) => k,
+        Input::Resize(width, height) => return Some(Event::Resize { width, height }),
+        Input::Closed => return Some(Event::TerminalClosed),
+        Input::Mouse(_) => return None,
     };
     let fine = k.modifiers.contains(KeyModifiers::SHIFT);
     let key = match k.code {
@@ -251,6 +251,8 @@ fn event_loop(
     let (width, height) = term.size();
     let mut queue = VecDeque::from([Event::Resize { width, height }]);
     let mut last = Instant::now();
+    let mut draw_failed = None;
+    let done = |draw_failed: Option<String>| draw_failed.map_or(Ok(()), Err);
     loop {
         let now = Instant::now();
         if now >= last + FRAME {
@@ -260,13 +262,20 @@ fn event_loop(
         while let Some(ev) = queue.pop_front() {
             for effect in game.update(ev) {
                 if !shell.carry_out(effect, &mut queue) {
-                    return Ok(());
+                    return done(draw_failed);
                 }
             }
         }
-        if game.take_dirty() {
-            graphics::draw(term, gfx.as_deref_mut(), |f, g| game.draw_with(f, g))
-                .map_err(|e| format!("cannot draw: {e}"))?;
+        if game.take_dirty() && !game.terminal_closed() {
+            // As in the studio: a terminal that cannot be drawn on is gone, and queued
+            // renders finish before the game stops with the failure (none on a hang-up).
+            if let Err(e) = graphics::draw(term, gfx.as_deref_mut(), |f, g| game.draw_with(f, g)) {
+                if !term.hung_up() {
+                    draw_failed = Some(format!("cannot draw: {e}"));
+                }
+                queue.push_back(Event::TerminalClosed);
+                continue;
+            }
         }
         let wait = (last + FRAME).saturating_duration_since(Instant::now());
         match rx.recv_timeout(wait) {
@@ -283,7 +292,7 @@ fn event_loop(
             }),
             Ok(ev) => queue.push_back(ev),
             Err(mpsc::RecvTimeoutError::Timeout) => {}
-            Err(mpsc::RecvTimeoutError::Disconnected) => return Ok(()),
+            Err(mpsc::RecvTimeoutError::Disconnected) => return done(draw_failed),
         }
     }
 }

@@ -353,6 +353,9 @@ fn event_loop(
     let (width, height) = term.size();
     let mut queue = VecDeque::from([Event::Resize { width, height }, Event::Started]);
     let mut last_tick = Instant::now();
+    let mut draw_failed = None;
+    let done =
+        |draw_failed: Option<String>| draw_failed.map_or(Ok(()), |e| Err(StudioError::Failed(e)));
     loop {
         let now = Instant::now();
         if now >= last_tick + TICK {
@@ -362,7 +365,7 @@ fn event_loop(
         while let Some(ev) = queue.pop_front() {
             for effect in app.update(ev, Instant::now()) {
                 if !shell.carry_out(effect, &mut queue) {
-                    return Ok(());
+                    return done(draw_failed);
                 }
             }
         }
@@ -370,8 +373,16 @@ fn event_loop(
         // when it does, so the latest state is always drawn.
         if app.is_dirty() && !app.terminal_closed() && cap.take(Instant::now()) {
             app.take_dirty();
-            graphics::draw(term, gfx.as_deref_mut(), |f, g| app.draw_with(f, g))
-                .map_err(|e| StudioError::Failed(format!("cannot draw: {e}")))?;
+            // A terminal that cannot be drawn on is as good as gone (a draw can fail
+            // between a hang-up and the input thread's report of it): queued renders
+            // finish first, then the studio stops with the failure, unless it hung up.
+            if let Err(e) = graphics::draw(term, gfx.as_deref_mut(), |f, g| app.draw_with(f, g)) {
+                if !term.hung_up() {
+                    draw_failed = Some(format!("cannot draw: {e}"));
+                }
+                queue.push_back(Event::TerminalClosed);
+                continue;
+            }
         }
         let wait = if app.is_dirty() {
             cap.wait(Instant::now()).min(TICK)
@@ -389,7 +400,7 @@ fn event_loop(
             }
             Err(mpsc::RecvTimeoutError::Timeout) => {}
             // Every sender is gone: nothing can happen any more.
-            Err(mpsc::RecvTimeoutError::Disconnected) => return Ok(()),
+            Err(mpsc::RecvTimeoutError::Disconnected) => return done(draw_failed),
         }
     }
 }

@@ -360,7 +360,8 @@ impl App {
     }
 
     fn preview_request(&mut self, coarse: bool) -> Vec<Effect> {
-        let Some(desc) = &self.desc else {
+        // Nobody would see it: the cores go to the queued renders.
+        let Some(desc) = self.desc.as_ref().filter(|_| !self.closed) else {
             return Vec::new();
         };
         self.generation += 1;
