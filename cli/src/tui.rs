@@ -16,6 +16,8 @@ pub struct Terminal {
     stop: Arc<AtomicBool>,
     /// Set by the hang-up signal (once the input thread runs).
     hung_up: Arc<AtomicBool>,
+    /// Set by SIGTERM or SIGINT from outside (in raw mode Ctrl-C is a key).
+    terminated: Arc<AtomicBool>,
     /// The input is read from standard input, a terminal when the input thread started.
     on_stdin: bool,
     input: Option<std::thread::JoinHandle<()>>,
@@ -32,6 +34,8 @@ pub enum Input {
     Mouse(MouseEvent),
     Resize(u16, u16),
     Closed,
+    /// Asked to stop by a signal (`kill`): the program ends now, its terminal restored.
+    Terminated,
 }
 
 impl Terminal {
@@ -53,6 +57,7 @@ impl Terminal {
             inner: ratatui::try_init()?,
             stop: Arc::new(AtomicBool::new(false)),
             hung_up: Arc::new(AtomicBool::new(false)),
+            terminated: Arc::new(AtomicBool::new(false)),
             on_stdin: false,
             input: None,
             restored: false,
@@ -74,8 +79,16 @@ impl Terminal {
         // ends the process at once: queued renders would be lost. Caught, it is the
         // terminal gone, and the program decides (the studio finishes its renders).
         let hung_up = self.hung_up.clone();
+        // Killed by their default action, the terminal would stay raw, on the alternate
+        // screen, with the mouse captured.
+        let terminated = self.terminated.clone();
         #[cfg(unix)]
-        signal_hook::flag::register(signal_hook::consts::SIGHUP, hung_up.clone())?;
+        {
+            use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
+            signal_hook::flag::register(SIGHUP, hung_up.clone())?;
+            signal_hook::flag::register(SIGTERM, terminated.clone())?;
+            signal_hook::flag::register(SIGINT, terminated.clone())?;
+        }
         use std::io::IsTerminal;
         // The input source reads standard input when it is the terminal.
         let on_stdin = std::io::stdin().is_terminal();
@@ -96,6 +109,12 @@ impl Terminal {
                 while !flag.load(Ordering::Relaxed) {
                     if hung_up.load(Ordering::Relaxed) || (on_stdin && stdin_hung_up()) {
                         return gone();
+                    }
+                    if terminated.load(Ordering::Relaxed) {
+                        if let Some(ev) = map(Input::Terminated) {
+                            let _ = events.send(ev);
+                        }
+                        return;
                     }
                     let ev = match event::poll(Duration::from_millis(50)).and_then(|ready| {
                         if ready {
@@ -138,6 +157,11 @@ impl Terminal {
     /// Whether the terminal hung up (a failed draw is then no failure of the program).
     pub fn hung_up(&self) -> bool {
         self.hung_up.load(Ordering::Relaxed) || (self.on_stdin && stdin_hung_up())
+    }
+
+    /// Whether a signal asked the program to stop.
+    pub fn terminated(&self) -> bool {
+        self.terminated.load(Ordering::Relaxed)
     }
 
     /// The size in cells.

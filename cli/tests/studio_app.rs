@@ -257,6 +257,19 @@ fn help_closes_on_any_key_without_acting() {
 }
 
 #[test]
+fn a_signal_to_stop_quits_at_once_even_with_renders_queued() {
+    let t0 = Instant::now();
+    let (mut app, _) = loaded(t0);
+    let running = JobState::Running {
+        done: 0.5,
+        eta_s: None,
+    };
+    queue_job(&mut app, 1, running, t0);
+    assert_eq!(app.update(Event::Terminated, t0), vec![Effect::Quit]);
+    assert_eq!(app.unfinished_jobs(), 1, "reported as not finished");
+}
+
+#[test]
 fn a_closed_terminal_quits_once_the_queued_renders_are_done() {
     let t0 = Instant::now();
     let (mut app, _) = loaded(t0);

@@ -363,3 +363,41 @@ fn the_game_ends_cleanly_when_its_window_closes() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `kill` (SIGTERM) ends the studio at once with its terminal given back: the alternate
+/// screen left (and raw mode with it), not a terminal left raw by a killed process.
+#[test]
+fn a_signal_to_stop_gives_the_terminal_back() {
+    let (dir, scene) = scene_dir("sigterm-studio", None);
+    let mut studio = OnPty::start(
+        &[
+            "studio",
+            scene.to_str().unwrap(),
+            "--graphics",
+            "halfblocks",
+        ],
+        &dir,
+    );
+    assert!(
+        studio.read_until("spp".as_bytes(), Duration::from_secs(60)),
+        "no preview came"
+    );
+    let before = studio.out.len();
+    // SAFETY: a signal to our own child, which has not been waited for.
+    unsafe { libc::kill(studio.child.id() as i32, libc::SIGTERM) };
+    let status = studio
+        .exit_within(Duration::from_secs(10))
+        .expect("the studio ends on SIGTERM");
+    assert_eq!(
+        status.code(),
+        Some(0),
+        "{status:?} (signal {:?})",
+        status.signal()
+    );
+    studio.read_for(Duration::from_millis(200));
+    assert!(
+        find(&studio.out, b"\x1b[?1049l", before).is_some(),
+        "the alternate screen was not left"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -155,7 +155,7 @@ impl Game {
         self.closed
     }
 
-    fn unfinished_jobs(&self) -> bool {
+    pub fn unfinished_jobs(&self) -> bool {
         self.jobs
             .iter()
             .any(|j| matches!(j.state, JobState::Queued | JobState::Running { .. }))
@@ -233,6 +233,7 @@ impl Game {
                 Vec::new()
             }
             Event::Key(p) => self.key(p),
+            Event::Terminated => vec![Effect::Quit],
             // Queued renders are the player's work: they finish first.
             Event::TerminalClosed => {
                 self.closed = true;

@@ -53,6 +53,8 @@ pub enum Event {
     Tick(f64),
     /// The terminal went away (a closed window, a dropped link).
     TerminalClosed,
+    /// A signal asked the game to stop: it ends now.
+    Terminated,
     /// A preview pass of the render dialog (stale generations are ignored).
     Preview {
         generation: u64,

@@ -46,6 +46,7 @@ fn terminal_event(input: Input) -> Option<Event> {
         Input::Key(k) => k,
         Input::Resize(width, height) => return Some(Event::Resize { width, height }),
         Input::Closed => return Some(Event::TerminalClosed),
+        Input::Terminated => return Some(Event::Terminated),
         Input::Mouse(_) => return None,
     };
     let fine = k.modifiers.contains(KeyModifiers::SHIFT);
@@ -238,6 +239,9 @@ pub fn run(opts: GameOptions) -> Result<(), String> {
     shell.workers.stop();
     term.stop();
     let _ = adapter.join();
+    if term.terminated() && game.unfinished_jobs() {
+        return Err("stopped by a signal: queued renders not finished".into());
+    }
     result
 }
 

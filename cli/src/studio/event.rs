@@ -107,6 +107,8 @@ pub enum Event {
     Mouse(MouseInput),
     /// The terminal is gone (its input cannot be read): quit once the jobs are done.
     TerminalClosed,
+    /// A signal asked the studio to stop: quit now (running renders are cancelled).
+    Terminated,
     /// The terminal's size in cells.
     Resize {
         width: u16,

@@ -37,6 +37,7 @@ fn terminal_event(input: Input) -> Option<Event> {
     match input {
         Input::Resize(width, height) => Some(Event::Resize { width, height }),
         Input::Closed => Some(Event::TerminalClosed),
+        Input::Terminated => Some(Event::Terminated),
         Input::Key(k) if k.kind == ratatui::crossterm::event::KeyEventKind::Press => {
             Some(Event::Key(match k.code {
                 KeyCode::Char(c) => KeyInput::Char(c),
@@ -338,7 +339,12 @@ pub fn run(opts: StudioOptions) -> Result<(), StudioError> {
     drop(shell.watcher.take());
     shell.workers.stop();
     term.stop();
-    result
+    match app.unfinished_jobs() {
+        n if term.terminated() && n > 0 => Err(StudioError::Failed(format!(
+            "stopped by a signal: {n} queued render(s) not finished"
+        ))),
+        _ => result,
+    }
 }
 
 /// Events into the app, its effects carried out, a frame drawn when something changed.

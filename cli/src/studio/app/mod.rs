@@ -408,6 +408,7 @@ impl App {
             }
             Event::FileChanged => vec![Effect::CheckFiles { contents: true }],
             // Queued renders are the user's work: they finish first.
+            Event::Terminated => vec![Effect::Quit],
             Event::TerminalClosed => {
                 self.closed = true;
                 self.quit_if_closed()
