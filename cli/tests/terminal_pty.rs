@@ -183,6 +183,18 @@ impl OnPty {
             std::thread::sleep(Duration::from_millis(20));
         }
     }
+
+    /// Asserts that the program exits with 0 within `limit` (not by a signal).
+    fn ends_well_within(&mut self, limit: Duration, what: &str) {
+        let status = self
+            .exit_within(limit)
+            .unwrap_or_else(|| panic!("{what}: still running after {limit:?}"));
+        assert!(
+            status.success(),
+            "{what}: ended with {status:?} (signal {:?})",
+            status.signal()
+        );
+    }
 }
 
 fn find(hay: &[u8], needle: &[u8], from: usize) -> Option<usize> {
@@ -329,14 +341,7 @@ fn a_render_queued_before_the_window_closes_is_finished_and_written() {
         "the render was done before the window closed: the test needs a larger one"
     );
     studio.hang_up();
-    let status = studio
-        .exit_within(Duration::from_secs(120))
-        .expect("the studio ends when its render is done");
-    assert!(
-        status.success(),
-        "the studio ended with {status:?} (signal {:?})",
-        status.signal()
-    );
+    studio.ends_well_within(Duration::from_secs(120), "the studio, its render done");
     let size = image::image_dimensions(&png).unwrap_or_else(|e| panic!("{png:?}: {e}"));
     assert_eq!(size, (1600, 1200));
     let _ = std::fs::remove_dir_all(&dir);
@@ -353,14 +358,7 @@ fn the_game_ends_cleanly_when_its_window_closes() {
         "the game did not draw"
     );
     game.hang_up();
-    let status = game
-        .exit_within(Duration::from_secs(10))
-        .expect("the game ends after a hang-up");
-    assert!(
-        status.success(),
-        "the game ended with {status:?} (signal {:?})",
-        status.signal()
-    );
+    game.ends_well_within(Duration::from_secs(10), "the game, hung up");
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -385,15 +383,7 @@ fn a_signal_to_stop_gives_the_terminal_back() {
     let before = studio.out.len();
     // SAFETY: a signal to our own child, which has not been waited for.
     unsafe { libc::kill(studio.child.id() as i32, libc::SIGTERM) };
-    let status = studio
-        .exit_within(Duration::from_secs(10))
-        .expect("the studio ends on SIGTERM");
-    assert_eq!(
-        status.code(),
-        Some(0),
-        "{status:?} (signal {:?})",
-        status.signal()
-    );
+    studio.ends_well_within(Duration::from_secs(10), "the studio, on SIGTERM");
     studio.read_for(Duration::from_millis(200));
     assert!(
         find(&studio.out, b"\x1b[?1049l", before).is_some(),
