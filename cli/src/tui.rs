@@ -253,9 +253,9 @@ impl Terminal {
     }
 }
 
-/// Whether standard input, a terminal when the input thread started, has hung up. Not every hang-up comes with the
-/// signal (a program started with `nohup`, or outside the terminal's foreground group),
-/// and the input source then only sees reads of nothing.
+/// Whether standard input (a terminal when the input thread started) has hung up. Not
+/// every hang-up comes with the signal (a program started with `nohup`, or outside the
+/// terminal's foreground group), and the input source then only sees reads of nothing.
 fn stdin_hung_up() -> bool {
     #[cfg(unix)]
     {
