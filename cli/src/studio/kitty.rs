@@ -129,29 +129,13 @@ fn shared_object(transmit: &str) -> Option<String> {
         return None;
     }
     let payload = &rest[..rest.find('\x1b')?];
-    String::from_utf8(base64_decode(payload)?).ok()
-}
-
-/// Standard base64 (padding optional).
-fn base64_decode(text: &str) -> Option<Vec<u8>> {
-    let value = |c: u8| match c {
-        b'A'..=b'Z' => Some(c - b'A'),
-        b'a'..=b'z' => Some(c - b'a' + 26),
-        b'0'..=b'9' => Some(c - b'0' + 52),
-        b'+' => Some(62),
-        b'/' => Some(63),
-        _ => None,
-    };
-    let (mut out, mut acc, mut bits) = (Vec::new(), 0u32, 0);
-    for c in text.trim_end_matches('=').bytes() {
-        acc = acc << 6 | value(c)? as u32;
-        bits += 6;
-        if bits >= 8 {
-            bits -= 8;
-            out.push((acc >> bits) as u8);
-        }
-    }
-    Some(out)
+    use base64::engine::{general_purpose, DecodePaddingMode, Engine, GeneralPurpose};
+    // Padded or not: kitty reads both.
+    let engine = GeneralPurpose::new(
+        &base64::alphabet::STANDARD,
+        general_purpose::PAD.with_decode_padding_mode(DecodePaddingMode::Indifferent),
+    );
+    String::from_utf8(engine.decode(payload).ok()?).ok()
 }
 
 /// The character kitty reserves for image placeholders.
@@ -247,8 +231,10 @@ mod tests {
     #[cfg(target_os = "linux")]
     #[test]
     fn unread_shared_memory_is_removed_on_drop() {
-        assert_eq!(base64_decode("L3J0dWktYQ==").unwrap(), b"/rtui-a");
-        assert_eq!(base64_decode("L3J0dWktYQ").unwrap(), b"/rtui-a");
+        for payload in ["L3J0dWktYQ==", "L3J0dWktYQ"] {
+            let transmit = format!("\x1b_Gq=2,t=s;{payload}\x1b\\");
+            assert_eq!(shared_object(&transmit).as_deref(), Some("/rtui-a"));
+        }
         let mut images = KittyImages::new(Transfer::SharedMemory, false);
         let mut paths = Vec::new();
         for _ in 0..OBJECTS_KEPT + 2 {

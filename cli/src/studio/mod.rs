@@ -339,12 +339,13 @@ pub fn run(opts: StudioOptions) -> Result<(), StudioError> {
     drop(shell.watcher.take());
     shell.workers.stop();
     term.stop();
-    match app.unfinished_jobs() {
-        n if term.terminated() && n > 0 => Err(StudioError::Failed(format!(
-            "stopped by a signal: {n} queued render(s) not finished"
-        ))),
-        _ => result,
+    let unfinished = app.unfinished_jobs();
+    if term.terminated() && unfinished > 0 {
+        return Err(StudioError::Failed(format!(
+            "stopped by a signal: {unfinished} queued render(s) not finished"
+        )));
     }
+    result
 }
 
 /// Events into the app, its effects carried out, a frame drawn when something changed.
