@@ -455,3 +455,54 @@ fn eight_rays_against_a_list_answer_as_each_ray_alone() {
         "{blocked} of {rays}"
     );
 }
+
+/// `unblocked="exact"` integrates a sphere light where nothing can block it, decided from
+/// the scene's boxes: the same decision in every structure, so the image is the same bit
+/// for bit. Past 64 primitives (where the BVH gathers lists and the others have none) it
+/// decides nothing, so no structure integrates. Balls in a row on a floor under a sphere
+/// light: with 8 balls the floor's unblocked points are integrated, with 80 none are.
+#[test]
+fn exact_unblocked_light_is_decided_alike_in_every_structure() {
+    let scene = |balls: usize| {
+        let spheres: String = (0..balls)
+            .map(|i| {
+                let x = (i % 10) as f32 * 0.6 - 3.0;
+                let z = (i / 10) as f32 * 0.6 - 2.0;
+                format!(r#"<Sphere radius="0.25" material="d"><Translate x="{x}" y="0.25" z="{z}"/></Sphere>"#)
+            })
+            .collect();
+        format!(
+            r#"<TurboRAY>
+  <Materials><Material name="d"><Diffuse r="0.8" g="0.8" b="0.8"/></Material></Materials>
+  <Scene>
+    <Triangle material="d"><Vertex x="-20" y="0" z="-20"/><Vertex x="-20" y="0" z="20"/><Vertex x="20" y="0" z="20"/></Triangle>
+    <Triangle material="d"><Vertex x="-20" y="0" z="-20"/><Vertex x="20" y="0" z="20"/><Vertex x="20" y="0" z="-20"/></Triangle>
+    {spheres}
+    <SphereLight radius="1" samples="4"><Color r="1" g="1" b="1"/><Translate x="2" y="6" z="1"/></SphereLight>
+  </Scene>
+  <Render width="24" height="18" depth="0">
+    <Camera fov="60"><Position x="0" y="5" z="-8"/><LookAt x="0" y="0" z="0"/></Camera>
+  </Render>
+</TurboRAY>"#
+        )
+    };
+    for balls in [8, 80] {
+        let mut desc = common::parse(&scene(balls));
+        let mut first = None;
+        for accel in AccelKind::ALL {
+            desc.render.accel = accel;
+            let (_, out) = common::render_desc(&desc, 2);
+            let integrated = out.counters.light_samples_integrated;
+            assert_eq!(
+                integrated > 0,
+                balls < 64,
+                "{balls} balls, {}",
+                accel.name()
+            );
+            match &first {
+                None => first = Some(out.film),
+                Some(film) => assert!(film == &out.film, "{balls} balls: {} differs", accel.name()),
+            }
+        }
+    }
+}

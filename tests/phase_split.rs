@@ -38,6 +38,8 @@ fn split_once(name: &str, accel: AccelKind) -> PhaseTimes {
     desc.render.width = 160;
     desc.render.height = 120;
     desc.render.accel = accel;
+    // Every light sample drawn, as the thesis draws them: the phases of that work.
+    desc.render.exact_unblocked = false;
     let mut r = Renderer::new(2).unwrap();
     r.set_scene(&desc, &RenderOptions::default());
     let job = RenderJob {

@@ -78,6 +78,46 @@ fn partly_hidden_sphere_light_matches_the_analytic_value() {
     assert!(mean < 0.8 * unblocked && mean > 0.2 * unblocked);
 }
 
+/// With the occluder taken out of the penumbra scene, nothing can block the light from P:
+/// `unblocked="exact"` (the default) gives the sampled N·L's expectation there (the
+/// quadrature's, to f32 rounding) without drawing a sample, and `unblocked="sampled"`
+/// draws them and agrees within its noise.
+#[test]
+fn an_unblocked_sphere_light_is_integrated_to_the_sampled_mean() {
+    let (r, hgt, h, _) = PENUMBRA;
+    let f = |x: f64, z: f64| hgt / (hgt * hgt + x * x * r * r + z * z * r * r).sqrt();
+    let (mean, mean_sq) = (
+        disc_integral(f, 2000),
+        disc_integral(|x, z| f(x, z).powi(2), 2000),
+    );
+    let without_occluder = |attrs: &str| -> String {
+        let occluder = format!(r#"y="{h}""#);
+        penumbra_scene(9, attrs)
+            .lines()
+            .filter(|l| !l.contains(&occluder))
+            .collect::<Vec<_>>()
+            .join("\n")
+    };
+    let exact = render_text(&without_occluder(r#"seed="5""#), 1);
+    let got = exact.film.get(1, 1).x as f64;
+    assert!((got - mean).abs() < 1e-5, "exact {got}, quadrature {mean}");
+    let c = exact.counters;
+    assert!(c.light_samples_integrated >= 9, "{c:?}");
+    assert_eq!(c.shadow + c.shadow_facing_away, 0, "{c:?}");
+    let sampled = render_text(
+        &without_occluder(r#"sampler="random" seed="5" unblocked="sampled""#),
+        1,
+    );
+    let got = sampled.film.get(1, 1).x as f64;
+    let sigma = ((mean_sq - mean * mean) / 9.0).sqrt();
+    assert!(
+        (got - mean).abs() < 4.0 * sigma + 1e-5,
+        "sampled {got}, {mean} ± {sigma}"
+    );
+    assert_eq!(sampled.counters.light_samples_integrated, 0);
+    assert_eq!(sampled.counters.shadow, 9 * 9, "{:?}", sampled.counters);
+}
+
 #[test]
 fn depth_of_field_blurs_an_edge_by_the_thin_lens() {
     // The centre pixel (no AA) of a thin-lens camera focused at F looks at a white

@@ -25,6 +25,7 @@ pub fn stats_json(scene: &RenderScene, out: &RenderOutput) -> serde_json::Value 
             "reached_geometry": c.reached_geometry(),
             "shadow_answered_by_lists": c.shadow_listed_clear,
             "light_samples_facing_away": c.shadow_facing_away,
+            "light_samples_integrated": c.light_samples_integrated,
         },
         "mrays_per_s": c.reached_geometry() as f64 / out.render_s.max(1e-9) / 1e6,
         "shadow_prediction": {

@@ -157,22 +157,23 @@ impl Geometry {
             AccelKind::KdTree => Index::KdTree(KdTree::build(&prims)),
             AccelKind::None => Index::None,
         };
-        let small_lanes = (kind != AccelKind::None && prims.len() <= MAX_PRIMS_FOR_OCCLUDER_LISTS)
-            .then(|| {
-                let boxes: Vec<Aabb> = (0..prims.len())
-                    .map(|i| {
-                        let b = prims.prim_bounds(i);
-                        // Never hit (the structures leave it out too): what no cone meets.
-                        let finite = b.min.is_finite() && b.max.is_finite();
-                        if finite {
-                            b
-                        } else {
-                            Aabb::EMPTY
-                        }
-                    })
-                    .collect();
-                box_lanes(&boxes)
-            });
+        // Built for every structure: `none` casts its rays without lists, but decides
+        // with them, as the others do, where nothing can block a light.
+        let small_lanes = (prims.len() <= MAX_PRIMS_FOR_OCCLUDER_LISTS).then(|| {
+            let boxes: Vec<Aabb> = (0..prims.len())
+                .map(|i| {
+                    let b = prims.prim_bounds(i);
+                    // Never hit (the structures leave it out too): what no cone meets.
+                    let finite = b.min.is_finite() && b.max.is_finite();
+                    if finite {
+                        b
+                    } else {
+                        Aabb::EMPTY
+                    }
+                })
+                .collect();
+            box_lanes(&boxes)
+        });
         Geometry {
             prims,
             index,
@@ -384,6 +385,7 @@ impl Geometry {
             return false;
         }
         let (small, bvh) = match (&self.small_lanes, &self.index) {
+            (_, Index::None) => return false,
             (Some(lanes), _) => (Some(lanes), None),
             (None, Index::Bvh(b)) => (None, Some(b)),
             _ => return false,
@@ -392,25 +394,66 @@ impl Geometry {
             return false;
         };
         if let Some(small_lanes) = small {
-            // Eight boxes a test: `may_reach_triangle` and `may_reach_sphere` lane by lane.
-            let ntris = self.prims.tris.len();
-            for (g, lanes) in small_lanes.iter().enumerate() {
-                let mut m = cone.may_reach_boxes(&lanes.lo, &lanes.hi) & lanes.valid;
-                while m != 0 {
-                    let i = g * LANES + m.trailing_zeros() as usize;
-                    m &= m - 1;
-                    let faces = i < ntris || {
-                        let s = &self.prims.spheres[i - ntris];
-                        cone.may_face_sphere(s) && cone.may_meet_sphere(s)
-                    };
-                    if i as u32 != skip && faces {
-                        out.push(i as u32);
-                    }
-                }
-            }
+            self.each_small_candidate(small_lanes, &cone, skip, |i| {
+                out.push(i);
+                true
+            });
             return true;
         }
         bvh.is_some_and(|b| b.gather(&cone, skip, MAX_OCCLUDER_CANDIDATES, out, &mut s.gather))
+    }
+
+    /// True when the scene is small enough for occluder lists from its boxes (at most
+    /// [`MAX_PRIMS_FOR_OCCLUDER_LISTS`] primitives) and nothing of it but `skip` can block
+    /// a segment from `apex` to the ball (`centre`, `radius`): the answer
+    /// `occluders_in_cone` gives as an empty list, whatever the structure (`none`
+    /// included), so that what the integrator decides from it is the same in every one.
+    pub fn cone_is_clear(&self, apex: Vec3, centre: Vec3, radius: f32, skip: u32) -> bool {
+        let (Some(small_lanes), Some(cone)) =
+            (&self.small_lanes, LightCone::new(apex, centre, radius))
+        else {
+            return false;
+        };
+        let mut clear = true;
+        self.each_small_candidate(small_lanes, &cone, skip, |_| {
+            clear = false;
+            false
+        });
+        clear
+    }
+
+    /// Calls `f` with every primitive but `skip` that may block a segment of `cone`, in
+    /// index order, while it returns true: eight boxes a test, then `may_reach_triangle`
+    /// and `may_reach_sphere` lane by lane.
+    #[inline]
+    fn each_small_candidate(
+        &self,
+        small_lanes: &[BoxLanes],
+        cone: &LightCone,
+        skip: u32,
+        mut f: impl FnMut(u32) -> bool,
+    ) {
+        let ntris = self.prims.tris.len();
+        for (g, lanes) in small_lanes.iter().enumerate() {
+            let mut m = cone.may_reach_boxes(&lanes.lo, &lanes.hi) & lanes.valid;
+            while m != 0 {
+                let i = g * LANES + m.trailing_zeros() as usize;
+                m &= m - 1;
+                let faces = i < ntris || {
+                    let s = &self.prims.spheres[i - ntris];
+                    cone.may_face_sphere(s) && cone.may_meet_sphere(s)
+                };
+                if i as u32 != skip && faces && !f(i as u32) {
+                    return;
+                }
+            }
+        }
+    }
+
+    /// True when the scene decides from its boxes what can block a light (see
+    /// [`Geometry::cone_is_clear`]).
+    pub fn lists_from_boxes(&self) -> bool {
+        self.small_lanes.is_some()
     }
 
     /// True when primitive `prim` blocks the ray for t in `[tmin, tmax)`: the test every

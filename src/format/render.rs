@@ -74,6 +74,7 @@ pub fn render(n: &Node) -> R<RenderSettings> {
         branching: n.whole("branching") as u32,
         accel: accel(n)?,
         sampler,
+        exact_unblocked: n.word("unblocked") == "exact",
         seed: n.whole("seed"),
         camera,
         background: n.child("Background").map_or(Color::ZERO, |b| rgb(&b)),

@@ -13,6 +13,9 @@ pub struct Counters {
     pub shadow_listed_clear: u64,
     /// Light samples behind the shaded surface: dark without a ray (not in `shadow`).
     pub shadow_facing_away: u64,
+    /// Samples of sphere lights that nothing could block, not drawn: their diffuse light
+    /// integrated exactly (`Render unblocked="exact"`; not in `shadow`).
+    pub light_samples_integrated: u64,
     /// The probes among the shadow rays.
     pub probe: u64,
     pub reflected: u64,
@@ -60,6 +63,7 @@ impl AddAssign for Counters {
         self.shadow += o.shadow;
         self.shadow_listed_clear += o.shadow_listed_clear;
         self.shadow_facing_away += o.shadow_facing_away;
+        self.light_samples_integrated += o.light_samples_integrated;
         self.probe += o.probe;
         self.reflected += o.reflected;
         self.refracted += o.refracted;

@@ -4,9 +4,11 @@
 
 use super::counters::Counters;
 use super::light_samples::{sample_at, sample_one, SampleBatch, SampleView, BATCH};
+use super::lights::LightShape;
 use super::phase::{Phase, PhaseClock};
 use super::prediction::SampleCache;
 use super::surface::{perturb, reflect, refract, texture_at};
+use super::unblocked::sphere_mean_cosine;
 use super::world::{HitKind, Interaction, RenderScene, SceneHit};
 use crate::accel::light_buffer::BufferAnswer;
 use crate::accel::QueryScratch;
@@ -409,6 +411,15 @@ impl<'a> Tracer<'a> {
                 &mut self.scratch,
             );
             let clear = listed && self.occluders.is_empty() && scene.world.dynamic.is_empty();
+            let integrated = (s >= 2)
+                .then(|| self.unblocked_cosine(&shape, it, ns, ng, origin, listed, want_specular))
+                .flatten();
+            if let Some(e) = integrated {
+                // Each of the s samples would carry 1/s of the colour: their expectation.
+                diffuse += Vec3A::from(light.color) * e;
+                self.counters.light_samples_integrated += s as u64;
+                continue;
+            }
             let occluders = &self.occluders;
             let scratch = &mut self.scratch;
             let cached = &mut self.shadow_cache[li];
@@ -548,6 +559,45 @@ impl<'a> Tracer<'a> {
         }
         self.clock.enter(Phase::Shading);
         (diffuse.into(), specular.into())
+    }
+
+    /// E[N·L] over a sphere light that nothing can block from `origin` (the offset shading
+    /// point), where `Render unblocked="exact"` integrates it instead of sampling (see
+    /// [`super::unblocked`]): only for a diffuse-only view of a light sampled by several
+    /// rays, in a still scene small enough that every structure decides it alike (`listed`:
+    /// the occluder list just gathered, empty when nothing can block).
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    fn unblocked_cosine(
+        &self,
+        shape: &LightShape,
+        it: &Interaction,
+        ns: Vec3,
+        ng: Vec3,
+        origin: Vec3,
+        listed: bool,
+        want_specular: bool,
+    ) -> Option<f32> {
+        let scene = self.scene;
+        let &LightShape::Sphere { center, radius } = shape else {
+            return None;
+        };
+        let geom = &scene.world.surfaces.geom;
+        let decided = scene.settings.exact_unblocked
+            && !want_specular
+            && scene.world.dynamic.is_empty()
+            && geom.lists_from_boxes();
+        if !decided {
+            return None;
+        }
+        let nothing_blocks = if listed {
+            self.occluders.is_empty()
+        } else {
+            geom.cone_is_clear(origin, center, radius, it.origin_triangle)
+        };
+        nothing_blocks
+            .then(|| sphere_mean_cosine(it.p, ns, ng, center, radius))
+            .flatten()
     }
 
     /// The one sample of light `li` taken as a point at `lp` (a point light, or an area

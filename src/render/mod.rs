@@ -13,6 +13,7 @@ pub mod prediction;
 pub mod progressive;
 pub mod renderer;
 pub mod surface;
+pub mod unblocked;
 pub mod world;
 
 pub use counters::Counters;

@@ -214,6 +214,9 @@ pub struct RenderSettings {
     pub branching: u32,
     pub accel: AccelKind,
     pub sampler: SamplerKind,
+    /// `unblocked="exact"`: where nothing can block a sphere light, its diffuse light is
+    /// the sampled estimator's expectation, computed (see `render::unblocked`).
+    pub exact_unblocked: bool,
     pub seed: u64,
     pub camera: CameraDesc,
     pub background: Color,

@@ -582,6 +582,7 @@ pub static SOFT_SHADOWS: ElementSpec = ElementSpec {
 };
 pub static SAMPLERS: [&str; 3] = ["random", "stratified", "sobol"];
 pub static ACCELS: [&str; 3] = ["bvh", "kdtree", "none"];
+pub static UNBLOCKED: [&str; 2] = ["exact", "sampled"];
 
 pub static RENDER: ElementSpec = element(
     "Render",
@@ -663,6 +664,12 @@ pub static RENDER: ElementSpec = element(
             Kind::Choice(&SAMPLERS),
             AttrDefault::Word("stratified"),
             "how sample points are drawn",
+        ),
+        attr(
+            "unblocked",
+            Kind::Choice(&UNBLOCKED),
+            AttrDefault::Word("exact"),
+            "a sphere light nothing can block: its diffuse light integrated exactly, or sampled",
         ),
         attr(
             "seed",

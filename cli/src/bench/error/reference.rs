@@ -48,6 +48,7 @@ pub fn reference_desc(desc: &SceneDesc) -> SceneDesc {
         prediction: None,
         mask: false,
         one_light_ray: true,
+        exact_unblocked: true,
         to_target: None,
     };
     let n = SceneTraits::of(desc)

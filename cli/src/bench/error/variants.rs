@@ -17,6 +17,8 @@ pub struct Variant {
     pub mask: bool,
     /// One shadow ray per area light and hit (5D spreads the light over camera samples).
     pub one_light_ray: bool,
+    /// A sphere light nothing can block integrated exactly (`Render unblocked="exact"`).
+    pub exact_unblocked: bool,
     /// Rendered in passes to a sequence of target errors (`render --target-error`),
     /// adaptively (`Some(true)`) or not, instead of at doubling samples.
     pub to_target: Option<bool>,
@@ -32,6 +34,7 @@ impl Variant {
             prediction: None,
             mask: false,
             one_light_ray: false,
+            exact_unblocked: false,
             to_target: None,
         }
     }
@@ -46,6 +49,7 @@ impl Variant {
             prediction: r.soft_shadows.as_ref().map(|s| s.prediction),
             mask: r.motion_blur.as_ref().is_some_and(|m| m.fast),
             one_light_ray: false,
+            exact_unblocked: r.exact_unblocked,
             to_target: None,
         }
     }
@@ -63,7 +67,15 @@ impl Variant {
             self.prediction,
             self.mask,
             self.one_light_ray,
-        ) == (o.five_d, o.sampler, o.prediction, o.mask, o.one_light_ray)
+            self.exact_unblocked,
+        ) == (
+            o.five_d,
+            o.sampler,
+            o.prediction,
+            o.mask,
+            o.one_light_ray,
+            o.exact_unblocked,
+        )
     }
 }
 
@@ -74,6 +86,8 @@ pub struct SceneTraits {
     pub lens: Option<u32>,
     pub time: Option<u32>,
     pub area_lights: bool,
+    /// A sphere light sampled by several rays (what `unblocked="exact"` acts on).
+    pub sphere_lights: bool,
     /// Camera samples per pixel as the file asks (5D count, or grid × lens × time).
     pub file_samples: u32,
 }
@@ -89,6 +103,10 @@ impl SceneTraits {
             lens,
             time,
             area_lights: desc.lights.iter().any(|l| l.samples() > 1),
+            sphere_lights: desc
+                .lights
+                .iter()
+                .any(|l| matches!(l.kind, LightKind::Sphere { samples, .. } if samples > 1)),
             file_samples: if r.raytrace5d {
                 r.samples
             } else {
@@ -154,6 +172,11 @@ pub fn sweep(desc: &SceneDesc) -> Vec<Variant> {
             }));
         }
     }
+    if t.sphere_lights {
+        out.push(named("exact unblocked light", &|v| {
+            v.exact_unblocked = true
+        }));
+    }
     if t.time.is_some() {
         out.push(named("motion mask", &|v| v.mask = true));
     }
@@ -196,6 +219,7 @@ pub fn configure(desc: &SceneDesc, v: &Variant, samples: u32) -> (SceneDesc, u32
     let mut d = desc.clone();
     let r = &mut d.render;
     r.sampler = v.sampler;
+    r.exact_unblocked = v.exact_unblocked;
     r.soft_shadows = v.prediction.map(|p| SoftShadowsDesc {
         prediction: p,
         loc: Default::default(),
@@ -273,9 +297,9 @@ mod tests {
         let names: Vec<_> = sweep(&plain).into_iter().map(|v| v.name).collect();
         assert_eq!(names[0], "thesis: random, nested");
         assert!(names.iter().any(|n| n == "5D sobol"));
-        assert!(!names
-            .iter()
-            .any(|n| n.starts_with("prediction") || n == "motion mask"));
+        assert!(!names.iter().any(|n| n.starts_with("prediction")
+            || n == "motion mask"
+            || n == "exact unblocked light"));
         assert!(names.iter().any(|n| n == "5D sobol, adaptive"));
         let soft = scene(
             r#"<MotionBlur samples="4"/>"#,
@@ -283,6 +307,7 @@ mod tests {
         );
         let names: Vec<_> = sweep(&soft).into_iter().map(|v| v.name).collect();
         assert!(names.iter().any(|n| n == "prediction 50 %"));
+        assert!(names.iter().any(|n| n == "exact unblocked light"));
         assert!(names.iter().any(|n| n == "motion mask"));
         assert!(names.iter().any(|n| n == "5D sobol, 1 shadow ray"));
         assert!(names
