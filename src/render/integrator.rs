@@ -357,6 +357,31 @@ impl<'a> Tracer<'a> {
             }
             let clock = &self.clock;
             let s = light.samples;
+            // Where it can, test each shadow ray against the few shapes that can block any
+            // ray to this light (the same answers as the tree, see
+            // `Geometry::occluders_in_cone`); with none, and nothing moving, every ray to
+            // the light is clear without a test.
+            let (centre, radius) = shape.bounding_ball();
+            clock.enter(Phase::Traversal);
+            let listed = scene.world.surfaces.geom.occluders_in_cone(
+                origin,
+                centre,
+                radius,
+                s,
+                it.origin_triangle,
+                &mut self.occluders,
+                &mut self.scratch,
+            );
+            let clear = listed && self.occluders.is_empty() && scene.world.dynamic.is_empty();
+            let integrated = (s >= 2)
+                .then(|| self.unblocked_cosine(&shape, it, ns, ng, origin, listed, want_specular))
+                .flatten();
+            if let Some(e) = integrated {
+                // Each of the s samples would carry 1/s of the colour: their expectation.
+                diffuse += Vec3A::from(light.color) * e;
+                self.counters.light_samples_integrated += s as u64;
+                continue;
+            }
             // With Sobol or stratified, the camera ray's hit takes its block of the pixel's
             // pattern (see `camera_sample`); other hits draw their own pattern.
             let padded = match self.camera_sample {
@@ -395,31 +420,6 @@ impl<'a> Tracer<'a> {
                 clock.enter(Phase::Shading);
                 n
             };
-            // Where it can, test each shadow ray against the few shapes that can block any
-            // ray to this light (the same answers as the tree, see
-            // `Geometry::occluders_in_cone`); with none, and nothing moving, every ray to
-            // the light is clear without a test.
-            let (centre, radius) = shape.bounding_ball();
-            clock.enter(Phase::Traversal);
-            let listed = scene.world.surfaces.geom.occluders_in_cone(
-                origin,
-                centre,
-                radius,
-                s,
-                it.origin_triangle,
-                &mut self.occluders,
-                &mut self.scratch,
-            );
-            let clear = listed && self.occluders.is_empty() && scene.world.dynamic.is_empty();
-            let integrated = (s >= 2)
-                .then(|| self.unblocked_cosine(&shape, it, ns, ng, origin, listed, want_specular))
-                .flatten();
-            if let Some(e) = integrated {
-                // Each of the s samples would carry 1/s of the colour: their expectation.
-                diffuse += Vec3A::from(light.color) * e;
-                self.counters.light_samples_integrated += s as u64;
-                continue;
-            }
             let occluders = &self.occluders;
             let scratch = &mut self.scratch;
             let cached = &mut self.shadow_cache[li];
