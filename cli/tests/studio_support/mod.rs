@@ -72,6 +72,8 @@ pub fn shown(t0: Instant) -> App {
     };
     stats.counters.primary = 1234;
     stats.counters.shadow = 45678;
+    // 45678 drawn beside 137034 integrated: 75 % exact.
+    stats.counters.light_samples_integrated = 137_034;
     stats.counters.saved = 321;
     stats.accel.nodes = 77;
     stats.accel.bytes = 2048;

@@ -223,7 +223,15 @@ impl App {
             0.0
         };
         vec![
-            Line::from(format!(" primary {:>20}", c.primary)),
+            // Light samples not drawn: integrated where nothing could block the light.
+            Line::from(format!(
+                " primary {} · exact {:.0}%",
+                c.primary,
+                pct(
+                    c.light_samples_integrated,
+                    c.light_samples_integrated + c.shadow + c.shadow_facing_away
+                )
+            )),
             Line::from(format!(
                 " shadow {} · {:.0}% by lists",
                 c.shadow,
