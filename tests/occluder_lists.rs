@@ -460,10 +460,11 @@ fn eight_rays_against_a_list_answer_as_each_ray_alone() {
 /// the scene's boxes: the same decision in every structure, so the image is the same bit
 /// for bit. Past 64 primitives (where the BVH gathers lists and the others have none) it
 /// decides nothing, so no structure integrates. Balls in a row on a floor under a sphere
-/// light: with 8 balls the floor's unblocked points are integrated, with 80 none are.
+/// light of 4 samples, and of one: with 8 balls the floor's unblocked points are
+/// integrated, with 80 none are.
 #[test]
 fn exact_unblocked_light_is_decided_alike_in_every_structure() {
-    let scene = |balls: usize| {
+    let scene = |balls: usize, samples: u32| {
         let spheres: String = (0..balls)
             .map(|i| {
                 let x = (i % 10) as f32 * 0.6 - 3.0;
@@ -478,7 +479,7 @@ fn exact_unblocked_light_is_decided_alike_in_every_structure() {
     <Triangle material="d"><Vertex x="-20" y="0" z="-20"/><Vertex x="-20" y="0" z="20"/><Vertex x="20" y="0" z="20"/></Triangle>
     <Triangle material="d"><Vertex x="-20" y="0" z="-20"/><Vertex x="20" y="0" z="20"/><Vertex x="20" y="0" z="-20"/></Triangle>
     {spheres}
-    <SphereLight radius="1" samples="4"><Color r="1" g="1" b="1"/><Translate x="2" y="6" z="1"/></SphereLight>
+    <SphereLight radius="1" samples="{samples}"><Color r="1" g="1" b="1"/><Translate x="2" y="6" z="1"/></SphereLight>
   </Scene>
   <Render width="24" height="18" depth="0">
     <Camera fov="60"><Position x="0" y="5" z="-8"/><LookAt x="0" y="0" z="0"/></Camera>
@@ -486,8 +487,8 @@ fn exact_unblocked_light_is_decided_alike_in_every_structure() {
 </TurboRAY>"#
         )
     };
-    for balls in [8, 80] {
-        let mut desc = common::parse(&scene(balls));
+    for (balls, samples) in [(8, 4), (80, 4), (8, 1), (80, 1)] {
+        let mut desc = common::parse(&scene(balls, samples));
         let mut first = None;
         for accel in AccelKind::ALL {
             desc.render.accel = accel;

@@ -373,9 +373,8 @@ impl<'a> Tracer<'a> {
                 &mut self.scratch,
             );
             let clear = listed && self.occluders.is_empty() && scene.world.dynamic.is_empty();
-            let integrated = (s >= 2)
-                .then(|| self.unblocked_cosine(&shape, it, ns, ng, origin, listed, want_specular))
-                .flatten();
+            let integrated =
+                self.unblocked_cosine(&shape, it, ns, ng, origin, listed, want_specular);
             if let Some(e) = integrated {
                 // Each of the s samples would carry 1/s of the colour: their expectation.
                 diffuse += Vec3A::from(light.color) * e;
@@ -563,9 +562,9 @@ impl<'a> Tracer<'a> {
 
     /// E[N·L] over a sphere light that nothing can block from `origin` (the offset shading
     /// point), where `Render unblocked="exact"` integrates it instead of sampling (see
-    /// [`super::unblocked`]): only for a diffuse-only view of a light sampled by several
-    /// rays, in a still scene small enough that every structure decides it alike (`listed`:
-    /// the occluder list just gathered, empty when nothing can block).
+    /// [`super::unblocked`]): only for a diffuse-only view, in a still scene small enough
+    /// that every structure decides it alike (`listed`: the occluder list just gathered,
+    /// empty when nothing can block; a light of one ray has none, and the boxes decide).
     #[allow(clippy::too_many_arguments)]
     #[inline]
     fn unblocked_cosine(
