@@ -12,6 +12,7 @@ traced and summed), beside its whole process. (The ldsampler rounds one sample u
 four, so its column at 1 is a pass of four.)
 
     pip install mitsuba
+    apt-get install libllvm19   # Dr.Jit picks the newest; LLVM 15 fails on AVX-512 CPUs
     python3 benches/mitsuba_pass_cost.py PEER_DIR TURBORAY [ROUNDS]
 
 PEER_DIR holds scene_direct.xml and dof_area.ray (the peers' mitsuba folder).

@@ -86,7 +86,7 @@ pub struct SceneTraits {
     pub lens: Option<u32>,
     pub time: Option<u32>,
     pub area_lights: bool,
-    /// A sphere light sampled by several rays (what `unblocked="exact"` acts on).
+    /// A sphere light (what `unblocked="exact"` acts on).
     pub sphere_lights: bool,
     /// Camera samples per pixel as the file asks (5D count, or grid × lens × time).
     pub file_samples: u32,
@@ -106,7 +106,7 @@ impl SceneTraits {
             sphere_lights: desc
                 .lights
                 .iter()
-                .any(|l| matches!(l.kind, LightKind::Sphere { samples, .. } if samples > 1)),
+                .any(|l| matches!(l.kind, LightKind::Sphere { .. })),
             file_samples: if r.raytrace5d {
                 r.samples
             } else {
