@@ -3,7 +3,7 @@
 
 use turboray::accel::AccelKind;
 use turboray::render::RenderOptions;
-use turboray::scene::SceneDesc;
+use turboray::scene::{LightKind, SceneDesc};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Effect {
@@ -16,11 +16,12 @@ pub enum Effect {
     MotionBlur,
     MotionMask,
     FiveD,
+    ExactLight,
     Accel,
 }
 
 impl Effect {
-    pub const ALL: [Effect; 10] = [
+    pub const ALL: [Effect; 11] = [
         Effect::Antialiasing,
         Effect::SoftShadows,
         Effect::Prediction,
@@ -30,6 +31,7 @@ impl Effect {
         Effect::MotionBlur,
         Effect::MotionMask,
         Effect::FiveD,
+        Effect::ExactLight,
         Effect::Accel,
     ];
 
@@ -44,6 +46,7 @@ impl Effect {
             Effect::MotionBlur => 'm',
             Effect::MotionMask => 'f',
             Effect::FiveD => '5',
+            Effect::ExactLight => 'u',
             Effect::Accel => 'k',
         }
     }
@@ -59,6 +62,7 @@ impl Effect {
             Effect::MotionBlur => "motion blur",
             Effect::MotionMask => "motion mask",
             Effect::FiveD => "5D",
+            Effect::ExactLight => "exact light",
             Effect::Accel => "structure",
         }
     }
@@ -76,7 +80,7 @@ impl Effect {
 /// many steps of bvh → kdtree → none the structure was moved from the file's choice.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Toggles {
-    off: [bool; 10],
+    off: [bool; 11],
     accel_steps: u8,
 }
 
@@ -110,18 +114,25 @@ impl Toggles {
             Effect::DepthOfField => r.depth_of_field.is_some(),
             Effect::MotionBlur => r.motion_blur.is_some(),
             Effect::MotionMask => r.motion_blur.as_ref().is_some_and(|m| m.fast),
+            Effect::ExactLight => desc
+                .lights
+                .iter()
+                .any(|l| matches!(l.kind, LightKind::Sphere { .. })),
             Effect::FiveD | Effect::Accel => true,
         }
     }
 
     /// The state shown for an effect: on, off, or not in this scene.
     pub fn state(&self, desc: &SceneDesc, e: Effect) -> &'static str {
-        // 5D is a mode, not an effect: its switch flips the file's choice.
+        // 5D and exact light are modes, not effects: their switches flip the file's choice.
         let five_d_on = desc.render.raytrace5d == self.is_on(Effect::FiveD);
+        let exact_on = desc.render.exact_unblocked == self.is_on(Effect::ExactLight);
         match (Self::available(desc, e), e) {
             (_, Effect::Accel) => self.accel(desc).name(),
             (_, Effect::FiveD) if five_d_on => "on",
             (_, Effect::FiveD) => "off",
+            (true, Effect::ExactLight) if exact_on => "on",
+            (true, Effect::ExactLight) => "off",
             (false, _) => "n/a",
             (true, _) if self.is_on(e) => "on",
             _ => "off",
@@ -156,6 +167,9 @@ impl Toggles {
         if !self.is_on(Effect::FiveD) {
             r.raytrace5d = !r.raytrace5d;
         }
+        if !self.is_on(Effect::ExactLight) {
+            r.exact_unblocked = !r.exact_unblocked;
+        }
         r.accel = self.accel(desc);
         for m in &mut d.materials {
             if !self.is_on(Effect::Glossy) {
@@ -168,5 +182,46 @@ impl Toggles {
             }
         }
         (d, o)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn scene(light: &str, render: &str) -> SceneDesc {
+        let text = format!(
+            r#"<TurboRAY>
+  <Materials><Material name="m"><Diffuse r="0.8" g="0.8" b="0.8"/></Material></Materials>
+  <Scene><Sphere radius="1" material="m"/>{light}</Scene>
+  <Render width="8" height="6" {render}><Camera fov="45"><Position x="0" y="0" z="-5"/></Camera></Render>
+</TurboRAY>"#
+        );
+        turboray::format::parse_str(std::path::Path::new("t.ray"), &text).unwrap()
+    }
+
+    #[test]
+    fn u_flips_the_files_exact_light_where_a_sphere_light_is() {
+        let sphere = r#"<SphereLight radius="1" samples="4"><Color r="1" g="1" b="1"/><Translate y="5"/></SphereLight>"#;
+        for (render, file_exact) in [("", true), (r#"unblocked="sampled""#, false)] {
+            let d = scene(sphere, render);
+            let mut t = Toggles::default();
+            assert_eq!(t.apply(&d).0.render.exact_unblocked, file_exact);
+            assert_eq!(
+                t.state(&d, Effect::ExactLight),
+                if file_exact { "on" } else { "off" }
+            );
+            t.toggle(Effect::from_key('u').unwrap());
+            assert_eq!(t.apply(&d).0.render.exact_unblocked, !file_exact);
+            assert_eq!(
+                t.state(&d, Effect::ExactLight),
+                if file_exact { "off" } else { "on" }
+            );
+        }
+        let point = r#"<PointLight><Color r="1" g="1" b="1"/><Translate y="5"/></PointLight>"#;
+        assert_eq!(
+            Toggles::default().state(&scene(point, ""), Effect::ExactLight),
+            "n/a"
+        );
     }
 }

@@ -425,8 +425,7 @@ impl App {
             Line::from(" v  show the selected finished render"),
             Line::from(" b  pin what is shown as B (again: unpin)"),
             Line::from(" |  wipe / side by side / difference ×4"),
-            Line::from(" x  cancel the selected job"),
-            Line::from(" ↑ ↓  select a job"),
+            Line::from(" ↑ ↓  select a job · x  cancel it"),
             Line::from(" ?  this help (any key closes)"),
             Line::from(" Esc  back from a render or B · q  quit"),
         ]);
