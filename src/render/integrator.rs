@@ -589,14 +589,15 @@ impl<'a> Tracer<'a> {
         if !decided {
             return None;
         }
+        // The disc's facing first: it is cheaper than the boxes' test, which it spares
+        // where the light is below the horizon.
+        let e = sphere_mean_cosine(it.p, ns, ng, center, radius)?;
         let nothing_blocks = if listed {
             self.occluders.is_empty()
         } else {
             geom.cone_is_clear(origin, center, radius, it.origin_triangle)
         };
-        nothing_blocks
-            .then(|| sphere_mean_cosine(it.p, ns, ng, center, radius))
-            .flatten()
+        nothing_blocks.then_some(e)
     }
 
     /// The one sample of light `li` taken as a point at `lp` (a point light, or an area
