@@ -460,11 +460,22 @@ fn eight_rays_against_a_list_answer_as_each_ray_alone() {
 /// the scene's boxes: the same decision in every structure, so the image is the same bit
 /// for bit. Past 64 primitives (where the BVH gathers lists and the others have none) it
 /// decides nothing, so no structure integrates. Balls in a row on a floor under a sphere
-/// light of 4 samples, and of one: with 8 balls the floor's unblocked points are
-/// integrated, with 80 none are.
+/// light and a rectangle light of 4 samples, and of one: with 8 balls the floor's
+/// unblocked points are integrated (not for the rectangle of one sample, which is always
+/// sampled), with 80 none are.
 #[test]
 fn exact_unblocked_light_is_decided_alike_in_every_structure() {
-    let scene = |balls: usize, samples: u32| {
+    let sphere = |samples: u32| {
+        format!(
+            r#"<SphereLight radius="1" samples="{samples}"><Color r="1" g="1" b="1"/><Translate x="2" y="6" z="1"/></SphereLight>"#
+        )
+    };
+    let rect = |samples: u32| {
+        format!(
+            r#"<RectangleLight samples="{samples}"><Vertex x="1" y="6" z="0"/><Vertex x="3" y="6" z="0"/><Vertex x="3" y="6.5" z="2"/><Vertex x="1" y="6.5" z="2"/><Color r="1" g="1" b="1"/></RectangleLight>"#
+        )
+    };
+    let scene = |balls: usize, light: &str| {
         let spheres: String = (0..balls)
             .map(|i| {
                 let x = (i % 10) as f32 * 0.6 - 3.0;
@@ -479,7 +490,7 @@ fn exact_unblocked_light_is_decided_alike_in_every_structure() {
     <Triangle material="d"><Vertex x="-20" y="0" z="-20"/><Vertex x="-20" y="0" z="20"/><Vertex x="20" y="0" z="20"/></Triangle>
     <Triangle material="d"><Vertex x="-20" y="0" z="-20"/><Vertex x="20" y="0" z="20"/><Vertex x="20" y="0" z="-20"/></Triangle>
     {spheres}
-    <SphereLight radius="1" samples="{samples}"><Color r="1" g="1" b="1"/><Translate x="2" y="6" z="1"/></SphereLight>
+    {light}
   </Scene>
   <Render width="24" height="18" depth="0">
     <Camera fov="60"><Position x="0" y="5" z="-8"/><LookAt x="0" y="0" z="0"/></Camera>
@@ -487,8 +498,14 @@ fn exact_unblocked_light_is_decided_alike_in_every_structure() {
 </TurboRAY>"#
         )
     };
-    for (balls, samples) in [(8, 4), (80, 4), (8, 1), (80, 1)] {
-        let mut desc = common::parse(&scene(balls, samples));
+    let lights = [
+        (sphere(4), true),
+        (sphere(1), true),
+        (rect(4), true),
+        (rect(1), false),
+    ];
+    for ((light, integrates), balls) in lights.iter().flat_map(|l| [(l, 8), (l, 80)]) {
+        let mut desc = common::parse(&scene(balls, light));
         let mut first = None;
         for accel in AccelKind::ALL {
             desc.render.accel = accel;
@@ -496,8 +513,8 @@ fn exact_unblocked_light_is_decided_alike_in_every_structure() {
             let integrated = out.counters.light_samples_integrated;
             assert_eq!(
                 integrated > 0,
-                balls < 64,
-                "{balls} balls, {}",
+                balls < 64 && *integrates,
+                "{balls} balls, {light}, {}",
                 accel.name()
             );
             match &first {

@@ -165,7 +165,13 @@ fn open_floor_scene(s: u32, extra: &str) -> String {
 fn exact_shadow_ray_counts() {
     // The sphere hides part of the floor but is itself lit from above by every sample
     // only on its upper half; count rays on the floor alone instead.
-    let text = open_floor_scene(9, "");
+    let exact = render_text(&open_floor_scene(9, ""), 2).counters;
+    assert_eq!(exact.primary, 20 * 16);
+    assert_eq!(
+        (exact.shadow, exact.light_samples_integrated),
+        (0, 20 * 16 * 9)
+    );
+    let text = open_floor_scene(9, r#"unblocked="sampled""#);
     let out = render_text(&text, 2);
     assert_eq!(out.counters.primary, 20 * 16);
     assert_eq!(out.counters.shadow, 20 * 16 * 9);
@@ -185,7 +191,8 @@ fn exact_shadow_ray_counts() {
 
 #[test]
 fn prediction_of_one_equals_no_prediction_exactly() {
-    let base = floor_scene(16, "");
+    // Sampled: where nothing can block it the exact light would draw no samples at all.
+    let base = floor_scene(16, r#"unblocked="sampled""#);
     let with = base.replace("</Camera>", "</Camera><SoftShadows prediction=\"1\"/>");
     let a = render_text(&base, 2);
     let b = render_text(&with, 2);
@@ -202,7 +209,7 @@ fn prediction_of_one_equals_no_prediction_exactly() {
 
 #[test]
 fn prediction_casts_no_probes_where_nothing_can_block_the_light() {
-    let text = open_floor_scene(16, "");
+    let text = open_floor_scene(16, r#"unblocked="sampled""#);
     let plain = render_text(&text, 2);
     let with = render_text(
         &text.replace("</Camera>", "</Camera><SoftShadows prediction=\"0.25\"/>"),

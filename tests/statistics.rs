@@ -118,6 +118,72 @@ fn an_unblocked_sphere_light_is_integrated_to_the_sampled_mean() {
     assert_eq!(sampled.counters.shadow, 9 * 9, "{:?}", sampled.counters);
 }
 
+/// A rectangle light over P (4 × 2, off-centre and tilted): `unblocked="exact"` gives
+/// the mean of N·L over its area (a midpoint rule at four million points) without a
+/// sample; sampled, its samples agree within their noise. With one sample a point the
+/// light is sampled even so (the closed form costs more than the ray it saves).
+#[test]
+fn an_unblocked_rectangle_light_is_integrated_to_the_sampled_mean() {
+    let (a, ab, ad) = ([-1.0, 6.0, -0.5], [4.0, 1.0, 0.0], [0.0, 0.0, 2.0]);
+    let point = |u: f64, v: f64| [0, 1, 2].map(|k| a[k] + ab[k] * u + ad[k] * v);
+    let (mut mean, mut mean_sq, n) = (0.0, 0.0, 2000);
+    for i in 0..n {
+        for j in 0..n {
+            let y = point((i as f64 + 0.5) / n as f64, (j as f64 + 0.5) / n as f64);
+            let ndl = y[1] / (y[0] * y[0] + y[1] * y[1] + y[2] * y[2]).sqrt();
+            mean += ndl;
+            mean_sq += ndl * ndl;
+        }
+    }
+    let cells = (n * n) as f64;
+    let (mean, mean_sq) = (mean / cells, mean_sq / cells);
+    let scene = |samples: u32, attrs: &str| {
+        let v = |p: [f64; 3]| format!(r#"<Vertex x="{}" y="{}" z="{}"/>"#, p[0], p[1], p[2]);
+        let corners = [
+            point(0.0, 0.0),
+            point(1.0, 0.0),
+            point(1.0, 1.0),
+            point(0.0, 1.0),
+        ];
+        let light: String = corners.map(v).concat();
+        penumbra_scene(1, attrs)
+            .lines()
+            .filter(|l| !l.contains(r#"y="5""#))
+            .map(|l| match l.contains("SphereLight") {
+                true => format!(
+                    r#"<RectangleLight samples="{samples}">{light}<Color r="1" g="1" b="1"/></RectangleLight>"#
+                ),
+                false => l.to_string(),
+            })
+            .collect::<Vec<_>>()
+            .join("\n")
+    };
+    let exact = render_text(&scene(9, r#"seed="5""#), 1);
+    let got = exact.film.get(1, 1).x as f64;
+    assert!((got - mean).abs() < 1e-5, "exact {got}, quadrature {mean}");
+    let c = exact.counters;
+    assert!(c.light_samples_integrated >= 9, "{c:?}");
+    assert_eq!(c.shadow + c.shadow_facing_away, 0, "{c:?}");
+    let sampled = render_text(
+        &scene(9, r#"sampler="random" seed="5" unblocked="sampled""#),
+        1,
+    );
+    let got = sampled.film.get(1, 1).x as f64;
+    let sigma = ((mean_sq - mean * mean) / 9.0).sqrt();
+    assert!(
+        (got - mean).abs() < 4.0 * sigma + 1e-5,
+        "sampled {got}, {mean} ± {sigma}"
+    );
+    assert_eq!(sampled.counters.light_samples_integrated, 0);
+    assert_eq!(sampled.counters.shadow, 9 * 9, "{:?}", sampled.counters);
+    let one = render_text(&scene(1, r#"seed="5""#), 1).counters;
+    assert_eq!(
+        (one.light_samples_integrated, one.shadow),
+        (0, 9),
+        "{one:?}"
+    );
+}
+
 #[test]
 fn depth_of_field_blurs_an_edge_by_the_thin_lens() {
     // The centre pixel (no AA) of a thin-lens camera focused at F looks at a white

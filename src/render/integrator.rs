@@ -8,7 +8,7 @@ use super::lights::LightShape;
 use super::phase::{Phase, PhaseClock};
 use super::prediction::SampleCache;
 use super::surface::{perturb, reflect, refract, texture_at};
-use super::unblocked::sphere_mean_cosine;
+use super::unblocked::{rect_in_front, rect_mean_cosine_in_front, sphere_mean_cosine};
 use super::world::{HitKind, Interaction, RenderScene, SceneHit};
 use crate::accel::light_buffer::BufferAnswer;
 use crate::accel::QueryScratch;
@@ -374,7 +374,7 @@ impl<'a> Tracer<'a> {
             );
             let clear = listed && self.occluders.is_empty() && scene.world.dynamic.is_empty();
             let integrated =
-                self.unblocked_cosine(&shape, it, ns, ng, origin, listed, want_specular);
+                self.unblocked_cosine(&shape, s, it, ns, ng, origin, listed, want_specular);
             if let Some(e) = integrated {
                 // Each of the s samples would carry 1/s of the colour: their expectation.
                 diffuse += Vec3A::from(light.color) * e;
@@ -560,7 +560,7 @@ impl<'a> Tracer<'a> {
         (diffuse.into(), specular.into())
     }
 
-    /// E[N·L] over a sphere light that nothing can block from `origin` (the offset shading
+    /// E[N·L] over an area light that nothing can block from `origin` (the offset shading
     /// point), where `Render unblocked="exact"` integrates it instead of sampling (see
     /// [`super::unblocked`]): only for a diffuse-only view, in a still scene small enough
     /// that every structure decides it alike (`listed`: the occluder list just gathered,
@@ -570,6 +570,7 @@ impl<'a> Tracer<'a> {
     fn unblocked_cosine(
         &self,
         shape: &LightShape,
+        samples: u32,
         it: &Interaction,
         ns: Vec3,
         ng: Vec3,
@@ -578,9 +579,9 @@ impl<'a> Tracer<'a> {
         want_specular: bool,
     ) -> Option<f32> {
         let scene = self.scene;
-        let &LightShape::Sphere { center, radius } = shape else {
+        if matches!(shape, LightShape::Point(_)) {
             return None;
-        };
+        }
         let geom = &scene.world.surfaces.geom;
         let decided = scene.settings.exact_unblocked
             && !want_specular
@@ -589,15 +590,32 @@ impl<'a> Tracer<'a> {
         if !decided {
             return None;
         }
-        // The disc's facing first: it is cheaper than the boxes' test, which it spares
+        // The light's facing first: it is cheaper than the boxes' test, which it spares
         // where the light is below the horizon.
-        let e = sphere_mean_cosine(it.p, ns, ng, center, radius)?;
-        let nothing_blocks = if listed {
-            self.occluders.is_empty()
-        } else {
-            geom.cone_is_clear(origin, center, radius, it.origin_triangle)
+        let nothing_blocks = || {
+            if listed {
+                self.occluders.is_empty()
+            } else {
+                let (centre, radius) = shape.bounding_ball();
+                geom.cone_is_clear(origin, centre, radius, it.origin_triangle)
+            }
         };
-        nothing_blocks.then_some(e)
+        match *shape {
+            LightShape::Sphere { center, radius } => {
+                sphere_mean_cosine(it.p, ns, ng, center, radius).filter(|_| nothing_blocks())
+            }
+            // The closed form costs more than the boxes' test: it comes last. For a light
+            // of one ray it costs more than the ray and its sample (a quarter more a pass
+            // on the Mitsuba peer scene) and buys no fewer passes to 1 %, whose noise is
+            // the lens's and the edges'.
+            LightShape::Rect { a, ab, ad } if samples > 1 => {
+                if !(rect_in_front(it.p, ns, ng, a, ab, ad) && nothing_blocks()) {
+                    return None;
+                }
+                rect_mean_cosine_in_front(it.p, ns, a, ab, ad)
+            }
+            LightShape::Rect { .. } | LightShape::Point(_) => None,
+        }
     }
 
     /// The one sample of light `li` taken as a point at `lp` (a point light, or an area

@@ -12,8 +12,19 @@
 //! That is the expectation of every sample when all of them light p (both normals face
 //! the whole disc), so the thesis's estimator (the mean of S samples) has it as its
 //! expectation: only the noise goes, and the S samples need not be drawn.
+//!
+//! A rectangle light (a parallelogram P of area A, unit normal m) is sampled uniformly by
+//! area too, so E[N·L] = (1/A)·∫_P n·(y − p)/|y − p| dA. With h = m·(p − a) the height of
+//! p over the light's plane, p' its foot there, ρ = y − p' and r = |y − p| = √(|ρ|² + h²),
+//! n·(y − p) = n∥·ρ − h·(n·m), where n∥ is n's part along the plane. Since ρ/r is the
+//! in-plane gradient of r, the first part is n∥·∮ r ν ds over the edges (ν their outward
+//! normals in the plane); along an edge at distance d from p', with q² = d² + h² and s the
+//! length along it, ∫ r ds = [s·r/2 + (q²/2)·ln(s + r)]. The second needs ∫_P dA/r, the
+//! potential of a uniform plate: Σ_edges d·[ln(s + r)] − |h|·Ω, Ω the solid angle of P
+//! from p (two triangles, Van Oosterom and Strackee). It is evaluated in f64 because the
+//! edges' terms cancel: at distance D they are about D²/A times the result.
 
-use glam::Vec3;
+use glam::{DVec3, Vec3};
 
 /// The least cosine, over the disc, between a normal and the direction to the disc's
 /// points (as a fraction of D) for the disc to count as wholly in front: far above the
@@ -43,6 +54,88 @@ pub fn sphere_mean_cosine(p: Vec3, ns: Vec3, ng: Vec3, center: Vec3, radius: f32
         return None;
     }
     Some(ns.dot(a) * 2.0 * d / ((d * d + radius * radius).sqrt() + d))
+}
+
+/// E[N·L] over the rectangle light `a + α·ab + β·ad` seen from `p` with shading normal
+/// `ns` and geometric normal `ng` (unit), when the whole light lies in front of both
+/// normals and off the plane through p's light; None otherwise, where it is sampled.
+#[inline]
+pub fn rect_mean_cosine(p: Vec3, ns: Vec3, ng: Vec3, a: Vec3, ab: Vec3, ad: Vec3) -> Option<f32> {
+    if !rect_in_front(p, ns, ng, a, ab, ad) {
+        return None;
+    }
+    rect_mean_cosine_in_front(p, ns, a, ab, ad)
+}
+
+/// True when every point of the rectangle light lies in front of both normals at `p`, by
+/// [`HORIZON_MARGIN`]: n·(y − p) is linear over the light, so its least value is at a
+/// corner, and every point of the light is as near to p as its farthest corner.
+#[inline]
+pub fn rect_in_front(p: Vec3, ns: Vec3, ng: Vec3, a: Vec3, ab: Vec3, ad: Vec3) -> bool {
+    let c0 = a - p;
+    let corners = [c0, c0 + ab, c0 + ab + ad, c0 + ad];
+    let far2 = corners
+        .iter()
+        .map(|c| c.length_squared())
+        .fold(0.0, f32::max);
+    let margin = HORIZON_MARGIN * far2.sqrt();
+    let least = |n: Vec3| {
+        corners
+            .iter()
+            .map(|c| n.dot(*c))
+            .fold(f32::INFINITY, f32::min)
+    };
+    // Written so that NaN (a degenerate light or point) answers false.
+    least(ns) > margin && least(ng) > margin && far2.is_finite()
+}
+
+/// [`rect_mean_cosine`] where [`rect_in_front`] holds (cheaper, so tested first).
+#[inline]
+pub fn rect_mean_cosine_in_front(p: Vec3, ns: Vec3, a: Vec3, ab: Vec3, ad: Vec3) -> Option<f32> {
+    let (ab, ad) = (ab.as_dvec3(), ad.as_dvec3());
+    let c0 = a.as_dvec3() - p.as_dvec3();
+    // The corners from p, in order around the light.
+    let corners = [c0, c0 + ab, c0 + ab + ad, c0 + ad];
+    let dist = corners.map(DVec3::length);
+    let far = dist.iter().copied().fold(0.0, f64::max);
+    let normal = ab.cross(ad);
+    let area = normal.length();
+    if !(far.is_finite() && area > 0.0) {
+        return None;
+    }
+    let m = normal / area;
+    let h = -m.dot(c0);
+    if h.abs() <= 1e-4 * far {
+        return None;
+    }
+    let n = ns.as_dvec3();
+    let along = n - m * n.dot(m);
+    let (mut flux, mut plate) = (0.0, 0.0);
+    for e in 0..4 {
+        let (k0, k1) = (e, (e + 1) % 4);
+        let (rho0, rho1) = (corners[k0] + m * h, corners[k1] + m * h);
+        let edge = rho1 - rho0;
+        let t = edge / edge.length();
+        let nu = t.cross(m);
+        let (s0, s1) = (t.dot(rho0), t.dot(rho1));
+        let d = nu.dot(rho0);
+        let q2 = d * d + h * h;
+        // s + r, taken as q²/(r − s) where s < 0 would cancel it.
+        let up = |s: f64, r: f64| if s >= 0.0 { s + r } else { q2 / (r - s) };
+        let log = (up(s1, dist[k1]) / up(s0, dist[k0])).ln();
+        plate += d * log;
+        flux += along.dot(nu) * 0.5 * (s1 * dist[k1] - s0 * dist[k0] + q2 * log);
+    }
+    let solid = |x: DVec3, y: DVec3, z: DVec3, (lx, ly, lz): (f64, f64, f64)| {
+        let num = x.dot(y.cross(z)).abs();
+        let den = lx * ly * lz + x.dot(y) * lz + x.dot(z) * ly + y.dot(z) * lx;
+        2.0 * num.atan2(den)
+    };
+    let [x, y, z, w] = corners;
+    let omega =
+        solid(x, y, z, (dist[0], dist[1], dist[2])) + solid(x, z, w, (dist[0], dist[2], dist[3]));
+    plate -= h.abs() * omega;
+    Some(((flux - h * n.dot(m) * plate) / area) as f32)
 }
 
 #[cfg(test)]
@@ -126,5 +219,131 @@ mod tests {
         // Tilted but clear of the horizon: in front.
         let slight = Vec3::new(0.2, 1.0, 0.0).normalize();
         assert!(sphere_mean_cosine(Vec3::ZERO, slight, slight, c, 3.0).is_some());
+    }
+
+    /// The mean of N·L over the parallelogram by the midpoint rule (f64, n × n points).
+    fn rect_quadrature(p: Vec3, n: Vec3, a: Vec3, ab: Vec3, ad: Vec3, k: usize) -> f64 {
+        let (p, n, a, ab, ad) = (
+            p.as_dvec3(),
+            n.as_dvec3(),
+            a.as_dvec3(),
+            ab.as_dvec3(),
+            ad.as_dvec3(),
+        );
+        let mut sum = 0.0;
+        for i in 0..k {
+            for j in 0..k {
+                let (u, v) = ((i as f64 + 0.5) / k as f64, (j as f64 + 0.5) / k as f64);
+                let l = (a + ab * u + ad * v - p).normalize();
+                sum += n.dot(l).max(0.0);
+            }
+        }
+        sum / (k * k) as f64
+    }
+
+    /// Parallelograms of every shape above and beside the point, near and far, its foot on
+    /// the light's plane inside the light and outside it: the closed form against the
+    /// midpoint rule at a million points.
+    #[test]
+    fn the_rectangle_closed_form_is_the_quadrature() {
+        let mut next = crate::sampling::test_uniforms(23);
+        let mut checked = 0;
+        let mut outside = 0;
+        for trial in 0..60 {
+            let a = Vec3::new(next() * 8.0 - 4.0, 2.0 + next() * 10.0, next() * 8.0 - 4.0);
+            let ab = Vec3::new(0.5 + next() * 3.0, next() * 0.6 - 0.3, next() - 0.5);
+            let ad = Vec3::new(next() * 2.0 - 1.0, next() * 0.6 - 0.3, 0.5 + next() * 3.0);
+            let p = Vec3::new(next() * 4.0 - 2.0, 0.0, next() * 4.0 - 2.0);
+            let n = Vec3::new(next() - 0.5, 2.0, next() - 0.5).normalize();
+            let Some(exact) = rect_mean_cosine(p, n, n, a, ab, ad) else {
+                continue;
+            };
+            let want = rect_quadrature(p, n, a, ab, ad, 1000);
+            assert!(
+                (exact as f64 - want).abs() < 2e-6,
+                "trial {trial}: {exact} vs {want}"
+            );
+            // The foot of p on the plane outside the light's outline (seen along y).
+            let c = a + (ab + ad) * 0.5;
+            if (p - c).length() > (ab.length() + ad.length()) * 0.5 {
+                outside += 1;
+            }
+            checked += 1;
+        }
+        assert!(
+            checked >= 40 && outside >= 5,
+            "{checked} in front, {outside} outside"
+        );
+    }
+
+    /// The closed form against the mean of the sampler's own N·L, within four standard
+    /// errors (the sampler's points, not the quadrature's).
+    #[test]
+    fn the_rectangle_closed_form_is_the_mean_of_the_sampled_cosine() {
+        let mut next = crate::sampling::test_uniforms(5);
+        let (a, ab, ad) = (
+            Vec3::new(-1.0, 5.0, -1.0),
+            Vec3::new(2.0, 0.0, 0.0),
+            Vec3::new(0.0, 0.0, 2.0),
+        );
+        for p in [
+            Vec3::ZERO,
+            Vec3::new(3.0, 0.0, 1.0),
+            Vec3::new(0.5, 4.0, -0.2),
+        ] {
+            let n = Vec3::new(0.2, 1.0, -0.1).normalize();
+            let exact = rect_mean_cosine(p, n, n, a, ab, ad).expect("in front");
+            let sampler = LightShape::Rect { a, ab, ad }.sampler(p);
+            let (mut sum, mut sum2, count) = (0.0f64, 0.0f64, 200_000);
+            for _ in 0..count {
+                let (_, ndl, _) = sample_one(&sampler, [next(), next()], &view(p, n)).expect("lit");
+                sum += ndl as f64;
+                sum2 += (ndl as f64).powi(2);
+            }
+            let mean = sum / count as f64;
+            let sigma = ((sum2 / count as f64 - mean * mean).max(0.0) / count as f64).sqrt();
+            assert!(
+                (mean - exact as f64).abs() <= 4.0 * sigma + 1e-6,
+                "{p}: {mean} vs {exact} (σ {sigma})"
+            );
+        }
+    }
+
+    #[test]
+    fn a_rectangle_across_a_horizon_or_in_the_points_plane_is_sampled() {
+        let (a, ab, ad) = (
+            Vec3::new(-1.0, 5.0, -1.0),
+            Vec3::new(2.0, 0.0, 0.0),
+            Vec3::new(0.0, 0.0, 2.0),
+        );
+        // Far away straight above: the cosine to its centre, 1.
+        let far = rect_mean_cosine(Vec3::new(0.0, -5e4, 0.0), Vec3::Y, Vec3::Y, a, ab, ad).unwrap();
+        assert!((far - 1.0).abs() < 1e-6, "{far}");
+        // A corner below the shading normal's horizon, then the geometric normal's.
+        let tilted = Vec3::new(1.0, 0.1, 0.0).normalize();
+        assert_eq!(
+            rect_mean_cosine(Vec3::ZERO, tilted, Vec3::Y, a, ab, ad),
+            None
+        );
+        assert_eq!(
+            rect_mean_cosine(Vec3::ZERO, Vec3::Y, tilted, a, ab, ad),
+            None
+        );
+        // Behind the surface; in the light's plane, facing it edge on.
+        assert_eq!(
+            rect_mean_cosine(Vec3::ZERO, -Vec3::Y, -Vec3::Y, a, ab, ad),
+            None
+        );
+        let beside = Vec3::new(4.0, 5.0, 0.0);
+        assert_eq!(
+            rect_mean_cosine(beside, -Vec3::X, -Vec3::X, a, ab, ad),
+            None
+        );
+        // Either side of the light: it lights both ways.
+        let under =
+            rect_mean_cosine(Vec3::new(0.3, 0.0, 0.2), Vec3::Y, Vec3::Y, a, ab, ad).unwrap();
+        let over =
+            rect_mean_cosine(Vec3::new(0.3, 10.0, 0.2), -Vec3::Y, -Vec3::Y, a, ab, ad).unwrap();
+        assert!((under - over).abs() < 1e-6, "{under} {over}");
     }
 }

@@ -272,6 +272,20 @@ impl SceneDesc {
         models && textures
     }
 
+    /// True when `Render unblocked="exact"` can act: a sphere light, or a rectangle light
+    /// of several samples, and no shape moving in the shutter (it acts only where
+    /// nothing does).
+    pub fn has_integrable_lights(&self) -> bool {
+        let moving =
+            self.render.motion_blur.is_some() && self.shapes.iter().any(|s| s.motion.is_some());
+        !moving
+            && self.lights.iter().any(|l| match l.kind {
+                LightKind::Sphere { .. } => true,
+                LightKind::Rectangle { samples, .. } => samples > 1,
+                LightKind::Point => false,
+            })
+    }
+
     /// True when some shape or light has a `<Motion>`.
     pub fn has_dynamic_objects(&self) -> bool {
         self.shapes.iter().any(|s| s.motion.is_some())

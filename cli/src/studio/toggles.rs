@@ -3,7 +3,7 @@
 
 use turboray::accel::AccelKind;
 use turboray::render::RenderOptions;
-use turboray::scene::{LightKind, SceneDesc};
+use turboray::scene::SceneDesc;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Effect {
@@ -114,10 +114,7 @@ impl Toggles {
             Effect::DepthOfField => r.depth_of_field.is_some(),
             Effect::MotionBlur => r.motion_blur.is_some(),
             Effect::MotionMask => r.motion_blur.as_ref().is_some_and(|m| m.fast),
-            Effect::ExactLight => desc
-                .lights
-                .iter()
-                .any(|l| matches!(l.kind, LightKind::Sphere { .. })),
+            Effect::ExactLight => desc.has_integrable_lights(),
             Effect::FiveD | Effect::Accel => true,
         }
     }

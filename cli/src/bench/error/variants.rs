@@ -17,7 +17,7 @@ pub struct Variant {
     pub mask: bool,
     /// One shadow ray per area light and hit (5D spreads the light over camera samples).
     pub one_light_ray: bool,
-    /// A sphere light nothing can block integrated exactly (`Render unblocked="exact"`).
+    /// An area light nothing can block integrated exactly (`Render unblocked="exact"`).
     pub exact_unblocked: bool,
     /// Rendered in passes to a sequence of target errors (`render --target-error`),
     /// adaptively (`Some(true)`) or not, instead of at doubling samples.
@@ -86,8 +86,9 @@ pub struct SceneTraits {
     pub lens: Option<u32>,
     pub time: Option<u32>,
     pub area_lights: bool,
-    /// A sphere light (what `unblocked="exact"` acts on).
-    pub sphere_lights: bool,
+    /// A light `unblocked="exact"` acts on: a sphere light, or a rectangle light of
+    /// several samples, in a scene where no shape moves (it acts only where nothing does).
+    pub integrable_lights: bool,
     /// Camera samples per pixel as the file asks (5D count, or grid × lens × time).
     pub file_samples: u32,
 }
@@ -103,10 +104,7 @@ impl SceneTraits {
             lens,
             time,
             area_lights: desc.lights.iter().any(|l| l.samples() > 1),
-            sphere_lights: desc
-                .lights
-                .iter()
-                .any(|l| matches!(l.kind, LightKind::Sphere { .. })),
+            integrable_lights: desc.has_integrable_lights(),
             file_samples: if r.raytrace5d {
                 r.samples
             } else {
@@ -172,7 +170,7 @@ pub fn sweep(desc: &SceneDesc) -> Vec<Variant> {
             }));
         }
     }
-    if t.sphere_lights {
+    if t.integrable_lights {
         out.push(named("exact unblocked light", &|v| {
             v.exact_unblocked = true
         }));
@@ -313,6 +311,19 @@ mod tests {
         assert!(names
             .iter()
             .any(|n| n == "5D sobol, 1 shadow ray, adaptive"));
+        // A rectangle light of several samples is integrated, one of one ray is not, and
+        // nothing is where a shape moves.
+        let rect = |samples: u32| {
+            format!(
+                r#"<RectangleLight samples="{samples}"><Vertex x="-1" y="5" z="-1"/><Vertex x="1" y="5" z="-1"/><Vertex x="1" y="5" z="1"/><Vertex x="-1" y="5" z="1"/><Color r="1" g="1" b="1"/></RectangleLight>"#
+            )
+        };
+        let offers = |d: &SceneDesc| sweep(d).iter().any(|v| v.name == "exact unblocked light");
+        assert!(offers(&scene("", &rect(4))));
+        assert!(!offers(&scene("", &rect(1))));
+        let mut moving = scene(r#"<MotionBlur samples="4"/>"#, &rect(4));
+        moving.shapes[0].motion = Some(Vec::new());
+        assert!(!offers(&moving));
         // Rendered to targets, the file keeps its own settings.
         let written = sweep(&soft)
             .into_iter()
