@@ -182,6 +182,23 @@ fn an_unblocked_rectangle_light_is_integrated_to_the_sampled_mean() {
         (0, 9),
         "{one:?}"
     );
+    // A light written with 9 samples, cut to one as the studio's preview cuts it, is
+    // integrated as its render will be.
+    let capped = turboray::render::RenderOptions {
+        sample_cap: Some(1),
+        ..Default::default()
+    };
+    let built = turboray::render::RenderScene::build(&parse(&scene(9, r#"seed="5""#)), &capped);
+    let preview = turboray::render::Renderer::new(1)
+        .and_then(|r| r.render_scene(&built, &turboray::render::RenderJob::default()))
+        .expect("render");
+    let got = preview.film.get(1, 1).x as f64;
+    assert!(
+        (got - mean).abs() < 1e-5,
+        "preview {got}, quadrature {mean}"
+    );
+    let c = preview.counters;
+    assert_eq!((c.light_samples_integrated, c.shadow), (9, 0), "{c:?}");
 }
 
 #[test]

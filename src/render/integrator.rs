@@ -4,7 +4,7 @@
 
 use super::counters::Counters;
 use super::light_samples::{sample_at, sample_one, SampleBatch, SampleView, BATCH};
-use super::lights::LightShape;
+use super::lights::{Light, LightShape};
 use super::phase::{Phase, PhaseClock};
 use super::prediction::SampleCache;
 use super::surface::{perturb, reflect, refract, texture_at};
@@ -374,7 +374,7 @@ impl<'a> Tracer<'a> {
             );
             let clear = listed && self.occluders.is_empty() && scene.world.dynamic.is_empty();
             let integrated =
-                self.unblocked_cosine(&shape, s, it, ns, ng, origin, listed, want_specular);
+                self.unblocked_cosine(light, &shape, it, ns, ng, origin, listed, want_specular);
             if let Some(e) = integrated {
                 // Each of the s samples would carry 1/s of the colour: their expectation.
                 diffuse += Vec3A::from(light.color) * e;
@@ -569,8 +569,8 @@ impl<'a> Tracer<'a> {
     #[inline]
     fn unblocked_cosine(
         &self,
+        light: &Light,
         shape: &LightShape,
-        samples: u32,
         it: &Interaction,
         ns: Vec3,
         ng: Vec3,
@@ -579,7 +579,7 @@ impl<'a> Tracer<'a> {
         want_specular: bool,
     ) -> Option<f32> {
         let scene = self.scene;
-        if matches!(shape, LightShape::Point(_)) {
+        if !light.integrable {
             return None;
         }
         let geom = &scene.world.surfaces.geom;
@@ -604,17 +604,14 @@ impl<'a> Tracer<'a> {
             LightShape::Sphere { center, radius } => {
                 sphere_mean_cosine(it.p, ns, ng, center, radius).filter(|_| nothing_blocks())
             }
-            // The closed form costs more than the boxes' test: it comes last. For a light
-            // of one ray it costs more than the ray and its sample (a quarter more a pass
-            // on the Mitsuba peer scene) and buys no fewer passes to 1 %, whose noise is
-            // the lens's and the edges'.
-            LightShape::Rect { a, ab, ad } if samples > 1 => {
+            // The closed form costs more than the boxes' test: it comes last.
+            LightShape::Rect { a, ab, ad } => {
                 if !(rect_in_front(it.p, ns, ng, a, ab, ad) && nothing_blocks()) {
                     return None;
                 }
                 rect_mean_cosine_in_front(it.p, ns, a, ab, ad)
             }
-            LightShape::Rect { .. } | LightShape::Point(_) => None,
+            LightShape::Point(_) => None,
         }
     }
 

@@ -27,6 +27,8 @@ pub struct Light {
     pub shape: LightShape,
     pub color: Color,
     pub samples: u32,
+    /// Integrated where nothing can block it (see [`crate::scene::LightDesc::integrable`]).
+    pub integrable: bool,
     /// Rigid motion applied to `shape` (only when the shutter is open over moving things).
     pub path: Option<MotionPath>,
     /// `shape`'s bounding ball, for the test every camera ray makes against a still light.
@@ -34,11 +36,18 @@ pub struct Light {
 }
 
 impl Light {
-    pub fn new(shape: LightShape, color: Color, samples: u32, path: Option<MotionPath>) -> Light {
+    pub fn new(
+        shape: LightShape,
+        color: Color,
+        samples: u32,
+        integrable: bool,
+        path: Option<MotionPath>,
+    ) -> Light {
         Light {
             shape,
             color,
             samples,
+            integrable,
             path,
             ball: shape.bounding_ball(),
         }

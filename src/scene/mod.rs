@@ -157,6 +157,18 @@ impl LightDesc {
             LightKind::Sphere { samples, .. } | LightKind::Rectangle { samples, .. } => samples,
         }
     }
+
+    /// True when `Render unblocked="exact"` integrates this light where nothing can block
+    /// it: a sphere light, or a rectangle light written with several samples (for one of
+    /// one sample the closed form costs more than the ray it saves; previews that cut
+    /// the samples to one still integrate a light written with more, as its render will).
+    pub fn integrable(&self) -> bool {
+        match self.kind {
+            LightKind::Sphere { .. } => true,
+            LightKind::Rectangle { samples, .. } => samples > 1,
+            LightKind::Point => false,
+        }
+    }
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -272,18 +284,12 @@ impl SceneDesc {
         models && textures
     }
 
-    /// True when `Render unblocked="exact"` can act: a sphere light, or a rectangle light
-    /// of several samples, and no shape moving in the shutter (it acts only where
-    /// nothing does).
+    /// True when `Render unblocked="exact"` can act: an [`LightDesc::integrable`] light,
+    /// and no shape moving in the shutter (it acts only where nothing does).
     pub fn has_integrable_lights(&self) -> bool {
         let moving =
             self.render.motion_blur.is_some() && self.shapes.iter().any(|s| s.motion.is_some());
-        !moving
-            && self.lights.iter().any(|l| match l.kind {
-                LightKind::Sphere { .. } => true,
-                LightKind::Rectangle { samples, .. } => samples > 1,
-                LightKind::Point => false,
-            })
+        !moving && self.lights.iter().any(LightDesc::integrable)
     }
 
     /// True when some shape or light has a `<Motion>`.

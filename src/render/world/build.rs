@@ -216,7 +216,7 @@ impl RenderScene {
                         }
                     }
                 };
-                Light::new(shape, l.color, cap(l.samples(), c), path)
+                Light::new(shape, l.color, cap(l.samples(), c), l.integrable(), path)
             })
             .collect::<Vec<Light>>();
         let geom = &world.surfaces.geom;
