@@ -78,6 +78,30 @@ fn partly_hidden_sphere_light_matches_the_analytic_value() {
     assert!(mean < 0.8 * unblocked && mean > 0.2 * unblocked);
 }
 
+/// Pixel (1, 1) of `scene(render attributes)`, lit by one light of 9 samples nothing can
+/// block, whose N·L has mean `mean` and mean square `mean_sq`: exact gives the mean to
+/// f32 rounding with no sample drawn; sampled draws all 81 and agrees within 4 σ.
+fn exact_and_sampled_agree(scene: impl Fn(&str) -> String, mean: f64, mean_sq: f64) {
+    let exact = render_text(&scene(r#"seed="5""#), 1);
+    let got = exact.film.get(1, 1).x as f64;
+    assert!((got - mean).abs() < 1e-5, "exact {got}, quadrature {mean}");
+    let c = exact.counters;
+    assert!(c.light_samples_integrated >= 9, "{c:?}");
+    assert_eq!(c.shadow + c.shadow_facing_away, 0, "{c:?}");
+    let sampled = render_text(
+        &scene(r#"sampler="random" seed="5" unblocked="sampled""#),
+        1,
+    );
+    let got = sampled.film.get(1, 1).x as f64;
+    let sigma = ((mean_sq - mean * mean) / 9.0).sqrt();
+    assert!(
+        (got - mean).abs() < 4.0 * sigma + 1e-5,
+        "sampled {got}, {mean} ± {sigma}"
+    );
+    assert_eq!(sampled.counters.light_samples_integrated, 0);
+    assert_eq!(sampled.counters.shadow, 9 * 9, "{:?}", sampled.counters);
+}
+
 /// With the occluder taken out of the penumbra scene, nothing can block the light from P:
 /// `unblocked="exact"` (the default) gives the sampled N·L's expectation there (the
 /// quadrature's, to f32 rounding) without drawing a sample, and `unblocked="sampled"`
@@ -98,24 +122,7 @@ fn an_unblocked_sphere_light_is_integrated_to_the_sampled_mean() {
             .collect::<Vec<_>>()
             .join("\n")
     };
-    let exact = render_text(&without_occluder(r#"seed="5""#), 1);
-    let got = exact.film.get(1, 1).x as f64;
-    assert!((got - mean).abs() < 1e-5, "exact {got}, quadrature {mean}");
-    let c = exact.counters;
-    assert!(c.light_samples_integrated >= 9, "{c:?}");
-    assert_eq!(c.shadow + c.shadow_facing_away, 0, "{c:?}");
-    let sampled = render_text(
-        &without_occluder(r#"sampler="random" seed="5" unblocked="sampled""#),
-        1,
-    );
-    let got = sampled.film.get(1, 1).x as f64;
-    let sigma = ((mean_sq - mean * mean) / 9.0).sqrt();
-    assert!(
-        (got - mean).abs() < 4.0 * sigma + 1e-5,
-        "sampled {got}, {mean} ± {sigma}"
-    );
-    assert_eq!(sampled.counters.light_samples_integrated, 0);
-    assert_eq!(sampled.counters.shadow, 9 * 9, "{:?}", sampled.counters);
+    exact_and_sampled_agree(without_occluder, mean, mean_sq);
 }
 
 /// A rectangle light over P (4 × 2, off-centre and tilted): `unblocked="exact"` gives
@@ -158,24 +165,7 @@ fn an_unblocked_rectangle_light_is_integrated_to_the_sampled_mean() {
             .collect::<Vec<_>>()
             .join("\n")
     };
-    let exact = render_text(&scene(9, r#"seed="5""#), 1);
-    let got = exact.film.get(1, 1).x as f64;
-    assert!((got - mean).abs() < 1e-5, "exact {got}, quadrature {mean}");
-    let c = exact.counters;
-    assert!(c.light_samples_integrated >= 9, "{c:?}");
-    assert_eq!(c.shadow + c.shadow_facing_away, 0, "{c:?}");
-    let sampled = render_text(
-        &scene(9, r#"sampler="random" seed="5" unblocked="sampled""#),
-        1,
-    );
-    let got = sampled.film.get(1, 1).x as f64;
-    let sigma = ((mean_sq - mean * mean) / 9.0).sqrt();
-    assert!(
-        (got - mean).abs() < 4.0 * sigma + 1e-5,
-        "sampled {got}, {mean} ± {sigma}"
-    );
-    assert_eq!(sampled.counters.light_samples_integrated, 0);
-    assert_eq!(sampled.counters.shadow, 9 * 9, "{:?}", sampled.counters);
+    exact_and_sampled_agree(|attrs| scene(9, attrs), mean, mean_sq);
     let one = render_text(&scene(1, r#"seed="5""#), 1).counters;
     assert_eq!(
         (one.light_samples_integrated, one.shadow),
