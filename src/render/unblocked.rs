@@ -1,5 +1,5 @@
-//! The diffuse light of a sphere light that nothing can block, integrated exactly instead
-//! of sampled (`Render unblocked="exact"`).
+//! The diffuse light of an area light (sphere or rectangle) that nothing can block,
+//! integrated exactly instead of sampled (`Render unblocked="exact"`).
 //!
 //! A sphere light is sampled on the disc through its centre facing the shaded point p
 //! (see `LightShape::sampler`), uniformly by area. With the centre at distance D along the
@@ -58,7 +58,8 @@ pub fn sphere_mean_cosine(p: Vec3, ns: Vec3, ng: Vec3, center: Vec3, radius: f32
 
 /// E[N·L] over the rectangle light `a + α·ab + β·ad` seen from `p` with shading normal
 /// `ns` and geometric normal `ng` (unit), when the whole light lies in front of both
-/// normals and off the plane through p's light; None otherwise, where it is sampled.
+/// normals and p lies off the light's plane (the edges' logarithms degenerate in it);
+/// None otherwise, where it is sampled.
 #[inline]
 pub fn rect_mean_cosine(p: Vec3, ns: Vec3, ng: Vec3, a: Vec3, ab: Vec3, ad: Vec3) -> Option<f32> {
     if !rect_in_front(p, ns, ng, a, ab, ad) {
