@@ -254,25 +254,38 @@ mod tests {
             let a = Vec3::new(next() * 8.0 - 4.0, 2.0 + next() * 10.0, next() * 8.0 - 4.0);
             let ab = Vec3::new(0.5 + next() * 3.0, next() * 0.6 - 0.3, next() - 0.5);
             let ad = Vec3::new(next() * 2.0 - 1.0, next() * 0.6 - 0.3, 0.5 + next() * 3.0);
-            let p = Vec3::new(next() * 4.0 - 2.0, 0.0, next() * 4.0 - 2.0);
+            // Every other point straight below a point of the light, the rest anywhere.
+            let p = if trial % 2 == 0 {
+                let under = a + ab * next() + ad * next();
+                Vec3::new(under.x, 0.0, under.z)
+            } else {
+                Vec3::new(next() * 4.0 - 2.0, 0.0, next() * 4.0 - 2.0)
+            };
             let n = Vec3::new(next() - 0.5, 2.0, next() - 0.5).normalize();
             let Some(exact) = rect_mean_cosine(p, n, n, a, ab, ad) else {
                 continue;
             };
+            // 2e-6: above the f32 rounding of the result (about 1e-7) and the midpoint
+            // rule's error (h²/24 of the integrand's curvature, h = 1e-3); a 0.1 % slip
+            // in the formula is 1e-3.
             let want = rect_quadrature(p, n, a, ab, ad, 1000);
             assert!(
                 (exact as f64 - want).abs() < 2e-6,
                 "trial {trial}: {exact} vs {want}"
             );
-            // The foot of p on the plane outside the light's outline (seen along y).
-            let c = a + (ab + ad) * 0.5;
-            if (p - c).length() > (ab.length() + ad.length()) * 0.5 {
+            // The foot of p on the light's plane, as a + α·ab + β·ad: outside the light
+            // when α or β leaves [0, 1].
+            let m = ab.cross(ad);
+            let foot = p - m * (m.dot(p - a) / m.length_squared()) - a;
+            let coord = |u: Vec3, w: Vec3| u.cross(w).dot(m) / m.length_squared();
+            let (alpha, beta) = (coord(foot, ad), coord(ab, foot));
+            if !((0.0..=1.0).contains(&alpha) && (0.0..=1.0).contains(&beta)) {
                 outside += 1;
             }
             checked += 1;
         }
         assert!(
-            checked >= 40 && outside >= 5,
+            checked >= 40 && outside >= 5 && checked - outside >= 5,
             "{checked} in front, {outside} outside"
         );
     }
