@@ -575,6 +575,7 @@ fn throughput_counts_only_the_rays_that_reached_geometry() {
     let s = tmp("throughput.ray");
     std::fs::write(&s, text).unwrap();
     let base = render_to(&s, &tmp("throughput.exr"), &[]);
+    let mut answered = vec![];
     for accel in ["bvh", "kdtree", "none"] {
         let stats = tmp(&format!("throughput-{accel}.json"));
         let img = render_to(
@@ -585,8 +586,9 @@ fn throughput_counts_only_the_rays_that_reached_geometry() {
         assert!(img == base, "{accel} gives another image");
         let j: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
-        // Throughput counts what reached geometry: all rays but the shadow rays an empty
-        // occluder list answered (lists need a structure: none has none).
+        // Throughput counts what reached geometry: all rays but the shadow rays answered
+        // without a test, by a light's clear cells (every structure has them) or an empty
+        // occluder list (gathered from a structure: none has none).
         let rays = &j["rays"];
         let (total, listed) = (
             rays["total"].as_u64().unwrap(),
@@ -597,11 +599,7 @@ fn throughput_counts_only_the_rays_that_reached_geometry() {
             total - listed,
             "{accel}"
         );
-        assert_eq!(
-            listed > 0,
-            accel != "none",
-            "{accel}: {listed} answered by lists"
-        );
+        answered.push(listed);
         assert!(
             rays["light_samples_facing_away"].as_u64().unwrap() > 0,
             "{accel}"
@@ -610,6 +608,10 @@ fn throughput_counts_only_the_rays_that_reached_geometry() {
         let expect = (total - listed) as f64 / j["render_s"].as_f64().unwrap() / 1e6;
         assert!((mrays - expect).abs() <= 1e-6 * expect, "{mrays} {expect}");
     }
+    assert!(
+        answered[0] >= answered[2] && answered[1] >= answered[2] && answered[2] > 0,
+        "answered without a test (bvh, kdtree, none): {answered:?}"
+    );
 }
 
 #[test]

@@ -3,6 +3,7 @@
 
 pub mod bvh;
 pub mod cache;
+pub mod clear_cells;
 pub mod cone;
 pub mod geometry;
 pub mod kdtree;

@@ -8,8 +8,9 @@ pub struct Counters {
     pub primary: u64,
     /// Every shadow ray, probes included.
     pub shadow: u64,
-    /// The shadow rays answered without a geometry test: their point's occluder list for
-    /// the light was empty (see `Geometry::occluders_in_cone`). Depends on the structure.
+    /// The shadow rays answered without a geometry test: their point's cell of the light's
+    /// clear cells (see `ClearCells`), or else its occluder list for the light (see
+    /// `Geometry::occluders_in_cone`), was empty. Depends on the structure.
     pub shadow_listed_clear: u64,
     /// Light samples behind the shaded surface: dark without a ray (not in `shadow`).
     pub shadow_facing_away: u64,

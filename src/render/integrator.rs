@@ -363,15 +363,24 @@ impl<'a> Tracer<'a> {
             // the light is clear without a test.
             let (centre, radius) = shape.bounding_ball();
             clock.enter(Phase::Traversal);
-            let listed = scene.world.surfaces.geom.occluders_in_cone(
-                origin,
-                centre,
-                radius,
-                s,
-                it.origin_triangle,
-                &mut self.occluders,
-                &mut self.scratch,
-            );
+            // The cell of the origin may know already that nothing can (an empty list).
+            let cell_clear = scene.clear_cells[li]
+                .as_ref()
+                .is_some_and(|c| c.is_clear(origin));
+            let listed = if cell_clear {
+                self.occluders.clear();
+                true
+            } else {
+                scene.world.surfaces.geom.occluders_in_cone(
+                    origin,
+                    centre,
+                    radius,
+                    s,
+                    it.origin_triangle,
+                    &mut self.occluders,
+                    &mut self.scratch,
+                )
+            };
             let clear = listed && self.occluders.is_empty() && scene.world.dynamic.is_empty();
             let integrated =
                 self.unblocked_cosine(light, &shape, it, ns, ng, origin, listed, want_specular);
@@ -426,6 +435,10 @@ impl<'a> Tracer<'a> {
             // where the list is empty (`clear`) no ray is cast at all.
             let mut blocked = |lp: Vec3, c: &mut Counters, scratch: &mut QueryScratch| -> bool {
                 c.shadow += 1;
+                if clear {
+                    c.shadow_listed_clear += 1;
+                    return false;
+                }
                 let ray = Ray::new(origin, lp - origin, time);
                 let blocked = if listed {
                     clock.enter(Phase::Intersection);

@@ -4,6 +4,7 @@
 use super::dynamic::{motion_path, swept_bounds, DynamicObject, SweptBoxes};
 use super::surfaces::SurfaceBuilder;
 use super::{RenderScene, World, MIN_DYNAMIC_FOR_TREE};
+use crate::accel::clear_cells::ClearCells;
 use crate::accel::light_buffer::MAX_PRIMS_FOR_LIGHT_BUFFER;
 use crate::accel::{AccelKind, KdTree, LightBuffer};
 use crate::geometry::Aabb;
@@ -231,8 +232,20 @@ impl RenderScene {
                     .flatten()
             })
             .collect();
+        // Still area lights in a still scene small enough to decide from boxes.
+        let cells = options.soft_shadows && world.dynamic.is_empty() && geom.lists_from_boxes();
+        let clear_cells = lights
+            .iter()
+            .map(|l| {
+                let (centre, radius) = l.shape.bounding_ball();
+                (cells && l.is_area() && l.path.is_none())
+                    .then(|| ClearCells::build(&geom.prims, centre, radius))
+                    .flatten()
+            })
+            .collect();
         RenderScene {
             light_buffers,
+            clear_cells,
             world,
             camera: Camera::new(&settings),
             settings,

@@ -9,6 +9,7 @@ mod surfaces;
 
 use super::camera::Camera;
 use super::lights::Light;
+use crate::accel::clear_cells::ClearCells;
 use crate::accel::{Hit, KdTree, LightBuffer, QueryScratch};
 use crate::geometry::robust::{gamma, next_float_up};
 use crate::geometry::{Ray, RayPrecomp};
@@ -45,6 +46,9 @@ pub struct RenderScene {
     /// and is cast by one ray (a point light, or an area light without soft shadows) in
     /// a scene searched by a structure and small enough to pay for the build.
     pub light_buffers: Vec<Option<LightBuffer>>,
+    /// Per light: which cells of the still geometry nothing can shadow from it, for a
+    /// still area light in a still scene that decides from occluder lists.
+    pub clear_cells: Vec<Option<ClearCells>>,
     /// Present when motion blur is on and something moves.
     pub shutter: Option<ShutterCurve>,
     /// Scene time of every ray when the shutter is absent.
