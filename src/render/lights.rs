@@ -200,6 +200,9 @@ impl LightShape {
         match *self {
             LightShape::Point(_) => None,
             LightShape::Sphere { center, radius } => {
+                if misses_ball(ray, center, radius) {
+                    return None;
+                }
                 SphereGeom { center, radius }.intersect(ray.o, ray.d, 0.0, tmax)
             }
             LightShape::Rect { a, ab, ad } => {
@@ -230,9 +233,66 @@ impl LightShape {
     }
 }
 
+/// True when the ray's line passes the ball (`c`, `r`) by more than a thousandth of its
+/// radius, tested in f32 without a division: |f × d|² > |d|²·(1.005·r² + 1e-9·|f|²), f
+/// from the centre to the origin. The rounding of f and of the cross product moves the
+/// computed distance of the line from the centre by at most 3e-7·|f|, so the condition
+/// implies a true distance above 1.001·r + 1e-6·|f| − 3e-7·|f| > r: what this rejects the
+/// exact sphere test misses too. Nearer rays, and anything not finite, go on to that test.
+#[inline(always)]
+fn misses_ball(ray: &Ray, c: Vec3, r: f32) -> bool {
+    let f = ray.o - c;
+    let d = ray.d;
+    f.cross(d).length_squared() > d.length_squared() * (1.005 * r * r + 1e-9 * f.length_squared())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// What the f32 pre-test rejects, the exact sphere test misses: rays that pass the ball
+    /// within a millionth of its radius either side, at distances up to 10⁵ radii and
+    /// coordinates from 10⁻³ to 10⁴; and it does reject most rays that miss by a tenth.
+    #[test]
+    fn the_ball_pre_test_rejects_only_misses() {
+        let h = std::cell::Cell::new(3u64);
+        let u = || {
+            h.set(crate::sampling::mix64(h.get()));
+            (h.get() >> 40) as f32 / (1u64 << 24) as f32
+        };
+        let (mut rejected_far, mut far) = (0, 0);
+        for k in 0..200_000 {
+            let scale = 10f32.powf(u() * 7.0 - 3.0);
+            let r = scale * (0.01 + u());
+            let c = (Vec3::new(u(), u(), u()) * 2.0 - 1.0) * scale * 10.0;
+            let dir = Vec3::new(u() - 0.5, u() - 0.5, u() - 0.5).normalize();
+            let side = dir.any_orthonormal_vector();
+            let pass = if k % 2 == 0 {
+                1.0 + (u() - 0.5) * 2e-6
+            } else {
+                1.1 + u()
+            };
+            let dist = r * 10f32.powf(u() * 5.0);
+            let o = c + side * (r * pass) - dir * dist;
+            let ray = Ray::new(o, dir * (0.1 + u() * 10.0), 0.0);
+            let exact = SphereGeom {
+                center: c,
+                radius: r,
+            }
+            .intersect(o, ray.d, 0.0, f32::INFINITY);
+            if misses_ball(&ray, c, r) {
+                assert!(exact.is_none(), "rejected a hit: {ray:?} {c} {r}");
+            }
+            if k % 2 == 1 {
+                far += 1;
+                rejected_far += misses_ball(&ray, c, r) as u32;
+            }
+        }
+        assert!(
+            rejected_far * 10 > far * 9,
+            "{rejected_far} of {far} rejected"
+        );
+    }
 
     #[test]
     fn sphere_light_samples_lie_on_the_facing_disc() {
