@@ -72,6 +72,8 @@ pub struct ClearCells {
 struct Level {
     inv: Vec3,
     dims: [u32; 3],
+    /// `dims` as floats, for the lookup's bounds test.
+    limit: Vec3,
     size: DVec3,
     /// Two bits per cell, 32 cells a word.
     cells: Vec<AtomicU64>,
@@ -94,6 +96,7 @@ impl Level {
         Level {
             inv: (1.0 / size).as_vec3(),
             dims,
+            limit: Vec3::new(dims[0] as f32, dims[1] as f32, dims[2] as f32),
             size,
             cells: (0..count.div_ceil(32)).map(|_| AtomicU64::new(0)).collect(),
         }
@@ -142,12 +145,11 @@ impl ClearCells {
     fn clear_in(&self, level: &Level, origin: Vec3) -> bool {
         let f = (origin - self.lo) * level.inv;
         let d = level.dims;
-        let dims = Vec3::new(d[0] as f32, d[1] as f32, d[2] as f32);
         // NaN fails both.
-        if !(f.cmpge(Vec3::ZERO).all() && f.cmplt(dims).all()) {
+        if !(f.cmpge(Vec3::ZERO).all() && f.cmplt(level.limit).all()) {
             return false;
         }
-        let [x, y, z] = [f.x as usize, f.y as usize, f.z as usize];
+        let [x, y, z] = cell_of(f);
         let i = x + d[0] as usize * (y + d[1] as usize * z);
         let (word, shift) = (i / 32, (i % 32) * 2);
         match level.cells[word].load(Ordering::Relaxed) >> shift & 3 {
@@ -227,6 +229,19 @@ impl ClearCells {
         let origins = ((lo + hi) * 0.5, (hi - lo).length() * 0.5);
         hull_distance(origins, self.light, blocker.ball.0) > blocker.ball.1 + margin
     }
+}
+
+/// The cell of lookup coordinates `f` (each in [0, 1024)) without a float-to-int
+/// conversion, whose saturating form takes about eight instructions a component: adding
+/// 1.5·2²³ to f − ½ rounds it to an integer (ties to even) in the low mantissa bits. That
+/// is ⌊f⌋, or ⌊f⌋ − 1 where f is an integer: a point on the face between two cells, which
+/// both cells' grown boxes hold.
+#[inline(always)]
+fn cell_of(f: Vec3) -> [usize; 3] {
+    const MAGIC: f32 = 12_582_912.0;
+    let y = (glam::Vec3A::from(f) - glam::Vec3A::splat(0.5)) + glam::Vec3A::splat(MAGIC);
+    y.to_array()
+        .map(|v| ((v.to_bits() & 0x7f_ffff).wrapping_sub(0x40_0000)) as usize)
 }
 
 /// Primitive `i` as the cells see it; None when it is never hit (degenerate, not finite).
@@ -455,6 +470,30 @@ mod tests {
             blocked_points > 200,
             "only {blocked_points} points in shadow"
         );
+    }
+
+    /// The cell of a coordinate is its integer part, or the one below on an integer.
+    #[test]
+    fn a_coordinate_falls_in_the_cell_of_its_integer_part() {
+        let h = Cell::new(9u64);
+        let mut cases: Vec<f32> = (0..100_000)
+            .map(|_| (uniform(&h) * 1024.0) as f32)
+            .collect();
+        for k in 0..1024 {
+            let k = k as f32;
+            cases.extend([k, k + 0.5, next_down(k + 1.0), k + 1e-3]);
+        }
+        cases.extend([0.0, f32::MIN_POSITIVE, 0.25, 0.49999997, next_down(1024.0)]);
+        for &x in cases.iter().filter(|&&x| x < 1024.0) {
+            let [c, ..] = cell_of(Vec3::new(x, 0.0, 0.0));
+            let floor = x.floor() as usize;
+            let on_face = x == x.floor() && x > 0.0;
+            assert!(c == floor || (on_face && c == floor - 1), "{x} -> {c}");
+        }
+    }
+
+    fn next_down(x: f32) -> f32 {
+        f32::from_bits(x.to_bits() - 1)
     }
 
     /// A cell's answer does not depend on which points asked first, nor on how many times.
