@@ -24,7 +24,21 @@
 //! from p (two triangles, Van Oosterom and Strackee). It is evaluated in f64 because the
 //! edges' terms cancel: at distance D they are about D²/A times the result.
 
+use crate::accel::geometry::MAX_PRIMS_FOR_OCCLUDER_LISTS;
+use crate::scene::{LightDesc, SceneDesc};
 use glam::{DVec3, Vec3};
+
+/// True when `Render unblocked="exact"` can act on the scene: it has an
+/// [`LightDesc::integrable`] light, no shape moves in the shutter (it acts only where
+/// nothing does), and it is small enough that every structure decides from boxes where
+/// nothing can block a light (see `Geometry::lists_from_boxes`).
+pub fn exact_light_acts(desc: &SceneDesc) -> bool {
+    let moving =
+        desc.render.motion_blur.is_some() && desc.shapes.iter().any(|s| s.motion.is_some());
+    !moving
+        && desc.lights.iter().any(LightDesc::integrable)
+        && desc.primitive_count() <= MAX_PRIMS_FOR_OCCLUDER_LISTS
+}
 
 /// The least cosine, over the disc, between a normal and the direction to the disc's
 /// points (as a fraction of D) for the disc to count as wholly in front: far above the
@@ -154,6 +168,57 @@ mod tests {
             exponent: 1.0,
             specular: false,
         }
+    }
+
+    /// A scene of `tris` triangles and a ball lit by `light`, the ball moving in the
+    /// shutter when `moving`.
+    fn scene_of(tris: usize, light: &str, moving: bool) -> SceneDesc {
+        let tri = r#"<Triangle material="m"><Vertex x="0" y="0" z="0"/><Vertex x="1" y="0" z="0"/><Vertex x="0" y="0" z="1"/></Triangle>"#;
+        let motion = if moving {
+            r#"<Motion><Key time="0"/><Key time="1"><Translate x="1" y="0" z="0"/></Key></Motion>"#
+        } else {
+            ""
+        };
+        let blur = if moving {
+            r#"<MotionBlur samples="4"/>"#
+        } else {
+            ""
+        };
+        let text = format!(
+            r#"<TurboRAY><Materials><Material name="m"><Diffuse r="1" g="1" b="1"/></Material></Materials>
+            <Scene>{}<Sphere radius="1" material="m">{motion}<Translate x="0" y="2" z="0"/></Sphere>{light}</Scene>
+            <Render width="8" height="8"><Camera><Position x="0" y="3" z="-9"/><LookAt x="0" y="0" z="0"/></Camera>{blur}</Render></TurboRAY>"#,
+            tri.repeat(tris)
+        );
+        crate::format::parse_str(std::path::Path::new("t.ray"), &text).unwrap()
+    }
+
+    /// The exact light is offered where it acts: an integrable light, nothing moving, and
+    /// few enough primitives for every structure to decide from boxes.
+    #[test]
+    fn the_exact_light_acts_on_small_still_scenes_with_an_integrable_light() {
+        let white = r#"<Color r="1" g="1" b="1"/>"#;
+        let sphere = format!(
+            r#"<SphereLight radius="1" samples="4">{white}<Translate x="0" y="9" z="0"/></SphereLight>"#
+        );
+        let rect = |s: u32| {
+            format!(
+                r#"<RectangleLight samples="{s}"><Vertex x="0" y="9" z="0"/><Vertex x="1" y="9" z="0"/><Vertex x="1" y="9" z="1"/><Vertex x="0" y="9" z="1"/>{white}</RectangleLight>"#
+            )
+        };
+        let point = format!(r#"<PointLight>{white}<Translate x="0" y="9" z="0"/></PointLight>"#);
+        let n = MAX_PRIMS_FOR_OCCLUDER_LISTS;
+        let options = crate::render::RenderOptions::default();
+        for (tris, acts) in [(n - 1, true), (n, false)] {
+            let desc = scene_of(tris, &sphere, false);
+            assert_eq!(exact_light_acts(&desc), acts, "{tris} triangles");
+            let built = crate::render::RenderScene::build(&desc, &options);
+            assert_eq!(built.world.surfaces.geom.lists_from_boxes(), acts);
+        }
+        assert!(!exact_light_acts(&scene_of(3, &sphere, true)));
+        assert!(exact_light_acts(&scene_of(3, &rect(4), false)));
+        assert!(!exact_light_acts(&scene_of(3, &rect(1), false)));
+        assert!(!exact_light_acts(&scene_of(3, &point, false)));
     }
 
     /// The closed form against the mean of the sampler's own N·L, within four standard

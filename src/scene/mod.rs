@@ -284,12 +284,17 @@ impl SceneDesc {
         models && textures
     }
 
-    /// True when `Render unblocked="exact"` can act: an [`LightDesc::integrable`] light,
-    /// and no shape moving in the shutter (it acts only where nothing does).
-    pub fn has_integrable_lights(&self) -> bool {
-        let moving =
-            self.render.motion_blur.is_some() && self.shapes.iter().any(|s| s.motion.is_some());
-        !moving && self.lights.iter().any(LightDesc::integrable)
+    /// The primitives its shapes make, at most: a sphere or a triangle one each, a model
+    /// one per face of its mesh (none while unread). Degenerate triangles, dropped when
+    /// the scene is built, are counted.
+    pub fn primitive_count(&self) -> usize {
+        self.shapes
+            .iter()
+            .map(|s| match &s.kind {
+                ShapeKind::Sphere { .. } | ShapeKind::Triangle { .. } => 1,
+                ShapeKind::Model { mesh, .. } => mesh.as_ref().map_or(0, |m| m.faces.len()),
+            })
+            .sum()
     }
 
     /// True when some shape or light has a `<Motion>`.

@@ -114,7 +114,7 @@ impl Toggles {
             Effect::DepthOfField => r.depth_of_field.is_some(),
             Effect::MotionBlur => r.motion_blur.is_some(),
             Effect::MotionMask => r.motion_blur.as_ref().is_some_and(|m| m.fast),
-            Effect::ExactLight => desc.has_integrable_lights(),
+            Effect::ExactLight => turboray::render::unblocked::exact_light_acts(desc),
             Effect::FiveD | Effect::Accel => true,
         }
     }

@@ -86,8 +86,7 @@ pub struct SceneTraits {
     pub lens: Option<u32>,
     pub time: Option<u32>,
     pub area_lights: bool,
-    /// A light `unblocked="exact"` acts on: a sphere light, or a rectangle light of
-    /// several samples, in a scene where no shape moves (it acts only where nothing does).
+    /// A scene `unblocked="exact"` acts on (see `exact_light_acts`).
     pub integrable_lights: bool,
     /// Camera samples per pixel as the file asks (5D count, or grid × lens × time).
     pub file_samples: u32,
@@ -104,7 +103,7 @@ impl SceneTraits {
             lens,
             time,
             area_lights: desc.lights.iter().any(|l| l.samples() > 1),
-            integrable_lights: desc.has_integrable_lights(),
+            integrable_lights: turboray::render::unblocked::exact_light_acts(desc),
             file_samples: if r.raytrace5d {
                 r.samples
             } else {
