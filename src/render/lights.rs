@@ -206,16 +206,9 @@ impl LightShape {
                 SphereGeom { center, radius }.intersect(ray.o, ray.d, 0.0, tmax)
             }
             LightShape::Rect { a, ab, ad } => {
-                // Most rays pass far from the light: a miss of its bounding ball by more
-                // than a thousandth of its radius (computed in f64, whose rounding is far
-                // below that) is a miss of both triangles, without their set-up.
-                let f = ray.o.as_dvec3() - c.as_dvec3();
-                let d = ray.d.as_dvec3();
-                let a2 = d.length_squared();
-                let t_ca = -f.dot(d) / a2;
-                let miss2 = (f + d * t_ca).length_squared();
-                let r = f64::from(r) * (1.0 + 1e-3);
-                if a2 > 0.0 && miss2 > r * r {
+                // Most rays pass far from the light: a miss of its bounding ball is a miss
+                // of both triangles, without their set-up.
+                if misses_ball(ray, c, r) {
                     return None;
                 }
                 let rp = RayPrecomp::new(*ray);
@@ -255,11 +248,7 @@ mod tests {
     /// coordinates from 10⁻³ to 10⁴; and it does reject most rays that miss by a tenth.
     #[test]
     fn the_ball_pre_test_rejects_only_misses() {
-        let h = std::cell::Cell::new(3u64);
-        let u = || {
-            h.set(crate::sampling::mix64(h.get()));
-            (h.get() >> 40) as f32 / (1u64 << 24) as f32
-        };
+        let mut u = crate::sampling::test_uniforms(3);
         let (mut rejected_far, mut far) = (0, 0);
         for k in 0..200_000 {
             let scale = 10f32.powf(u() * 7.0 - 3.0);
