@@ -27,7 +27,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 const COARSE_AND_FINE_CELLS: [f64; 2] = [(1u32 << 12) as f64, (1u32 << 18) as f64];
 
 /// At most this many primitives (the scenes that decide from occluder lists).
-pub const MAX_PRIMS: usize = super::geometry::MAX_PRIMS_FOR_OCCLUDER_LISTS;
+const MAX_PRIMS: usize = super::geometry::MAX_PRIMS_FOR_OCCLUDER_LISTS;
 
 /// A cell's answer, two bits of a word (0 while undecided).
 const BLOCKABLE: u64 = 1;
@@ -281,7 +281,7 @@ fn occupant(prims: &PrimSet, i: usize) -> Option<Occupant> {
 /// ball `b`: how far `q` lies outside their convex hull (negative inside). The function is
 /// convex in t, so its least value is at the stationary point clamped to [0, 1] or at an
 /// end; all three are taken.
-pub fn hull_distance(a: (DVec3, f64), b: (DVec3, f64), q: DVec3) -> f64 {
+fn hull_distance(a: (DVec3, f64), b: (DVec3, f64), q: DVec3) -> f64 {
     let (c1, r1) = a;
     let (c2, r2) = b;
     let at_start = (q - c1).length() - r1;
