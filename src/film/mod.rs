@@ -6,6 +6,7 @@
 
 pub mod compare;
 pub mod output;
+pub mod pages;
 pub mod partial;
 pub mod share;
 
@@ -112,26 +113,26 @@ impl Film {
         }
     }
 
-    /// [`Film::new`], its memory first written by the current rayon pool's threads: a
+    /// [`Film::new`], its memory first written by the current rayon pool's threads (a
     /// film of a megapixel or so is hundreds of fresh pages, and their faults took a
-    /// fifth of a pass of one sample a pixel when taken on one thread.
+    /// fifth of a pass of one sample a pixel when taken on one thread), in huge pages
+    /// where the kernel gives them (see [`pages`]).
     pub fn new_parallel(width: u32, height: u32) -> Film {
         use rayon::prelude::*;
         let n = width as usize * height as usize;
         let chunk = 16 * 1024;
+        let mut sums = Vec::with_capacity(n);
+        let mut pixels = Vec::with_capacity(n);
+        pages::advise_huge(&sums);
+        pages::advise_huge(&pixels);
+        let each = || (0..n).into_par_iter().with_min_len(chunk);
+        sums.par_extend(each().map(|_| PixelSums::default()));
+        pixels.par_extend(each().map(|_| PixelStats::default()));
         Film {
             width,
             height,
-            sums: (0..n)
-                .into_par_iter()
-                .with_min_len(chunk)
-                .map(|_| PixelSums::default())
-                .collect(),
-            pixels: (0..n)
-                .into_par_iter()
-                .with_min_len(chunk)
-                .map(|_| PixelStats::default())
-                .collect(),
+            sums,
+            pixels,
         }
     }
 
