@@ -46,20 +46,70 @@ pub fn luminance(c: Vec3) -> f32 {
 }
 
 /// The nearest step (halves away from zero; a truncating conversion, not a libm call).
+/// With SSE4.1, [`fixed4`] computes it; this stays its definition.
+#[cfg_attr(
+    all(target_arch = "x86_64", target_feature = "sse4.1"),
+    allow(dead_code)
+)]
 #[inline]
 fn fixed(v: f64) -> i64 {
     let x = v.clamp(-MAX_COMPONENT, MAX_COMPONENT) * SCALE;
     (x + 0.5f64.copysign(x)) as i64
 }
 
+/// [`fixed`] of four values at once, bit for bit (two SSE4.1 pairs: a sample's colour and
+/// luminance took five scalar conversions, about a tenth of a camera ray on simple scenes).
+#[cfg(all(target_arch = "x86_64", target_feature = "sse4.1"))]
+#[inline]
+fn fixed4(v: [f64; 4]) -> [i64; 4] {
+    use std::arch::x86_64::*;
+    // SAFETY: SSE2 and SSE4.1 are enabled at compile time (the cfg above); the loads and
+    // stores are of arrays of the vectors' size.
+    unsafe {
+        let lo = _mm_set1_pd(-MAX_COMPONENT);
+        let hi = _mm_set1_pd(MAX_COMPONENT);
+        let sign = _mm_set1_pd(-0.0);
+        let half = _mm_set1_pd(0.5);
+        let scale = _mm_set1_pd(SCALE);
+        // 1.5 · 2^52: an integer-valued t with |t| < 2^51 added to it is exact, and its
+        // bits minus the constant's are t as an i64.
+        let magic = _mm_set1_pd(6_755_399_441_055_744.0);
+        let pair = |a: __m128d| {
+            // max/min take the second operand when one is NaN: NaN stays NaN here and
+            // becomes 0 below, as `clamp` then `as i64` make it.
+            let x = _mm_mul_pd(_mm_min_pd(hi, _mm_max_pd(lo, a)), scale);
+            let r = _mm_add_pd(x, _mm_or_pd(_mm_and_pd(x, sign), half));
+            let t = _mm_round_pd::<{ _MM_FROUND_TO_ZERO | _MM_FROUND_NO_EXC }>(r);
+            let t = _mm_and_pd(t, _mm_cmpord_pd(t, t));
+            _mm_sub_epi64(
+                _mm_castpd_si128(_mm_add_pd(t, magic)),
+                _mm_castpd_si128(magic),
+            )
+        };
+        let mut out = [0i64; 4];
+        let a = pair(_mm_loadu_pd(v.as_ptr()));
+        let b = pair(_mm_loadu_pd(v.as_ptr().add(2)));
+        _mm_storeu_si128(out.as_mut_ptr().cast(), a);
+        _mm_storeu_si128(out.as_mut_ptr().add(2).cast(), b);
+        out
+    }
+}
+
+#[cfg(not(all(target_arch = "x86_64", target_feature = "sse4.1")))]
+#[inline]
+fn fixed4(v: [f64; 4]) -> [i64; 4] {
+    v.map(fixed)
+}
+
 impl PixelSums {
     #[inline]
     pub fn add(&mut self, c: Vec3) {
-        for k in 0..3 {
-            self.rgb[k] = self.rgb[k].saturating_add(fixed(c[k] as f64));
-        }
         let l = luminance(c) as f64;
-        self.lum = self.lum.saturating_add(fixed(l));
+        let steps = fixed4([c.x as f64, c.y as f64, c.z as f64, l]);
+        for (sum, step) in self.rgb.iter_mut().zip(steps) {
+            *sum = sum.saturating_add(step);
+        }
+        self.lum = self.lum.saturating_add(steps[3]);
         let l2 = (l * l).min(MAX_COMPONENT * MAX_COMPONENT) * SCALE;
         self.lum2 = self.lum2.saturating_add((l2 + 0.5) as u64);
         self.count += 1;
@@ -247,6 +297,40 @@ pub fn to_byte(c: f32) -> u8 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn four_steps_at_once_are_four_single_steps() {
+        let mut edge = vec![
+            0.0,
+            -0.0,
+            f64::NAN,
+            -f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            MAX_COMPONENT,
+            -MAX_COMPONENT,
+            MAX_COMPONENT * 1.5,
+            f64::MIN_POSITIVE,
+            5e-324,
+            0.49999999999999994 / SCALE,
+        ];
+        // Halfway between steps, and their neighbours, at several magnitudes.
+        for k in [0.0, 1.0, 2.0, 1000.0, 123_456_789.0, 1e13] {
+            let h = (k + 0.5) / SCALE;
+            edge.extend([h, -h, h.next_up(), h.next_down(), -h.next_up()]);
+        }
+        let mut next = crate::sampling::test_uniforms(7);
+        for _ in 0..20_000 {
+            let (u, e) = (next() as f64, next() as f64 * 60.0 - 40.0);
+            edge.push((u - 0.5) * 2f64.powf(e));
+        }
+        // Sample components are f32s: every f32 value's f64 too.
+        edge.extend(edge.clone().iter().map(|&v| v as f32 as f64));
+        for w in edge.chunks(4).filter(|w| w.len() == 4) {
+            let v = [w[0], w[1], w[2], w[3]];
+            assert_eq!(fixed4(v), v.map(fixed), "{v:?}");
+        }
+    }
 
     #[test]
     fn a_film_made_in_parallel_is_an_empty_film() {
