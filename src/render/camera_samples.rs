@@ -121,36 +121,35 @@ impl SamplePlan {
         match self.layout {
             Layout::FiveD { n } => {
                 let pat = Pattern::new(kind, hash2(pixel_key, TAG_5D), n);
-                let lens_pat = Pattern::new(kind, hash2(pixel_key, TAG_LENS), n);
-                let time_pat = Pattern::new(kind, hash2(pixel_key, TAG_TIME), n);
-                for s in (range.start..range.end.min(n)).map(|s| self.first + s) {
-                    let (pix, lens, t) = match kind {
-                        // One jointly stratified 5-D Owen-scrambled Sobol point: padding
-                        // (2+2+1) loses the stratification once blur mixes the dimensions
-                        // (Burley 2020).
-                        SamplerKind::Sobol => {
-                            let q = pat.get4(s, 0);
-                            let t = if self.shutter.is_some() {
-                                pat.get1(s, 4)
-                            } else {
-                                0.0
-                            };
-                            ([q[0], q[1]], [q[2], q[3]], t)
-                        }
-                        // Stratified per effect, strata of lens and time shuffled against
-                        // the pixel's.
-                        _ => (
-                            pat.get2(s, 0),
-                            lens_pat.get2(permute(s, n, lens_pat.key), 0),
-                            time_pat.get1(s, 0),
-                        ),
-                    };
-                    f(CameraSample {
-                        film: if self.aa { pix } else { [0.5, 0.5] },
-                        lens: self.lens_of(lens),
-                        time: self.time_of(t),
-                        index: s,
-                    });
+                let indices = (range.start..range.end.min(n)).map(|s| self.first + s);
+                let sample = |s, pix, lens, t| CameraSample {
+                    film: if self.aa { pix } else { [0.5, 0.5] },
+                    lens: self.lens_of(lens),
+                    time: self.time_of(t),
+                    index: s,
+                };
+                if kind == SamplerKind::Sobol {
+                    // One jointly stratified 5-D Owen-scrambled Sobol point: padding
+                    // (2+2+1) loses the stratification once blur mixes the dimensions
+                    // (Burley 2020).
+                    for s in indices {
+                        let q = pat.get4(s, 0);
+                        let t = if self.shutter.is_some() {
+                            pat.get1(s, 4)
+                        } else {
+                            0.0
+                        };
+                        f(sample(s, [q[0], q[1]], [q[2], q[3]], t));
+                    }
+                } else {
+                    // Stratified per effect, strata of lens and time shuffled against
+                    // the pixel's.
+                    let lens_pat = Pattern::new(kind, hash2(pixel_key, TAG_LENS), n);
+                    let time_pat = Pattern::new(kind, hash2(pixel_key, TAG_TIME), n);
+                    for s in indices {
+                        let lens = lens_pat.get2(permute(s, n, lens_pat.key), 0);
+                        f(sample(s, pat.get2(s, 0), lens, time_pat.get1(s, 0)));
+                    }
                 }
             }
             // One sample at the pixel's centre, at the scene's one time (without a shutter
