@@ -8,7 +8,9 @@ use super::lights::{Light, LightShape};
 use super::phase::{Phase, PhaseClock};
 use super::prediction::SampleCache;
 use super::surface::{perturb, reflect, refract, texture_at};
-use super::unblocked::{rect_in_front, rect_mean_cosine_in_front, sphere_mean_cosine};
+use super::unblocked::{
+    lobe_vanishes, rect_in_front, rect_mean_cosine_in_front, sphere_mean_cosine,
+};
 use super::world::{HitKind, Interaction, RenderScene, SceneHit};
 use crate::accel::light_buffer::BufferAnswer;
 use crate::accel::QueryScratch;
@@ -382,8 +384,7 @@ impl<'a> Tracer<'a> {
                 )
             };
             let clear = listed && self.occluders.is_empty() && scene.world.dynamic.is_empty();
-            let integrated =
-                self.unblocked_cosine(light, &shape, it, ns, ng, origin, listed, want_specular);
+            let integrated = self.unblocked_cosine(light, &shape, it, &view, origin, listed);
             if let Some(e) = integrated {
                 // Each of the s samples would carry 1/s of the colour: their expectation.
                 diffuse += Vec3A::from(light.color) * e;
@@ -575,31 +576,31 @@ impl<'a> Tracer<'a> {
 
     /// E[N·L] over an area light that nothing can block from `origin` (the offset shading
     /// point), where `Render unblocked="exact"` integrates it instead of sampling (see
-    /// [`super::unblocked`]): only for a diffuse-only view, in a still scene small enough
-    /// that every structure decides it alike (`listed`: the occluder list just gathered,
-    /// empty when nothing can block; a light of one ray has none, and the boxes decide).
-    #[allow(clippy::too_many_arguments)]
+    /// [`super::unblocked`]): only for a view whose light is diffuse alone (a matte
+    /// material, or a highlight that no point of the light reaches), in a still scene
+    /// small enough that every structure decides it alike (`listed`: the occluder list
+    /// just gathered, empty when nothing can block; a light of one ray has none, and the
+    /// boxes decide).
     #[inline]
     fn unblocked_cosine(
         &self,
         light: &Light,
         shape: &LightShape,
         it: &Interaction,
-        ns: Vec3,
-        ng: Vec3,
+        view: &SampleView,
         origin: Vec3,
         listed: bool,
-        want_specular: bool,
     ) -> Option<f32> {
         let scene = self.scene;
         if !light.integrable {
             return None;
         }
+        let (ns, ng) = (view.ns, view.ng);
         let geom = &scene.world.surfaces.geom;
         let decided = scene.settings.exact_unblocked
-            && !want_specular
             && scene.world.dynamic.is_empty()
-            && geom.lists_from_boxes();
+            && geom.lists_from_boxes()
+            && (!view.specular || lobe_vanishes(view, shape));
         if !decided {
             return None;
         }

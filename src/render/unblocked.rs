@@ -24,6 +24,8 @@
 //! from p (two triangles, Van Oosterom and Strackee). It is evaluated in f64 because the
 //! edges' terms cancel: at distance D they are about D²/A times the result.
 
+use super::light_samples::SampleView;
+use super::lights::LightShape;
 use crate::accel::geometry::MAX_PRIMS_FOR_OCCLUDER_LISTS;
 use crate::scene::{LightDesc, SceneDesc};
 use glam::{DVec3, Vec3};
@@ -68,6 +70,52 @@ pub fn sphere_mean_cosine(p: Vec3, ns: Vec3, ng: Vec3, center: Vec3, radius: f32
         return None;
     }
     Some(ns.dot(a) * 2.0 * d / ((d * d + radius * radius).sqrt() + d))
+}
+
+/// True when the Phong lobe is zero at every sample point of the light, by
+/// [`HORIZON_MARGIN`]: the lobe is max(r·v, 0)^e with r the light direction l mirrored
+/// about `ns`, and r·v = l·m for m = 2(ns·v)·ns − v, so it vanishes where every point of
+/// the light lies behind the plane normal to m (the margin keeps the sampled r·v negative
+/// through rounding). There a specular material's light is its diffuse light alone, which
+/// the exact light integrates as a matte one's. Never with exponent 0, whose lobe is 1.
+pub fn lobe_vanishes(view: &SampleView, shape: &LightShape) -> bool {
+    if !(view.exponent > 0.0) {
+        return false;
+    }
+    let (p, ns, v) = (view.p, view.ns, view.v);
+    let m = ns * (2.0 * ns.dot(v)) - v;
+    let scale = m.length();
+    match *shape {
+        // The disc of radius R normal to the axis a at the centre: the most of
+        // m·(D·a + x) over it is D·(m·a) + R·|m − (m·a)·a|.
+        LightShape::Sphere { center, radius } => {
+            let to = center - p;
+            let d = to.length();
+            if !(d > radius && d.is_finite()) {
+                return false;
+            }
+            let a = to / d;
+            let c = m.dot(a);
+            let across = (m.length_squared() - c * c).max(0.0).sqrt();
+            c * d + radius * across < -HORIZON_MARGIN * d * scale
+        }
+        // m·(y − p) is linear over the rectangle: its most is at a corner.
+        LightShape::Rect { a, ab, ad } => {
+            let c0 = a - p;
+            let corners = [c0, c0 + ab, c0 + ab + ad, c0 + ad];
+            let far = corners
+                .iter()
+                .map(|c| c.length_squared())
+                .fold(0.0, f32::max)
+                .sqrt();
+            let most = corners
+                .iter()
+                .map(|c| m.dot(*c))
+                .fold(f32::NEG_INFINITY, f32::max);
+            most < -HORIZON_MARGIN * far * scale
+        }
+        LightShape::Point(_) => false,
+    }
 }
 
 /// E[N·L] over the rectangle light `a + α·ab + β·ad` seen from `p` with shading normal
@@ -156,8 +204,7 @@ pub fn rect_mean_cosine_in_front(p: Vec3, ns: Vec3, a: Vec3, ab: Vec3, ad: Vec3)
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::render::light_samples::{sample_one, SampleView};
-    use crate::render::lights::LightShape;
+    use crate::render::light_samples::sample_one;
 
     fn view(p: Vec3, n: Vec3) -> SampleView {
         SampleView {
@@ -424,5 +471,94 @@ mod tests {
         let over =
             rect_mean_cosine(Vec3::new(0.3, 10.0, 0.2), -Vec3::Y, -Vec3::Y, a, ab, ad).unwrap();
         assert!((under - over).abs() < 1e-6, "{under} {over}");
+    }
+
+    #[test]
+    fn a_vanishing_lobe_is_zero_at_every_sample_and_found_where_clearly_so() {
+        let mut next = crate::sampling::test_uniforms(11);
+        let (mut vanished, mut sharp) = (0, 0);
+        for trial in 0..3000 {
+            let shape = if trial % 2 == 0 {
+                LightShape::Sphere {
+                    center: Vec3::new(
+                        next() * 40.0 - 20.0,
+                        10.0 + next() * 40.0,
+                        next() * 40.0 - 20.0,
+                    ),
+                    radius: 0.5 + next() * 6.0,
+                }
+            } else {
+                LightShape::Rect {
+                    a: Vec3::new(
+                        next() * 20.0 - 10.0,
+                        8.0 + next() * 20.0,
+                        next() * 20.0 - 10.0,
+                    ),
+                    ab: Vec3::new(2.0 + next() * 8.0, 0.0, next()),
+                    ad: Vec3::new(next(), next(), 2.0 + next() * 8.0),
+                }
+            };
+            let p = Vec3::new(next() * 4.0 - 2.0, next(), next() * 4.0 - 2.0);
+            let ns =
+                Vec3::new(next() * 2.0 - 1.0, next() * 2.0 - 0.5, next() * 2.0 - 1.0).normalize();
+            let v =
+                Vec3::new(next() * 2.0 - 1.0, next() * 2.0 - 1.0, next() * 2.0 - 1.0).normalize();
+            let view = SampleView {
+                p,
+                ns,
+                ng: ns,
+                v,
+                exponent: [1.0, 8.0, 64.0, 0.5][trial % 4],
+                specular: true,
+            };
+            let vanishes = lobe_vanishes(&view, &shape);
+            let sampler = shape.sampler(p);
+            let m = (ns * (2.0 * ns.dot(v)) - v).normalize();
+            let mut most = f32::NEG_INFINITY;
+            // A grid over the unit square, its edges included (the disc's rim, the corners).
+            for i in 0..=40 {
+                for j in 0..=40 {
+                    let u = [i as f32 / 40.0, j as f32 / 40.0].map(|x| x.min(1.0 - 1e-7));
+                    let lp = sampler.point(u);
+                    most = most.max(m.dot((lp - p).normalize()));
+                    if vanishes {
+                        if let Some((_, _, lobe)) = sample_one(&sampler, u, &view) {
+                            assert_eq!(lobe, 0.0, "{trial}: {shape:?}");
+                        }
+                    }
+                }
+            }
+            if vanishes {
+                vanished += 1;
+                assert!(most < 0.0, "{trial}: {most}");
+            } else if most < -0.01 {
+                panic!("{trial}: every point {most} behind, not found");
+            } else if most < 0.0 {
+                sharp += 1;
+            }
+        }
+        assert!(vanished > 600, "{vanished} of 3000 vanish");
+        assert!(sharp < 60, "{sharp} near misses");
+        // A lobe of exponent 0 is 1 everywhere.
+        let flat = SampleView {
+            p: Vec3::ZERO,
+            ns: Vec3::Y,
+            ng: Vec3::Y,
+            v: Vec3::new(0.0, 1.0, 1.0).normalize(),
+            exponent: 0.0,
+            specular: true,
+        };
+        let behind = LightShape::Sphere {
+            center: Vec3::new(0.0, 10.0, 30.0),
+            radius: 1.0,
+        };
+        assert!(!lobe_vanishes(&flat, &behind));
+        assert!(lobe_vanishes(
+            &SampleView {
+                exponent: 2.0,
+                ..flat
+            },
+            &behind
+        ));
     }
 }
