@@ -70,7 +70,7 @@ pub fn readme_section(out: &Path, results: &[SceneResult], o: &Options, threads:
         &mut s,
         "Exact light where nothing can block it",
         speedups(results, &|c| c.variant.exact_unblocked && c.variant.to_target.is_none()),
-        "An area light's diffuse light integrated in closed form where the occluder test proves it unblocked, no samples drawn there:",
+        "An area light's diffuse light integrated in closed form where the occluder test proves it unblocked and no highlight reaches it, no samples drawn there:",
         "Cost: the occluder test a point and light; none where the light may be blocked, which is sampled as before.",
     );
     let bias: Vec<f64> = results
