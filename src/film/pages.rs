@@ -1,8 +1,8 @@
 //! Memory advice for large films. A fresh film of a few hundred thousand pixels is
-//! thousands of 4 KiB pages, each faulted in and zeroed on first touch: on this machine
-//! that took 6–12 ms of a 50 ms pass of one sample a pixel at 640×480. Backed by 2 MiB
-//! pages where the kernel allows it (transparent huge pages in `madvise` mode, the common
-//! default), the same film takes 3–4 ms.
+//! thousands of 4 KiB pages, each faulted in and zeroed on first touch, a sizeable part
+//! of a pass of one sample a pixel; backed by 2 MiB pages where the kernel allows it
+//! (transparent huge pages in `madvise` mode, the common default), the same film takes
+//! a fraction of that (`benches/REPORT-2026-12-25-common-path.md`).
 
 /// Asks the kernel to back the whole 2 MiB-aligned stretches of `v`'s allocation with
 /// huge pages when they are first touched. Only advice: contents and validity do not

@@ -11,7 +11,9 @@
 //!
 //! That is the expectation of every sample when all of them light p (both normals face
 //! the whole disc), so the thesis's estimator (the mean of S samples) has it as its
-//! expectation: only the noise goes, and the S samples need not be drawn.
+//! expectation: only the noise goes, and the S samples need not be drawn. A specular
+//! point takes it too where its Phong lobe is zero at every point of the light
+//! ([`lobe_vanishes`]): its samples then carry their N·L alone.
 //!
 //! A rectangle light (a parallelogram P of area A, unit normal m) is sampled uniformly by
 //! area too, so E[N·L] = (1/A)·∫_P n·(y − p)/|y − p| dA. With h = m·(p − a) the height of
