@@ -50,24 +50,70 @@ pub fn exact_light_acts(desc: &SceneDesc) -> bool {
 /// close to the horizon add almost nothing.
 const HORIZON_MARGIN: f32 = 1e-3;
 
+/// A sphere light's sampling disc seen from a point: the unit axis `a` from the point to
+/// the centre, the centre's distance `d` and the disc's radius.
+struct Disc {
+    a: Vec3,
+    d: f32,
+    radius: f32,
+}
+
+impl Disc {
+    /// None from inside the light (or for a point or light not finite).
+    #[inline]
+    fn new(p: Vec3, center: Vec3, radius: f32) -> Option<Disc> {
+        let to = center - p;
+        let d = to.length();
+        (d > radius && d.is_finite()).then(|| Disc {
+            a: to / d,
+            d,
+            radius,
+        })
+    }
+
+    /// The least n·(D·a + x) over the disc: D·(n·a) − R·|n − (n·a)·a|.
+    #[inline]
+    fn least(&self, n: Vec3) -> f32 {
+        let c = n.dot(self.a);
+        let across = (n.length_squared() - c * c).max(0.0).sqrt();
+        c * self.d - self.radius * across
+    }
+}
+
+/// A rectangle light's corners seen from a point, and the farthest one's squared distance.
+struct Corners {
+    c: [Vec3; 4],
+    far2: f32,
+}
+
+impl Corners {
+    #[inline]
+    fn new(p: Vec3, a: Vec3, ab: Vec3, ad: Vec3) -> Corners {
+        let c0 = a - p;
+        let c = [c0, c0 + ab, c0 + ab + ad, c0 + ad];
+        let far2 = c.iter().map(|c| c.length_squared()).fold(0.0, f32::max);
+        Corners { c, far2 }
+    }
+
+    /// The least n·(y − p) over the light: it is linear there, so least at a corner.
+    #[inline]
+    fn least(&self, n: Vec3) -> f32 {
+        self.c
+            .iter()
+            .map(|c| n.dot(*c))
+            .fold(f32::INFINITY, f32::min)
+    }
+}
+
 /// E[N·L] over the sphere light (`center`, `radius`) seen from `p` with shading normal
 /// `ns` and geometric normal `ng` (unit), when every point of its sampling disc lies in
 /// front of both normals; None otherwise (or from inside the light), where the light is
 /// sampled as usual.
 #[inline]
 pub fn sphere_mean_cosine(p: Vec3, ns: Vec3, ng: Vec3, center: Vec3, radius: f32) -> Option<f32> {
-    let to = center - p;
-    let d = to.length();
-    if !(d > radius && d.is_finite()) {
-        return None;
-    }
-    let a = to / d;
-    // The least n·(D·a + x) over the disc is D·(n·a) − R·|n − (n·a)·a|.
-    let in_front = |n: Vec3| {
-        let c = n.dot(a);
-        let across = (n.length_squared() - c * c).max(0.0).sqrt();
-        c * d - radius * across > HORIZON_MARGIN * d
-    };
+    let disc = Disc::new(p, center, radius)?;
+    let (a, d) = (disc.a, disc.d);
+    let in_front = |n: Vec3| disc.least(n) > HORIZON_MARGIN * d;
     if !(in_front(ns) && in_front(ng)) {
         return None;
     }
@@ -87,34 +133,13 @@ pub fn lobe_vanishes(view: &SampleView, shape: &LightShape) -> bool {
     let (p, ns, v) = (view.p, view.ns, view.v);
     let m = ns * (2.0 * ns.dot(v)) - v;
     let scale = m.length();
+    // Every point of the light lies behind the plane normal to m where −m has it in front.
     match *shape {
-        // The disc of radius R normal to the axis a at the centre: the most of
-        // m·(D·a + x) over it is D·(m·a) + R·|m − (m·a)·a|.
-        LightShape::Sphere { center, radius } => {
-            let to = center - p;
-            let d = to.length();
-            if !(d > radius && d.is_finite()) {
-                return false;
-            }
-            let a = to / d;
-            let c = m.dot(a);
-            let across = (m.length_squared() - c * c).max(0.0).sqrt();
-            c * d + radius * across < -HORIZON_MARGIN * d * scale
-        }
-        // m·(y − p) is linear over the rectangle: its most is at a corner.
+        LightShape::Sphere { center, radius } => Disc::new(p, center, radius)
+            .is_some_and(|disc| disc.least(-m) > HORIZON_MARGIN * disc.d * scale),
         LightShape::Rect { a, ab, ad } => {
-            let c0 = a - p;
-            let corners = [c0, c0 + ab, c0 + ab + ad, c0 + ad];
-            let far = corners
-                .iter()
-                .map(|c| c.length_squared())
-                .fold(0.0, f32::max)
-                .sqrt();
-            let most = corners
-                .iter()
-                .map(|c| m.dot(*c))
-                .fold(f32::NEG_INFINITY, f32::max);
-            most < -HORIZON_MARGIN * far * scale
+            let corners = Corners::new(p, a, ab, ad);
+            corners.least(-m) > HORIZON_MARGIN * corners.far2.sqrt() * scale
         }
         LightShape::Point(_) => false,
     }
@@ -137,21 +162,10 @@ pub fn rect_mean_cosine(p: Vec3, ns: Vec3, ng: Vec3, a: Vec3, ab: Vec3, ad: Vec3
 /// corner, and every point of the light is as near to p as its farthest corner.
 #[inline]
 pub fn rect_in_front(p: Vec3, ns: Vec3, ng: Vec3, a: Vec3, ab: Vec3, ad: Vec3) -> bool {
-    let c0 = a - p;
-    let corners = [c0, c0 + ab, c0 + ab + ad, c0 + ad];
-    let far2 = corners
-        .iter()
-        .map(|c| c.length_squared())
-        .fold(0.0, f32::max);
-    let margin = HORIZON_MARGIN * far2.sqrt();
-    let least = |n: Vec3| {
-        corners
-            .iter()
-            .map(|c| n.dot(*c))
-            .fold(f32::INFINITY, f32::min)
-    };
+    let corners = Corners::new(p, a, ab, ad);
+    let margin = HORIZON_MARGIN * corners.far2.sqrt();
     // Written so that NaN (a degenerate light or point) answers false.
-    least(ns) > margin && least(ng) > margin && far2.is_finite()
+    corners.least(ns) > margin && corners.least(ng) > margin && corners.far2.is_finite()
 }
 
 /// [`rect_mean_cosine`] where [`rect_in_front`] holds (cheaper, so tested first).
